@@ -1,0 +1,39 @@
+use super::{SetArgs, load_model};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    #[command(flatten)]
+    set: SetArgs,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn main(a: Args) -> anyhow::Result<ExitCode> {
+    let model = load_model(&a.scenario, &a.set.set)?;
+    let modes = geardyn::model::modes::modes(&model);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&modes)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{:>4} {:>10}  {:<10} {:>5} {:>5} {:>5}  {:<12} {:>7}", "mode", "f [Hz]", "family", "tor", "lat", "ax", "gears", "zeta");
+    for m in &modes {
+        let zeta = m.damping_ratio.map_or("-".to_string(), |z| format!("{z:.4}"));
+        println!(
+            "{:>4} {:>10.2}  {:<10} {:>5.2} {:>5.2} {:>5.2}  {:<12} {:>7}",
+            m.index,
+            m.frequency_hz,
+            m.family,
+            m.torsional_fraction,
+            m.lateral_fraction,
+            m.axial_fraction,
+            m.gears.join(","),
+            zeta
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

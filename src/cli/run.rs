@@ -1,0 +1,47 @@
+use super::{SetArgs, load_model};
+use geardyn::run::{RunOptions, default_out_dir, run_to_dir};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    #[command(flatten)]
+    set: SetArgs,
+    /// Output folder [default: geardyn-out/<scenario name>].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Keep every K-th recorded step in the trajectory (metrics use every step).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    every: u32,
+}
+
+pub fn main(a: Args) -> anyhow::Result<ExitCode> {
+    let model = load_model(&a.scenario, &a.set.set)?;
+    let out = a.out.unwrap_or_else(|| default_out_dir(&a.scenario));
+    let opts = RunOptions { every: a.every, ..Default::default() };
+    let metrics = run_to_dir(&model, &out, &opts)?;
+    println!(
+        "{}: {} steps, {} rhs evaluations, {:.1} ms",
+        model.scenario.meta.name,
+        metrics.steps,
+        metrics.rhs_evals,
+        metrics.wall_time_s * 1e3
+    );
+    println!("{:<6} {:>5} {:>9} {:>9} {:>9} {:>11} {:>11}", "mesh", "stage", "peak Kv", "min Kv", "mean Kv", "separated", "back side");
+    for m in &metrics.meshes {
+        println!(
+            "{:<6} {:>5} {:>9.4} {:>9.4} {:>9.4} {:>10.2}% {:>10.2}%",
+            m.id,
+            m.stage,
+            m.peak_kv,
+            m.min_kv,
+            m.mean_kv,
+            100.0 * m.separation_fraction,
+            100.0 * m.back_contact_fraction
+        );
+    }
+    println!("wrote {}/trajectory.parquet and {}/summary.json", out.display(), out.display());
+    Ok(ExitCode::SUCCESS)
+}

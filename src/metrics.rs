@@ -1,0 +1,128 @@
+//! Run metrics at integration resolution (MODEL.md section 5): per mesh peak and minimum Kv
+//! (right-hand limits after every jump included), mean force, RMS Kv, separation and back-side
+//! contact fractions. Never computed from the decimated output.
+
+use crate::model::mesh::{BACK_SIDE, SEPARATED};
+use crate::model::{MeshState, Model};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct MeshMetrics {
+    pub id: String,
+    pub stage: u32,
+    pub static_force_n: f64,
+    pub peak_kv: f64,
+    pub peak_kv_time_s: f64,
+    pub min_kv: f64,
+    pub min_kv_time_s: f64,
+    pub mean_force_n: f64,
+    pub mean_kv: f64,
+    pub rms_kv: f64,
+    /// Fraction of recorded time in free flight (F = 0).
+    pub separation_fraction: f64,
+    /// Fraction of recorded time in back-side contact.
+    pub back_contact_fraction: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RunMetrics {
+    pub meshes: Vec<MeshMetrics>,
+    /// Accepted integration steps (sub-steps at breakpoints included).
+    pub steps: u64,
+    pub rejected_steps: u64,
+    pub rhs_evals: u64,
+    pub record_start_s: f64,
+    pub record_end_s: f64,
+    /// Rigid-rotation coordinate at the end [rad]: stays at its start (0) when balanced.
+    pub rigid_mode_final_rad: f64,
+    pub wall_time_s: f64,
+}
+
+/// Running sums over the recorded window.
+#[derive(Debug, Clone, Default)]
+struct Acc {
+    peak: f64,
+    peak_t: f64,
+    min: f64,
+    min_t: f64,
+    force_dt: f64,
+    kv2_dt: f64,
+    separated_dt: f64,
+    back_dt: f64,
+}
+
+pub struct MetricsAccumulator {
+    acc: Vec<Acc>,
+    static_force: Vec<f64>,
+    duration: f64,
+}
+
+impl MetricsAccumulator {
+    pub fn new(model: &Model) -> Self {
+        Self {
+            acc: vec![
+                Acc {
+                    peak: f64::NEG_INFINITY,
+                    min: f64::INFINITY,
+                    ..Default::default()
+                };
+                model.meshes.len()
+            ],
+            static_force: model.meshes.iter().map(|m| m.static_force_n).collect(),
+            duration: 0.0,
+        }
+    }
+
+    /// An instant value (interval end, or the right-hand limit just after a jump).
+    #[inline]
+    pub fn point(&mut self, t: f64, states: &[MeshState]) {
+        for ((a, st), f0) in self.acc.iter_mut().zip(states).zip(&self.static_force) {
+            let kv = st.force_n / f0;
+            if kv > a.peak {
+                a.peak = kv;
+                a.peak_t = t;
+            }
+            if kv < a.min {
+                a.min = kv;
+                a.min_t = t;
+            }
+        }
+    }
+
+    /// A smooth interval of length dt between `start` and `end` states (trapezoid rule).
+    #[inline]
+    pub fn interval(&mut self, dt: f64, start: &[MeshState], end: &[MeshState]) {
+        self.duration += dt;
+        for (((a, s), e), f0) in self.acc.iter_mut().zip(start).zip(end).zip(&self.static_force) {
+            let half = 0.5 * dt;
+            a.force_dt += half * (s.force_n + e.force_n);
+            a.kv2_dt += half * ((s.force_n / f0).powi(2) + (e.force_n / f0).powi(2));
+            let flag = |st: &MeshState, c: i8| if st.contact == c { 1.0 } else { 0.0 };
+            a.separated_dt += half * (flag(s, SEPARATED) + flag(e, SEPARATED));
+            a.back_dt += half * (flag(s, BACK_SIDE) + flag(e, BACK_SIDE));
+        }
+    }
+
+    pub fn finish(&self, model: &Model) -> Vec<MeshMetrics> {
+        let d = self.duration.max(f64::MIN_POSITIVE);
+        model
+            .meshes
+            .iter()
+            .zip(&self.acc)
+            .map(|(m, a)| MeshMetrics {
+                id: m.id.clone(),
+                stage: m.stage,
+                static_force_n: m.static_force_n,
+                peak_kv: a.peak,
+                peak_kv_time_s: a.peak_t,
+                min_kv: a.min,
+                min_kv_time_s: a.min_t,
+                mean_force_n: a.force_dt / d,
+                mean_kv: a.force_dt / d / m.static_force_n,
+                rms_kv: (a.kv2_dt / d).sqrt(),
+                separation_fraction: a.separated_dt / d,
+                back_contact_fraction: a.back_dt / d,
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,196 @@
+//! One gear mesh: its deflection (eq. 2), the rectangular stiffness wave, the profile modification
+//! as a time-varying backlash (eq. 5) and the piecewise force law (eqs. 1 and 6), with the sign
+//! corrections of MODEL.md section 3 (all terms follow from d lambda / d q).
+
+use crate::scenario::ModificationShape;
+
+/// Contact state of a mesh: the `_contact` column.
+pub const DRIVE_SIDE: i8 = 1;
+pub const SEPARATED: i8 = 0;
+pub const BACK_SIDE: i8 = -1;
+
+/// Run-out of one gear seen by one mesh: e . n_s = sign E cos(omega t + beta - psi_s).
+#[derive(Debug, Clone, Copy)]
+pub struct RunoutTerm {
+    /// +E for the driver, -E for the driven gear (eq. 2 takes e_i - e_j).
+    pub signed_amplitude_m: f64,
+    /// Rotation rate in the global frame (positive counter-clockwise) [rad/s].
+    pub omega_rad_s: f64,
+    /// beta_i - psi_s [rad].
+    pub phase_rad: f64,
+}
+
+/// Everything the right-hand side needs of a mesh, fixed at compile time.
+#[derive(Debug, Clone)]
+pub struct MeshModel {
+    pub id: String,
+    pub stage: u32,
+    pub driver: usize,
+    pub driven: usize,
+    /// The six non-zero entries of G_s (x, y, theta of driver and driven; z does not couple).
+    pub dofs: [usize; 6],
+    pub coef: [f64; 6],
+    pub period_s: f64,
+    pub phase: f64,
+    pub contact_ratio: f64,
+    pub k_single_n_m: f64,
+    pub k_double_n_m: f64,
+    pub damping_ns_m: f64,
+    pub half_backlash_m: f64,
+    pub te_amplitude_m: f64,
+    pub te_phase_rad: f64,
+    pub rho_m: f64,
+    pub xi: f64,
+    pub shape: ModificationShape,
+    /// Nominal static force, the Kv denominator (MODEL.md section 5).
+    pub static_force_n: f64,
+    pub runout: [RunoutTerm; 2],
+    /// Breakpoints of k and g within one period, as fractions tt in [0, 1), ascending.
+    pub breakpoints: Vec<f64>,
+}
+
+/// The stiffness and modification gap held fixed over one sub-step (between breakpoints):
+/// k is constant there and g is affine in t.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Segment {
+    pub k_n_m: f64,
+    pub g_m: f64,
+    pub g_slope_m_s: f64,
+    pub t0_s: f64,
+}
+
+impl Segment {
+    #[inline(always)]
+    pub fn gap_m(&self, t: f64) -> f64 {
+        self.g_m + self.g_slope_m_s * (t - self.t0_s)
+    }
+}
+
+/// Deflection, gap and force of a mesh at one instant.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MeshState {
+    pub lambda_m: f64,
+    pub lambda_dot_m_s: f64,
+    pub k_n_m: f64,
+    pub g_m: f64,
+    pub force_n: f64,
+    pub contact: i8,
+}
+
+impl MeshModel {
+    /// Time mean of the rectangular wave.
+    pub fn k_mean_n_m(&self) -> f64 {
+        let single = 2.0 - self.contact_ratio;
+        self.k_single_n_m * single + self.k_double_n_m * (1.0 - single)
+    }
+
+    /// Position in the mesh cycle, tt = frac(t / T + p).
+    #[inline]
+    pub fn cycle_position(&self, t: f64) -> f64 {
+        let x = t / self.period_s + self.phase;
+        x - x.floor()
+    }
+
+    /// The segment containing time `t` (a time strictly inside a sub-step, never a breakpoint).
+    pub fn segment_at(&self, t: f64) -> Segment {
+        let tt = self.cycle_position(t);
+        let start = 2.0 - self.contact_ratio;
+        if tt < start {
+            return Segment { k_n_m: self.k_single_n_m, g_m: 0.0, g_slope_m_s: 0.0, t0_s: t };
+        }
+        let mut seg = Segment { k_n_m: self.k_double_n_m, g_m: 0.0, g_slope_m_s: 0.0, t0_s: t };
+        if tt <= start + self.xi {
+            match self.shape {
+                ModificationShape::Ramp => {
+                    // eq. (5): g = rho (1 - (tt - (2 - c)) / xi), a ramp from rho down to 0
+                    seg.g_m = self.rho_m * (1.0 - (tt - start) / self.xi);
+                    seg.g_slope_m_s = -self.rho_m / (self.xi * self.period_s);
+                }
+                ModificationShape::Step => seg.g_m = self.rho_m,
+            }
+        }
+        seg
+    }
+
+    /// Excitation part of lambda and its rate: run-out projections minus the transmission error.
+    #[inline]
+    pub fn excitation(&self, t: f64) -> (f64, f64) {
+        let w = std::f64::consts::TAU / self.period_s;
+        let (s, c) = (w * t + std::f64::consts::TAU * self.phase + self.te_phase_rad).sin_cos();
+        let mut e = -self.te_amplitude_m * s;
+        let mut e_dot = -self.te_amplitude_m * w * c;
+        for r in &self.runout {
+            if r.signed_amplitude_m != 0.0 {
+                let (s, c) = (r.omega_rad_s * t + r.phase_rad).sin_cos();
+                e += r.signed_amplitude_m * c;
+                e_dot -= r.signed_amplitude_m * r.omega_rad_s * s;
+            }
+        }
+        (e, e_dot)
+    }
+
+    /// eq. (2) and eq. (1)/(6): the mesh state for displacements q, velocities v.
+    #[inline(always)]
+    pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
+        let mut lambda = exc.0;
+        let mut lambda_dot = exc.1;
+        for a in 0..6 {
+            lambda += self.coef[a] * q[self.dofs[a]];
+            lambda_dot += self.coef[a] * v[self.dofs[a]];
+        }
+        let g = seg.gap_m(t);
+        let b = self.half_backlash_m;
+        let k = seg.k_n_m;
+        // Mesh damping acts only while the teeth touch (MODEL.md section 2).
+        let (force, contact) = if lambda > b + g {
+            (k * (lambda - b - g) + self.damping_ns_m * lambda_dot, DRIVE_SIDE)
+        } else if lambda < -b {
+            (k * (lambda + b) + self.damping_ns_m * lambda_dot, BACK_SIDE)
+        } else {
+            (0.0, SEPARATED)
+        };
+        MeshState { lambda_m: lambda, lambda_dot_m_s: lambda_dot, k_n_m: k, g_m: g, force_n: force, contact }
+    }
+
+    /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).
+    #[inline(always)]
+    pub fn scatter_force(&self, force: f64, acc: &mut [f64]) {
+        for a in 0..6 {
+            acc[self.dofs[a]] -= force * self.coef[a];
+        }
+    }
+}
+
+/// Walks the breakpoints of one mesh in time order without accumulating rounding: time =
+/// (cycle + tt_b - p) T.
+#[derive(Debug, Clone, Copy)]
+pub struct BreakpointCursor {
+    cycle: i64,
+    index: usize,
+}
+
+impl BreakpointCursor {
+    /// The first breakpoint strictly after `t + tol`.
+    pub fn after(mesh: &MeshModel, t: f64, tol: f64) -> Self {
+        let cycle = (t / mesh.period_s + mesh.phase).floor() as i64 - 1;
+        let mut c = Self { cycle, index: 0 };
+        while c.time(mesh) <= t + tol {
+            c.advance(mesh);
+        }
+        c
+    }
+
+    #[inline]
+    pub fn time(&self, mesh: &MeshModel) -> f64 {
+        (self.cycle as f64 + mesh.breakpoints[self.index] - mesh.phase) * mesh.period_s
+    }
+
+    #[inline]
+    pub fn advance(&mut self, mesh: &MeshModel) {
+        self.index += 1;
+        if self.index == mesh.breakpoints.len() {
+            self.index = 0;
+            self.cycle += 1;
+        }
+    }
+}

@@ -1,0 +1,88 @@
+//! Linearised natural frequencies (mean mesh stiffness, no backlash) with their DOF family and
+//! damping ratio: `geardyn modes`.
+
+use super::{DOFS_PER_GEAR, MeshModel, Model};
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Mode {
+    pub index: usize,
+    pub frequency_hz: f64,
+    /// "torsional", "lateral" or "axial": the largest kinetic-energy share.
+    pub family: String,
+    pub torsional_fraction: f64,
+    pub lateral_fraction: f64,
+    pub axial_fraction: f64,
+    /// Gears holding at least 10 % of the mode's kinetic energy, largest first.
+    pub gears: Vec<String>,
+    /// From the complex eigenvalues of the damped linear system; None for the rigid mode.
+    pub damping_ratio: Option<f64>,
+}
+
+pub fn modes(model: &Model) -> Vec<Mode> {
+    let (k, c) = model.dense_linearised(MeshModel::k_mean_n_m);
+    let n = model.n_dof;
+    let m_inv_sqrt: Vec<f64> = model.mass.iter().map(|m| 1.0 / m.sqrt()).collect();
+    let kt = DMatrix::from_fn(n, n, |i, j| m_inv_sqrt[i] * k[(i, j)] * m_inv_sqrt[j]);
+    let eig = nalgebra::SymmetricEigen::new(kt);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let zetas = damping_ratios(model, &k, &c);
+
+    order
+        .iter()
+        .enumerate()
+        .map(|(rank, &e)| {
+            let omega = eig.eigenvalues[e].max(0.0).sqrt();
+            // Mass-normalised coordinates: phi_i^2 is DOF i's share of kinetic energy.
+            let phi = eig.eigenvectors.column(e);
+            let share = |pred: &dyn Fn(usize) -> bool| -> f64 { (0..n).filter(|&i| pred(i)).map(|i| phi[i] * phi[i]).sum() };
+            let t = share(&|i| i % DOFS_PER_GEAR == 3);
+            let l = share(&|i| i % DOFS_PER_GEAR < 2);
+            let a = share(&|i| i % DOFS_PER_GEAR == 2);
+            let family = if t >= l && t >= a {
+                "torsional"
+            } else if l >= a {
+                "lateral"
+            } else {
+                "axial"
+            };
+            let mut per_gear: Vec<(usize, f64)> = (0..model.gears.len())
+                .map(|g| (g, (0..DOFS_PER_GEAR).map(|d| phi[g * DOFS_PER_GEAR + d].powi(2)).sum()))
+                .collect();
+            per_gear.sort_by(|a, b| b.1.total_cmp(&a.1));
+            let gears = per_gear.iter().filter(|(_, s)| *s >= 0.1).map(|(g, _)| model.gears[*g].id.clone()).collect();
+            Mode {
+                index: rank + 1,
+                frequency_hz: omega / std::f64::consts::TAU,
+                family: family.into(),
+                torsional_fraction: t,
+                lateral_fraction: l,
+                axial_fraction: a,
+                gears,
+                damping_ratio: if rank == 0 { None } else { zetas.get(rank - 1).copied() },
+            }
+        })
+        .collect()
+}
+
+/// zeta = -Re(s)/|s| of the oscillatory eigenvalues of the first-order system, in ascending |s|
+/// (the rigid pair at s = 0 excluded). Lightly damped modes keep the order of the undamped ones.
+fn damping_ratios(model: &Model, k: &DMatrix<f64>, c: &DMatrix<f64>) -> Vec<f64> {
+    let n = model.n_dof;
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        a[(i, n + i)] = 1.0;
+        for j in 0..n {
+            a[(n + i, j)] = -k[(i, j)] * model.inv_mass[i];
+            a[(n + i, n + j)] = -c[(i, j)] * model.inv_mass[i];
+        }
+    }
+    let all = a.complex_eigenvalues();
+    let scale = all.iter().map(|s| s.norm()).fold(0.0, f64::max);
+    // The rigid pair sits at s = 0 up to rounding: drop it by size, not by sign.
+    let mut s: Vec<_> = all.iter().filter(|s| s.im > 0.0 && s.norm() > 1e-6 * scale).copied().collect();
+    s.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    s.iter().map(|s| -s.re / s.norm()).collect()
+}

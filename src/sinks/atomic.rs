@@ -1,0 +1,54 @@
+//! Write-then-rename: a file is created under a temporary name in its destination folder and
+//! renamed over the final name only when complete, so a crash never leaves a half-written file
+//! under a name readers trust.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+pub struct AtomicFile {
+    tmp: PathBuf,
+    dest: PathBuf,
+    committed: bool,
+}
+
+impl AtomicFile {
+    /// Create `.NAME.tmp-PID` beside `dest`.
+    pub fn create(dest: &Path) -> std::io::Result<(Self, File)> {
+        let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let tmp = dest.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        let file = File::create(&tmp)?;
+        Ok((Self { tmp, dest: dest.to_path_buf(), committed: false }, file))
+    }
+
+    /// Make the file durable and give it its final name.
+    pub fn commit(mut self, file: File) -> std::io::Result<()> {
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&self.tmp, &self.dest)?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Write a whole small file atomically.
+pub fn write(dest: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let (guard, mut file) = AtomicFile::create(dest)?;
+    file.write_all(bytes)?;
+    guard.commit(file)
+}
+
+/// Is this one of our temporary names (for clean-up after a crash)?
+pub fn is_temporary(path: &Path) -> bool {
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.starts_with('.') && n.contains(".tmp-"))
+}

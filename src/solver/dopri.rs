@@ -1,0 +1,122 @@
+//! Adaptive Dormand-Prince 5(4) with FSAL, the ode45 equivalent, on one smooth interval.
+//! Coefficients: Dormand & Prince (1980), as in Hairer, Norsett, Wanner, Solving ODEs I, table 5.2.
+
+use super::rhs::{excitations, rhs};
+use crate::model::{Model, Segment};
+
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+/// 5th-order weights (= A[6], FSAL) minus the embedded 4th-order weights.
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+pub struct Dopri5 {
+    k: [Vec<f64>; 7],
+    y_new: Vec<f64>,
+    exc: Vec<(f64, f64)>,
+    /// k[0] holds f(t, y) for the current (t, y, segments).
+    fsal_valid: bool,
+    /// Step size carried between intervals.
+    pub h: f64,
+    rtol: f64,
+    /// Per-component absolute tolerance (displacements, then velocities).
+    atol: Vec<f64>,
+    pub rejected: u64,
+    pub accepted: u64,
+}
+
+impl Dopri5 {
+    pub fn new(n_dof: usize, n_mesh: usize, rtol: f64, atol_q: f64, atol_v: f64, h0: f64) -> Self {
+        let n = 2 * n_dof;
+        let mut atol = vec![atol_q; n];
+        atol[n_dof..].iter_mut().for_each(|a| *a = atol_v);
+        Self {
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            y_new: vec![0.0; n],
+            exc: vec![(0.0, 0.0); n_mesh],
+            fsal_valid: false,
+            h: h0,
+            rtol,
+            atol,
+            rejected: 0,
+            accepted: 0,
+        }
+    }
+
+    /// The segments changed: k[0] no longer matches the right-hand side.
+    pub fn invalidate(&mut self) {
+        self.fsal_valid = false;
+    }
+
+    /// Integrate from t0 to t1 in place with error control. `exc0` holds the excitation at t0
+    /// on entry and at t1 on return. Returns the number of right-hand-side evaluations.
+    pub fn advance(&mut self, model: &Model, segs: &[Segment], t0: f64, t1: f64, y: &mut [f64], exc0: &mut [(f64, f64)]) -> u64 {
+        let mut evals = 0;
+        let mut t = t0;
+        if !self.fsal_valid {
+            rhs(model, segs, t, exc0, y, &mut self.k[0]);
+            evals += 1;
+            self.fsal_valid = true;
+        }
+        while t < t1 {
+            let last = t + self.h >= t1;
+            let h = if last { t1 - t } else { self.h };
+            for stage in 1..7 {
+                let ts = if stage == 6 { t + h } else { t + C[stage] * h };
+                let (done, rest) = self.k.split_at_mut(stage);
+                for i in 0..y.len() {
+                    let mut acc = y[i];
+                    for (j, kj) in done.iter().enumerate() {
+                        acc += h * A[stage][j] * kj[i];
+                    }
+                    self.y_new[i] = acc;
+                }
+                excitations(&model.meshes, ts, &mut self.exc);
+                rhs(model, segs, ts, &self.exc, &self.y_new, &mut rest[0]);
+                evals += 1;
+            }
+            // y_new now holds the 5th-order solution (stage 7 is evaluated at it: FSAL).
+            let mut err2 = 0.0;
+            for i in 0..y.len() {
+                let mut e = 0.0;
+                for (j, kj) in self.k.iter().enumerate() {
+                    e += E[j] * kj[i];
+                }
+                let sc = self.atol[i] + self.rtol * y[i].abs().max(self.y_new[i].abs());
+                err2 += (h * e / sc).powi(2);
+            }
+            let err = (err2 / y.len() as f64).sqrt();
+            let factor = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+            if err <= 1.0 {
+                t = if last { t1 } else { t + h };
+                y.copy_from_slice(&self.y_new);
+                self.k.swap(0, 6);
+                self.accepted += 1;
+                // A shortened last step says little about the step size the solution allows.
+                if !last || h >= self.h {
+                    self.h = h * factor;
+                }
+            } else {
+                self.rejected += 1;
+                self.h = h * factor.min(1.0);
+            }
+        }
+        excitations(&model.meshes, t1, exc0);
+        evals
+    }
+}

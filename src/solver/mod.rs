@@ -1,0 +1,244 @@
+//! Time integration of a compiled model: the stepping loop that splits every step at the
+//! stiffness and modification breakpoints of all meshes (MODEL.md section 4), the two
+//! integrators, divergence detection, metrics, and the recorded samples handed to an observer.
+
+mod dopri;
+pub mod rhs;
+mod rk4;
+
+use crate::metrics::{MetricsAccumulator, RunMetrics};
+use crate::model::mesh::BreakpointCursor;
+use crate::model::{MeshState, Model, Segment};
+use crate::sample::{MeshSample, Sample};
+use crate::scenario::{IntegratorKind, StartState};
+use dopri::Dopri5;
+use rk4::Rk4;
+use std::time::Instant;
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum SimError {
+    #[error("diverged at t = {t_s:.6e} s: {what}")]
+    Diverged { t_s: f64, what: String },
+    #[error("output failed at t = {t_s:.6e} s: {message}")]
+    Output { t_s: f64, message: String },
+}
+
+enum Stepper {
+    Rk4(Rk4),
+    Dopri5(Dopri5),
+}
+
+/// The mutable data of one run (the model stays immutable and shared).
+pub struct Simulation<'m> {
+    model: &'m Model,
+    stepper: Stepper,
+    t: f64,
+    y: Vec<f64>,
+    exc: Vec<(f64, f64)>,
+    segs: Vec<Segment>,
+    cursors: Vec<BreakpointCursor>,
+    start_states: Vec<MeshState>,
+    end_states: Vec<MeshState>,
+    samples: Vec<MeshSample>,
+    h: f64,
+    /// Grid index of the next grid time.
+    k_next: u64,
+    k_record: u64,
+    k_end: u64,
+    steps: u64,
+    rhs_evals: u64,
+    metrics: MetricsAccumulator,
+}
+
+impl<'m> Simulation<'m> {
+    pub fn new(model: &'m Model) -> Self {
+        let s = &model.settings;
+        let n = model.n_dof;
+        let n_mesh = model.meshes.len();
+        let h = model.reference_period_s / s.steps_per_mesh_period as f64;
+        let stepper = match s.integrator {
+            IntegratorKind::Rk4 => Stepper::Rk4(Rk4::new(2 * n, n_mesh)),
+            IntegratorKind::Dopri5 => {
+                let w = std::f64::consts::TAU / model.reference_period_s;
+                Stepper::Dopri5(Dopri5::new(n, n_mesh, s.rtol, s.atol, s.atol * w, h))
+            }
+        };
+        let mut y = vec![0.0; 2 * n];
+        if s.start == StartState::Static {
+            y[..n].copy_from_slice(&model.static_solution());
+        }
+        let per = s.steps_per_mesh_period as u64;
+        let mut sim = Self {
+            model,
+            stepper,
+            t: 0.0,
+            y,
+            exc: vec![(0.0, 0.0); n_mesh],
+            segs: vec![Segment::default(); n_mesh],
+            cursors: model.meshes.iter().map(|m| BreakpointCursor::after(m, 0.0, 1e-9 * h)).collect(),
+            start_states: vec![MeshState::default(); n_mesh],
+            end_states: vec![MeshState::default(); n_mesh],
+            samples: vec![MeshSample::default(); n_mesh],
+            h,
+            k_next: 1,
+            k_record: s.discard_cycles as u64 * per,
+            k_end: (s.discard_cycles + s.record_cycles) as u64 * per,
+            steps: 0,
+            rhs_evals: 0,
+            metrics: MetricsAccumulator::new(model),
+        };
+        rhs::excitations(&model.meshes, 0.0, &mut sim.exc);
+        sim
+    }
+
+    /// Grid step [s]: reference mesh period / steps_per_mesh_period.
+    pub fn grid_step_s(&self) -> f64 {
+        self.h
+    }
+
+    /// Run to the end of the recorded window. `observer` sees every recorded grid step.
+    pub fn run(mut self, observer: &mut dyn FnMut(&Sample) -> Result<(), String>) -> Result<RunMetrics, SimError> {
+        let started = Instant::now();
+        let tol = 1e-9 * self.h;
+        let mut fresh_segments = true;
+        let mut emit_initial = self.k_record == 0;
+        while self.k_next <= self.k_end {
+            // Retire breakpoints at the current time; equal times of several meshes retire
+            // together, so the right-hand limit below sees all their jumps at once.
+            for (m, c) in self.model.meshes.iter().zip(self.cursors.iter_mut()) {
+                while c.time(m) <= self.t + tol {
+                    c.advance(m);
+                    fresh_segments = true;
+                }
+            }
+            let t_grid = self.k_next as f64 * self.h;
+            let t_break = self.next_breakpoint();
+            let (target, on_grid) = if t_break < t_grid - tol { (t_break, false) } else { (t_grid, true) };
+            let recording = self.k_next > self.k_record;
+            if fresh_segments {
+                self.refresh_segments(target);
+                rhs::mesh_states(self.model, &self.segs, self.t, &self.exc, &self.y, &mut self.start_states);
+                if recording {
+                    // The value just after a jump: its right-hand limit (MODEL.md section 5).
+                    self.metrics.point(self.t, &self.start_states);
+                }
+                fresh_segments = false;
+            }
+            if emit_initial {
+                self.emit(true, observer)?;
+                emit_initial = false;
+            }
+            let t0 = self.t;
+            self.advance_to(target);
+            rhs::mesh_states(self.model, &self.segs, self.t, &self.exc, &self.y, &mut self.end_states);
+            self.check_divergence()?;
+            if recording {
+                self.metrics.interval(target - t0, &self.start_states, &self.end_states);
+                self.metrics.point(self.t, &self.end_states);
+            }
+            if on_grid {
+                if self.k_next >= self.k_record && self.k_next < self.k_end {
+                    self.emit(false, observer)?;
+                }
+                self.k_next += 1;
+            }
+            std::mem::swap(&mut self.start_states, &mut self.end_states);
+        }
+        let (rejected, accepted) = match &self.stepper {
+            Stepper::Rk4(_) => (0, self.steps),
+            Stepper::Dopri5(d) => (d.rejected, d.accepted),
+        };
+        Ok(RunMetrics {
+            meshes: self.metrics.finish(self.model),
+            steps: accepted,
+            rejected_steps: rejected,
+            rhs_evals: self.rhs_evals,
+            record_start_s: self.k_record as f64 * self.h,
+            record_end_s: self.k_end as f64 * self.h,
+            rigid_mode_final_rad: self.model.rigid_coordinate(&self.y[..self.model.n_dof]),
+            wall_time_s: started.elapsed().as_secs_f64(),
+        })
+    }
+
+    fn next_breakpoint(&self) -> f64 {
+        self.model
+            .meshes
+            .iter()
+            .zip(&self.cursors)
+            .map(|(m, c)| c.time(m))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Segments for the interval (t, target), taken at its midpoint, strictly inside.
+    fn refresh_segments(&mut self, target: f64) {
+        let mid = 0.5 * (self.t + target);
+        for (m, s) in self.model.meshes.iter().zip(self.segs.iter_mut()) {
+            *s = m.segment_at(mid);
+        }
+        if let Stepper::Dopri5(d) = &mut self.stepper {
+            d.invalidate();
+        }
+    }
+
+    /// Integrate over one smooth interval; self.exc follows self.t.
+    fn advance_to(&mut self, target: f64) {
+        match &mut self.stepper {
+            Stepper::Rk4(rk) => {
+                self.rhs_evals += rk.step(self.model, &self.segs, self.t, target, &mut self.y, &mut self.exc);
+                self.steps += 1;
+            }
+            Stepper::Dopri5(dp) => {
+                self.rhs_evals += dp.advance(self.model, &self.segs, self.t, target, &mut self.y, &mut self.exc);
+            }
+        }
+        self.t = target;
+    }
+
+    fn check_divergence(&self) -> Result<(), SimError> {
+        if let Some(i) = self.y.iter().position(|x| !x.is_finite()) {
+            let n = self.model.n_dof;
+            let what = if i < n {
+                format!("non-finite displacement {}", self.model.dof_label(i))
+            } else {
+                format!("non-finite velocity of {}", self.model.dof_label(i - n))
+            };
+            return Err(SimError::Diverged { t_s: self.t, what });
+        }
+        let bound = self.model.settings.max_deflection_m;
+        for (m, st) in self.model.meshes.iter().zip(&self.end_states) {
+            if st.lambda_m.abs() > bound {
+                return Err(SimError::Diverged {
+                    t_s: self.t,
+                    what: format!(
+                        "mesh {} deflection {:.3e} m exceeds solver.max_deflection_m = {:.3e} m",
+                        m.id, st.lambda_m, bound
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn emit(&mut self, use_start: bool, observer: &mut dyn FnMut(&Sample) -> Result<(), String>) -> Result<(), SimError> {
+        let states = if use_start { &self.start_states } else { &self.end_states };
+        for ((out, st), m) in self.samples.iter_mut().zip(states).zip(&self.model.meshes) {
+            *out = MeshSample {
+                lambda_m: st.lambda_m,
+                k_n_m: st.k_n_m,
+                g_m: st.g_m,
+                force_n: st.force_n,
+                kv: st.force_n / m.static_force_n,
+                contact: st.contact,
+            };
+        }
+        let n = self.model.n_dof;
+        let sample = Sample {
+            t_s: self.t,
+            q: &self.y[..n],
+            v: &self.y[n..],
+            meshes: &self.samples,
+        };
+        observer(&sample).map_err(|message| SimError::Output { t_s: self.t, message })
+    }
+}
