@@ -33,8 +33,9 @@ pub struct RunMetrics {
     pub rhs_evals: u64,
     pub record_start_s: f64,
     pub record_end_s: f64,
-    /// Rigid-rotation coordinate at the end [rad]: stays at its start (0) when balanced.
-    pub rigid_mode_final_rad: f64,
+    /// Change of the rigid-rotation modal coordinate over the run [rad of the input gear]:
+    /// 0 to round-off when the output torque balances the input.
+    pub rigid_mode_drift_rad: f64,
     pub wall_time_s: f64,
 }
 
@@ -93,7 +94,13 @@ impl MetricsAccumulator {
     #[inline]
     pub fn interval(&mut self, dt: f64, start: &[MeshState], end: &[MeshState]) {
         self.duration += dt;
-        for (((a, s), e), f0) in self.acc.iter_mut().zip(start).zip(end).zip(&self.static_force) {
+        for (((a, s), e), f0) in self
+            .acc
+            .iter_mut()
+            .zip(start)
+            .zip(end)
+            .zip(&self.static_force)
+        {
             let half = 0.5 * dt;
             a.force_dt += half * (s.force_n + e.force_n);
             a.kv2_dt += half * ((s.force_n / f0).powi(2) + (e.force_n / f0).powi(2));

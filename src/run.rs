@@ -26,7 +26,11 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { every: 1, trajectory: true, row_group_rows: DEFAULT_ROW_GROUP_ROWS }
+        Self {
+            every: 1,
+            trajectory: true,
+            row_group_rows: DEFAULT_ROW_GROUP_ROWS,
+        }
     }
 }
 
@@ -54,20 +58,29 @@ pub struct RunSummary<'a> {
 pub fn file_metadata(model: &Model) -> Vec<(String, String)> {
     vec![
         ("geardyn.version".into(), crate::VERSION.into()),
-        ("geardyn.scenario_name".into(), model.scenario.meta.name.clone()),
+        (
+            "geardyn.scenario_name".into(),
+            model.scenario.meta.name.clone(),
+        ),
         ("geardyn.scenario_toml".into(), model.resolved_toml.clone()),
     ]
 }
 
 /// Simulate `model` and write its outputs into `dir` (created if needed).
 pub fn run_to_dir(model: &Model, dir: &Path, opts: &RunOptions) -> anyhow::Result<RunMetrics> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output folder {}", dir.display()))?;
     let channels = sample::channels(model);
     let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
     let mut files = Vec::new();
     if opts.trajectory {
         let path = dir.join(TRAJECTORY_FILE);
-        sinks.push(Box::new(ParquetSink::create(&path, &channels, &file_metadata(model), opts.row_group_rows)?));
+        sinks.push(Box::new(ParquetSink::create(
+            &path,
+            &channels,
+            &file_metadata(model),
+            opts.row_group_rows,
+        )?));
         files.push(TRAJECTORY_FILE.to_string());
     }
     let sim = Simulation::new(model);
@@ -116,6 +129,9 @@ pub fn simulate(model: &Model) -> anyhow::Result<RunMetrics> {
 
 /// The default output folder of `geardyn run`: `geardyn-out/<scenario file stem>`.
 pub fn default_out_dir(scenario_path: &Path) -> PathBuf {
-    let stem = scenario_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+    let stem = scenario_path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
     PathBuf::from("geardyn-out").join(stem)
 }

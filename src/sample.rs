@@ -47,20 +47,40 @@ pub const GEAR_QUANTITIES: [(&str, &str, &str); 8] = [
     ("x", "m", "displacement of the centre along global x"),
     ("y", "m", "displacement of the centre along global y"),
     ("z", "m", "axial displacement"),
-    ("theta", "rad", "vibratory rotation in the gear's own running sense"),
+    (
+        "theta",
+        "rad",
+        "vibratory rotation in the gear's own running sense",
+    ),
     ("vx", "m/s", "velocity along x"),
     ("vy", "m/s", "velocity along y"),
     ("vz", "m/s", "axial velocity"),
-    ("omega", "rad/s", "vibratory angular velocity (nominal speed excluded)"),
+    (
+        "omega",
+        "rad/s",
+        "vibratory angular velocity (nominal speed excluded)",
+    ),
 ];
 
 /// Quantities of a mesh, in column order.
 pub const MESH_QUANTITIES: [(&str, &str, &str); 6] = [
-    ("lambda", "m", "mesh deflection along the line of action, eq. (2)"),
+    (
+        "lambda",
+        "m",
+        "mesh deflection along the line of action, eq. (2)",
+    ),
     ("k", "N/m", "mesh stiffness (rectangular wave)"),
     ("g", "m", "profile-modification gap, eq. (5)"),
-    ("force", "N", "dynamic mesh force, damping included, eqs. (1) and (6)"),
-    ("kv", "1", "dynamic load factor: force / nominal static force"),
+    (
+        "force",
+        "N",
+        "dynamic mesh force, damping included, eqs. (1) and (6)",
+    ),
+    (
+        "kv",
+        "1",
+        "dynamic load factor: force / nominal static force",
+    ),
     ("contact", "1", "1 drive side, 0 separated, -1 back side"),
 ];
 
@@ -86,7 +106,11 @@ pub fn channels(model: &Model) -> Vec<Channel> {
         for (q, unit, meaning) in MESH_QUANTITIES {
             out.push(Channel {
                 name: format!("{}_{q}", m.id),
-                ty: if q == "contact" { ChannelType::Int8 } else { ChannelType::Float64 },
+                ty: if q == "contact" {
+                    ChannelType::Int8
+                } else {
+                    ChannelType::Float64
+                },
                 unit,
                 meaning: format!("mesh {}: {meaning}", m.id),
             });
@@ -107,7 +131,11 @@ impl Sample<'_> {
         let i = i - 1;
         if i < n_gears * 8 {
             let (g, k) = (i / 8, i % 8);
-            return if k < 4 { self.q[g * 4 + k] } else { self.v[g * 4 + k - 4] };
+            return if k < 4 {
+                self.q[g * 4 + k]
+            } else {
+                self.v[g * 4 + k - 4]
+            };
         }
         let i = i - n_gears * 8;
         let m = &self.meshes[i / 6];

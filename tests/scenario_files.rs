@@ -10,7 +10,9 @@ use serde_json::Value;
 const REL: f64 = 1e-12;
 
 fn close(what: &str, ours: f64, theirs: &Value) {
-    let theirs = theirs.as_f64().unwrap_or_else(|| panic!("{what}: JSON value {theirs} is not a number"));
+    let theirs = theirs
+        .as_f64()
+        .unwrap_or_else(|| panic!("{what}: JSON value {theirs} is not a number"));
     let scale = ours.abs().max(theirs.abs());
     assert!(
         (ours - theirs).abs() <= REL * scale || (ours == 0.0 && theirs == 0.0),
@@ -20,14 +22,27 @@ fn close(what: &str, ours: f64, theirs: &Value) {
 
 fn check(name: &str, json_file: &str) {
     let path = common::shared().join("reference").join(json_file);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e} (CI has shared/ beside the checkout)", path.display()));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (CI has shared/ beside the checkout)",
+            path.display()
+        )
+    });
     let p: Value = serde_json::from_str(&text).unwrap();
     let model = common::model(name, &[]);
     let sc = &model.scenario;
 
     close("T1", sc.operating.input_torque_Nm, &p["operating"]["T1_Nm"]);
-    close("n1", sc.operating.input_speed_rpm, &p["operating"]["n1_rpm"]);
-    close("T6 (balanced)", model.output_torque_nm, &p["operating"]["T6_Nm"]);
+    close(
+        "n1",
+        sc.operating.input_speed_rpm,
+        &p["operating"]["n1_rpm"],
+    );
+    close(
+        "T6 (balanced)",
+        model.output_torque_nm,
+        &p["operating"]["T6_Nm"],
+    );
 
     let gears = p["gears"].as_array().unwrap();
     assert_eq!(gears.len(), sc.gears.len());
@@ -36,16 +51,48 @@ fn check(name: &str, json_file: &str) {
         assert_eq!(id, &gid);
         assert_eq!(ours.teeth as u64, g["z"].as_u64().unwrap(), "{id} teeth");
         close(&format!("{id}.module"), ours.module_m, &g["module_m"]);
-        close(&format!("{id}.face_width"), ours.face_width_m, &g["face_width_m"]);
-        close(&format!("{id}.base_radius"), ours.base_radius_m, &g["base_radius_m"]);
+        close(
+            &format!("{id}.face_width"),
+            ours.face_width_m,
+            &g["face_width_m"],
+        );
+        close(
+            &format!("{id}.base_radius"),
+            ours.base_radius_m,
+            &g["base_radius_m"],
+        );
         close(&format!("{id}.mass"), ours.mass_kg, &g["mass_kg"]);
-        close(&format!("{id}.inertia"), ours.polar_inertia_kgm2, &g["polar_inertia_kgm2"]);
-        close(&format!("{id}.center.x"), ours.center_m[0], &g["center_xy_m"][0]);
-        close(&format!("{id}.center.y"), ours.center_m[1], &g["center_xy_m"][1]);
+        close(
+            &format!("{id}.inertia"),
+            ours.polar_inertia_kgm2,
+            &g["polar_inertia_kgm2"],
+        );
+        close(
+            &format!("{id}.center.x"),
+            ours.center_m[0],
+            &g["center_xy_m"][0],
+        );
+        close(
+            &format!("{id}.center.y"),
+            ours.center_m[1],
+            &g["center_xy_m"][1],
+        );
         close(&format!("{id}.runout"), ours.runout_m, &g["runout_m"]);
-        close(&format!("{id}.runout_phase"), ours.runout_phase_rad, &g["runout_phase_rad"]);
-        let sense = if ours.rotation == RotationSense::Cw { "cw" } else { "ccw" };
-        assert_eq!(sense, g["rotation_sense"].as_str().unwrap(), "{id} rotation");
+        close(
+            &format!("{id}.runout_phase"),
+            ours.runout_phase_rad,
+            &g["runout_phase_rad"],
+        );
+        let sense = if ours.rotation == RotationSense::Cw {
+            "cw"
+        } else {
+            "ccw"
+        };
+        assert_eq!(
+            sense,
+            g["rotation_sense"].as_str().unwrap(),
+            "{id} rotation"
+        );
         let b = &g["bearing"];
         let s = &ours.support;
         for (k, v) in [
@@ -59,13 +106,22 @@ fn check(name: &str, json_file: &str) {
             close(&format!("{id}.support.{k}"), v, &b[k]);
         }
         let speed = &p["operating"]["speeds_rad_s"][g["id"].to_string()];
-        close(&format!("{id} speed"), model.gears[sc.gears.get_index_of(id).unwrap()].speed_rad_s, speed);
+        close(
+            &format!("{id} speed"),
+            model.gears[sc.gears.get_index_of(id).unwrap()].speed_rad_s,
+            speed,
+        );
     }
 
     let shafts = p["shafts"].as_array().unwrap();
     assert_eq!(shafts.len(), sc.shafts.len());
     for (s, ours) in shafts.iter().zip(sc.shafts.values()) {
-        let gs: Vec<String> = s["gears"].as_array().unwrap().iter().map(|g| format!("g{g}")).collect();
+        let gs: Vec<String> = s["gears"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| format!("g{g}"))
+            .collect();
         assert_eq!(ours.gears.to_vec(), gs);
         for (k, v) in [
             ("kt_Nm_rad", ours.kt_Nm_rad),
@@ -85,21 +141,65 @@ fn check(name: &str, json_file: &str) {
         assert_eq!(id, &format!("m{}", s["s"]));
         assert_eq!(ours.driver, format!("g{}", s["driver"]));
         assert_eq!(ours.driven, format!("g{}", s["driven"]));
-        assert_eq!(compiled.stage as u64, s["stage"].as_u64().unwrap(), "{id} stage");
+        assert_eq!(
+            compiled.stage as u64,
+            s["stage"].as_u64().unwrap(),
+            "{id} stage"
+        );
         close(&format!("{id}.psi"), ours.line_of_action_rad, &s["psi_rad"]);
-        close(&format!("{id}.contact_ratio"), ours.contact_ratio, &s["contact_ratio"]);
-        close(&format!("{id}.k_single"), ours.k_single_N_m, &s["k_single_N_m"]);
-        close(&format!("{id}.k_double"), ours.k_double_N_m, &s["k_double_N_m"]);
-        close(&format!("{id}.k_mean"), compiled.k_mean_n_m(), &s["k_mean_N_m"]);
+        close(
+            &format!("{id}.contact_ratio"),
+            ours.contact_ratio,
+            &s["contact_ratio"],
+        );
+        close(
+            &format!("{id}.k_single"),
+            ours.k_single_N_m,
+            &s["k_single_N_m"],
+        );
+        close(
+            &format!("{id}.k_double"),
+            ours.k_double_N_m,
+            &s["k_double_N_m"],
+        );
+        close(
+            &format!("{id}.k_mean"),
+            compiled.k_mean_n_m(),
+            &s["k_mean_N_m"],
+        );
         close(&format!("{id}.phase"), ours.phase, &s["phase"]);
         close(&format!("{id}.damping"), ours.damping_Ns_m, &s["c_m_Ns_m"]);
-        close(&format!("{id}.half_backlash"), ours.half_backlash_m, &s["half_backlash_m"]);
-        close(&format!("{id}.te_amplitude"), ours.te_amplitude_m, &s["te_amplitude_m"]);
-        close(&format!("{id}.te_phase"), ours.te_phase_rad, &s["te_phase_rad"]);
-        close(&format!("{id}.rho"), ours.modification.rho_um * 1e-6, &s["rho_m"]);
+        close(
+            &format!("{id}.half_backlash"),
+            ours.half_backlash_m,
+            &s["half_backlash_m"],
+        );
+        close(
+            &format!("{id}.te_amplitude"),
+            ours.te_amplitude_m,
+            &s["te_amplitude_m"],
+        );
+        close(
+            &format!("{id}.te_phase"),
+            ours.te_phase_rad,
+            &s["te_phase_rad"],
+        );
+        close(
+            &format!("{id}.rho"),
+            ours.modification.rho_um * 1e-6,
+            &s["rho_m"],
+        );
         close(&format!("{id}.xi"), ours.modification.xi.unwrap(), &s["xi"]);
-        close(&format!("{id}.period"), compiled.period_s, &s["mesh_period_nominal_s"]);
-        close(&format!("{id}.static_force"), compiled.static_force_n, &s["static_force_N"]);
+        close(
+            &format!("{id}.period"),
+            compiled.period_s,
+            &s["mesh_period_nominal_s"],
+        );
+        close(
+            &format!("{id}.static_force"),
+            compiled.static_force_n,
+            &s["static_force_N"],
+        );
     }
 }
 

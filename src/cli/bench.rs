@@ -33,12 +33,23 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     times.sort_by(f64::total_cmp);
     let m = last.expect("at least one repetition");
     let s = &model.settings;
-    println!("scenario        {} ({})", model.scenario.meta.name, path.display());
+    println!(
+        "scenario        {} ({})",
+        model.scenario.meta.name,
+        path.display()
+    );
     println!(
         "standard run    {} + {} cycles of {} at {} steps/cycle, {:?}",
-        s.discard_cycles, s.record_cycles, model.meshes[model.reference_mesh].id, s.steps_per_mesh_period, s.integrator
+        s.discard_cycles,
+        s.record_cycles,
+        model.meshes[model.reference_mesh].id,
+        s.steps_per_mesh_period,
+        s.integrator
     );
-    println!("steps           {} ({} rejected), {} rhs evaluations", m.steps, m.rejected_steps, m.rhs_evals);
+    println!(
+        "steps           {} ({} rejected), {} rhs evaluations",
+        m.steps, m.rejected_steps, m.rhs_evals
+    );
     println!(
         "wall time       median {:.2} ms, min {:.2} ms, max {:.2} ms over {} runs",
         1e3 * times[times.len() / 2],
@@ -68,7 +79,14 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     }
     let bare = t0.elapsed().as_secs_f64() / evals as f64;
     std::hint::black_box(&dy);
-    println!("rhs evaluation  {:.1} ns ({:.1} ns with the excitation terms)", bare * 1e9, with_exc * 1e9);
-    println!("rhs share       {:.0} % of the run", 100.0 * bare * m.rhs_evals as f64 / times[times.len() / 2]);
+    println!(
+        "rhs evaluation  {:.1} ns ({:.1} ns with the excitation terms)",
+        bare * 1e9,
+        with_exc * 1e9
+    );
+    println!(
+        "rhs share       {:.0} % of the run",
+        100.0 * bare * m.rhs_evals as f64 / times[times.len() / 2]
+    );
     Ok(ExitCode::SUCCESS)
 }

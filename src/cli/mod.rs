@@ -10,7 +10,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "geardyn", version, about = "Nonlinear dynamics of gear transmissions, and simulation campaigns archived in open formats")]
+#[command(
+    name = "geardyn",
+    version,
+    about = "Nonlinear dynamics of gear transmissions, and simulation campaigns archived in open formats"
+)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -49,7 +53,8 @@ fn parse_override(s: &str) -> Result<Override, String> {
 
 /// Load, override, validate and compile a scenario; input errors are printed in full.
 pub fn load_model(path: &Path, overrides: &[Override]) -> anyhow::Result<geardyn::model::Model> {
-    let loaded = scenario::load(path, overrides).map_err(|e| anyhow::anyhow!("invalid scenario\n{e}"))?;
+    let loaded =
+        scenario::load(path, overrides).map_err(|e| anyhow::anyhow!("invalid scenario\n{e}"))?;
     geardyn::model::compile(&loaded)
 }
 

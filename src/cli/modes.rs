@@ -20,9 +20,14 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         println!("{}", serde_json::to_string_pretty(&modes)?);
         return Ok(ExitCode::SUCCESS);
     }
-    println!("{:>4} {:>10}  {:<10} {:>5} {:>5} {:>5}  {:<12} {:>7}", "mode", "f [Hz]", "family", "tor", "lat", "ax", "gears", "zeta");
+    println!(
+        "{:>4} {:>10}  {:<10} {:>5} {:>5} {:>5}  {:<12} {:>7}",
+        "mode", "f [Hz]", "family", "tor", "lat", "ax", "gears", "zeta"
+    );
     for m in &modes {
-        let zeta = m.damping_ratio.map_or("-".to_string(), |z| format!("{z:.4}"));
+        let zeta = m
+            .damping_ratio
+            .map_or("-".to_string(), |z| format!("{z:.4}"));
         println!(
             "{:>4} {:>10.2}  {:<10} {:>5.2} {:>5.2} {:>5.2}  {:<12} {:>7}",
             m.index,

@@ -20,7 +20,10 @@ pub struct Args {
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let model = load_model(&a.scenario, &a.set.set)?;
     let out = a.out.unwrap_or_else(|| default_out_dir(&a.scenario));
-    let opts = RunOptions { every: a.every, ..Default::default() };
+    let opts = RunOptions {
+        every: a.every,
+        ..Default::default()
+    };
     let metrics = run_to_dir(&model, &out, &opts)?;
     println!(
         "{}: {} steps, {} rhs evaluations, {:.1} ms",
@@ -29,7 +32,10 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         metrics.rhs_evals,
         metrics.wall_time_s * 1e3
     );
-    println!("{:<6} {:>5} {:>9} {:>9} {:>9} {:>11} {:>11}", "mesh", "stage", "peak Kv", "min Kv", "mean Kv", "separated", "back side");
+    println!(
+        "{:<6} {:>5} {:>9} {:>9} {:>9} {:>11} {:>11}",
+        "mesh", "stage", "peak Kv", "min Kv", "mean Kv", "separated", "back side"
+    );
     for m in &metrics.meshes {
         println!(
             "{:<6} {:>5} {:>9.4} {:>9.4} {:>9.4} {:>10.2}% {:>10.2}%",
@@ -42,6 +48,10 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             100.0 * m.back_contact_fraction
         );
     }
-    println!("wrote {}/trajectory.parquet and {}/summary.json", out.display(), out.display());
+    println!(
+        "wrote {}/trajectory.parquet and {}/summary.json",
+        out.display(),
+        out.display()
+    );
     Ok(ExitCode::SUCCESS)
 }

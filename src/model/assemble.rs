@@ -30,7 +30,10 @@ pub fn compile(loaded: &LoadedScenario) -> anyhow::Result<Model> {
     let structure = structure_rows(sc, n_dof);
     let meshes = mesh_models(sc, &topo, &gears);
 
-    let output_torque = sc.operating.output_torque_Nm.unwrap_or(topo.balanced_output_torque_nm);
+    let output_torque = sc
+        .operating
+        .output_torque_Nm
+        .unwrap_or(topo.balanced_output_torque_nm);
     let mut f_ext = vec![0.0; n_dof];
     f_ext[Model::dof(topo.input, THETA)] += sc.operating.input_torque_Nm;
     f_ext[Model::dof(topo.output, THETA)] -= output_torque;
@@ -54,6 +57,8 @@ pub fn compile(loaded: &LoadedScenario) -> anyhow::Result<Model> {
         f_ext,
         rigid_mode,
         reference_mesh: topo.reference_mesh,
+        input_gear: topo.input,
+        output_gear: topo.output,
         reference_period_s: topo.mesh_period_s[topo.reference_mesh],
         output_torque_nm: output_torque,
         settings: sc.solver.clone(),
@@ -85,7 +90,11 @@ fn structure_rows(sc: &Scenario, n_dof: usize) -> Vec<SparseRow> {
     let mut c = vec![vec![0.0; n_dof]; n_dof];
     for (g, gear) in sc.gears.values().enumerate() {
         let s = &gear.support;
-        for (d, kv, cv) in [(X, s.kx_N_m, s.cx_Ns_m), (Y, s.ky_N_m, s.cy_Ns_m), (Z, s.kz_N_m, s.cz_Ns_m)] {
+        for (d, kv, cv) in [
+            (X, s.kx_N_m, s.cx_Ns_m),
+            (Y, s.ky_N_m, s.cy_Ns_m),
+            (Z, s.kz_N_m, s.cz_Ns_m),
+        ] {
             let i = Model::dof(g, d);
             k[i][i] += kv;
             c[i][i] += cv;
@@ -141,7 +150,14 @@ fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshMo
                 Model::dof(j, Y),
                 Model::dof(j, THETA),
             ];
-            let coef = [cos, sin, gears[i].base_radius_m, -cos, -sin, -gears[j].base_radius_m];
+            let coef = [
+                cos,
+                sin,
+                gears[i].base_radius_m,
+                -cos,
+                -sin,
+                -gears[j].base_radius_m,
+            ];
             let xi = m.modification.xi.unwrap_or(m.contact_ratio - 1.0);
             let start = 2.0 - m.contact_ratio;
             let mut breakpoints = vec![0.0, start];

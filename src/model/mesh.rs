@@ -96,9 +96,19 @@ impl MeshModel {
         let tt = self.cycle_position(t);
         let start = 2.0 - self.contact_ratio;
         if tt < start {
-            return Segment { k_n_m: self.k_single_n_m, g_m: 0.0, g_slope_m_s: 0.0, t0_s: t };
+            return Segment {
+                k_n_m: self.k_single_n_m,
+                g_m: 0.0,
+                g_slope_m_s: 0.0,
+                t0_s: t,
+            };
         }
-        let mut seg = Segment { k_n_m: self.k_double_n_m, g_m: 0.0, g_slope_m_s: 0.0, t0_s: t };
+        let mut seg = Segment {
+            k_n_m: self.k_double_n_m,
+            g_m: 0.0,
+            g_slope_m_s: 0.0,
+            t0_s: t,
+        };
         if tt <= start + self.xi {
             match self.shape {
                 ModificationShape::Ramp => {
@@ -143,13 +153,23 @@ impl MeshModel {
         let k = seg.k_n_m;
         // Mesh damping acts only while the teeth touch (MODEL.md section 2).
         let (force, contact) = if lambda > b + g {
-            (k * (lambda - b - g) + self.damping_ns_m * lambda_dot, DRIVE_SIDE)
+            (
+                k * (lambda - b - g) + self.damping_ns_m * lambda_dot,
+                DRIVE_SIDE,
+            )
         } else if lambda < -b {
             (k * (lambda + b) + self.damping_ns_m * lambda_dot, BACK_SIDE)
         } else {
             (0.0, SEPARATED)
         };
-        MeshState { lambda_m: lambda, lambda_dot_m_s: lambda_dot, k_n_m: k, g_m: g, force_n: force, contact }
+        MeshState {
+            lambda_m: lambda,
+            lambda_dot_m_s: lambda_dot,
+            k_n_m: k,
+            g_m: g,
+            force_n: force,
+            contact,
+        }
     }
 
     /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).

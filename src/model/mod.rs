@@ -53,6 +53,8 @@ pub struct Model {
     /// Unit vector of the free rigid rotation in q-space (theta entries only).
     pub rigid_mode: Vec<f64>,
     pub reference_mesh: usize,
+    pub input_gear: usize,
+    pub output_gear: usize,
     /// Period of the reference mesh: the step, window and cycle unit [s].
     pub reference_period_s: f64,
     pub output_torque_nm: f64,
@@ -65,7 +67,10 @@ impl Model {
     }
 
     /// Dense K_struct + sum_s k_s G_s^T G_s, and the matching damping (mesh damping included).
-    pub fn dense_linearised(&self, mesh_k: impl Fn(&MeshModel) -> f64) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+    pub fn dense_linearised(
+        &self,
+        mesh_k: impl Fn(&MeshModel) -> f64,
+    ) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
         let n = self.n_dof;
         let mut k = nalgebra::DMatrix::zeros(n, n);
         let mut c = nalgebra::DMatrix::zeros(n, n);
@@ -110,13 +115,28 @@ impl Model {
         q.as_slice().to_vec()
     }
 
-    /// Coordinate of q along the rigid rotation [rad of the input gear, scaled by |r|].
+    /// Euclidean component of q along the rigid rotation (0 for the static solution).
     pub fn rigid_coordinate(&self, q: &[f64]) -> f64 {
         self.rigid_mode.iter().zip(q).map(|(r, x)| r * x).sum()
     }
 
+    /// Modal coordinate of the rigid rotation, r^T M q / r^T M r, scaled to radians of the
+    /// input gear. Elastic modes are M-orthogonal to r, so only rigid motion changes it.
+    pub fn rigid_modal_coordinate_rad(&self, q: &[f64]) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for ((r, m), x) in self.rigid_mode.iter().zip(&self.mass).zip(q) {
+            num += r * m * x;
+            den += r * m * r;
+        }
+        num / den * self.rigid_mode[Self::dof(self.input_gear, 3)]
+    }
+
     /// Column names of the state, per gear: `<gear>_<dof>`.
     pub fn dof_label(&self, i: usize) -> String {
-        format!("{}_{}", self.gears[i / DOFS_PER_GEAR].id, DOF_NAMES[i % DOFS_PER_GEAR])
+        format!(
+            "{}_{}",
+            self.gears[i / DOFS_PER_GEAR].id,
+            DOF_NAMES[i % DOFS_PER_GEAR]
+        )
     }
 }

@@ -37,7 +37,9 @@ pub fn modes(model: &Model) -> Vec<Mode> {
             let omega = eig.eigenvalues[e].max(0.0).sqrt();
             // Mass-normalised coordinates: phi_i^2 is DOF i's share of kinetic energy.
             let phi = eig.eigenvectors.column(e);
-            let share = |pred: &dyn Fn(usize) -> bool| -> f64 { (0..n).filter(|&i| pred(i)).map(|i| phi[i] * phi[i]).sum() };
+            let share = |pred: &dyn Fn(usize) -> bool| -> f64 {
+                (0..n).filter(|&i| pred(i)).map(|i| phi[i] * phi[i]).sum()
+            };
             let t = share(&|i| i % DOFS_PER_GEAR == 3);
             let l = share(&|i| i % DOFS_PER_GEAR < 2);
             let a = share(&|i| i % DOFS_PER_GEAR == 2);
@@ -49,10 +51,21 @@ pub fn modes(model: &Model) -> Vec<Mode> {
                 "axial"
             };
             let mut per_gear: Vec<(usize, f64)> = (0..model.gears.len())
-                .map(|g| (g, (0..DOFS_PER_GEAR).map(|d| phi[g * DOFS_PER_GEAR + d].powi(2)).sum()))
+                .map(|g| {
+                    (
+                        g,
+                        (0..DOFS_PER_GEAR)
+                            .map(|d| phi[g * DOFS_PER_GEAR + d].powi(2))
+                            .sum(),
+                    )
+                })
                 .collect();
             per_gear.sort_by(|a, b| b.1.total_cmp(&a.1));
-            let gears = per_gear.iter().filter(|(_, s)| *s >= 0.1).map(|(g, _)| model.gears[*g].id.clone()).collect();
+            let gears = per_gear
+                .iter()
+                .filter(|(_, s)| *s >= 0.1)
+                .map(|(g, _)| model.gears[*g].id.clone())
+                .collect();
             Mode {
                 index: rank + 1,
                 frequency_hz: omega / std::f64::consts::TAU,
@@ -61,7 +74,11 @@ pub fn modes(model: &Model) -> Vec<Mode> {
                 lateral_fraction: l,
                 axial_fraction: a,
                 gears,
-                damping_ratio: if rank == 0 { None } else { zetas.get(rank - 1).copied() },
+                damping_ratio: if rank == 0 {
+                    None
+                } else {
+                    zetas.get(rank - 1).copied()
+                },
             }
         })
         .collect()
@@ -82,7 +99,11 @@ fn damping_ratios(model: &Model, k: &DMatrix<f64>, c: &DMatrix<f64>) -> Vec<f64>
     let all = a.complex_eigenvalues();
     let scale = all.iter().map(|s| s.norm()).fold(0.0, f64::max);
     // The rigid pair sits at s = 0 up to rounding: drop it by size, not by sign.
-    let mut s: Vec<_> = all.iter().filter(|s| s.im > 0.0 && s.norm() > 1e-6 * scale).copied().collect();
+    let mut s: Vec<_> = all
+        .iter()
+        .filter(|s| s.im > 0.0 && s.norm() > 1e-6 * scale)
+        .copied()
+        .collect();
     s.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
     s.iter().map(|s| -s.re / s.norm()).collect()
 }

@@ -63,9 +63,12 @@ impl UnionFind {
 pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
     let ids: Vec<&str> = sc.gears.keys().map(String::as_str).collect();
     let index = |id: &str, path: String| {
-        ids.iter()
-            .position(|g| *g == id)
-            .ok_or_else(|| err(path, format!("unknown gear `{id}` (known: {})", ids.join(", "))))
+        ids.iter().position(|g| *g == id).ok_or_else(|| {
+            err(
+                path,
+                format!("unknown gear `{id}` (known: {})", ids.join(", ")),
+            )
+        })
     };
     let n = ids.len();
     if n == 0 {
@@ -77,7 +80,10 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
     let input = index(&sc.operating.input_gear, "operating.input_gear".into())?;
     let output = index(&sc.operating.output_gear, "operating.output_gear".into())?;
     if input == output {
-        return Err(err("operating.output_gear", "output gear equals the input gear"));
+        return Err(err(
+            "operating.output_gear",
+            "output gear equals the input gear",
+        ));
     }
 
     // Shafts glue gears into rigid-speed groups.
@@ -86,7 +92,10 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
         let a = index(&s.gears[0], format!("shafts.{sid}.gears"))?;
         let b = index(&s.gears[1], format!("shafts.{sid}.gears"))?;
         if a == b {
-            return Err(err(format!("shafts.{sid}.gears"), "a shaft needs two different gears"));
+            return Err(err(
+                format!("shafts.{sid}.gears"),
+                "a shaft needs two different gears",
+            ));
         }
         shafts.push((sid.as_str(), a, b));
     }
@@ -95,7 +104,10 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
         let i = index(&m.driver, format!("meshes.{mid}.driver"))?;
         let j = index(&m.driven, format!("meshes.{mid}.driven"))?;
         if i == j {
-            return Err(err(format!("meshes.{mid}.driven"), "a gear cannot mesh with itself"));
+            return Err(err(
+                format!("meshes.{mid}.driven"),
+                "a gear cannot mesh with itself",
+            ));
         }
         mesh_gears.push((i, j));
     }
@@ -109,7 +121,10 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
         uf.union(i, j);
     }
     let root = uf.find(input);
-    let loose: Vec<&str> = (0..n).filter(|&g| uf.find(g) != root).map(|g| ids[g]).collect();
+    let loose: Vec<&str> = (0..n)
+        .filter(|&g| uf.find(g) != root)
+        .map(|g| ids[g])
+        .collect();
     if !loose.is_empty() {
         return Err(err(
             format!("gears.{}", loose[0]),
@@ -127,7 +142,10 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
         if sense(a) != sense(b) {
             return Err(err(
                 format!("gears.{}.rotation", ids[b]),
-                format!("gears {} and {} share shaft {sid} but turn in different senses", ids[a], ids[b]),
+                format!(
+                    "gears {} and {} share shaft {sid} but turn in different senses",
+                    ids[a], ids[b]
+                ),
             ));
         }
     }
@@ -140,7 +158,11 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
                     "external mesh {mid} needs opposite senses, but {} and {} are both {}",
                     ids[i],
                     ids[j],
-                    if sense(i) == RotationSense::Cw { "cw" } else { "ccw" }
+                    if sense(i) == RotationSense::Cw {
+                        "cw"
+                    } else {
+                        "ccw"
+                    }
                 ),
             ));
         }
@@ -189,7 +211,10 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
             } else if (speed[h] / w - 1.0).abs() > 1e-9 {
                 return Err(err(
                     path,
-                    format!("kinematically inconsistent train: gear {} would turn at two speeds", ids[h]),
+                    format!(
+                        "kinematically inconsistent train: gear {} would turn at two speeds",
+                        ids[h]
+                    ),
                 ));
             }
         }
@@ -205,7 +230,10 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
     if indegree[group[input]] != 0 {
         return Err(err(
             "operating.input_gear",
-            format!("the input gear {} (or a gear on its shaft) is driven by a mesh", ids[input]),
+            format!(
+                "the input gear {} (or a gear on its shaft) is driven by a mesh",
+                ids[input]
+            ),
         ));
     }
     let mut group_torque = vec![0.0; n_groups];
@@ -217,7 +245,9 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
     let mut done = 0;
     while let Some(gr) = ready.pop_front() {
         done += 1;
-        let out: Vec<usize> = (0..mesh_gears.len()).filter(|&s| group[mesh_gears[s].0] == gr).collect();
+        let out: Vec<usize> = (0..mesh_gears.len())
+            .filter(|&s| group[mesh_gears[s].0] == gr)
+            .collect();
         for &s in &out {
             let (i, j) = mesh_gears[s];
             let f = group_torque[gr] / out.len() as f64 / sc.gears[i].base_radius_m;
@@ -233,36 +263,47 @@ pub fn analyze(sc: &Scenario) -> Result<Topology, TopologyError> {
         }
     }
     if done != n_groups {
-        return Err(err("meshes", "power flow has a cycle: some gear drives itself through the meshes"));
+        return Err(err(
+            "meshes",
+            "power flow has a cycle: some gear drives itself through the meshes",
+        ));
     }
     if mesh_gears.iter().any(|&(i, _)| group[i] == group[output]) {
         return Err(err(
             "operating.output_gear",
-            format!("the output gear {} (or a gear on its shaft) drives a mesh", ids[output]),
+            format!(
+                "the output gear {} (or a gear on its shaft) drives a mesh",
+                ids[output]
+            ),
         ));
     }
 
     let reference_mesh = mesh_gears
         .iter()
         .position(|&(i, _)| i == input)
-        .ok_or_else(|| err("operating.input_gear", format!("the input gear {} drives no mesh", ids[input])))?;
+        .ok_or_else(|| {
+            err(
+                "operating.input_gear",
+                format!("the input gear {} drives no mesh", ids[input]),
+            )
+        })?;
     let mesh_period_s = mesh_gears
         .iter()
         .map(|&(i, _)| std::f64::consts::TAU / (sc.gears[i].teeth as f64 * speed[i]))
         .collect();
     // Virtual work along the rigid rotation: T_in * 1 - T_out * r_out = 0.
     let balanced = sc.operating.input_torque_Nm / rigid[output];
-    if let Some(given) = sc.operating.output_torque_Nm {
-        if (given - balanced).abs() > 1e-6 * balanced.abs().max(1e-9) {
-            return Err(err(
-                "operating.output_torque_Nm",
-                format!(
-                    "unbalanced output torque: {given} N m given, but {balanced:.9} N m (input torque x overall ratio {:.9}) balances the input; \
+    if let Some(given) = sc.operating.output_torque_Nm
+        && (given - balanced).abs() > 1e-6 * balanced.abs().max(1e-9)
+    {
+        return Err(err(
+            "operating.output_torque_Nm",
+            format!(
+                "unbalanced output torque: {given} N m given, but {balanced:.9} N m (input torque x overall ratio {:.9}) balances the input; \
                      an unbalanced train accelerates along its free rotation. Omit the field to use the balanced value",
-                    1.0 / rigid[output]
-                ),
-            ));
-        }
+                1.0 / rigid[output]
+            ),
+        ));
     }
     Ok(Topology {
         input,

@@ -61,14 +61,13 @@ pub struct Resolved {
 }
 
 pub fn apply_overrides(text: &str, overrides: &[Override]) -> Result<Resolved, InputError> {
-    let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e: toml_edit::TomlError| {
-        InputError {
+    let mut doc: toml_edit::DocumentMut =
+        text.parse().map_err(|e: toml_edit::TomlError| InputError {
             origin: "scenario".into(),
             line_col: None,
             field: None,
             message: e.message().to_string(),
-        }
-    })?;
+        })?;
     let mut touched = Vec::new();
     for o in overrides {
         let err = |message: String| InputError {
@@ -77,8 +76,14 @@ pub fn apply_overrides(text: &str, overrides: &[Override]) -> Result<Resolved, I
             field: Some(o.key()),
             message,
         };
-        let n = set_path(doc.as_item_mut(), &o.path, &o.value, &mut Vec::new(), &mut touched)
-            .map_err(err)?;
+        let n = set_path(
+            doc.as_item_mut(),
+            &o.path,
+            &o.value,
+            &mut Vec::new(),
+            &mut touched,
+        )
+        .map_err(err)?;
         if n == 0 {
             return Err(err("`*` matched nothing".into()));
         }

@@ -75,20 +75,36 @@ pub fn validate(sc: &Scenario, map: &SourceMap, touched: &[String]) -> Result<()
         c.non_negative(&p("runout_m"), g.runout_m);
         c.finite(&p("runout_phase_rad"), g.runout_phase_rad);
         let s = &g.support;
-        for (f, v) in [("kx_N_m", s.kx_N_m), ("ky_N_m", s.ky_N_m), ("kz_N_m", s.kz_N_m)] {
+        for (f, v) in [
+            ("kx_N_m", s.kx_N_m),
+            ("ky_N_m", s.ky_N_m),
+            ("kz_N_m", s.kz_N_m),
+        ] {
             c.positive(&p(&format!("support.{f}")), v);
         }
-        for (f, v) in [("cx_Ns_m", s.cx_Ns_m), ("cy_Ns_m", s.cy_Ns_m), ("cz_Ns_m", s.cz_Ns_m)] {
+        for (f, v) in [
+            ("cx_Ns_m", s.cx_Ns_m),
+            ("cy_Ns_m", s.cy_Ns_m),
+            ("cz_Ns_m", s.cz_Ns_m),
+        ] {
             c.non_negative(&p(&format!("support.{f}")), v);
         }
     }
 
     for (id, s) in &sc.shafts {
         let p = |f: &str| format!("shafts.{id}.{f}");
-        for (f, v) in [("kt_Nm_rad", s.kt_Nm_rad), ("kb_N_m", s.kb_N_m), ("kte_N_m", s.kte_N_m)] {
+        for (f, v) in [
+            ("kt_Nm_rad", s.kt_Nm_rad),
+            ("kb_N_m", s.kb_N_m),
+            ("kte_N_m", s.kte_N_m),
+        ] {
             c.positive(&p(f), v);
         }
-        for (f, v) in [("ct_Nms_rad", s.ct_Nms_rad), ("cb_Ns_m", s.cb_Ns_m), ("cte_Ns_m", s.cte_Ns_m)] {
+        for (f, v) in [
+            ("ct_Nms_rad", s.ct_Nms_rad),
+            ("cb_Ns_m", s.cb_Ns_m),
+            ("cte_Ns_m", s.cte_Ns_m),
+        ] {
             c.non_negative(&p(f), v);
         }
     }
@@ -96,27 +112,46 @@ pub fn validate(sc: &Scenario, map: &SourceMap, touched: &[String]) -> Result<()
     for (id, m) in &sc.meshes {
         let p = |f: &str| format!("meshes.{id}.{f}");
         c.finite(&p("line_of_action_rad"), m.line_of_action_rad);
-        c.within(&p("contact_ratio"), m.contact_ratio, 1.0, 2.0, "contact ratio must be in (1, 2) for the two-zone stiffness wave");
+        c.within(
+            &p("contact_ratio"),
+            m.contact_ratio,
+            1.0,
+            2.0,
+            "contact ratio must be in (1, 2) for the two-zone stiffness wave",
+        );
         c.positive(&p("k_single_N_m"), m.k_single_N_m);
         c.positive(&p("k_double_N_m"), m.k_double_N_m);
         if c.finite(&p("phase"), m.phase) && !(0.0..1.0).contains(&m.phase) {
-            c.fail(&p("phase"), format!("meshing phase is a fraction of the period in [0, 1), got {}", m.phase));
+            c.fail(
+                &p("phase"),
+                format!(
+                    "meshing phase is a fraction of the period in [0, 1), got {}",
+                    m.phase
+                ),
+            );
         }
         c.non_negative(&p("damping_Ns_m"), m.damping_Ns_m);
         c.non_negative(&p("half_backlash_m"), m.half_backlash_m);
         c.non_negative(&p("te_amplitude_m"), m.te_amplitude_m);
         c.finite(&p("te_phase_rad"), m.te_phase_rad);
         c.non_negative(&p("modification.rho_um"), m.modification.rho_um);
-        if let Some(xi) = m.modification.xi {
-            if c.finite(&p("modification.xi"), xi) && !(xi > 0.0 && xi <= 1.0) {
-                c.fail(&p("modification.xi"), format!("relative modification length must be in (0, 1], got {xi}"));
-            }
+        if let Some(xi) = m.modification.xi
+            && c.finite(&p("modification.xi"), xi)
+            && !(xi > 0.0 && xi <= 1.0)
+        {
+            c.fail(
+                &p("modification.xi"),
+                format!("relative modification length must be in (0, 1], got {xi}"),
+            );
         }
     }
 
     let s = &sc.solver;
     if s.steps_per_mesh_period < 8 {
-        c.fail("solver.steps_per_mesh_period", format!("must be >= 8, got {}", s.steps_per_mesh_period));
+        c.fail(
+            "solver.steps_per_mesh_period",
+            format!("must be >= 8, got {}", s.steps_per_mesh_period),
+        );
     }
     if s.record_cycles == 0 {
         c.fail("solver.record_cycles", "must be >= 1".into());
@@ -126,10 +161,14 @@ pub fn validate(sc: &Scenario, map: &SourceMap, touched: &[String]) -> Result<()
     c.positive("solver.max_deflection_m", s.max_deflection_m);
 
     // Topology last: it divides by the values checked above.
-    if c.errors.is_empty() {
-        if let Err(e) = topology::analyze(sc) {
-            c.fail(&e.path, e.message);
-        }
+    if c.errors.is_empty()
+        && let Err(e) = topology::analyze(sc)
+    {
+        c.fail(&e.path, e.message);
     }
-    if c.errors.is_empty() { Ok(()) } else { Err(InputErrors(c.errors)) }
+    if c.errors.is_empty() {
+        Ok(())
+    } else {
+        Err(InputErrors(c.errors))
+    }
 }

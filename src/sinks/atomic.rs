@@ -15,10 +15,20 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Create `.NAME.tmp-PID` beside `dest`.
     pub fn create(dest: &Path) -> std::io::Result<(Self, File)> {
-        let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let tmp = dest.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
         let file = File::create(&tmp)?;
-        Ok((Self { tmp, dest: dest.to_path_buf(), committed: false }, file))
+        Ok((
+            Self {
+                tmp,
+                dest: dest.to_path_buf(),
+                committed: false,
+            },
+            file,
+        ))
     }
 
     /// Make the file durable and give it its final name.

@@ -11,8 +11,8 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, Encoding, ZstdLevel};
-use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersion};
 use parquet::file::metadata::KeyValue;
+use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersion};
 use parquet::schema::types::ColumnPath;
 use std::collections::HashMap;
 use std::fs::File;
@@ -57,7 +57,12 @@ pub fn schema(channels: &[Channel]) -> Schema {
 
 impl ParquetSink {
     /// `metadata` goes into the file's key-value metadata (scenario, version, ...).
-    pub fn create(path: &Path, channels: &[Channel], metadata: &[(String, String)], row_group_rows: usize) -> anyhow::Result<Self> {
+    pub fn create(
+        path: &Path,
+        channels: &[Channel],
+        metadata: &[(String, String)],
+        row_group_rows: usize,
+    ) -> anyhow::Result<Self> {
         let schema = Arc::new(schema(channels));
         let mut props = WriterProperties::builder()
             .set_writer_version(WriterVersion::PARQUET_2_0)
@@ -66,13 +71,20 @@ impl ParquetSink {
             .set_statistics_enabled(EnabledStatistics::Chunk)
             .set_max_row_group_row_count(Some(row_group_rows))
             .set_key_value_metadata(Some(
-                metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect(),
+                metadata
+                    .iter()
+                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                    .collect(),
             ));
         for c in channels.iter().filter(|c| c.ty == ChannelType::Float64) {
             // Byte-stream split is the lever that makes full-precision doubles compress.
-            props = props.set_column_encoding(ColumnPath::from(c.name.as_str()), Encoding::BYTE_STREAM_SPLIT);
+            props = props.set_column_encoding(
+                ColumnPath::from(c.name.as_str()),
+                Encoding::BYTE_STREAM_SPLIT,
+            );
         }
-        let (guard, file) = AtomicFile::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let (guard, file) = AtomicFile::create(path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
         let writer = ArrowWriter::try_new(file, schema.clone(), Some(props.build()))?;
         let columns = channels
             .iter()
@@ -81,11 +93,22 @@ impl ParquetSink {
                 ChannelType::Int8 => Column::I8(Vec::with_capacity(row_group_rows)),
             })
             .collect();
-        Ok(Self { guard, writer, schema, columns, row_group_rows, rows: 0 })
+        Ok(Self {
+            guard,
+            writer,
+            schema,
+            columns,
+            row_group_rows,
+            rows: 0,
+        })
     }
 
     fn flush_rows(&mut self) -> anyhow::Result<()> {
-        if self.columns.first().is_none_or(|c| matches!(c, Column::F64(v) if v.is_empty())) {
+        if self
+            .columns
+            .first()
+            .is_none_or(|c| matches!(c, Column::F64(v) if v.is_empty()))
+        {
             return Ok(());
         }
         let arrays: Vec<ArrayRef> = self

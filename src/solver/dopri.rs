@@ -10,9 +10,30 @@ const A: [[f64; 6]; 7] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 /// 5th-order weights (= A[6], FSAL) minus the embedded 4th-order weights.
 const E: [f64; 7] = [
@@ -65,7 +86,15 @@ impl Dopri5 {
 
     /// Integrate from t0 to t1 in place with error control. `exc0` holds the excitation at t0
     /// on entry and at t1 on return. Returns the number of right-hand-side evaluations.
-    pub fn advance(&mut self, model: &Model, segs: &[Segment], t0: f64, t1: f64, y: &mut [f64], exc0: &mut [(f64, f64)]) -> u64 {
+    pub fn advance(
+        &mut self,
+        model: &Model,
+        segs: &[Segment],
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        exc0: &mut [(f64, f64)],
+    ) -> u64 {
         let mut evals = 0;
         let mut t = t0;
         if !self.fsal_valid {
@@ -101,7 +130,11 @@ impl Dopri5 {
                 err2 += (h * e / sc).powi(2);
             }
             let err = (err2 / y.len() as f64).sqrt();
-            let factor = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+            let factor = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+            };
             if err <= 1.0 {
                 t = if last { t1 } else { t + h };
                 y.copy_from_slice(&self.y_new);

@@ -49,6 +49,7 @@ pub struct Simulation<'m> {
     steps: u64,
     rhs_evals: u64,
     metrics: MetricsAccumulator,
+    rigid_start_rad: f64,
 }
 
 impl<'m> Simulation<'m> {
@@ -76,7 +77,11 @@ impl<'m> Simulation<'m> {
             y,
             exc: vec![(0.0, 0.0); n_mesh],
             segs: vec![Segment::default(); n_mesh],
-            cursors: model.meshes.iter().map(|m| BreakpointCursor::after(m, 0.0, 1e-9 * h)).collect(),
+            cursors: model
+                .meshes
+                .iter()
+                .map(|m| BreakpointCursor::after(m, 0.0, 1e-9 * h))
+                .collect(),
             start_states: vec![MeshState::default(); n_mesh],
             end_states: vec![MeshState::default(); n_mesh],
             samples: vec![MeshSample::default(); n_mesh],
@@ -87,7 +92,9 @@ impl<'m> Simulation<'m> {
             steps: 0,
             rhs_evals: 0,
             metrics: MetricsAccumulator::new(model),
+            rigid_start_rad: 0.0,
         };
+        sim.rigid_start_rad = model.rigid_modal_coordinate_rad(&sim.y[..n]);
         rhs::excitations(&model.meshes, 0.0, &mut sim.exc);
         sim
     }
@@ -98,7 +105,10 @@ impl<'m> Simulation<'m> {
     }
 
     /// Run to the end of the recorded window. `observer` sees every recorded grid step.
-    pub fn run(mut self, observer: &mut dyn FnMut(&Sample) -> Result<(), String>) -> Result<RunMetrics, SimError> {
+    pub fn run(
+        mut self,
+        observer: &mut dyn FnMut(&Sample) -> Result<(), String>,
+    ) -> Result<RunMetrics, SimError> {
         let started = Instant::now();
         let tol = 1e-9 * self.h;
         let mut fresh_segments = true;
@@ -114,11 +124,22 @@ impl<'m> Simulation<'m> {
             }
             let t_grid = self.k_next as f64 * self.h;
             let t_break = self.next_breakpoint();
-            let (target, on_grid) = if t_break < t_grid - tol { (t_break, false) } else { (t_grid, true) };
+            let (target, on_grid) = if t_break < t_grid - tol {
+                (t_break, false)
+            } else {
+                (t_grid, true)
+            };
             let recording = self.k_next > self.k_record;
             if fresh_segments {
                 self.refresh_segments(target);
-                rhs::mesh_states(self.model, &self.segs, self.t, &self.exc, &self.y, &mut self.start_states);
+                rhs::mesh_states(
+                    self.model,
+                    &self.segs,
+                    self.t,
+                    &self.exc,
+                    &self.y,
+                    &mut self.start_states,
+                );
                 if recording {
                     // The value just after a jump: its right-hand limit (MODEL.md section 5).
                     self.metrics.point(self.t, &self.start_states);
@@ -131,10 +152,18 @@ impl<'m> Simulation<'m> {
             }
             let t0 = self.t;
             self.advance_to(target);
-            rhs::mesh_states(self.model, &self.segs, self.t, &self.exc, &self.y, &mut self.end_states);
+            rhs::mesh_states(
+                self.model,
+                &self.segs,
+                self.t,
+                &self.exc,
+                &self.y,
+                &mut self.end_states,
+            );
             self.check_divergence()?;
             if recording {
-                self.metrics.interval(target - t0, &self.start_states, &self.end_states);
+                self.metrics
+                    .interval(target - t0, &self.start_states, &self.end_states);
                 self.metrics.point(self.t, &self.end_states);
             }
             if on_grid {
@@ -156,7 +185,10 @@ impl<'m> Simulation<'m> {
             rhs_evals: self.rhs_evals,
             record_start_s: self.k_record as f64 * self.h,
             record_end_s: self.k_end as f64 * self.h,
-            rigid_mode_final_rad: self.model.rigid_coordinate(&self.y[..self.model.n_dof]),
+            rigid_mode_drift_rad: self
+                .model
+                .rigid_modal_coordinate_rad(&self.y[..self.model.n_dof])
+                - self.rigid_start_rad,
             wall_time_s: started.elapsed().as_secs_f64(),
         })
     }
@@ -185,11 +217,25 @@ impl<'m> Simulation<'m> {
     fn advance_to(&mut self, target: f64) {
         match &mut self.stepper {
             Stepper::Rk4(rk) => {
-                self.rhs_evals += rk.step(self.model, &self.segs, self.t, target, &mut self.y, &mut self.exc);
+                self.rhs_evals += rk.step(
+                    self.model,
+                    &self.segs,
+                    self.t,
+                    target,
+                    &mut self.y,
+                    &mut self.exc,
+                );
                 self.steps += 1;
             }
             Stepper::Dopri5(dp) => {
-                self.rhs_evals += dp.advance(self.model, &self.segs, self.t, target, &mut self.y, &mut self.exc);
+                self.rhs_evals += dp.advance(
+                    self.model,
+                    &self.segs,
+                    self.t,
+                    target,
+                    &mut self.y,
+                    &mut self.exc,
+                );
             }
         }
         self.t = target;
@@ -220,8 +266,16 @@ impl<'m> Simulation<'m> {
         Ok(())
     }
 
-    fn emit(&mut self, use_start: bool, observer: &mut dyn FnMut(&Sample) -> Result<(), String>) -> Result<(), SimError> {
-        let states = if use_start { &self.start_states } else { &self.end_states };
+    fn emit(
+        &mut self,
+        use_start: bool,
+        observer: &mut dyn FnMut(&Sample) -> Result<(), String>,
+    ) -> Result<(), SimError> {
+        let states = if use_start {
+            &self.start_states
+        } else {
+            &self.end_states
+        };
         for ((out, st), m) in self.samples.iter_mut().zip(states).zip(&self.model.meshes) {
             *out = MeshSample {
                 lambda_m: st.lambda_m,
@@ -239,6 +293,9 @@ impl<'m> Simulation<'m> {
             v: &self.y[n..],
             meshes: &self.samples,
         };
-        observer(&sample).map_err(|message| SimError::Output { t_s: self.t, message })
+        observer(&sample).map_err(|message| SimError::Output {
+            t_s: self.t,
+            message,
+        })
     }
 }

@@ -35,7 +35,14 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
 }
 
 /// Mesh states at (t, y): for output and metrics.
-pub fn mesh_states(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64], out: &mut [MeshState]) {
+pub fn mesh_states(
+    model: &Model,
+    segs: &[Segment],
+    t: f64,
+    exc: &[(f64, f64)],
+    y: &[f64],
+    out: &mut [MeshState],
+) {
     let (q, v) = y.split_at(model.n_dof);
     for (s, m) in model.meshes.iter().enumerate() {
         out[s] = m.state(&segs[s], t, exc[s], q, v);

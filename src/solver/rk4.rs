@@ -20,7 +20,15 @@ impl Rk4 {
 
     /// One step from (t0, y) to t1 in place. `exc0` holds the excitation at t0 on entry and at
     /// t1 on return. Returns the number of right-hand-side evaluations (4).
-    pub fn step(&mut self, model: &Model, segs: &[Segment], t0: f64, t1: f64, y: &mut [f64], exc0: &mut [(f64, f64)]) -> u64 {
+    pub fn step(
+        &mut self,
+        model: &Model,
+        segs: &[Segment],
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        exc0: &mut [(f64, f64)],
+    ) -> u64 {
         let h = t1 - t0;
         let tm = t0 + 0.5 * h;
         let [k1, k2, k3, k4] = &mut self.k;

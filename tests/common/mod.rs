@@ -20,18 +20,22 @@ pub fn scenario_path(name: &str) -> PathBuf {
 }
 
 pub fn overrides(sets: &[String]) -> Vec<Override> {
-    sets.iter().map(|s| s.parse().expect("valid --set")).collect()
+    sets.iter()
+        .map(|s| s.parse().expect("valid --set"))
+        .collect()
 }
 
 /// Compile a shipped scenario with `--set` overrides.
 pub fn model(name: &str, sets: &[String]) -> Model {
-    let loaded = scenario::load(&scenario_path(name), &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
+    let loaded =
+        scenario::load(&scenario_path(name), &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
     geardyn::model::compile(&loaded).expect("compiles")
 }
 
 /// Compile scenario text.
 pub fn model_from_str(text: &str, sets: &[String]) -> Model {
-    let loaded = scenario::from_str(text, "test.toml", &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
+    let loaded =
+        scenario::from_str(text, "test.toml", &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
     geardyn::model::compile(&loaded).expect("compiles")
 }
 
@@ -41,7 +45,10 @@ pub fn simulate(model: &Model) -> RunMetrics {
 
 /// Simulate and keep one channel (by name) of every recorded step.
 pub fn series(model: &Model, channel: &str) -> Vec<f64> {
-    let idx = geardyn::sample::channels(model).iter().position(|c| c.name == channel).expect("channel exists");
+    let idx = geardyn::sample::channels(model)
+        .iter()
+        .position(|c| c.name == channel)
+        .expect("channel exists");
     let mut out = Vec::new();
     geardyn::solver::Simulation::new(model)
         .run(&mut |s| {
@@ -53,7 +60,10 @@ pub fn series(model: &Model, channel: &str) -> Vec<f64> {
 }
 
 /// Overrides that make every mesh stiffness constant at `k(mesh)`.
-pub fn constant_stiffness(model: &Model, k: impl Fn(&geardyn::model::MeshModel) -> f64) -> Vec<String> {
+pub fn constant_stiffness(
+    model: &Model,
+    k: impl Fn(&geardyn::model::MeshModel) -> f64,
+) -> Vec<String> {
     let mut sets = Vec::new();
     for m in &model.meshes {
         let k = k(m);

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The test command (README, "Tests"): the Rust test suite, then the interop checks that read
+# our outputs with the clients users have (pyarrow, pandas, DuckDB), from a Python venv.
+#
+#   tools/test.sh            # builds release once: tests and binary share one profile
+#
+# GEARDYN_VENV (default .venv) says where the venv lives; CARGO_TARGET_DIR is honoured.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+venv="${GEARDYN_VENV:-.venv}"
+if [ ! -x "$venv/bin/python" ]; then
+  echo "== creating Python venv $venv"
+  python3 -m venv "$venv"
+fi
+echo "== installing interop clients (tools/requirements.txt)"
+"$venv/bin/pip" install -q --disable-pip-version-check -r tools/requirements.txt
+
+echo "== cargo test --release"
+cargo test --release
+
+echo "== interop checks (pytest tools/interop)"
+cargo build --release --bin geardyn
+export GEARDYN_BIN="${CARGO_TARGET_DIR:-$PWD/target}/release/geardyn"
+"$venv/bin/python" -m pytest -q tools/interop
