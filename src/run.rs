@@ -38,6 +38,9 @@ impl Default for RunOptions {
 pub struct RunSummary<'a> {
     pub geardyn_version: &'static str,
     pub status: &'static str,
+    /// Campaign identity of the run (id, axis values), when it belongs to one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub run: Option<&'a serde_json::Value>,
     pub scenario_name: &'a str,
     /// Files written beside the summary.
     pub files: Vec<String>,
@@ -68,6 +71,16 @@ pub fn file_metadata(model: &Model) -> Vec<(String, String)> {
 
 /// Simulate `model` and write its outputs into `dir` (created if needed).
 pub fn run_to_dir(model: &Model, dir: &Path, opts: &RunOptions) -> anyhow::Result<RunMetrics> {
+    run_to_dir_as(model, dir, opts, None)
+}
+
+/// As [`run_to_dir`], with the run's campaign identity stored in its summary.
+pub fn run_to_dir_as(
+    model: &Model,
+    dir: &Path,
+    opts: &RunOptions,
+    run: Option<&serde_json::Value>,
+) -> anyhow::Result<RunMetrics> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output folder {}", dir.display()))?;
     let channels = sample::channels(model);
@@ -105,6 +118,7 @@ pub fn run_to_dir(model: &Model, dir: &Path, opts: &RunOptions) -> anyhow::Resul
     let summary = RunSummary {
         geardyn_version: crate::VERSION,
         status: "ok",
+        run,
         scenario_name: &model.scenario.meta.name,
         files,
         rows_written: rows,
@@ -120,6 +134,24 @@ pub fn run_to_dir(model: &Model, dir: &Path, opts: &RunOptions) -> anyhow::Resul
     let json = serde_json::to_vec_pretty(&summary)?;
     atomic::write(&dir.join(SUMMARY_FILE), &json).context("cannot write summary.json")?;
     Ok(metrics)
+}
+
+/// The summary of a run that failed (invalid point, divergence): complete, so the run counts
+/// as done and a resumed campaign does not retry a deterministic failure.
+pub fn write_failed_summary(
+    dir: &Path,
+    run: &serde_json::Value,
+    error: &str,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let json = serde_json::json!({
+        "geardyn_version": crate::VERSION,
+        "status": "failed",
+        "run": run,
+        "error": error,
+    });
+    atomic::write(&dir.join(SUMMARY_FILE), &serde_json::to_vec_pretty(&json)?)?;
+    Ok(())
 }
 
 /// Simulate without writing anything (benchmarks, tests).

@@ -1,6 +1,7 @@
 //! Subcommands. Each parses its arguments, calls the library, and prints for humans (or JSON).
 
 mod bench;
+mod campaign;
 mod modes;
 mod run;
 
@@ -28,6 +29,9 @@ enum Command {
     Modes(modes::Args),
     /// Time the standard run and one right-hand-side evaluation.
     Bench(bench::Args),
+    /// Scenario matrices: run in parallel, resume, status.
+    #[command(subcommand)]
+    Campaign(campaign::Command),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -35,6 +39,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(a) => run::main(a),
         Command::Modes(a) => modes::main(a),
         Command::Bench(a) => bench::main(a),
+        Command::Campaign(c) => campaign::main(c),
     }
 }
 

@@ -43,23 +43,44 @@ impl SourceMap {
     }
 
     /// Position of a dotted path: the value if present, otherwise the nearest enclosing table
-    /// that exists (a defaulted field is reported at its table).
+    /// that exists (a defaulted field is reported at its table). `axis.2` addresses the third
+    /// table of an array of tables.
     pub fn locate(&self, path: &str) -> Option<(usize, usize)> {
-        let mut item: &toml_edit::Item = self.doc.as_item();
+        let mut table: &dyn toml_edit::TableLike = self.doc.as_table();
         let mut best = None;
-        for key in path.split('.') {
-            let Some(table) = item.as_table_like() else {
+        let mut keys = path.split('.').peekable();
+        while let Some(key) = keys.next() {
+            let Some((k, item)) = table.get_key_value(key) else {
                 break;
             };
-            let Some((k, next)) = table.get_key_value(key) else {
-                break;
-            };
-            if let Some(span) = next.span().or_else(|| k.span()) {
+            if let Some(span) = item.span().or_else(|| k.span()) {
                 best = Some(self.line_col(span.start));
             }
-            item = next;
+            if let Some(array) = item.as_array_of_tables() {
+                let Some(t) = keys
+                    .next()
+                    .and_then(|i| i.parse::<usize>().ok())
+                    .and_then(|i| array.get(i))
+                else {
+                    break;
+                };
+                if let Some(span) = t.span() {
+                    best = Some(self.line_col(span.start));
+                }
+                table = t;
+                continue;
+            }
+            match item.as_table_like() {
+                Some(t) => table = t,
+                None => break,
+            }
         }
         best
+    }
+
+    /// Deserialize the whole text as `T`, with positions on error.
+    pub fn parse_as<T: DeserializeOwned>(&self) -> Result<T, InputErrors> {
+        self.deserialize(self.doc.raw())
     }
 
     /// An error at a dotted path.

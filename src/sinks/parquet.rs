@@ -55,6 +55,39 @@ pub fn schema(channels: &[Channel]) -> Schema {
     )
 }
 
+/// Writer settings shared by every Parquet file geardyn writes (FORMATS.md): Parquet 2.0, zstd,
+/// no dictionaries, byte-stream split on floats, chunk statistics, bounded row groups.
+pub fn writer_properties(
+    schema: &Schema,
+    metadata: &[(String, String)],
+    row_group_rows: usize,
+) -> anyhow::Result<WriterProperties> {
+    let mut props = WriterProperties::builder()
+        .set_writer_version(WriterVersion::PARQUET_2_0)
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
+        .set_dictionary_enabled(false)
+        .set_statistics_enabled(EnabledStatistics::Chunk)
+        .set_max_row_group_row_count(Some(row_group_rows))
+        .set_key_value_metadata(Some(
+            metadata
+                .iter()
+                .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                .collect(),
+        ));
+    for f in schema
+        .fields()
+        .iter()
+        .filter(|f| f.data_type() == &DataType::Float64)
+    {
+        // Byte-stream split is the lever that makes full-precision doubles compress.
+        props = props.set_column_encoding(
+            ColumnPath::from(f.name().as_str()),
+            Encoding::BYTE_STREAM_SPLIT,
+        );
+    }
+    Ok(props.build())
+}
+
 impl ParquetSink {
     /// `metadata` goes into the file's key-value metadata (scenario, version, ...).
     pub fn create(
@@ -64,28 +97,10 @@ impl ParquetSink {
         row_group_rows: usize,
     ) -> anyhow::Result<Self> {
         let schema = Arc::new(schema(channels));
-        let mut props = WriterProperties::builder()
-            .set_writer_version(WriterVersion::PARQUET_2_0)
-            .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
-            .set_dictionary_enabled(false)
-            .set_statistics_enabled(EnabledStatistics::Chunk)
-            .set_max_row_group_row_count(Some(row_group_rows))
-            .set_key_value_metadata(Some(
-                metadata
-                    .iter()
-                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-                    .collect(),
-            ));
-        for c in channels.iter().filter(|c| c.ty == ChannelType::Float64) {
-            // Byte-stream split is the lever that makes full-precision doubles compress.
-            props = props.set_column_encoding(
-                ColumnPath::from(c.name.as_str()),
-                Encoding::BYTE_STREAM_SPLIT,
-            );
-        }
+        let props = writer_properties(&schema, metadata, row_group_rows)?;
         let (guard, file) = AtomicFile::create(path)
             .with_context(|| format!("cannot create {}", path.display()))?;
-        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props.build()))?;
+        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))?;
         let columns = channels
             .iter()
             .map(|c| match c.ty {

@@ -1,0 +1,422 @@
+//! Campaigns: matrix expansion, stable ids, failures recorded, kill -9 and resume, refusal of a
+//! changed definition.
+
+mod common;
+
+use geardyn::campaign::{AxisValue, Campaign};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn dong_dir() -> PathBuf {
+    common::repo().join("runs/dong2016")
+}
+
+fn campaign(text: &str) -> Campaign {
+    Campaign::from_str(text, "test-campaign.toml", &dong_dir()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("geardyn-campaign-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn geardyn(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_geardyn"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+const HEAD: &str = "[campaign]\nname = \"t\"\nbase = \"calibrated.toml\"\n";
+
+#[test]
+fn grid_expansion_with_tied_keys_and_stable_ids() {
+    let text = format!(
+        "{HEAD}[[axis]]\nname = \"a\"\nkeys = [\"meshes.m1.modification.rho_um\", \"meshes.m2.modification.rho_um\"]\nvalues = [0, 5]\n\
+         [[axis]]\nname = \"b\"\nkeys = [\"meshes.m3.phase\"]\nfrom = 0.0\nto = 0.5\nsteps = 3\n"
+    );
+    let c = campaign(&text);
+    assert_eq!(c.points.len(), 6);
+    let ids: Vec<&str> = c.points.iter().map(|p| p.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        ["r00000", "r00001", "r00002", "r00003", "r00004", "r00005"]
+    );
+    // First axis slowest.
+    assert_eq!(
+        c.points[4].values,
+        vec![AxisValue::Int(5), AxisValue::Float(0.25)]
+    );
+    // Tied keys: one axis value sets both meshes.
+    let o: Vec<String> = c
+        .overrides(&c.points[4])
+        .iter()
+        .map(|o| o.to_string())
+        .collect();
+    assert_eq!(
+        o,
+        [
+            "meshes.m1.modification.rho_um=5",
+            "meshes.m2.modification.rho_um=5",
+            "meshes.m3.phase=0.25"
+        ]
+    );
+    // Same definition, same ids and fingerprint.
+    let again = campaign(&text);
+    assert_eq!(again.fingerprint, c.fingerprint);
+    assert!(
+        again
+            .points
+            .iter()
+            .zip(&c.points)
+            .all(|(a, b)| a.id == b.id && a.values == b.values)
+    );
+}
+
+#[test]
+fn zip_and_log_spacing() {
+    let text = format!(
+        "{HEAD}combine = \"zip\"\n[[axis]]\nname = \"speed\"\nkeys = [\"operating.input_speed_rpm\"]\nfrom = 100.0\nto = 10000.0\nsteps = 3\nspacing = \"log\"\n\
+         [[axis]]\nname = \"torque\"\nkeys = [\"operating.input_torque_Nm\"]\nvalues = [100.0, 200.0, 300.0]\n"
+    );
+    let c = campaign(&text);
+    assert_eq!(c.points.len(), 3);
+    let speeds: Vec<f64> = c
+        .points
+        .iter()
+        .map(|p| {
+            if let AxisValue::Float(f) = p.values[0] {
+                f
+            } else {
+                panic!()
+            }
+        })
+        .collect();
+    assert!(
+        (speeds[0] - 100.0).abs() < 1e-12
+            && (speeds[1] - 1000.0).abs() < 1e-9
+            && speeds[2] == 10000.0,
+        "{speeds:?}"
+    );
+    assert_eq!(c.points[2].values[1], AxisValue::Float(300.0));
+    let lin = geardyn::campaign::spaced(0.0, 1.0, 5, geardyn::campaign::Spacing::Linear).unwrap();
+    assert_eq!(lin, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+    // Zipped axes of different lengths are refused.
+    let bad = text.replace("values = [100.0, 200.0, 300.0]", "values = [100.0, 200.0]");
+    let e = Campaign::from_str(&bad, "t.toml", &dong_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("equal lengths"), "{e}");
+}
+
+#[test]
+fn unknown_axis_key_fails_before_anything_runs() {
+    let text = format!(
+        "{HEAD}[[axis]]\nname = \"a\"\nkeys = [\"meshes.m1.modification.rho\"]\nvalues = [1.0]\n"
+    );
+    let e = Campaign::from_str(&text, "t.toml", &dong_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("t.toml:6:8: axis.0.keys") && e.contains("unknown field `rho`"),
+        "{e}"
+    );
+    let text =
+        format!("{HEAD}[[axis]]\nname = \"a\"\nkeys = [\"meshes.m7.phase\"]\nvalues = [0.1]\n");
+    let e = Campaign::from_str(&text, "t.toml", &dong_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no mesh `m7`"), "{e}");
+    // Through the CLI: non-zero exit and no directory.
+    let dir = tmp("unknown");
+    let file = dir.with_extension("toml");
+    std::fs::write(
+        &file,
+        text.replace(
+            "calibrated.toml",
+            dong_dir().join("calibrated.toml").to_str().unwrap(),
+        ),
+    )
+    .unwrap();
+    let out = geardyn(&[
+        "campaign",
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(!dir.exists());
+}
+
+#[test]
+fn failed_runs_are_recorded_and_the_campaign_goes_on() {
+    // Run 1 diverges (8 steps per mesh period at 500 rpm), run 2 is an invalid point (xi = 0).
+    let text = format!(
+        "{HEAD}combine = \"zip\"\n[set]\n\"solver.discard_cycles\" = 20\n\"solver.record_cycles\" = 5\n\
+         [[axis]]\nname = \"speed\"\nkeys = [\"operating.input_speed_rpm\"]\nvalues = [5500.0, 500.0, 5500.0, 5500.0]\n\
+         [[axis]]\nname = \"steps\"\nkeys = [\"solver.steps_per_mesh_period\"]\nvalues = [100, 8, 100, 100]\n\
+         [[axis]]\nname = \"xi\"\nkeys = [\"meshes.m1.modification.xi\"]\nvalues = [0.5, 0.5, 0.0, 0.3]\n"
+    );
+    let dir = tmp("failed");
+    let file = dir.with_extension("toml");
+    std::fs::write(
+        &file,
+        text.replace(
+            "calibrated.toml",
+            dong_dir().join("calibrated.toml").to_str().unwrap(),
+        ),
+    )
+    .unwrap();
+    let out = geardyn(&[
+        "campaign",
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows = read_summary(&dir);
+    let status: Vec<&str> = rows.iter().map(|r| r.1.as_str()).collect();
+    assert_eq!(status, ["ok", "failed", "failed", "ok"]);
+    assert!(
+        rows[1].2.as_deref().unwrap().contains("diverged at t ="),
+        "{:?}",
+        rows[1]
+    );
+    assert!(
+        rows[2]
+            .2
+            .as_deref()
+            .unwrap()
+            .contains("meshes.m1.modification.xi"),
+        "{:?}",
+        rows[2]
+    );
+    assert!(!dir.join("runs/run_id=r00001/trajectory.parquet").exists());
+    let st = geardyn(&["campaign", "status", dir.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&st.stdout);
+    assert!(
+        text.contains("done      2")
+            && text.contains("failed    2")
+            && text.contains("missing   0"),
+        "{text}"
+    );
+}
+
+/// (run_id, status, error, all numeric columns but wall time) of summary.parquet.
+type Row = (String, String, Option<String>, Vec<Option<f64>>);
+
+fn read_summary(dir: &Path) -> Vec<Row> {
+    use arrow::array::{Array, Float64Array, StringArray};
+    let f = std::fs::File::open(dir.join("summary.parquet")).unwrap();
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f)
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut rows = Vec::new();
+    for batch in reader {
+        let b = batch.unwrap();
+        let s = |name: &str| {
+            b.column_by_name(name)
+                .unwrap()
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .unwrap()
+                .clone()
+        };
+        let (ids, status, error) = (s("run_id"), s("status"), s("error"));
+        let floats: Vec<Float64Array> = b
+            .schema()
+            .fields()
+            .iter()
+            .filter(|f| {
+                f.data_type() == &arrow::datatypes::DataType::Float64 && f.name() != "wall_time_s"
+            })
+            .map(|f| {
+                b.column_by_name(f.name())
+                    .unwrap()
+                    .as_any()
+                    .downcast_ref::<Float64Array>()
+                    .unwrap()
+                    .clone()
+            })
+            .collect();
+        for i in 0..b.num_rows() {
+            let nums = floats
+                .iter()
+                .map(|a| (!a.is_null(i)).then(|| a.value(i)))
+                .collect();
+            rows.push((
+                ids.value(i).to_string(),
+                status.value(i).to_string(),
+                (!error.is_null(i)).then(|| error.value(i).to_string()),
+                nums,
+            ));
+        }
+    }
+    rows
+}
+
+fn kill_test_campaign(dir: &Path) -> PathBuf {
+    let text = format!(
+        "{}[set]\n\"solver.discard_cycles\" = 300\n\"solver.record_cycles\" = 20\n\
+         [[axis]]\nname = \"rho1\"\nkeys = [\"meshes.m1.modification.rho_um\", \"meshes.m2.modification.rho_um\"]\nfrom = 0.0\nto = 18.0\nsteps = 10\n\
+         [[axis]]\nname = \"rho2\"\nkeys = [\"meshes.m3.modification.rho_um\", \"meshes.m4.modification.rho_um\"]\nvalues = [0.0, 5.0, 10.0, 15.0]\n",
+        HEAD.replace(
+            "calibrated.toml",
+            dong_dir().join("calibrated.toml").to_str().unwrap()
+        )
+    );
+    let file = dir.with_extension("toml");
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+#[test]
+fn kill_9_then_resume_gives_the_clean_archive() {
+    let clean = tmp("clean");
+    let killed = tmp("killed");
+    let file = kill_test_campaign(&clean);
+    let f = file.to_str().unwrap();
+    let out = geardyn(&[
+        "campaign",
+        "run",
+        f,
+        "--out",
+        clean.to_str().unwrap(),
+        "--quiet",
+        "--jobs",
+        "2",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_geardyn"))
+        .args([
+            "campaign",
+            "run",
+            f,
+            "--out",
+            killed.to_str().unwrap(),
+            "--quiet",
+            "--jobs",
+            "2",
+        ])
+        .spawn()
+        .unwrap();
+    let done = |d: &Path| {
+        (0..40)
+            .filter(|i| d.join(format!("runs/run_id=r{i:05}/summary.json")).exists())
+            .count()
+    };
+    let t0 = std::time::Instant::now();
+    while done(&killed) < 6 && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let at_kill = done(&killed);
+    assert!(
+        at_kill < 40,
+        "campaign finished before the kill; make it longer"
+    );
+    assert!(!killed.join("summary.parquet").exists());
+
+    let st = geardyn(&["campaign", "status", killed.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&st.stdout).contains(&format!("missing   {}", 40 - at_kill)));
+    let out = geardyn(&[
+        "campaign",
+        "run",
+        f,
+        "--out",
+        killed.to_str().unwrap(),
+        "--quiet",
+        "--resume",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    assert_eq!(
+        read_summary(&clean),
+        read_summary(&killed),
+        "summary tables differ"
+    );
+    for i in 0..40 {
+        let run = format!("runs/run_id=r{i:05}");
+        let a = std::fs::read(clean.join(&run).join("trajectory.parquet")).unwrap();
+        let b = std::fs::read(killed.join(&run).join("trajectory.parquet")).unwrap();
+        assert!(a == b, "{run}: trajectories differ");
+        let names: Vec<String> = std::fs::read_dir(killed.join(&run))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(
+            names.iter().all(|n| !n.contains(".tmp-")),
+            "{run}: leftovers {names:?}"
+        );
+    }
+}
+
+#[test]
+fn resume_refuses_a_changed_campaign() {
+    let dir = tmp("changed");
+    let file = dir.with_extension("toml");
+    let text = format!(
+        "{}[set]\n\"solver.discard_cycles\" = 10\n\"solver.record_cycles\" = 2\n[[axis]]\nname = \"a\"\nkeys = [\"meshes.m1.phase\"]\nvalues = [0.0, 0.1]\n",
+        HEAD.replace(
+            "calibrated.toml",
+            dong_dir().join("calibrated.toml").to_str().unwrap()
+        )
+    );
+    std::fs::write(&file, &text).unwrap();
+    let f = file.to_str().unwrap();
+    assert!(
+        geardyn(&[
+            "campaign",
+            "run",
+            f,
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet"
+        ])
+        .status
+        .success()
+    );
+    std::fs::write(&file, text.replace("[0.0, 0.1]", "[0.0, 0.2]")).unwrap();
+    let out = geardyn(&[
+        "campaign",
+        "run",
+        f,
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--resume",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("different campaign definition"));
+    // --resume of a directory that holds nothing is refused as well.
+    let empty = tmp("nothing");
+    let out = geardyn(&[
+        "campaign",
+        "run",
+        f,
+        "--out",
+        empty.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert!(!out.status.success());
+}
