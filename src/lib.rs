@@ -4,6 +4,7 @@
 //! Flow, one direction: [`scenario`] (TOML, overrides, validation) -> [`model`] (compiled,
 //! immutable) -> [`solver`] (integration) -> [`sample`] -> [`sinks`] and [`metrics`].
 
+pub mod analysis;
 pub mod campaign;
 pub mod metrics;
 pub mod model;

@@ -3,8 +3,10 @@
 
 use crate::metrics::RunMetrics;
 use crate::model::Model;
-use crate::sample::{self, Sample};
+use crate::sample::{self, MeshSample, Sample};
+use crate::sinks::mcap::McapSink;
 use crate::sinks::parquet::{DEFAULT_ROW_GROUP_ROWS, ParquetSink};
+use crate::sinks::rerun::RerunSink;
 use crate::sinks::{Sink, atomic};
 use crate::solver::Simulation;
 use anyhow::Context;
@@ -12,24 +14,53 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 pub const TRAJECTORY_FILE: &str = "trajectory.parquet";
+pub const MCAP_FILE: &str = "run.mcap";
+pub const RRD_FILE: &str = "run.rrd";
 pub const SUMMARY_FILE: &str = "summary.json";
+
+/// A trajectory file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// trajectory.parquet (pandas, polars, DuckDB)
+    Parquet,
+    /// run.mcap (Foxglove)
+    Mcap,
+    /// run.rrd (the Rerun viewer)
+    Rrd,
+}
+
+impl Format {
+    pub const ALL: [Format; 3] = [Format::Parquet, Format::Mcap, Format::Rrd];
+
+    pub fn file_name(self) -> &'static str {
+        match self {
+            Format::Parquet => TRAJECTORY_FILE,
+            Format::Mcap => MCAP_FILE,
+            Format::Rrd => RRD_FILE,
+        }
+    }
+}
 
 /// Output settings of a run.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
     /// Keep every K-th recorded step in the files (metrics always use every step).
     pub every: u32,
-    /// Write the trajectory files (off: summary only).
-    pub trajectory: bool,
+    /// Trajectory formats to write (empty: summary only).
+    pub formats: Vec<Format>,
     pub row_group_rows: usize,
+    /// Recording id of the .rrd (default: the scenario name).
+    pub recording_id: Option<String>,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
         Self {
             every: 1,
-            trajectory: true,
+            formats: Format::ALL.to_vec(),
             row_group_rows: DEFAULT_ROW_GROUP_ROWS,
+            recording_id: None,
         }
     }
 }
@@ -86,35 +117,28 @@ pub fn run_to_dir_as(
     let channels = sample::channels(model);
     let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
     let mut files = Vec::new();
-    if opts.trajectory {
-        let path = dir.join(TRAJECTORY_FILE);
-        sinks.push(Box::new(ParquetSink::create(
-            &path,
-            &channels,
-            &file_metadata(model),
-            opts.row_group_rows,
-        )?));
-        files.push(TRAJECTORY_FILE.to_string());
+    let metadata = file_metadata(model);
+    for &format in &opts.formats {
+        let path = dir.join(format.file_name());
+        sinks.push(match format {
+            Format::Parquet => Box::new(ParquetSink::create(
+                &path,
+                &channels,
+                &metadata,
+                opts.row_group_rows,
+            )?),
+            Format::Mcap => Box::new(McapSink::create(&path, model, &metadata)?),
+            Format::Rrd => {
+                let id = opts.recording_id.clone();
+                let id = id.unwrap_or_else(|| model.scenario.meta.name.clone());
+                Box::new(RerunSink::create(&path, model, &id, opts.every)?)
+            }
+        });
+        files.push(format.file_name().to_string());
     }
     let sim = Simulation::new(model);
     let grid_step_s = sim.grid_step_s();
-    let every = opts.every.max(1) as u64;
-    let mut seen = 0u64;
-    let mut rows = 0u64;
-    let mut observer = |s: &Sample| -> Result<(), String> {
-        if seen.is_multiple_of(every) {
-            for sink in sinks.iter_mut() {
-                sink.write(s).map_err(|e| format!("{e:#}"))?;
-            }
-            rows += 1;
-        }
-        seen += 1;
-        Ok(())
-    };
-    let metrics = sim.run(&mut observer)?;
-    for sink in sinks {
-        sink.finish()?;
-    }
+    let (metrics, rows) = simulate_into(sim, sinks, model, opts.every.max(1) as u64)?;
     let summary = RunSummary {
         geardyn_version: crate::VERSION,
         status: "ok",
@@ -134,6 +158,124 @@ pub fn run_to_dir_as(
     let json = serde_json::to_vec_pretty(&summary)?;
     atomic::write(&dir.join(SUMMARY_FILE), &json).context("cannot write summary.json")?;
     Ok(metrics)
+}
+
+/// Recorded rows travel to the sinks in blocks of this many.
+const BLOCK_ROWS: usize = 1024;
+
+/// A block of recorded rows, recycled between the simulation and the writer thread so the
+/// hand-over allocates nothing once running.
+struct Block {
+    t: Vec<f64>,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    meshes: Vec<MeshSample>,
+}
+
+impl Block {
+    fn new(model: &Model) -> Self {
+        Self {
+            t: Vec::with_capacity(BLOCK_ROWS),
+            q: Vec::with_capacity(BLOCK_ROWS * model.n_dof),
+            v: Vec::with_capacity(BLOCK_ROWS * model.n_dof),
+            meshes: Vec::with_capacity(BLOCK_ROWS * model.meshes.len()),
+        }
+    }
+
+    fn push(&mut self, s: &Sample) {
+        self.t.push(s.t_s);
+        self.q.extend_from_slice(s.q);
+        self.v.extend_from_slice(s.v);
+        self.meshes.extend_from_slice(s.meshes);
+    }
+
+    fn clear(&mut self) {
+        self.t.clear();
+        self.q.clear();
+        self.v.clear();
+        self.meshes.clear();
+    }
+
+    fn samples(&self, n_dof: usize, n_mesh: usize) -> impl Iterator<Item = Sample<'_>> {
+        self.t.iter().enumerate().map(move |(i, &t_s)| Sample {
+            t_s,
+            q: &self.q[i * n_dof..(i + 1) * n_dof],
+            v: &self.v[i * n_dof..(i + 1) * n_dof],
+            meshes: &self.meshes[i * n_mesh..(i + 1) * n_mesh],
+        })
+    }
+}
+
+/// Run the simulation while a writer thread feeds the sinks, so encoding and compression
+/// overlap with integration. Returns the metrics and the number of rows written.
+fn simulate_into(
+    sim: Simulation,
+    sinks: Vec<Box<dyn Sink>>,
+    model: &Model,
+    every: u64,
+) -> anyhow::Result<(RunMetrics, u64)> {
+    let (n_dof, n_mesh) = (model.n_dof, model.meshes.len());
+    let abort = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let abort = &abort;
+        let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Block>(2);
+        let (empty_tx, empty_rx) = std::sync::mpsc::sync_channel::<Block>(3);
+        for _ in 0..3 {
+            empty_tx.send(Block::new(model)).expect("receiver alive");
+        }
+        let writer = scope.spawn(move || -> anyhow::Result<()> {
+            let mut sinks = sinks;
+            for mut block in full_rx {
+                for s in block.samples(n_dof, n_mesh) {
+                    for sink in sinks.iter_mut() {
+                        sink.write(&s)?;
+                    }
+                }
+                block.clear();
+                // The simulation may have finished and stopped taking blocks.
+                let _ = empty_tx.send(block);
+            }
+            if abort.load(std::sync::atomic::Ordering::Acquire) {
+                // Dropping unfinished sinks removes their temporary files.
+                return Ok(());
+            }
+            for sink in sinks {
+                sink.finish()?;
+            }
+            Ok(())
+        });
+        let mut block = empty_rx.recv().expect("blocks were queued");
+        let (mut seen, mut rows) = (0u64, 0u64);
+        let mut observer = |s: &Sample| -> Result<(), String> {
+            if seen.is_multiple_of(every) {
+                block.push(s);
+                rows += 1;
+                if block.t.len() == BLOCK_ROWS {
+                    let next = empty_rx
+                        .recv()
+                        .map_err(|_| "the writer stopped".to_string())?;
+                    let full = std::mem::replace(&mut block, next);
+                    full_tx
+                        .send(full)
+                        .map_err(|_| "the writer stopped".to_string())?;
+                }
+            }
+            seen += 1;
+            Ok(())
+        };
+        let result = sim.run(&mut observer);
+        match &result {
+            Ok(_) if !block.t.is_empty() => {
+                let _ = full_tx.send(block);
+            }
+            Ok(_) => {}
+            Err(_) => abort.store(true, std::sync::atomic::Ordering::Release),
+        }
+        drop(full_tx);
+        // A writer error explains an "output failed" of the simulation: report it first.
+        writer.join().expect("writer thread does not panic")?;
+        Ok((result?, rows))
+    })
 }
 
 /// The summary of a run that failed (invalid point, divergence): complete, so the run counts

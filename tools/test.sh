@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command (README, "Tests"): the Rust test suite, then the interop checks that read
-# our outputs with the clients users have (pyarrow, pandas, DuckDB), from a Python venv.
+# our outputs with the clients users have (pyarrow, pandas, DuckDB, mcap, rerun-sdk), from a venv.
 #
 #   tools/test.sh            # builds release once: tests and binary share one profile
 #

@@ -1,6 +1,7 @@
 //! Campaign files: a base scenario, constant overrides and axes, expanded into runs with stable
 //! ids. Checked as strictly as scenarios, before anything runs.
 
+use crate::run::Format;
 use crate::scenario::{self, InputError, InputErrors, Override, SourceMap};
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
@@ -69,17 +70,18 @@ struct AxisFile {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
-    /// Write per-run trajectory files (off: summaries only).
-    #[serde(default = "yes")]
-    pub trajectory: bool,
+    /// Trajectory formats written per run; `[]` for summaries only.
+    #[serde(default = "all_formats")]
+    pub formats: Vec<Format>,
     /// Keep every K-th recorded step in the trajectory files.
     #[serde(default = "one")]
     pub every: u32,
 }
 
-fn yes() -> bool {
-    true
+fn all_formats() -> Vec<Format> {
+    Format::ALL.to_vec()
 }
+
 fn one() -> u32 {
     1
 }
@@ -87,7 +89,7 @@ fn one() -> u32 {
 impl Default for Output {
     fn default() -> Self {
         Self {
-            trajectory: true,
+            formats: all_formats(),
             every: 1,
         }
     }
@@ -275,10 +277,9 @@ impl Campaign {
                 .and_then(|r| check_structure(&r.text, &base_origin));
             if let Err(e) = checked {
                 let first = &e.0[0];
-                errors.push(
-                    map.error_at(
-                        &format!("axis.{i}.keys"),
-                        format!(
+                errors.push(map.error_at(
+                    &format!("axis.{i}.keys"),
+                    format!(
                             "axis `{}` does not fit the base scenario: {}{}",
                             axis.name,
                             first
@@ -288,8 +289,7 @@ impl Campaign {
                                 .unwrap_or_default(),
                             first.message
                         ),
-                    ),
-                );
+                ));
             }
         }
         if !errors.is_empty() {

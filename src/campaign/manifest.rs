@@ -5,6 +5,9 @@ use serde::{Deserialize, Serialize};
 
 pub const MANIFEST_FILE: &str = "manifest.json";
 
+/// The rerun crate geardyn writes .rrd files with (pinned in Cargo.toml).
+pub const RERUN_SDK_VERSION: &str = "0.36.3";
+
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq, Eq)]
 pub struct StatusCounts {
     pub ok: usize,
@@ -28,8 +31,10 @@ pub struct Manifest {
     pub started: String,
     pub ended: Option<String>,
     pub status: StatusCounts,
-    pub trajectory: bool,
+    pub formats: Vec<crate::run::Format>,
     pub every: u32,
+    /// Viewer compatibility: .rrd files open in the Rerun viewer of this version (and the next minor).
+    pub rerun_sdk_version: String,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -59,8 +64,9 @@ impl Manifest {
                 missing: c.points.len(),
                 ..Default::default()
             },
-            trajectory: c.output.trajectory,
+            formats: c.output.formats.clone(),
             every: c.output.every,
+            rerun_sdk_version: RERUN_SDK_VERSION.into(),
         }
     }
 }

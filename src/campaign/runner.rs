@@ -130,7 +130,8 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> anyhow::Result<bool> {
     });
     let opts = RunOptions {
         every: c.output.every,
-        trajectory: c.output.trajectory,
+        formats: c.output.formats.clone(),
+        recording_id: Some(format!("{}/{}", c.name, p.id)),
         ..Default::default()
     };
     let outcome = scenario::from_str(&c.base_text, &c.base_origin, &c.overrides(p))

@@ -17,6 +17,9 @@ pub struct Args {
     /// Timed repetitions of the standard run (the median is reported).
     #[arg(long, default_value_t = 15)]
     repeat: usize,
+    /// Also time writing each output format (and all together) and report file sizes.
+    #[arg(long)]
+    formats: bool,
 }
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
@@ -88,5 +91,59 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         "rhs share       {:.0} % of the run",
         100.0 * bare * m.rhs_evals as f64 / times[times.len() / 2]
     );
+    if a.formats {
+        bench_formats(&model, times[times.len() / 2], a.repeat.clamp(1, 5))?;
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Wall time of `geardyn run` per format against the simulation alone, and file sizes.
+fn bench_formats(model: &geardyn::model::Model, sim_s: f64, repeat: usize) -> anyhow::Result<()> {
+    use geardyn::run::{Format, RunOptions, run_to_dir};
+    let dir = std::env::temp_dir().join(format!("geardyn-bench-{}", std::process::id()));
+    let cases: Vec<(String, Vec<Format>)> = Format::ALL
+        .iter()
+        .map(|f| (format!("{f:?}").to_lowercase(), vec![*f]))
+        .chain([("all three".to_string(), Format::ALL.to_vec())])
+        .collect();
+    println!(
+        "{:<12} {:>10} {:>12} {:>10} {:>12}",
+        "format", "run [ms]", "write [ms]", "x sim", "size [MB]"
+    );
+    let mut parquet_size = None;
+    for (name, formats) in cases {
+        let opts = RunOptions {
+            formats: formats.clone(),
+            ..Default::default()
+        };
+        let mut t = Vec::new();
+        for _ in 0..repeat {
+            let _ = std::fs::remove_dir_all(&dir);
+            let t0 = Instant::now();
+            run_to_dir(model, &dir, &opts)?;
+            t.push(t0.elapsed().as_secs_f64());
+        }
+        t.sort_by(f64::total_cmp);
+        let run_s = t[t.len() / 2];
+        let size: u64 = formats
+            .iter()
+            .map(|f| std::fs::metadata(dir.join(f.file_name())).map_or(0, |m| m.len()))
+            .sum();
+        if formats == [Format::Parquet] {
+            parquet_size = Some(size as f64);
+        }
+        let rel = parquet_size.map_or(String::new(), |p| {
+            format!(" ({:.2}x parquet)", size as f64 / p)
+        });
+        println!(
+            "{:<12} {:>10.1} {:>12.1} {:>10.2} {:>12.2}{rel}",
+            name,
+            1e3 * run_s,
+            1e3 * (run_s - sim_s),
+            run_s / sim_s,
+            size as f64 / 1e6
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
 }

@@ -62,3 +62,46 @@ pub fn is_temporary(path: &Path) -> bool {
         .and_then(|n| n.to_str())
         .is_some_and(|n| n.starts_with('.') && n.contains(".tmp-"))
 }
+
+/// A temporary name for a file that a library creates itself (by path), renamed on commit.
+pub struct AtomicPath {
+    tmp: PathBuf,
+    dest: PathBuf,
+    committed: bool,
+}
+
+impl AtomicPath {
+    /// Reserve `.NAME.tmp-PID` beside `dest` without creating it.
+    pub fn reserve(dest: &Path) -> Self {
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = dest.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        Self {
+            tmp,
+            dest: dest.to_path_buf(),
+            committed: false,
+        }
+    }
+
+    pub fn tmp(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Make the file durable and give it its final name.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        File::open(&self.tmp)?.sync_all()?;
+        std::fs::rename(&self.tmp, &self.dest)?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for AtomicPath {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! Analysis of recorded signals: spectra.
+
+pub mod spectrum;

@@ -1,0 +1,90 @@
+"""MCAP and .rrd checked by the clients users have: the Python `mcap` library with
+mcap-protobuf-support (what Foxglove's tooling uses) and rerun-sdk 0.36.3 (the viewer's own
+reader). Values must equal the Parquet trajectory of the same run to f64 precision."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import rerun as rr
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+GEAR_Q = ["x", "y", "z", "theta", "vx", "vy", "vz", "omega"]
+MESH_Q = ["lambda", "k", "g", "force", "kv", "contact"]
+GEARS = [f"g{i}" for i in range(1, 7)]
+MESHES = [f"m{i}" for i in range(1, 5)]
+
+
+@pytest.fixture(scope="module")
+def run_dir(geardyn, tmp_path_factory):
+    out = tmp_path_factory.mktemp("fmt") / "r"
+    geardyn("run", "runs/dong2016/calibrated.toml", "--set", "meshes.*.modification.rho_um=6",
+            "--set", "solver.discard_cycles=50", "--set", "solver.record_cycles=30", "--out", out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def parquet(run_dir):
+    return pq.read_table(run_dir / "trajectory.parquet").to_pandas()
+
+
+def test_mcap_messages_equal_parquet(run_dir, parquet):
+    with open(run_dir / "run.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        assert summary is not None and summary.chunk_indexes, "summary section with chunk indexes"
+        topics = {c.topic: i for i, c in summary.channels.items()}
+        assert sorted(topics) == sorted([f"/gears/{g}" for g in GEARS] + [f"/meshes/{m}" for m in MESHES])
+        for topic, cid in topics.items():
+            assert summary.statistics.channel_message_counts[cid] == len(parquet), topic
+        assert all(s.encoding == "protobuf" for s in summary.schemas.values())
+        got = {t: [] for t in topics}
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            assert message.log_time == message.publish_time == round(decoded.t * 1e9)
+            got[channel.topic].append(decoded)
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+        attachments = {a.name: a.data for a in reader.iter_attachments()}
+    t = parquet["t"].to_numpy()
+    for g in GEARS:
+        msgs = got[f"/gears/{g}"]
+        assert np.array_equal([m.t for m in msgs], t)
+        for q in GEAR_Q:
+            assert np.array_equal([getattr(m, q) for m in msgs], parquet[f"{g}_{q}"].to_numpy()), f"{g}_{q}"
+    for m in MESHES:
+        msgs = got[f"/meshes/{m}"]
+        for q in MESH_Q:
+            assert np.array_equal([getattr(x, q) for x in msgs], parquet[f"{m}_{q}"].to_numpy()), f"{m}_{q}"
+    assert meta["geardyn.scenario"]["input_torque_Nm"] == "600"
+    assert meta["geardyn.scenario"]["m1.rho_um"] == "6"
+    stored = pq.read_metadata(run_dir / "trajectory.parquet").metadata[b"geardyn.scenario_toml"]
+    assert attachments["scenario.toml"] == stored
+
+
+def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
+    rerun_cli = os.path.join(os.path.dirname(sys.executable), "rerun")
+    env = dict(os.environ, CI="1")
+    subprocess.run([rerun_cli, "rrd", "verify", str(run_dir / "run.rrd")], check=True, env=env, capture_output=True)
+    with rr.server.Server(host="127.0.0.1", datasets={"runs": [str(run_dir / "run.rrd")]}) as srv:
+        ds = srv.client().get_dataset("runs")
+        df = ds.filter_contents(["/meshes/**", "/gears/**"]).reader(index="sim_time").to_pandas()
+        everything = ds.filter_contents(["/**"]).reader(index="sim_time").to_arrow_table().column_names
+    assert len(df) == len(parquet)
+    sim_ns = df["sim_time"].astype("int64").to_numpy()
+    assert np.array_equal(sim_ns, np.round(parquet["t"].to_numpy() * 1e9).astype("int64")), "sim_time timeline"
+    for m in MESHES:
+        for q in MESH_Q:
+            col = f"/meshes/{m}/{q}:Scalars:scalars"
+            values = np.array([cell[0] for cell in df[col]])
+            assert np.array_equal(values, parquet[f"{m}_{q}"].to_numpy().astype(float)), col
+    for g in GEARS:
+        for q in GEAR_Q:
+            assert f"/gears/{g}/{q}:Scalars:scalars" in df.columns
+    cols = set(everything)
+    for g in GEARS:
+        assert f"/train/{g}:Transform3D:translation" in cols and f"/train/{g}:LineStrips3D:strips" in cols, g
+    for m in MESHES:
+        assert f"/spectra/{m}/kv:BarChart:values" in cols and f"/spectra/{m}/kv:BarChart:abscissa" in cols, m
+    assert "/scenario:TextDocument:text" in cols
