@@ -5,9 +5,12 @@
 //! immutable) -> [`solver`] (integration) -> [`sample`] -> [`sinks`] and [`metrics`].
 
 pub mod analysis;
+pub mod archive;
 pub mod campaign;
 pub mod metrics;
 pub mod model;
+pub mod plot;
+pub mod query;
 pub mod run;
 pub mod sample;
 pub mod scenario;

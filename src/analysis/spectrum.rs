@@ -1,8 +1,9 @@
 //! One-sided amplitude spectra with a well-kept FFT (realfft), Welch-averaged over segments.
 //!
 //! Amplitudes are in the units of the signal: a sine of amplitude A shows as A at its bin
-//! (window coherent gain corrected); the bin at 0 Hz is the mean. Averaging is over power, so a
-//! stationary sine keeps its amplitude.
+//! (window coherent gain corrected). Each segment's mean is removed before windowing (else a
+//! Hann window leaks it into the first bin) and reported as the 0 Hz value. Averaging is over
+//! power, so a stationary sine keeps its amplitude.
 
 use realfft::RealFftPlanner;
 use std::sync::Arc;
@@ -47,6 +48,7 @@ pub struct Welch {
     input: Vec<f64>,
     scratch_out: Vec<realfft::num_complex::Complex<f64>>,
     power: Vec<f64>,
+    mean_sum: f64,
     segments: usize,
     dt_s: f64,
 }
@@ -59,6 +61,7 @@ impl Welch {
         Self {
             scratch_out: fft.make_output_vec(),
             power: vec![0.0; segment_len / 2 + 1],
+            mean_sum: 0.0,
             input: Vec::with_capacity(segment_len),
             window,
             gain,
@@ -80,8 +83,10 @@ impl Welch {
     }
 
     fn transform(&mut self) {
+        let mean = self.input.iter().sum::<f64>() / self.input.len() as f64;
+        self.mean_sum += mean;
         for (x, w) in self.input.iter_mut().zip(&self.window) {
-            *x *= w;
+            *x = (*x - mean) * w;
         }
         self.fft
             .process(&mut self.input, &mut self.scratch_out)
@@ -97,7 +102,7 @@ impl Welch {
     pub fn finish(&self) -> Spectrum {
         let n = self.window.len();
         let segs = self.segments.max(1) as f64;
-        let amplitude = self
+        let mut amplitude: Vec<f64> = self
             .power
             .iter()
             .enumerate()
@@ -111,6 +116,7 @@ impl Welch {
                 }
             })
             .collect();
+        amplitude[0] = self.mean_sum / segs;
         let df = 1.0 / (n as f64 * self.dt_s);
         Spectrum {
             frequency_hz: (0..self.power.len()).map(|k| k as f64 * df).collect(),

@@ -3,6 +3,8 @@
 mod bench;
 mod campaign;
 mod modes;
+mod plot;
+mod query;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -32,6 +34,12 @@ enum Command {
     /// Scenario matrices: run in parallel, resume, status.
     #[command(subcommand)]
     Campaign(campaign::Command),
+    /// Answers from the archive: peak Kv, spectra.
+    #[command(subcommand)]
+    Query(query::Command),
+    /// Figures: Kv time series, peak-Kv contour maps, spectra (PNG or SVG).
+    #[command(subcommand)]
+    Plot(plot::Command),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -40,6 +48,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Modes(a) => modes::main(a),
         Command::Bench(a) => bench::main(a),
         Command::Campaign(c) => campaign::main(c),
+        Command::Query(c) => query::main(c),
+        Command::Plot(c) => plot::main(c),
     }
 }
 

@@ -1,0 +1,215 @@
+use geardyn::analysis::spectrum::Window;
+use geardyn::archive::{self, Target};
+use geardyn::plot::contour::ContourPlot;
+use geardyn::plot::render;
+use geardyn::plot::series::SeriesPlot;
+use geardyn::plot::spectrum::SpectrumPlot;
+use geardyn::query::peak_kv;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// Time histories of trajectory columns (the paper's Fig. 4).
+    Series(SeriesArgs),
+    /// Map of a metric over two campaign axes with labelled contours (Figs. 5 and 6).
+    Contour(ContourArgs),
+    /// Amplitude spectra of trajectory columns with the mesh harmonics marked.
+    Spectrum(SpectrumArgs),
+}
+
+#[derive(clap::Args)]
+pub struct Common {
+    /// Output file, .png or .svg.
+    #[arg(long)]
+    out: PathBuf,
+    /// Image size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1200x700", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Figure title [default: derived from the data].
+    #[arg(long)]
+    title: Option<String>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once('x')
+        .ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
+    let p = |v: &str| {
+        v.parse::<u32>()
+            .ok()
+            .filter(|v| (100..=10000).contains(v))
+            .ok_or_else(|| format!("`{v}` is not a size in 100..10000"))
+    };
+    Ok((p(w)?, p(h)?))
+}
+
+#[derive(clap::Args)]
+pub struct SeriesArgs {
+    /// Run directory (or its trajectory.parquet).
+    run: PathBuf,
+    /// Columns to plot [default: every <mesh>_kv].
+    #[arg(long, num_args = 1..)]
+    signal: Vec<String>,
+    /// Start [s].
+    #[arg(long)]
+    from: Option<f64>,
+    /// End [s].
+    #[arg(long)]
+    to: Option<f64>,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(clap::Args)]
+pub struct ContourArgs {
+    /// Campaign directory.
+    campaign: PathBuf,
+    /// Axis on the horizontal.
+    #[arg(long)]
+    x: String,
+    /// Axis on the vertical.
+    #[arg(long)]
+    y: String,
+    /// Metric: a summary column such as m1_peak_kv, or stage1_peak_kv.
+    #[arg(long)]
+    z: String,
+    /// About this many contour levels.
+    #[arg(long, default_value_t = 10)]
+    levels: usize,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(clap::Args)]
+pub struct SpectrumArgs {
+    run: PathBuf,
+    #[arg(long, num_args = 1..)]
+    signal: Vec<String>,
+    #[arg(long, value_enum, default_value_t = Window::Hann)]
+    window: Window,
+    #[arg(long, default_value_t = 1)]
+    segments: usize,
+    /// Highest frequency shown [Hz; default: 4 x the highest mesh frequency].
+    #[arg(long)]
+    max_hz: Option<f64>,
+    #[command(flatten)]
+    common: Common,
+}
+
+pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
+    let out = match cmd {
+        Command::Series(a) => {
+            let path = archive::trajectory_path(&a.run)?;
+            let signals = if a.signal.is_empty() {
+                archive::trajectory_columns(&path)?
+                    .into_iter()
+                    .filter(|c| c.ends_with("_kv"))
+                    .collect()
+            } else {
+                a.signal
+            };
+            let data = archive::read_signals(&path, &signals, a.from, a.to)?;
+            let title = a
+                .common
+                .title
+                .clone()
+                .unwrap_or_else(|| format!("{} ({})", signals.join(", "), a.run.display()));
+            render(
+                &a.common.out,
+                a.common.size,
+                &SeriesPlot {
+                    title,
+                    signals: data,
+                },
+            )?;
+            a.common.out
+        }
+        Command::Contour(a) => {
+            let Target::Campaign(dir) = archive::classify(&a.campaign)? else {
+                anyhow::bail!(
+                    "{} is a run, not a campaign directory",
+                    a.campaign.display()
+                );
+            };
+            let (table, _) = peak_kv::peak_kv(
+                std::slice::from_ref(&dir),
+                &peak_kv::Options {
+                    by: vec![],
+                    from_trajectories: false,
+                    sort: None,
+                },
+            )?;
+            let summary = archive::read_table(&dir.join(geardyn::campaign::SUMMARY_PARQUET))?;
+            let col = |n: &str| {
+                table
+                    .column(n)
+                    .or_else(|| summary.column(n))
+                    .ok_or_else(|| {
+                        let mut names = table.names.clone();
+                        names.extend(
+                            summary
+                                .names
+                                .iter()
+                                .filter(|x| !table.names.contains(x))
+                                .cloned(),
+                        );
+                        anyhow::anyhow!(
+                            "{}: no column `{n}` (columns: {})",
+                            dir.display(),
+                            names.join(", ")
+                        )
+                    })
+            };
+            let (x, y, z) = (col(&a.x)?, col(&a.y)?, col(&a.z)?);
+            let pts: Vec<(f64, f64, f64)> = (0..table.rows())
+                .filter_map(|i| Some((x.f64(i)?, y.f64(i)?, z.f64(i).unwrap_or(f64::NAN))))
+                .collect();
+            let title = a
+                .common
+                .title
+                .clone()
+                .unwrap_or_else(|| format!("{} over {} and {}", a.z, a.x, a.y));
+            let plot = ContourPlot::from_points(title, [a.x, a.y, a.z], &pts, a.levels)?;
+            render(&a.common.out, a.common.size, &plot)?;
+            a.common.out
+        }
+        Command::Spectrum(a) => {
+            let opts = geardyn::query::spectrum::Options {
+                signals: a.signal,
+                window: a.window,
+                segments: a.segments,
+                from_s: None,
+                to_s: None,
+                harmonics: 3,
+                peaks: 5,
+            };
+            let (table, _, spectra, excitation) =
+                geardyn::query::spectrum::spectrum(&a.run, &opts)?;
+            let names: Vec<String> = table.names[2..].to_vec();
+            let max_hz = a.max_hz.unwrap_or_else(|| {
+                4.0 * excitation.mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max)
+            });
+            let path = archive::trajectory_path(&a.run)?;
+            let units = archive::read_signals(&path, &names, None, None)?.units;
+            let title = a.common.title.clone().unwrap_or_else(|| {
+                format!("Spectrum of {} ({})", names.join(", "), a.run.display())
+            });
+            render(
+                &a.common.out,
+                a.common.size,
+                &SpectrumPlot {
+                    title,
+                    names,
+                    units,
+                    spectra,
+                    excitation,
+                    max_hz,
+                },
+            )?;
+            a.common.out
+        }
+    };
+    println!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,108 @@
+use geardyn::analysis::spectrum::Window;
+use geardyn::query::output::{OutputFormat, emit};
+use geardyn::query::{peak_kv, spectrum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// Peak Kv per mesh and per stage of every run, with its axis values, and the optimum.
+    PeakKv(PeakArgs),
+    /// One-sided amplitude spectrum of trajectory columns, with mesh-frequency lines.
+    Spectrum(SpectrumArgs),
+}
+
+#[derive(clap::Args)]
+pub struct PeakArgs {
+    /// Campaign directories and/or run directories.
+    #[arg(required = true)]
+    paths: Vec<PathBuf>,
+    /// Group by these axes (the best peak of each group).
+    #[arg(long, num_args = 1..)]
+    by: Vec<String>,
+    /// Sort by this column (ascending).
+    #[arg(long)]
+    sort: Option<String>,
+    /// Recompute peaks from the trajectory files (output resolution, so it may miss the
+    /// values just after stiffness jumps that the summaries include).
+    #[arg(long)]
+    from_trajectories: bool,
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    format: OutputFormat,
+    /// Write to this file instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+pub struct SpectrumArgs {
+    /// Run directory (or its trajectory.parquet).
+    run: PathBuf,
+    /// Trajectory columns [default: every <mesh>_kv].
+    #[arg(long, num_args = 1..)]
+    signal: Vec<String>,
+    #[arg(long, value_enum, default_value_t = Window::Hann)]
+    window: Window,
+    /// Welch averaging over this many equal segments.
+    #[arg(long, default_value_t = 1)]
+    segments: usize,
+    /// Start of the analysed window [s].
+    #[arg(long)]
+    from: Option<f64>,
+    /// End of the analysed window [s].
+    #[arg(long)]
+    to: Option<f64>,
+    /// Mesh harmonics listed per stage.
+    #[arg(long, default_value_t = 3)]
+    harmonics: usize,
+    /// Other peaks listed per signal.
+    #[arg(long, default_value_t = 5)]
+    peaks: usize,
+    /// table: the line report; csv, json, parquet: the full spectrum.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    format: OutputFormat,
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
+    match cmd {
+        Command::PeakKv(a) => {
+            let opts = peak_kv::Options {
+                by: a.by,
+                from_trajectories: a.from_trajectories,
+                sort: a.sort,
+            };
+            let (table, notes) = peak_kv::peak_kv(&a.paths, &opts)?;
+            if a.format == OutputFormat::Table {
+                emit(&table, a.format, a.out.as_deref(), &notes)?;
+            } else {
+                emit(&table, a.format, a.out.as_deref(), &[])?;
+                notes.iter().for_each(|n| eprintln!("{n}"));
+            }
+        }
+        Command::Spectrum(a) => {
+            let opts = spectrum::Options {
+                signals: a.signal,
+                window: a.window,
+                segments: a.segments,
+                from_s: a.from,
+                to_s: a.to,
+                harmonics: a.harmonics,
+                peaks: a.peaks,
+            };
+            let (table, notes, _, _) = spectrum::spectrum(&a.run, &opts)?;
+            if a.format == OutputFormat::Table {
+                let text = notes.join("\n") + "\n";
+                match a.out {
+                    Some(p) => geardyn::sinks::atomic::write(&p, text.as_bytes())?,
+                    None => print!("{text}"),
+                }
+            } else {
+                emit(&table, a.format, a.out.as_deref(), &[])?;
+                notes.iter().for_each(|n| eprintln!("{n}"));
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,6 @@
+//! Answers from the archive: peak Kv per run, stage and axis values (with the optimum), and
+//! spectra of trajectory columns. Works on any campaign or run directory, wherever it ran.
+
+pub mod output;
+pub mod peak_kv;
+pub mod spectrum;

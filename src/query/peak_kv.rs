@@ -1,0 +1,394 @@
+//! `geardyn query peak-kv`: peak Kv per mesh and per stage of every run, with its axis values,
+//! optionally grouped by axes, and the optimum run of each stage.
+
+use crate::archive::{self, Column, Table, Target};
+use anyhow::{Context, bail};
+use indexmap::IndexMap;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// One run's answer.
+#[derive(Debug, Clone)]
+struct Record {
+    source: String,
+    run_id: String,
+    params: IndexMap<String, ParamValue>,
+    status: String,
+    /// Mesh id -> (stage, peak Kv).
+    peaks: IndexMap<String, (u32, Option<f64>)>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum ParamValue {
+    Num(f64),
+    Text(String),
+}
+
+impl ParamValue {
+    fn text(&self) -> String {
+        match self {
+            ParamValue::Num(x) => format!("{x}"),
+            ParamValue::Text(s) => s.clone(),
+        }
+    }
+}
+
+pub struct Options {
+    pub by: Vec<String>,
+    pub from_trajectories: bool,
+    pub sort: Option<String>,
+}
+
+/// The result table and the optimum lines.
+pub fn peak_kv(paths: &[PathBuf], opts: &Options) -> anyhow::Result<(Table, Vec<String>)> {
+    let mut records = Vec::new();
+    for p in paths {
+        match archive::classify(p)? {
+            Target::Campaign(dir) => {
+                records.extend(campaign_records(&dir, opts.from_trajectories)?)
+            }
+            Target::Run(dir) => records.push(run_record(&dir, opts.from_trajectories)?),
+        }
+    }
+    if records.is_empty() {
+        bail!(
+            "no completed runs under {}",
+            paths
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let notes = optimum_notes(&records);
+    let mut table = if opts.by.is_empty() {
+        per_run(&records, paths.len() > 1)
+    } else {
+        grouped(&records, &opts.by)?
+    };
+    if let Some(col) = &opts.sort {
+        sort_by(&mut table, col)?;
+    }
+    Ok((table, notes))
+}
+
+fn stage_peaks(r: &Record) -> BTreeMap<u32, Option<f64>> {
+    let mut out: BTreeMap<u32, Option<f64>> = BTreeMap::new();
+    for (stage, peak) in r.peaks.values() {
+        let e = out.entry(*stage).or_insert(Some(f64::NEG_INFINITY));
+        *e = match (*e, *peak) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            _ => None,
+        };
+    }
+    out
+}
+
+fn campaign_records(dir: &Path, from_trajectories: bool) -> anyhow::Result<Vec<Record>> {
+    let summary = dir.join(crate::campaign::SUMMARY_PARQUET);
+    if !summary.exists() {
+        bail!(
+            "{}: no summary.parquet yet (is the campaign finished? `geardyn campaign status`)",
+            dir.display()
+        );
+    }
+    let table = archive::read_table(&summary)?;
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("manifest.json"))?)
+            .with_context(|| format!("{}: manifest.json is not valid JSON", dir.display()))?;
+    let name = manifest["campaign"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    let axes: Vec<String> = manifest["axes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|a| a["name"].as_str().map(String::from))
+        .collect();
+    let base = std::fs::read_to_string(dir.join("base.toml"))
+        .with_context(|| format!("{}: no base.toml", dir.display()))?;
+    let loaded =
+        crate::scenario::from_str(&base, &dir.join("base.toml").display().to_string(), &[])?;
+    let model = crate::model::compile(&loaded)?;
+    let col = |n: &str| {
+        table
+            .column(n)
+            .with_context(|| format!("{}: no column `{n}`", summary.display()))
+    };
+    let (ids, status) = (col("run_id")?, col("status")?);
+    let mut out = Vec::new();
+    for i in 0..table.rows() {
+        let mut params = IndexMap::new();
+        for a in &axes {
+            let c = col(a)?;
+            params.insert(
+                a.clone(),
+                c.f64(i)
+                    .map_or_else(|| ParamValue::Text(c.text(i)), ParamValue::Num),
+            );
+        }
+        let run_id = ids.text(i);
+        let mut peaks = IndexMap::new();
+        let traj = dir.join("runs").join(format!("run_id={run_id}"));
+        for m in &model.meshes {
+            let peak = if from_trajectories && status.text(i) == "ok" {
+                Some(trajectory_peak(&traj, &m.id)?)
+            } else {
+                col(&format!("{}_peak_kv", m.id))?.f64(i)
+            };
+            peaks.insert(m.id.clone(), (m.stage, peak));
+        }
+        out.push(Record {
+            source: name.clone(),
+            run_id,
+            params,
+            status: status.text(i),
+            peaks,
+        });
+    }
+    Ok(out)
+}
+
+fn run_record(dir: &Path, from_trajectories: bool) -> anyhow::Result<Record> {
+    let path = dir.join(crate::run::SUMMARY_FILE);
+    let s: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?,
+    )
+    .with_context(|| format!("{}: not valid JSON", path.display()))?;
+    let mut params = IndexMap::new();
+    if let Some(p) = s["run"]["params"].as_object() {
+        for (k, v) in p {
+            params.insert(
+                k.clone(),
+                v.as_f64()
+                    .map_or_else(|| ParamValue::Text(v.to_string()), ParamValue::Num),
+            );
+        }
+    }
+    let mut peaks = IndexMap::new();
+    for m in s["metrics"]["meshes"].as_array().into_iter().flatten() {
+        let id = m["id"].as_str().unwrap_or_default().to_string();
+        let peak = if from_trajectories {
+            Some(trajectory_peak(dir, &id)?)
+        } else {
+            m["peak_kv"].as_f64()
+        };
+        peaks.insert(id, (m["stage"].as_u64().unwrap_or(0) as u32, peak));
+    }
+    Ok(Record {
+        source: dir.display().to_string(),
+        run_id: s["run"]["run_id"]
+            .as_str()
+            .map(String::from)
+            .unwrap_or_else(|| {
+                dir.file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            }),
+        params,
+        status: s["status"].as_str().unwrap_or("unknown").to_string(),
+        peaks,
+    })
+}
+
+/// Peak of `<mesh>_kv` in the trajectory file: at output resolution, so it can miss the
+/// right-hand limits at jumps that the summaries include.
+fn trajectory_peak(run_dir: &Path, mesh: &str) -> anyhow::Result<f64> {
+    let path = archive::trajectory_path(run_dir)?;
+    let s = archive::read_signals(&path, &[format!("{mesh}_kv")], None, None)?;
+    Ok(s.values[0]
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max))
+}
+
+fn per_run(records: &[Record], with_source: bool) -> Table {
+    let mut t = Table::default();
+    let mut push = |name: String, col: Column| {
+        t.names.push(name);
+        t.columns.push(col);
+    };
+    if with_source {
+        push(
+            "source".into(),
+            Column::Str(records.iter().map(|r| Some(r.source.clone())).collect()),
+        );
+    }
+    push(
+        "run_id".into(),
+        Column::Str(records.iter().map(|r| Some(r.run_id.clone())).collect()),
+    );
+    let mut params: Vec<String> = Vec::new();
+    for r in records {
+        for k in r.params.keys() {
+            if !params.contains(k) {
+                params.push(k.clone());
+            }
+        }
+    }
+    for p in &params {
+        let vals: Vec<Option<&ParamValue>> = records.iter().map(|r| r.params.get(p)).collect();
+        let numeric = vals.iter().all(|v| !matches!(v, Some(ParamValue::Text(_))));
+        push(
+            p.clone(),
+            if numeric {
+                Column::F64(
+                    vals.iter()
+                        .map(|v| {
+                            v.and_then(|v| {
+                                if let ParamValue::Num(x) = v {
+                                    Some(*x)
+                                } else {
+                                    None
+                                }
+                            })
+                        })
+                        .collect(),
+                )
+            } else {
+                Column::Str(vals.iter().map(|v| v.map(ParamValue::text)).collect())
+            },
+        );
+    }
+    push(
+        "status".into(),
+        Column::Str(records.iter().map(|r| Some(r.status.clone())).collect()),
+    );
+    for m in records[0].peaks.keys() {
+        push(
+            format!("{m}_peak_kv"),
+            Column::F64(
+                records
+                    .iter()
+                    .map(|r| r.peaks.get(m).and_then(|p| p.1))
+                    .collect(),
+            ),
+        );
+    }
+    for stage in stage_peaks(&records[0]).keys() {
+        push(
+            format!("stage{stage}_peak_kv"),
+            Column::F64(
+                records
+                    .iter()
+                    .map(|r| stage_peaks(r).get(stage).copied().flatten())
+                    .collect(),
+            ),
+        );
+    }
+    t
+}
+
+/// Group by axis values: per group the number of runs and the smallest peak of each column.
+fn grouped(records: &[Record], by: &[String]) -> anyhow::Result<Table> {
+    for b in by {
+        if !records[0].params.contains_key(b) {
+            let known: Vec<&String> = records[0].params.keys().collect();
+            bail!(
+                "--by {b}: no such axis (axes: {})",
+                known
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+    }
+    let flat = per_run(records, false);
+    let mut groups: IndexMap<Vec<String>, Vec<usize>> = IndexMap::new();
+    for (i, r) in records.iter().enumerate() {
+        groups
+            .entry(by.iter().map(|b| r.params[b].text()).collect())
+            .or_default()
+            .push(i);
+    }
+    let mut t = Table::default();
+    for (j, b) in by.iter().enumerate() {
+        let col = flat.column(b).expect("axis column");
+        let firsts: Vec<usize> = groups.values().map(|g| g[0]).collect();
+        t.names.push(b.clone());
+        t.columns.push(match col {
+            Column::F64(v) => Column::F64(firsts.iter().map(|&i| v[i]).collect()),
+            _ => Column::Str(groups.keys().map(|k| Some(k[j].clone())).collect()),
+        });
+    }
+    t.names.push("runs".into());
+    t.columns.push(Column::I64(
+        groups.values().map(|g| Some(g.len() as i64)).collect(),
+    ));
+    for (name, col) in flat.names.iter().zip(&flat.columns) {
+        if name.ends_with("_peak_kv") {
+            t.names.push(format!("best_{name}"));
+            t.columns.push(Column::F64(
+                groups
+                    .values()
+                    .map(|g| g.iter().filter_map(|&i| col.f64(i)).reduce(f64::min))
+                    .collect(),
+            ));
+        }
+    }
+    Ok(t)
+}
+
+fn sort_by(t: &mut Table, name: &str) -> anyhow::Result<()> {
+    let Some(col) = t.column(name).cloned() else {
+        bail!(
+            "--sort {name}: no such column (columns: {})",
+            t.names.join(", ")
+        );
+    };
+    let mut order: Vec<usize> = (0..t.rows()).collect();
+    order.sort_by(|&a, &b| match (col.f64(a), col.f64(b)) {
+        (Some(x), Some(y)) => x.total_cmp(&y),
+        (Some(_), None) => std::cmp::Ordering::Less,
+        (None, Some(_)) => std::cmp::Ordering::Greater,
+        (None, None) => col.text(a).cmp(&col.text(b)),
+    });
+    for c in &mut t.columns {
+        *c = match c {
+            Column::F64(v) => Column::F64(order.iter().map(|&i| v[i]).collect()),
+            Column::I64(v) => Column::I64(order.iter().map(|&i| v[i]).collect()),
+            Column::Bool(v) => Column::Bool(order.iter().map(|&i| v[i]).collect()),
+            Column::Str(v) => Column::Str(order.iter().map(|&i| v[i].clone()).collect()),
+        };
+    }
+    Ok(())
+}
+
+/// "optimum stage 1: run r00185 (rho_stage1_um = 8, rho_stage2_um = 10): peak Kv 1.6414".
+fn optimum_notes(records: &[Record]) -> Vec<String> {
+    let stages: Vec<u32> = stage_peaks(&records[0]).keys().copied().collect();
+    let mut notes = Vec::new();
+    for s in stages {
+        let best = records
+            .iter()
+            .filter(|r| r.status == "ok")
+            .filter_map(|r| stage_peaks(r).get(&s).copied().flatten().map(|p| (p, r)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((peak, r)) = best {
+            let params: Vec<String> = r
+                .params
+                .iter()
+                .map(|(k, v)| format!("{k} = {}", v.text()))
+                .collect();
+            let meshes: Vec<String> = r
+                .peaks
+                .iter()
+                .filter(|(_, (st, _))| *st == s)
+                .map(|(m, (_, p))| format!("{m} {:.4}", p.unwrap_or(f64::NAN)))
+                .collect();
+            notes.push(format!(
+                "optimum stage {s}: run {} ({}): peak Kv {peak:.4} ({})",
+                r.run_id,
+                if params.is_empty() {
+                    r.source.clone()
+                } else {
+                    params.join(", ")
+                },
+                meshes.join(", ")
+            ));
+        }
+    }
+    notes
+}
