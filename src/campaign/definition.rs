@@ -431,7 +431,7 @@ pub fn spaced(from: f64, to: f64, steps: u32, spacing: Spacing) -> Result<Vec<f6
                 if i == steps - 1 {
                     to
                 } else {
-                    from + (to - from) * i as f64 / n
+                    snap(from + (to - from) * i as f64 / n)
                 }
             })
             .collect()),
@@ -447,12 +447,18 @@ pub fn spaced(from: f64, to: f64, steps: u32, spacing: Spacing) -> Result<Vec<f6
                     if i == steps - 1 {
                         to
                     } else {
-                        from * (r * i as f64 / n).exp()
+                        snap(from * (r * i as f64 / n).exp())
                     }
                 })
                 .collect())
         }
     }
+}
+
+/// Round to 12 significant digits, so 0.025 + 0.375 is 0.4 and not 0.39999999999999997: the
+/// value a user would type, in ids, tables and resolved scenarios.
+fn snap(v: f64) -> f64 {
+    format!("{v:.11e}").parse().expect("formatted float parses")
 }
 
 /// Points in a fixed order, so the same campaign always gives the same id to the same point.

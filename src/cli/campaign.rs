@@ -26,6 +26,10 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long, short)]
     quiet: bool,
+    /// Trajectory formats per run, comma-separated (overrides the file's [output] formats;
+    /// `none` for summaries only).
+    #[arg(long, value_delimiter = ',')]
+    formats: Option<Vec<String>>,
 }
 
 #[derive(clap::Args)]
@@ -45,7 +49,11 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
 }
 
 fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
-    let c = Campaign::load(&a.campaign).map_err(|e| anyhow::anyhow!("invalid campaign\n{e}"))?;
+    let mut c =
+        Campaign::load(&a.campaign).map_err(|e| anyhow::anyhow!("invalid campaign\n{e}"))?;
+    if let Some(list) = &a.formats {
+        c.output.formats = parse_formats(list)?;
+    }
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("geardyn-out").join(&c.name));
@@ -94,4 +102,18 @@ fn status(a: StatusArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(1)
     })
+}
+
+fn parse_formats(list: &[String]) -> anyhow::Result<Vec<geardyn::run::Format>> {
+    use clap::ValueEnum;
+    if list.iter().any(|f| f == "none") {
+        return Ok(Vec::new());
+    }
+    list.iter()
+        .map(|f| {
+            geardyn::run::Format::from_str(f, true).map_err(|_| {
+                anyhow::anyhow!("--formats: unknown format `{f}` (parquet, mcap, rrd or none)")
+            })
+        })
+        .collect()
 }

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Runs the reference campaigns and draws their figures.
+#
+#   tools/reproduce.sh            # quick start: the smoke campaign (3 x 3 rho grid) -> out/smoke,
+#                                 # its summary, the optimum per stage and figures in out/smoke/figures
+#   tools/reproduce.sh --paper    # Figs. 4-6 of Dong et al. (2016): campaigns fig4, fig5, fig6 -> out/,
+#                                 # figures -> docs/figures (the reproduction report, runs/dong2016/README.md)
+#
+# CARGO_TARGET_DIR is honoured; the first build compiles the dependencies (10-15 min on 2 cores).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --bin geardyn
+bin="${CARGO_TARGET_DIR:-$PWD/target}/release/geardyn"
+
+if [ "${1:-}" != "--paper" ]; then
+  out=out/smoke
+  "$bin" campaign run runs/dong2016/smoke.toml --out "$out"
+  "$bin" query peak-kv "$out"
+  "$bin" plot contour "$out" --x rho_stage1_um --y rho_stage2_um --z stage1_peak_kv --out "$out/figures/stage1_peak_kv.png" \
+    --title "Smoke campaign: peak Kv of stage 1"
+  "$bin" plot series "$out/runs/run_id=r00000" --from 0.0475 --to 0.0525 --out "$out/figures/kv_rho0.png" \
+    --title "Kv of all meshes, rho = 0 (smoke run r00000)"
+  echo "archive: $out (summary.parquet, runs/run_id=*/{trajectory.parquet,run.mcap,run.rrd,summary.json}); figures: $out/figures"
+  exit 0
+fi
+
+figs=docs/figures
+mkdir -p "$figs"
+"$bin" campaign run runs/dong2016/fig4.toml --out out/fig4
+"$bin" campaign run runs/dong2016/fig5.toml --out out/fig5
+"$bin" campaign run runs/dong2016/fig6.toml --out out/fig6
+
+# Fig. 4: Kv time histories, the last 5 ms of the recorded window (t = 0.2002 .. 0.2053 s).
+for r in r00000:0 r00001:6; do
+  id=${r%%:*}; rho=${r##*:}
+  "$bin" plot series "out/fig4/runs/run_id=$id" --signal m1_kv m2_kv --from 0.2003 --to 0.2053 \
+    --out "$figs/fig4_stage1_rho$rho.png" --size 1100x450 --title "Fig. 4: Kv1, Kv2 at rho = $rho um (calibrated set)"
+  "$bin" plot series "out/fig4/runs/run_id=$id" --signal m3_kv m4_kv --from 0.2003 --to 0.2053 \
+    --out "$figs/fig4_stage2_rho$rho.png" --size 1100x450 --title "Fig. 4: Kv3, Kv4 at rho = $rho um (calibrated set)"
+  "$bin" plot spectrum "out/fig4/runs/run_id=$id" --signal m1_kv m3_kv --out "$figs/fig4_spectrum_rho$rho.png" \
+    --size 1100x450 --title "Spectra of Kv1 and Kv3 at rho = $rho um"
+done
+"$bin" query peak-kv out/fig4 | tee "$figs/fig4_peak_kv.txt"
+
+for m in m1 m2 m3 m4; do
+  "$bin" plot contour out/fig5 --x rho_stage1_um --y rho_stage2_um --z "${m}_peak_kv" --out "$figs/fig5_${m}.png" \
+    --size 900x650 --title "Fig. 5: peak Kv of $m over rho (calibrated set)"
+  "$bin" plot contour out/fig6 --x xi_stage1 --y xi_stage2 --z "${m}_peak_kv" --out "$figs/fig6_${m}.png" \
+    --size 900x650 --title "Fig. 6: peak Kv of $m over xi at rho = 8 um"
+done
+"$bin" query peak-kv out/fig5 --sort stage1_peak_kv > out/fig5/peak_kv.txt
+tail -n 2 out/fig5/peak_kv.txt | tee "$figs/fig5_optimum.txt"
+"$bin" query peak-kv out/fig6 --sort stage1_peak_kv > out/fig6/peak_kv.txt
+tail -n 2 out/fig6/peak_kv.txt | tee "$figs/fig6_optimum.txt"
+echo "figures in $figs"
