@@ -28,6 +28,7 @@ fn own_stage_dominates_and_modification_helps() {
             jobs: 0,
             resume: false,
             quiet: true,
+            shard: geardyn::campaign::Shard::ALL,
         },
     )
     .unwrap();

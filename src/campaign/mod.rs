@@ -16,11 +16,14 @@ mod definition;
 mod manifest;
 mod progress;
 mod runner;
+pub mod shard;
+pub mod slurm;
 mod summary;
 
 pub use definition::{
     Axis, AxisValue, Campaign, Combine, Output, RunPoint, Spacing, expand, spaced,
 };
 pub use manifest::{Manifest, StatusCounts};
-pub use runner::{CampaignOptions, CampaignReport, run_campaign, status};
+pub use runner::{CampaignOptions, CampaignReport, merge, run_campaign, status};
+pub use shard::Shard;
 pub use summary::{SUMMARY_PARQUET, write_summary_table};

@@ -3,6 +3,7 @@
 use super::definition::{Campaign, RunPoint, point_params};
 use super::manifest::{MANIFEST_FILE, Manifest, StatusCounts, now_rfc3339};
 use super::progress::Progress;
+use super::shard::Shard;
 use super::summary::write_summary_table;
 use crate::run::{RunOptions, SUMMARY_FILE, run_to_dir_as, write_failed_summary};
 use crate::scenario;
@@ -20,6 +21,8 @@ pub struct CampaignOptions {
     /// Demand an existing directory to resume (re-running into one resumes anyway).
     pub resume: bool,
     pub quiet: bool,
+    /// Run only this shard; a sharded run leaves summary.parquet to `campaign merge`.
+    pub shard: Shard,
 }
 
 #[derive(Debug, Clone)]
@@ -34,15 +37,26 @@ pub struct CampaignReport {
 pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> anyhow::Result<CampaignReport> {
     let started = std::time::Instant::now();
     let dir = &opts.out;
-    let manifest = prepare_dir(c, dir, opts.resume)?;
-    let todo: Vec<&RunPoint> = c
+    let sharded = opts.shard != Shard::ALL;
+    let manifest = prepare_dir(c, dir, opts.resume, sharded)?;
+    let mine: Vec<&RunPoint> = c
         .points
         .iter()
+        .filter(|p| opts.shard.holds(p.index))
+        .collect();
+    let todo: Vec<&RunPoint> = mine
+        .iter()
+        .copied()
         .filter(|p| !is_complete(c, dir, p))
         .collect();
-    let already = c.points.len() - todo.len();
+    let already = mine.len() - todo.len();
 
-    let progress = Progress::new(&c.name, c.points.len() as u64, already as u64, opts.quiet);
+    let name = if sharded {
+        format!("{} shard {}", c.name, opts.shard)
+    } else {
+        c.name.clone()
+    };
+    let progress = Progress::new(&name, mine.len() as u64, already as u64, opts.quiet);
     let failed = AtomicU64::new(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs)
@@ -66,7 +80,11 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> anyhow::Result<Camp
     for r in results {
         r?;
     }
-    let counts = finalize(c, dir, manifest)?;
+    let counts = if sharded {
+        shard_counts(c, dir, &mine)
+    } else {
+        finalize(c, dir, manifest)?
+    };
     Ok(CampaignReport {
         counts,
         ran: todo.len(),
@@ -74,8 +92,58 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> anyhow::Result<Camp
     })
 }
 
-/// Create the directory or check that it belongs to this campaign.
-fn prepare_dir(c: &Campaign, dir: &Path, resume: bool) -> anyhow::Result<Manifest> {
+/// Status of one shard's runs (the campaign's table is `campaign merge`'s job).
+fn shard_counts(c: &Campaign, dir: &Path, mine: &[&RunPoint]) -> StatusCounts {
+    let mut counts = StatusCounts::default();
+    for p in mine {
+        match run_status(c, dir, p) {
+            None => counts.missing += 1,
+            Some(true) => counts.ok += 1,
+            Some(false) => counts.failed += 1,
+        }
+    }
+    counts
+}
+
+/// None: incomplete; Some(ok).
+fn run_status(c: &Campaign, dir: &Path, p: &RunPoint) -> Option<bool> {
+    let bytes = std::fs::read(c.run_dir(dir, p).join(SUMMARY_FILE)).ok()?;
+    let s: serde_json::Value = serde_json::from_slice(&bytes).unwrap_or_default();
+    Some(s["status"] == "ok")
+}
+
+/// Build summary.parquet and manifest.json from the per-run results of every shard.
+/// Returns the counts and the ids of the runs still missing.
+pub fn merge(dir: &Path) -> anyhow::Result<(StatusCounts, Vec<String>)> {
+    let manifest_path = dir.join(MANIFEST_FILE);
+    let m: Manifest =
+        serde_json::from_slice(&std::fs::read(&manifest_path).with_context(|| {
+            format!(
+                "{} is not a campaign directory (no {MANIFEST_FILE})",
+                dir.display()
+            )
+        })?)
+        .with_context(|| format!("{} is not a geardyn manifest", manifest_path.display()))?;
+    let c = Campaign::load_archived(dir).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if c.fingerprint != m.fingerprint {
+        bail!(
+            "{}: campaign.toml and base.toml do not match the manifest's fingerprint",
+            dir.display()
+        );
+    }
+    let missing = c
+        .points
+        .iter()
+        .filter(|p| !is_complete(&c, dir, p))
+        .map(|p| p.id.clone())
+        .collect();
+    let counts = finalize(&c, dir, m)?;
+    Ok((counts, missing))
+}
+
+/// Create the directory or check that it belongs to this campaign. Shards of one campaign may
+/// race here: every step is idempotent and the manifest is written first.
+fn prepare_dir(c: &Campaign, dir: &Path, resume: bool, sharded: bool) -> anyhow::Result<Manifest> {
     let manifest_path = dir.join(MANIFEST_FILE);
     if manifest_path.exists() {
         let old: Manifest = serde_json::from_slice(&std::fs::read(&manifest_path)?)
@@ -99,7 +167,7 @@ fn prepare_dir(c: &Campaign, dir: &Path, resume: bool) -> anyhow::Result<Manifes
             dir.display()
         );
     }
-    if dir.exists() && std::fs::read_dir(dir)?.next().is_some() {
+    if !sharded && dir.exists() && std::fs::read_dir(dir)?.next().is_some() {
         bail!(
             "{} exists, is not empty and holds no campaign; choose another --out",
             dir.display()

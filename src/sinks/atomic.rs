@@ -5,6 +5,22 @@
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// A temporary name beside `dest`, unique across processes and hosts on a shared filesystem
+/// (shards of one campaign write the same campaign files): `.NAME.tmp-PID-NANOS-SEQ`.
+fn temporary_name(dest: &Path) -> PathBuf {
+    static SEQ: AtomicU64 = AtomicU64::new(0);
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let seq = SEQ.fetch_add(1, Ordering::Relaxed);
+    dest.with_file_name(format!(".{name}.tmp-{}-{nanos}-{seq}", std::process::id()))
+}
 
 pub struct AtomicFile {
     tmp: PathBuf,
@@ -13,13 +29,9 @@ pub struct AtomicFile {
 }
 
 impl AtomicFile {
-    /// Create `.NAME.tmp-PID` beside `dest`.
+    /// Create a temporary file beside `dest`.
     pub fn create(dest: &Path) -> std::io::Result<(Self, File)> {
-        let name = dest
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = dest.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        let tmp = temporary_name(dest);
         let file = File::create(&tmp)?;
         Ok((
             Self {
@@ -56,13 +68,6 @@ pub fn write(dest: &Path, bytes: &[u8]) -> std::io::Result<()> {
     guard.commit(file)
 }
 
-/// Is this one of our temporary names (for clean-up after a crash)?
-pub fn is_temporary(path: &Path) -> bool {
-    path.file_name()
-        .and_then(|n| n.to_str())
-        .is_some_and(|n| n.starts_with('.') && n.contains(".tmp-"))
-}
-
 /// A temporary name for a file that a library creates itself (by path), renamed on commit.
 pub struct AtomicPath {
     tmp: PathBuf,
@@ -71,13 +76,9 @@ pub struct AtomicPath {
 }
 
 impl AtomicPath {
-    /// Reserve `.NAME.tmp-PID` beside `dest` without creating it.
+    /// Reserve a temporary name beside `dest` without creating the file.
     pub fn reserve(dest: &Path) -> Self {
-        let name = dest
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = dest.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        let tmp = temporary_name(dest);
         Self {
             tmp,
             dest: dest.to_path_buf(),

@@ -1,0 +1,91 @@
+//! Splitting a campaign over processes: shard K of N holds the runs whose index is K mod N
+//! (balanced to one run, independent of everything but the index), and the Slurm array
+//! variables that choose K and N under `--shard auto`.
+
+use anyhow::{Context, bail};
+use std::fmt;
+use std::str::FromStr;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// Does run number `run_index` belong to this shard?
+    pub fn holds(&self, run_index: usize) -> bool {
+        run_index % self.count == self.index
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = anyhow::Error;
+
+    /// `K/N` with 0 <= K < N.
+    fn from_str(s: &str) -> anyhow::Result<Self> {
+        let (k, n) = s
+            .split_once('/')
+            .with_context(|| format!("--shard `{s}`: expected K/N (e.g. 0/4) or auto"))?;
+        let index: usize = k
+            .trim()
+            .parse()
+            .with_context(|| format!("--shard `{s}`: K is not a number"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .with_context(|| format!("--shard `{s}`: N is not a number"))?;
+        if count == 0 || index >= count {
+            bail!("--shard `{s}`: need 0 <= K < N");
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// The shard of a Slurm array task: K = (SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN) /
+/// SLURM_ARRAY_TASK_STEP and N = SLURM_ARRAY_TASK_COUNT, so `--array=1-3`, `--array=0-30:10` and
+/// any contiguous or evenly stepped range map onto 0..N-1. An index that maps elsewhere (an
+/// uneven list such as `--array=1,5,7`) is refused rather than silently skipping runs.
+pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> anyhow::Result<Shard> {
+    let get = |name: &str| -> anyhow::Result<i64> {
+        let v = var(name).with_context(|| {
+            format!("--shard auto: {name} is not set (not inside a Slurm array job?)")
+        })?;
+        v.trim()
+            .parse()
+            .with_context(|| format!("--shard auto: {name} = `{v}` is not an integer"))
+    };
+    let id = get("SLURM_ARRAY_TASK_ID")?;
+    let min = get("SLURM_ARRAY_TASK_MIN")?;
+    let count = get("SLURM_ARRAY_TASK_COUNT")?;
+    // Slurm leaves the step at 1 for ranges without one.
+    let step = match var("SLURM_ARRAY_TASK_STEP") {
+        Some(_) => get("SLURM_ARRAY_TASK_STEP")?,
+        None => 1,
+    };
+    if count < 1 || step < 1 {
+        bail!(
+            "--shard auto: SLURM_ARRAY_TASK_COUNT = {count} and SLURM_ARRAY_TASK_STEP = {step} must be >= 1"
+        );
+    }
+    let offset = id - min;
+    if offset < 0 || offset % step != 0 || offset / step >= count {
+        bail!(
+            "--shard auto: array index {id} maps outside shards 0..{} (min {min}, step {step}, count {count}); \
+             use a contiguous or evenly stepped --array, or --shard K/N",
+            count - 1
+        );
+    }
+    Ok(Shard {
+        index: (offset / step) as usize,
+        count: count as usize,
+    })
+}
