@@ -139,7 +139,10 @@ fn tmp(name: &str) -> PathBuf {
 
 /// Everything that must agree between two archives of the same campaign: summary rows without
 /// wall time, every trajectory byte, and the manifest's counts.
-fn archive_digest(dir: &Path) -> (Vec<String>, Vec<(String, Vec<u8>)>, serde_json::Value) {
+/// Summary rows, (file, bytes) of every trajectory, manifest essentials.
+type Digest = (Vec<String>, Vec<(String, Vec<u8>)>, serde_json::Value);
+
+fn archive_digest(dir: &Path) -> Digest {
     let t = geardyn::archive::read_table(&dir.join("summary.parquet")).unwrap();
     let rows = (0..t.rows())
         .map(|i| {
