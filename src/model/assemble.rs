@@ -2,7 +2,7 @@
 
 use super::mesh::{MeshModel, RunoutTerm};
 use super::topology::{self, Topology};
-use super::{DOFS_PER_GEAR, GearInfo, Model, SparseRow};
+use super::{DOFS_PER_GEAR, GearInfo, Model, Structure};
 use crate::scenario::{LoadedScenario, RotationSense, Scenario};
 
 const X: usize = 0;
@@ -27,7 +27,7 @@ pub fn compile(loaded: &LoadedScenario) -> anyhow::Result<Model> {
     let inv_mass = mass.iter().map(|m| 1.0 / m).collect();
 
     let gears = gear_infos(sc, &topo);
-    let structure = structure_rows(sc, n_dof);
+    let structure = structure(sc, n_dof);
     let meshes = mesh_models(sc, &topo, &gears);
 
     let output_torque = sc
@@ -85,7 +85,7 @@ fn gear_infos(sc: &Scenario, topo: &Topology) -> Vec<GearInfo> {
 }
 
 /// Supports (to ground) and shafts (k [[1,-1],[-1,1]] per direction), stiffness and damping.
-fn structure_rows(sc: &Scenario, n_dof: usize) -> Vec<SparseRow> {
+fn structure(sc: &Scenario, n_dof: usize) -> Structure {
     let mut k = vec![vec![0.0; n_dof]; n_dof];
     let mut c = vec![vec![0.0; n_dof]; n_dof];
     for (g, gear) in sc.gears.values().enumerate() {
@@ -118,19 +118,23 @@ fn structure_rows(sc: &Scenario, n_dof: usize) -> Vec<SparseRow> {
             }
         }
     }
-    (0..n_dof)
-        .map(|r| {
-            let mut row = SparseRow::default();
-            for col in 0..n_dof {
-                if k[r][col] != 0.0 || c[r][col] != 0.0 {
-                    row.cols.push(col);
-                    row.k.push(k[r][col]);
-                    row.c.push(c[r][col]);
-                }
+    let mut st = Structure {
+        diag_k: (0..n_dof).map(|i| k[i][i]).collect(),
+        diag_c: (0..n_dof).map(|i| c[i][i]).collect(),
+        pairs: Vec::new(),
+    };
+    for i in 0..n_dof {
+        for j in i + 1..n_dof {
+            debug_assert!(
+                k[i][j] == k[j][i] && c[i][j] == c[j][i],
+                "K and C are symmetric"
+            );
+            if k[i][j] != 0.0 || c[i][j] != 0.0 {
+                st.pairs.push((i, j, k[i][j], c[i][j]));
             }
-            row
-        })
-        .collect()
+        }
+    }
+    st
 }
 
 fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshModel> {

@@ -15,12 +15,15 @@ use crate::scenario::{Scenario, SolverSettings};
 pub const DOF_NAMES: [&str; 4] = ["x", "y", "z", "theta"];
 pub const DOFS_PER_GEAR: usize = 4;
 
-/// One row of the structural (support + shaft) stiffness and damping, sparse.
+/// The structural (support + shaft) stiffness and damping, K and C, symmetric and sparse: a
+/// diagonal plus the off-diagonal pairs that shafts couple. This layout is what keeps the
+/// right-hand side short: one pass over the diagonal, a handful of pairs.
 #[derive(Debug, Clone, Default)]
-pub struct SparseRow {
-    pub cols: Vec<usize>,
-    pub k: Vec<f64>,
-    pub c: Vec<f64>,
+pub struct Structure {
+    pub diag_k: Vec<f64>,
+    pub diag_c: Vec<f64>,
+    /// (i, j, K_ij, C_ij) with i < j; K_ji = K_ij.
+    pub pairs: Vec<(usize, usize, f64, f64)>,
 }
 
 #[derive(Debug, Clone)]
@@ -47,7 +50,7 @@ pub struct Model {
     pub mass: Vec<f64>,
     pub inv_mass: Vec<f64>,
     /// K_struct and C_struct (supports, shafts; Rayleigh values stored per element).
-    pub structure: Vec<SparseRow>,
+    pub structure: Structure,
     /// +T_in on theta_in, -T_out on theta_out.
     pub f_ext: Vec<f64>,
     /// Unit vector of the free rigid rotation in q-space (theta entries only).
@@ -74,11 +77,16 @@ impl Model {
         let n = self.n_dof;
         let mut k = nalgebra::DMatrix::zeros(n, n);
         let mut c = nalgebra::DMatrix::zeros(n, n);
-        for (r, row) in self.structure.iter().enumerate() {
-            for (i, &col) in row.cols.iter().enumerate() {
-                k[(r, col)] += row.k[i];
-                c[(r, col)] += row.c[i];
-            }
+        let st = &self.structure;
+        for i in 0..n {
+            k[(i, i)] += st.diag_k[i];
+            c[(i, i)] += st.diag_c[i];
+        }
+        for &(i, j, kij, cij) in &st.pairs {
+            k[(i, j)] += kij;
+            k[(j, i)] += kij;
+            c[(i, j)] += cij;
+            c[(j, i)] += cij;
         }
         for m in &self.meshes {
             let km = mesh_k(m);

@@ -18,12 +18,13 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
     let (q, v) = y.split_at(n);
     let (dq, acc) = dy.split_at_mut(n);
     dq.copy_from_slice(v);
-    for (r, row) in model.structure.iter().enumerate() {
-        let mut a = model.f_ext[r];
-        for ((&col, &k), &c) in row.cols.iter().zip(&row.k).zip(&row.c) {
-            a -= k * q[col] + c * v[col];
-        }
-        acc[r] = a;
+    let st = &model.structure;
+    for r in 0..n {
+        acc[r] = model.f_ext[r] - st.diag_k[r] * q[r] - st.diag_c[r] * v[r];
+    }
+    for &(i, j, k, c) in &st.pairs {
+        acc[i] -= k * q[j] + c * v[j];
+        acc[j] -= k * q[i] + c * v[i];
     }
     for (s, m) in model.meshes.iter().enumerate() {
         let st = m.state(&segs[s], t, exc[s], q, v);
