@@ -81,7 +81,7 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> anyhow::Result<Camp
         r?;
     }
     let counts = if sharded {
-        shard_counts(c, dir, &mine)
+        tally(c, dir, mine.iter().copied()).0
     } else {
         finalize(c, dir, manifest)?
     };
@@ -92,17 +92,25 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> anyhow::Result<Camp
     })
 }
 
-/// Status of one shard's runs (the campaign's table is `campaign merge`'s job).
-fn shard_counts(c: &Campaign, dir: &Path, mine: &[&RunPoint]) -> StatusCounts {
+/// Counts of `points` by status, and the ids of the incomplete ones.
+fn tally<'a>(
+    c: &Campaign,
+    dir: &Path,
+    points: impl IntoIterator<Item = &'a RunPoint>,
+) -> (StatusCounts, Vec<String>) {
     let mut counts = StatusCounts::default();
-    for p in mine {
+    let mut missing = Vec::new();
+    for p in points {
         match run_status(c, dir, p) {
-            None => counts.missing += 1,
+            None => {
+                counts.missing += 1;
+                missing.push(p.id.clone());
+            }
             Some(true) => counts.ok += 1,
             Some(false) => counts.failed += 1,
         }
     }
-    counts
+    (counts, missing)
 }
 
 /// None: incomplete; Some(ok).
@@ -115,34 +123,20 @@ fn run_status(c: &Campaign, dir: &Path, p: &RunPoint) -> Option<bool> {
 /// Build summary.parquet and manifest.json from the per-run results of every shard.
 /// Returns the counts and the ids of the runs still missing.
 pub fn merge(dir: &Path) -> anyhow::Result<(StatusCounts, Vec<String>)> {
-    let manifest_path = dir.join(MANIFEST_FILE);
-    let m: Manifest =
-        serde_json::from_slice(&std::fs::read(&manifest_path).with_context(|| {
-            format!(
-                "{} is not a campaign directory (no {MANIFEST_FILE})",
-                dir.display()
-            )
-        })?)
-        .with_context(|| format!("{} is not a geardyn manifest", manifest_path.display()))?;
-    let c = Campaign::load_archived(dir).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (m, c) = read_archive(dir)?;
     if c.fingerprint != m.fingerprint {
         bail!(
             "{}: campaign.toml and base.toml do not match the manifest's fingerprint",
             dir.display()
         );
     }
-    let missing = c
-        .points
-        .iter()
-        .filter(|p| !is_complete(&c, dir, p))
-        .map(|p| p.id.clone())
-        .collect();
+    let missing = tally(&c, dir, &c.points).1;
     let counts = finalize(&c, dir, m)?;
     Ok((counts, missing))
 }
 
 /// Create the directory or check that it belongs to this campaign. Shards of one campaign may
-/// race here: every step is idempotent and the manifest is written first.
+/// race here: every step is idempotent and the manifest is written last.
 fn prepare_dir(c: &Campaign, dir: &Path, resume: bool, sharded: bool) -> anyhow::Result<Manifest> {
     let manifest_path = dir.join(MANIFEST_FILE);
     if manifest_path.exists() {
@@ -244,33 +238,22 @@ fn finalize(c: &Campaign, dir: &Path, mut manifest: Manifest) -> anyhow::Result<
 
 /// Counts of done, failed and missing runs of a campaign directory.
 pub fn status(dir: &Path) -> anyhow::Result<(Manifest, StatusCounts, Vec<String>)> {
-    let manifest_path = dir.join(MANIFEST_FILE);
-    let m: Manifest =
-        serde_json::from_slice(&std::fs::read(&manifest_path).with_context(|| {
-            format!(
-                "{} is not a campaign directory (no {MANIFEST_FILE})",
-                dir.display()
-            )
-        })?)
-        .with_context(|| format!("{} is not a geardyn manifest", manifest_path.display()))?;
-    let c = Campaign::load_archived(dir).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut counts = StatusCounts::default();
-    let mut missing = Vec::new();
-    for p in &c.points {
-        match std::fs::read(c.run_dir(dir, p).join(SUMMARY_FILE)) {
-            Err(_) => {
-                counts.missing += 1;
-                missing.push(p.id.clone());
-            }
-            Ok(b) => {
-                let s: serde_json::Value = serde_json::from_slice(&b).unwrap_or_default();
-                if s["status"] == "ok" {
-                    counts.ok += 1
-                } else {
-                    counts.failed += 1
-                }
-            }
-        }
-    }
+    let (m, c) = read_archive(dir)?;
+    let (counts, missing) = tally(&c, dir, &c.points);
     Ok((m, counts, missing))
+}
+
+/// The manifest and the campaign stored in a campaign directory.
+fn read_archive(dir: &Path) -> anyhow::Result<(Manifest, Campaign)> {
+    let path = dir.join(MANIFEST_FILE);
+    let bytes = std::fs::read(&path).with_context(|| {
+        format!(
+            "{} is not a campaign directory (no {MANIFEST_FILE})",
+            dir.display()
+        )
+    })?;
+    let m: Manifest = serde_json::from_slice(&bytes)
+        .with_context(|| format!("{} is not a geardyn manifest", path.display()))?;
+    let c = Campaign::load_archived(dir).map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok((m, c))
 }

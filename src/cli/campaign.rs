@@ -84,7 +84,7 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
     let mut c =
         Campaign::load(&a.campaign).map_err(|e| anyhow::anyhow!("invalid campaign\n{e}"))?;
     if let Some(list) = &a.formats {
-        c.output.formats = parse_formats(list)?;
+        c.output.formats = super::parse_formats(list)?;
     }
     let out = a
         .out
@@ -157,20 +157,6 @@ fn status(a: StatusArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(1)
     })
-}
-
-fn parse_formats(list: &[String]) -> anyhow::Result<Vec<geardyn::run::Format>> {
-    use clap::ValueEnum;
-    if list.iter().any(|f| f == "none") {
-        return Ok(Vec::new());
-    }
-    list.iter()
-        .map(|f| {
-            geardyn::run::Format::from_str(f, true).map_err(|_| {
-                anyhow::anyhow!("--formats: unknown format `{f}` (parquet, mcap, rrd or none)")
-            })
-        })
-        .collect()
 }
 
 fn merge(a: StatusArgs) -> anyhow::Result<ExitCode> {

@@ -76,3 +76,53 @@ pub fn load_model(path: &Path, overrides: &[Override]) -> anyhow::Result<geardyn
 pub fn reference_scenario() -> PathBuf {
     PathBuf::from("runs/dong2016/reference.toml")
 }
+
+/// What a spectrum is taken of: shared by `query spectrum` and `plot spectrum`.
+#[derive(clap::Args)]
+pub struct SpectrumInput {
+    /// Run directory (or its trajectory.parquet).
+    pub run: PathBuf,
+    /// Trajectory columns [default: every <mesh>_kv].
+    #[arg(long, num_args = 1..)]
+    pub signal: Vec<String>,
+    #[arg(long, value_enum, default_value_t = geardyn::analysis::spectrum::Window::Hann)]
+    pub window: geardyn::analysis::spectrum::Window,
+    /// Welch averaging over this many equal segments.
+    #[arg(long, default_value_t = 1)]
+    pub segments: usize,
+    /// Start of the analysed window [s].
+    #[arg(long)]
+    pub from: Option<f64>,
+    /// End of the analysed window [s].
+    #[arg(long)]
+    pub to: Option<f64>,
+}
+
+impl SpectrumInput {
+    pub fn options(&self, harmonics: usize, peaks: usize) -> geardyn::query::spectrum::Options {
+        geardyn::query::spectrum::Options {
+            signals: self.signal.clone(),
+            window: self.window,
+            segments: self.segments,
+            from_s: self.from,
+            to_s: self.to,
+            harmonics,
+            peaks,
+        }
+    }
+}
+
+/// `--formats parquet,mcap,rrd` (or `none`: summaries only).
+pub fn parse_formats(list: &[String]) -> anyhow::Result<Vec<geardyn::run::Format>> {
+    use clap::ValueEnum;
+    if list.iter().any(|f| f == "none") {
+        return Ok(Vec::new());
+    }
+    list.iter()
+        .map(|f| {
+            geardyn::run::Format::from_str(f, true).map_err(|_| {
+                anyhow::anyhow!("--formats: unknown format `{f}` (parquet, mcap, rrd or none)")
+            })
+        })
+        .collect()
+}

@@ -1,4 +1,4 @@
-use geardyn::analysis::spectrum::Window;
+use super::SpectrumInput;
 use geardyn::archive::{self, Target};
 use geardyn::plot::contour::ContourPlot;
 use geardyn::plot::render;
@@ -83,13 +83,8 @@ pub struct ContourArgs {
 
 #[derive(clap::Args)]
 pub struct SpectrumArgs {
-    run: PathBuf,
-    #[arg(long, num_args = 1..)]
-    signal: Vec<String>,
-    #[arg(long, value_enum, default_value_t = Window::Hann)]
-    window: Window,
-    #[arg(long, default_value_t = 1)]
-    segments: usize,
+    #[command(flatten)]
+    input: SpectrumInput,
     /// Highest frequency shown [Hz; default: 4 x the highest mesh frequency].
     #[arg(long)]
     max_hz: Option<f64>,
@@ -175,25 +170,21 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
             a.common.out
         }
         Command::Spectrum(a) => {
-            let opts = geardyn::query::spectrum::Options {
-                signals: a.signal,
-                window: a.window,
-                segments: a.segments,
-                from_s: None,
-                to_s: None,
-                harmonics: 3,
-                peaks: 5,
-            };
+            let opts = a.input.options(3, 5);
             let (table, _, spectra, excitation) =
-                geardyn::query::spectrum::spectrum(&a.run, &opts)?;
+                geardyn::query::spectrum::spectrum(&a.input.run, &opts)?;
             let names: Vec<String> = table.names[2..].to_vec();
             let max_hz = a.max_hz.unwrap_or_else(|| {
                 4.0 * excitation.mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max)
             });
-            let path = archive::trajectory_path(&a.run)?;
+            let path = archive::trajectory_path(&a.input.run)?;
             let units = archive::read_signals(&path, &names, None, None)?.units;
             let title = a.common.title.clone().unwrap_or_else(|| {
-                format!("Spectrum of {} ({})", names.join(", "), a.run.display())
+                format!(
+                    "Spectrum of {} ({})",
+                    names.join(", "),
+                    a.input.run.display()
+                )
             });
             render(
                 &a.common.out,

@@ -1,4 +1,4 @@
-use geardyn::analysis::spectrum::Window;
+use super::SpectrumInput;
 use geardyn::query::output::{OutputFormat, emit};
 use geardyn::query::{peak_kv, spectrum};
 use std::path::PathBuf;
@@ -36,22 +36,8 @@ pub struct PeakArgs {
 
 #[derive(clap::Args)]
 pub struct SpectrumArgs {
-    /// Run directory (or its trajectory.parquet).
-    run: PathBuf,
-    /// Trajectory columns [default: every <mesh>_kv].
-    #[arg(long, num_args = 1..)]
-    signal: Vec<String>,
-    #[arg(long, value_enum, default_value_t = Window::Hann)]
-    window: Window,
-    /// Welch averaging over this many equal segments.
-    #[arg(long, default_value_t = 1)]
-    segments: usize,
-    /// Start of the analysed window [s].
-    #[arg(long)]
-    from: Option<f64>,
-    /// End of the analysed window [s].
-    #[arg(long)]
-    to: Option<f64>,
+    #[command(flatten)]
+    input: SpectrumInput,
     /// Mesh harmonics listed per stage.
     #[arg(long, default_value_t = 3)]
     harmonics: usize,
@@ -82,16 +68,8 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
             }
         }
         Command::Spectrum(a) => {
-            let opts = spectrum::Options {
-                signals: a.signal,
-                window: a.window,
-                segments: a.segments,
-                from_s: a.from,
-                to_s: a.to,
-                harmonics: a.harmonics,
-                peaks: a.peaks,
-            };
-            let (table, notes, _, _) = spectrum::spectrum(&a.run, &opts)?;
+            let opts = a.input.options(a.harmonics, a.peaks);
+            let (table, notes, _, _) = spectrum::spectrum(&a.input.run, &opts)?;
             if a.format == OutputFormat::Table {
                 let text = notes.join("\n") + "\n";
                 match a.out {

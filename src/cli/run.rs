@@ -1,5 +1,5 @@
 use super::{SetArgs, load_model};
-use geardyn::run::{Format, RunOptions, default_out_dir, run_to_dir};
+use geardyn::run::{RunOptions, default_out_dir, run_to_dir};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -15,17 +15,18 @@ pub struct Args {
     /// Keep every K-th recorded step in the trajectory (metrics use every step).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     every: u32,
-    /// Trajectory formats, comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = Format::ALL.to_vec(), value_enum)]
-    formats: Vec<Format>,
+    /// Trajectory formats, comma-separated: parquet, mcap, rrd, or none.
+    #[arg(long, value_delimiter = ',', default_value = "parquet,mcap,rrd")]
+    formats: Vec<String>,
 }
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
+    let formats = super::parse_formats(&a.formats)?;
     let model = load_model(&a.scenario, &a.set.set)?;
     let out = a.out.unwrap_or_else(|| default_out_dir(&a.scenario));
     let opts = RunOptions {
         every: a.every,
-        formats: a.formats.clone(),
+        formats: formats.clone(),
         ..Default::default()
     };
     let metrics = run_to_dir(&model, &out, &opts)?;
@@ -52,7 +53,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             100.0 * m.back_contact_fraction
         );
     }
-    let mut files: Vec<&str> = a.formats.iter().map(|f| f.file_name()).collect();
+    let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
     files.push("summary.json");
     println!("wrote {} in {}", files.join(", "), out.display());
     Ok(ExitCode::SUCCESS)

@@ -22,53 +22,8 @@ fn temporary_name(dest: &Path) -> PathBuf {
     dest.with_file_name(format!(".{name}.tmp-{}-{nanos}-{seq}", std::process::id()))
 }
 
-pub struct AtomicFile {
-    tmp: PathBuf,
-    dest: PathBuf,
-    committed: bool,
-}
-
-impl AtomicFile {
-    /// Create a temporary file beside `dest`.
-    pub fn create(dest: &Path) -> std::io::Result<(Self, File)> {
-        let tmp = temporary_name(dest);
-        let file = File::create(&tmp)?;
-        Ok((
-            Self {
-                tmp,
-                dest: dest.to_path_buf(),
-                committed: false,
-            },
-            file,
-        ))
-    }
-
-    /// Make the file durable and give it its final name.
-    pub fn commit(mut self, file: File) -> std::io::Result<()> {
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&self.tmp, &self.dest)?;
-        self.committed = true;
-        Ok(())
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
-}
-
-/// Write a whole small file atomically.
-pub fn write(dest: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let (guard, mut file) = AtomicFile::create(dest)?;
-    file.write_all(bytes)?;
-    guard.commit(file)
-}
-
-/// A temporary name for a file that a library creates itself (by path), renamed on commit.
+/// A temporary name for `dest`, renamed on commit and removed if dropped uncommitted. Used
+/// directly where a library creates the file itself (by path).
 pub struct AtomicPath {
     tmp: PathBuf,
     dest: PathBuf,
@@ -78,9 +33,8 @@ pub struct AtomicPath {
 impl AtomicPath {
     /// Reserve a temporary name beside `dest` without creating the file.
     pub fn reserve(dest: &Path) -> Self {
-        let tmp = temporary_name(dest);
         Self {
-            tmp,
+            tmp: temporary_name(dest),
             dest: dest.to_path_buf(),
             committed: false,
         }
@@ -91,8 +45,14 @@ impl AtomicPath {
     }
 
     /// Make the file durable and give it its final name.
-    pub fn commit(mut self) -> std::io::Result<()> {
-        File::open(&self.tmp)?.sync_all()?;
+    pub fn commit(self) -> std::io::Result<()> {
+        let file = File::open(&self.tmp)?;
+        self.commit_file(file)
+    }
+
+    fn commit_file(mut self, file: File) -> std::io::Result<()> {
+        file.sync_all()?;
+        drop(file);
         std::fs::rename(&self.tmp, &self.dest)?;
         self.committed = true;
         Ok(())
@@ -105,4 +65,28 @@ impl Drop for AtomicPath {
             let _ = std::fs::remove_file(&self.tmp);
         }
     }
+}
+
+/// A file we write ourselves under a temporary name.
+pub struct AtomicFile(AtomicPath);
+
+impl AtomicFile {
+    /// Create a temporary file beside `dest`.
+    pub fn create(dest: &Path) -> std::io::Result<(Self, File)> {
+        let path = AtomicPath::reserve(dest);
+        let file = File::create(path.tmp())?;
+        Ok((Self(path), file))
+    }
+
+    /// Make the file durable and give it its final name.
+    pub fn commit(self, file: File) -> std::io::Result<()> {
+        self.0.commit_file(file)
+    }
+}
+
+/// Write a whole small file atomically.
+pub fn write(dest: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let (guard, mut file) = AtomicFile::create(dest)?;
+    file.write_all(bytes)?;
+    guard.commit(file)
 }
