@@ -119,14 +119,33 @@ fn readme_scenario_example_uses_real_field_names() {
     // scenario (every key and type right), though it is not a complete train.
     let readme = std::fs::read_to_string(common::repo().join("README.md")).unwrap();
     let section = readme.split("## Scenario format").nth(1).unwrap();
-    let block = section.split("```toml").nth(1).unwrap().split("```").next().unwrap();
+    let block = section
+        .split("```toml")
+        .nth(1)
+        .unwrap()
+        .split("```")
+        .next()
+        .unwrap();
     let parsed: Result<geardyn::scenario::Scenario, _> = toml::from_str(block);
     let s = parsed.unwrap_or_else(|e| panic!("README scenario example: {e}"));
-    assert_eq!(s.meshes["m1"].modification.shape, geardyn::scenario::ModificationShape::Ramp);
+    assert_eq!(
+        s.meshes["m1"].modification.shape,
+        geardyn::scenario::ModificationShape::Ramp
+    );
     // The campaign example likewise parses as a campaign up to the base file.
     let section = readme.split("## Campaigns").nth(1).unwrap();
-    let block = section.split("```toml").nth(1).unwrap().split("```").next().unwrap();
-    let c = geardyn::campaign::Campaign::from_str(block, "README campaign", &common::repo().join("runs/dong2016"));
+    let block = section
+        .split("```toml")
+        .nth(1)
+        .unwrap()
+        .split("```")
+        .next()
+        .unwrap();
+    let c = geardyn::campaign::Campaign::from_str(
+        block,
+        "README campaign",
+        &common::repo().join("runs/dong2016"),
+    );
     let c = c.unwrap_or_else(|e| panic!("README campaign example: {e}"));
     assert_eq!(c.points.len(), 21);
 }

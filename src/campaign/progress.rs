@@ -10,6 +10,8 @@ pub struct Progress {
     bar: Option<ProgressBar>,
     plain: Option<Mutex<Plain>>,
     total: u64,
+    /// Runs complete before this invocation (not counted in the rate).
+    already: u64,
 }
 
 struct Plain {
@@ -29,44 +31,49 @@ impl Progress {
                 bar: None,
                 plain: None,
                 total,
+                already,
             };
         }
         if std::io::stderr().is_terminal() {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
             bar.set_style(
                 ProgressStyle::with_template(
-                    "{prefix} [{bar:30}] {pos}/{len} runs, {msg}{per_sec}, ETA {eta}",
+                    "{prefix} [{bar:30}] {pos}/{len} runs, {msg}, ETA {eta}",
                 )
                 .expect("valid template")
                 .progress_chars("=> "),
             );
             bar.set_prefix(name.to_string());
             bar.set_position(already);
-            bar.set_message("0 failed, ");
+            bar.set_message("0 failed");
             return Self {
                 bar: Some(bar),
                 plain: None,
                 total,
+                already,
             };
         }
         let now = Instant::now();
-        eprintln!("[{name}] {total} runs to do");
+        eprintln!("[{name}] {} of {total} runs to do", total - already);
         Self {
             bar: None,
             plain: Some(Mutex::new(Plain {
                 started: now,
                 last: now,
-                done: 0,
+                done: already,
                 failed: 0,
             })),
             total,
+            already,
         }
     }
 
     pub fn run_done(&self, failed_so_far: u64, failed: bool) {
         if let Some(bar) = &self.bar {
             bar.inc(1);
-            bar.set_message(format!("{failed_so_far} failed, "));
+            let rate = bar.position().saturating_sub(self.already) as f64
+                / bar.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("{failed_so_far} failed, {rate:.1} runs/s"));
         }
         if let Some(p) = &self.plain {
             let mut p = p.lock().expect("progress lock");
@@ -74,7 +81,8 @@ impl Progress {
             p.failed += failed as u64;
             if p.last.elapsed() >= PLAIN_EVERY || p.done == self.total {
                 p.last = Instant::now();
-                let rate = p.done as f64 / p.started.elapsed().as_secs_f64().max(1e-9);
+                let rate =
+                    (p.done - self.already) as f64 / p.started.elapsed().as_secs_f64().max(1e-9);
                 let eta = (self.total - p.done) as f64 / rate.max(1e-9);
                 eprintln!(
                     "{}/{} runs done, {} failed, {rate:.1} runs/s, ETA {eta:.0} s",
