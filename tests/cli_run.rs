@@ -118,7 +118,7 @@ fn divergence_is_reported_with_time_and_place() {
         err.contains("diverged at t =") && err.contains("exceeds solver.max_deflection_m"),
         "{err}"
     );
-    assert!(!out.join("trajectory.parquet").exists() && !out.join("summary.json").exists());
+    assert!(!out.exists(), "a failed run leaves no folder behind");
 }
 
 #[test]

@@ -29,7 +29,17 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         formats: formats.clone(),
         ..Default::default()
     };
-    let metrics = run_to_dir(&model, &out, &opts)?;
+    let existed = out.exists();
+    let metrics = match run_to_dir(&model, &out, &opts) {
+        Ok(m) => m,
+        Err(e) => {
+            // A failed run leaves nothing behind, not even the folder it created.
+            if !existed {
+                let _ = std::fs::remove_dir(&out);
+            }
+            return Err(e);
+        }
+    };
     println!(
         "{}: {} steps, {} rhs evaluations, {:.1} ms",
         model.scenario.meta.name,

@@ -1,6 +1,6 @@
 //! The trajectory as MCAP for Foxglove: protobuf messages (schemas/geardyn.proto) whose schema
 //! data is a FileDescriptorSet, one topic per gear and per mesh, log and publish time =
-//! simulation time in ns, LZ4 chunks with message and chunk indexes (readers can seek), the
+//! simulation time in ns, zstd chunks with message and chunk indexes (readers can seek), the
 //! scenario's key values as a metadata record and the scenario TOML as an attachment.
 
 use super::Sink;
@@ -44,10 +44,12 @@ impl McapSink {
     ) -> anyhow::Result<Self> {
         let (guard, file) = AtomicFile::create(path)
             .with_context(|| format!("cannot create {}", path.display()))?;
-        // LZ4: 3-4x cheaper to write than zstd for about 10 % more bytes (measured by `geardyn
-        // bench --formats`; FORMATS.md has the same trade-off). Message indexes stay on.
+        // Zstd at level 1: the same size as the default level 3 (2.0x Parquet) for about 30 %
+        // less write time (measured with `geardyn bench --formats`); LZ4 is 3x cheaper still but
+        // 10 % larger. Message indexes stay on: Python readers need them.
         let opts = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Lz4))
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
             .chunk_size(Some(4 << 20))
             .profile("")
             .library(format!("geardyn {}", crate::VERSION));
