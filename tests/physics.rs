@@ -180,6 +180,9 @@ fn peak_kv_converges_under_step_halving() {
     }
 }
 
+/// Largest |Kv_rk4 - Kv_dp5| over the recorded samples of `mesh`, leaving out samples next to
+/// a contact change in either run: there the force jumps by the damping term (about 0.08 in Kv)
+/// and a sample a few ns either side of the change differs by that much in any two solutions.
 fn max_kv_difference(name: &str, sets: &[&str], mesh: &str) -> f64 {
     let rk = s(sets);
     let mut dp = rk.clone();
@@ -188,20 +191,27 @@ fn max_kv_difference(name: &str, sets: &[&str], mesh: &str) -> f64 {
         "solver.rtol=1e-9",
         "solver.atol=1e-13",
     ]));
-    let a = series(&model(name, &rk), &format!("{mesh}_kv"));
-    let b = series(&model(name, &dp), &format!("{mesh}_kv"));
+    let kv = |sets: &[String]| series(&model(name, sets), &format!("{mesh}_kv"));
+    let contact = |sets: &[String]| series(&model(name, sets), &format!("{mesh}_contact"));
+    let (a, b) = (kv(&rk), kv(&dp));
+    let (ca, cb) = (contact(&rk), contact(&dp));
     assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(&b)
-        .map(|(x, y)| (x - y).abs())
+    let steady = |i: usize| {
+        let lo = i.saturating_sub(1);
+        let hi = (i + 1).min(a.len() - 1);
+        (lo..=hi).all(|j| ca[j] == ca[i] && cb[j] == ca[i])
+    };
+    (0..a.len())
+        .filter(|&i| steady(i))
+        .map(|i| (a[i] - b[i]).abs())
         .fold(0.0, f64::max)
 }
 
 #[test]
 fn rk4_and_dormand_prince_agree() {
     // Two independent integrators on the same breakpoint grid, compared on every recorded Kv
-    // sample. Where the teeth stay in contact the solution is smooth between breakpoints and
-    // MODEL.md expects ~1e-3: bound 1e-3.
+    // sample. Without separation the solution is smooth between breakpoints and MODEL.md
+    // expects ~1e-3: bound 1e-3.
     let window = [
         "solver.discard_cycles=200",
         "solver.record_cycles=27",
@@ -211,12 +221,14 @@ fn rk4_and_dormand_prince_agree() {
         let d = max_kv_difference("calibrated", &window, mesh);
         assert!(d < 1e-3, "calibrated {mesh}: max |Kv_rk4 - Kv_dp5| = {d}");
     }
-    // With tooth separation (reference, rho = 0: 9 % free flight and impacts) contact changes
-    // are not located inside a step, so both integrators lose order there and differ most
-    // right after re-contact (measured 9.7e-3 on Kv ~ 3). Bound 1.5e-2: 0.5 % of the peak.
+    // With tooth separation (reference, rho = 0: 9 % free flight and impacts), RK4 locates the
+    // contact changes inside its steps; measured 2.0e-3 (m1) and 7e-4 (m2) away from the
+    // changes themselves (9.7e-3 before event location). Bound 5e-3.
     let window = ["solver.discard_cycles=200", "solver.record_cycles=27"];
-    let d = max_kv_difference("reference", &window, "m1");
-    assert!(d < 1.5e-2, "reference m1: max |Kv_rk4 - Kv_dp5| = {d}");
+    for mesh in ["m1", "m2"] {
+        let d = max_kv_difference("reference", &window, mesh);
+        assert!(d < 5e-3, "reference {mesh}: max |Kv_rk4 - Kv_dp5| = {d}");
+    }
 }
 
 #[test]

@@ -15,6 +15,16 @@ use dopri::Dopri5;
 use rk4::Rk4;
 use std::time::Instant;
 
+/// Contact changes are located to this fraction of the grid step (4 ns at the default step of
+/// the Dong train): the step that ends just after a change carries the new state for at most
+/// that long.
+const EVENT_TOLERANCE: f64 = 1e-3;
+
+/// Did any mesh change its contact state (drive side, separated, back side)?
+fn contact_changed(a: &[MeshState], b: &[MeshState]) -> bool {
+    a.iter().zip(b).any(|(x, y)| x.contact != y.contact)
+}
+
 /// Why a run stopped early.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum SimError {
@@ -41,6 +51,12 @@ pub struct Simulation<'m> {
     start_states: Vec<MeshState>,
     end_states: Vec<MeshState>,
     samples: Vec<MeshSample>,
+    /// Scratch for event location (allocated once).
+    y_save: Vec<f64>,
+    y_probe: Vec<f64>,
+    exc_save: Vec<(f64, f64)>,
+    exc_probe: Vec<(f64, f64)>,
+    probe_states: Vec<MeshState>,
     h: f64,
     /// Grid index of the next grid time.
     k_next: u64,
@@ -85,6 +101,11 @@ impl<'m> Simulation<'m> {
             start_states: vec![MeshState::default(); n_mesh],
             end_states: vec![MeshState::default(); n_mesh],
             samples: vec![MeshSample::default(); n_mesh],
+            y_save: vec![0.0; 2 * n],
+            y_probe: vec![0.0; 2 * n],
+            exc_save: vec![(0.0, 0.0); n_mesh],
+            exc_probe: vec![(0.0, 0.0); n_mesh],
+            probe_states: vec![MeshState::default(); n_mesh],
             h,
             k_next: 1,
             k_record: s.discard_cycles as u64 * per,
@@ -151,19 +172,13 @@ impl<'m> Simulation<'m> {
                 emit_initial = false;
             }
             let t0 = self.t;
-            self.advance_to(target);
-            rhs::mesh_states(
-                self.model,
-                &self.segs,
-                self.t,
-                &self.exc,
-                &self.y,
-                &mut self.end_states,
-            );
+            // A contact change inside the step ends it early, at the change (event location).
+            let reached = self.advance_to(target);
+            let on_grid = on_grid && reached == target;
             self.check_divergence()?;
             if recording {
                 self.metrics
-                    .interval(target - t0, &self.start_states, &self.end_states);
+                    .interval(reached - t0, &self.start_states, &self.end_states);
                 self.metrics.point(self.t, &self.end_states);
             }
             if on_grid {
@@ -213,32 +228,102 @@ impl<'m> Simulation<'m> {
         }
     }
 
-    /// Integrate over one smooth interval; self.exc follows self.t.
-    fn advance_to(&mut self, target: f64) {
+    /// Integrate over one smooth interval; self.exc follows self.t and self.end_states holds
+    /// the mesh states at the end. With RK4, a contact change (separation, re-contact, back
+    /// side) inside the step is located by bisection and the step ends just after it, so no
+    /// step straddles a kink of the force law. Returns the time reached.
+    fn advance_to(&mut self, target: f64) -> f64 {
+        let t0 = self.t;
+        let mut reached = target;
         match &mut self.stepper {
             Stepper::Rk4(rk) => {
+                self.y_save.copy_from_slice(&self.y);
+                self.exc_save.copy_from_slice(&self.exc);
                 self.rhs_evals += rk.step(
                     self.model,
                     &self.segs,
-                    self.t,
+                    t0,
                     target,
                     &mut self.y,
                     &mut self.exc,
                 );
                 self.steps += 1;
+                rhs::mesh_states(
+                    self.model,
+                    &self.segs,
+                    target,
+                    &self.exc,
+                    &self.y,
+                    &mut self.end_states,
+                );
+                let tol = EVENT_TOLERANCE * self.h;
+                if contact_changed(&self.start_states, &self.end_states) && target - t0 > 2.0 * tol
+                {
+                    let (mut lo, mut hi) = (t0, target);
+                    while hi - lo > tol {
+                        let mid = 0.5 * (lo + hi);
+                        self.y_probe.copy_from_slice(&self.y_save);
+                        self.exc_probe.copy_from_slice(&self.exc_save);
+                        self.rhs_evals += rk.step(
+                            self.model,
+                            &self.segs,
+                            t0,
+                            mid,
+                            &mut self.y_probe,
+                            &mut self.exc_probe,
+                        );
+                        rhs::mesh_states(
+                            self.model,
+                            &self.segs,
+                            mid,
+                            &self.exc_probe,
+                            &self.y_probe,
+                            &mut self.probe_states,
+                        );
+                        if contact_changed(&self.start_states, &self.probe_states) {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    if hi < target {
+                        self.y.copy_from_slice(&self.y_save);
+                        self.exc.copy_from_slice(&self.exc_save);
+                        self.rhs_evals +=
+                            rk.step(self.model, &self.segs, t0, hi, &mut self.y, &mut self.exc);
+                        rhs::mesh_states(
+                            self.model,
+                            &self.segs,
+                            hi,
+                            &self.exc,
+                            &self.y,
+                            &mut self.end_states,
+                        );
+                        reached = hi;
+                    }
+                }
             }
             Stepper::Dopri5(dp) => {
                 self.rhs_evals += dp.advance(
                     self.model,
                     &self.segs,
-                    self.t,
+                    t0,
                     target,
                     &mut self.y,
                     &mut self.exc,
                 );
+                rhs::mesh_states(
+                    self.model,
+                    &self.segs,
+                    target,
+                    &self.exc,
+                    &self.y,
+                    &mut self.end_states,
+                );
             }
         }
-        self.t = target;
+        self.t = reached;
+        reached
     }
 
     fn check_divergence(&self) -> Result<(), SimError> {
