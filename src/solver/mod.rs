@@ -20,6 +20,46 @@ use std::time::Instant;
 /// that long.
 const EVENT_TOLERANCE: f64 = 1e-3;
 
+/// Signed distance of mesh `s` from the contact boundary it crosses between `start` and `end`:
+/// the drive-side boundary lambda = b + g if either end is in drive contact, else the back-side
+/// boundary lambda = -b.
+fn contact_distance(
+    model: &Model,
+    s: usize,
+    start: &[MeshState],
+    end: &[MeshState],
+    at: &[MeshState],
+) -> f64 {
+    use crate::model::mesh::DRIVE_SIDE;
+    let b = model.meshes[s].half_backlash_m;
+    if start[s].contact == DRIVE_SIDE || end[s].contact == DRIVE_SIDE {
+        at[s].lambda_m - b - at[s].g_m
+    } else {
+        at[s].lambda_m + b
+    }
+}
+
+/// Of the meshes whose contact changed over (t0, t1), the one whose boundary crossing comes
+/// first by linear interpolation of its contact distance.
+fn first_change(model: &Model, a: &[MeshState], b: &[MeshState], t0: f64, t1: f64) -> usize {
+    (0..a.len())
+        .filter(|&s| a[s].contact != b[s].contact)
+        .map(|s| {
+            let (f0, f1) = (
+                contact_distance(model, s, a, b, a),
+                contact_distance(model, s, a, b, b),
+            );
+            let frac = if f0 != f1 {
+                (f0 / (f0 - f1)).clamp(0.0, 1.0)
+            } else {
+                0.5
+            };
+            (s, t0 + frac * (t1 - t0))
+        })
+        .min_by(|x, y| x.1.total_cmp(&y.1))
+        .map_or(0, |(s, _)| s)
+}
+
 /// Did any mesh change its contact state (drive side, separated, back side)?
 fn contact_changed(a: &[MeshState], b: &[MeshState]) -> bool {
     a.iter().zip(b).any(|(x, y)| x.contact != y.contact)
@@ -259,9 +299,25 @@ impl<'m> Simulation<'m> {
                 let tol = EVENT_TOLERANCE * self.h;
                 if contact_changed(&self.start_states, &self.end_states) && target - t0 > 2.0 * tol
                 {
+                    // Regula falsi (Illinois) on the contact distance of the mesh whose change
+                    // comes first by linear estimate, inside a bracket kept by the contact test
+                    // of all meshes; bisection wherever the distances do not bracket.
+                    let (model, start, end) = (self.model, &self.start_states, &self.end_states);
+                    let track = first_change(model, start, end, t0, target);
                     let (mut lo, mut hi) = (t0, target);
+                    let mut f_lo = contact_distance(model, track, start, end, start);
+                    let mut f_hi = contact_distance(model, track, start, end, end);
+                    let mut last = 0i8;
                     while hi - lo > tol {
-                        let mid = 0.5 * (lo + hi);
+                        let brackets =
+                            (f_lo > 0.0) != (f_hi > 0.0) && f_lo.is_finite() && f_hi.is_finite();
+                        let estimate = if brackets {
+                            lo + f_lo * (hi - lo) / (f_lo - f_hi)
+                        } else {
+                            0.5 * (lo + hi)
+                        };
+                        // Keep away from the ends, so the bracket shrinks every time.
+                        let mid = estimate.clamp(lo + 0.25 * tol, hi - 0.25 * tol);
                         self.y_probe.copy_from_slice(&self.y_save);
                         self.exc_probe.copy_from_slice(&self.exc_save);
                         self.rhs_evals += rk.step(
@@ -280,10 +336,27 @@ impl<'m> Simulation<'m> {
                             &self.y_probe,
                             &mut self.probe_states,
                         );
+                        let f_mid = contact_distance(
+                            self.model,
+                            track,
+                            &self.start_states,
+                            &self.end_states,
+                            &self.probe_states,
+                        );
                         if contact_changed(&self.start_states, &self.probe_states) {
                             hi = mid;
+                            f_hi = f_mid;
+                            if last == 1 {
+                                f_lo *= 0.5;
+                            }
+                            last = 1;
                         } else {
                             lo = mid;
+                            f_lo = f_mid;
+                            if last == -1 {
+                                f_hi *= 0.5;
+                            }
+                            last = -1;
                         }
                     }
                     if hi < target {
