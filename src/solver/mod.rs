@@ -3,6 +3,7 @@
 //! integrators, divergence detection, metrics, and the recorded samples handed to an observer.
 
 mod dopri;
+mod events;
 pub mod rhs;
 mod rk4;
 
@@ -14,56 +15,6 @@ use crate::scenario::{IntegratorKind, StartState};
 use dopri::Dopri5;
 use rk4::Rk4;
 use std::time::Instant;
-
-/// Contact changes are located to this fraction of the grid step (4 ns at the default step of
-/// the Dong train): the step that ends just after a change carries the new state for at most
-/// that long.
-const EVENT_TOLERANCE: f64 = 1e-3;
-
-/// Signed distance of mesh `s` from the contact boundary it crosses between `start` and `end`:
-/// the drive-side boundary lambda = b + g if either end is in drive contact, else the back-side
-/// boundary lambda = -b.
-fn contact_distance(
-    model: &Model,
-    s: usize,
-    start: &[MeshState],
-    end: &[MeshState],
-    at: &[MeshState],
-) -> f64 {
-    use crate::model::mesh::DRIVE_SIDE;
-    let b = model.meshes[s].half_backlash_m;
-    if start[s].contact == DRIVE_SIDE || end[s].contact == DRIVE_SIDE {
-        at[s].lambda_m - b - at[s].g_m
-    } else {
-        at[s].lambda_m + b
-    }
-}
-
-/// Of the meshes whose contact changed over (t0, t1), the one whose boundary crossing comes
-/// first by linear interpolation of its contact distance.
-fn first_change(model: &Model, a: &[MeshState], b: &[MeshState], t0: f64, t1: f64) -> usize {
-    (0..a.len())
-        .filter(|&s| a[s].contact != b[s].contact)
-        .map(|s| {
-            let (f0, f1) = (
-                contact_distance(model, s, a, b, a),
-                contact_distance(model, s, a, b, b),
-            );
-            let frac = if f0 != f1 {
-                (f0 / (f0 - f1)).clamp(0.0, 1.0)
-            } else {
-                0.5
-            };
-            (s, t0 + frac * (t1 - t0))
-        })
-        .min_by(|x, y| x.1.total_cmp(&y.1))
-        .map_or(0, |(s, _)| s)
-}
-
-/// Did any mesh change its contact state (drive side, separated, back side)?
-fn contact_changed(a: &[MeshState], b: &[MeshState]) -> bool {
-    a.iter().zip(b).any(|(x, y)| x.contact != y.contact)
-}
 
 /// Why a run stopped early.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -91,12 +42,7 @@ pub struct Simulation<'m> {
     start_states: Vec<MeshState>,
     end_states: Vec<MeshState>,
     samples: Vec<MeshSample>,
-    /// Scratch for event location (allocated once).
-    y_save: Vec<f64>,
-    y_probe: Vec<f64>,
-    exc_save: Vec<(f64, f64)>,
-    exc_probe: Vec<(f64, f64)>,
-    probe_states: Vec<MeshState>,
+    events: events::EventLocator,
     h: f64,
     /// Grid index of the next grid time.
     k_next: u64,
@@ -141,11 +87,7 @@ impl<'m> Simulation<'m> {
             start_states: vec![MeshState::default(); n_mesh],
             end_states: vec![MeshState::default(); n_mesh],
             samples: vec![MeshSample::default(); n_mesh],
-            y_save: vec![0.0; 2 * n],
-            y_probe: vec![0.0; 2 * n],
-            exc_save: vec![(0.0, 0.0); n_mesh],
-            exc_probe: vec![(0.0, 0.0); n_mesh],
-            probe_states: vec![MeshState::default(); n_mesh],
+            events: events::EventLocator::new(2 * n, n_mesh),
             h,
             k_next: 1,
             k_record: s.discard_cycles as u64 * per,
@@ -270,124 +212,59 @@ impl<'m> Simulation<'m> {
 
     /// Integrate over one smooth interval; self.exc follows self.t and self.end_states holds
     /// the mesh states at the end. With RK4, a contact change (separation, re-contact, back
-    /// side) inside the step is located by bisection and the step ends just after it, so no
-    /// step straddles a kink of the force law. Returns the time reached.
+    /// side) inside the step is located and the step ends just after it, so no step straddles
+    /// a kink of the force law (`events`). Returns the time reached.
     fn advance_to(&mut self, target: f64) -> f64 {
         let t0 = self.t;
         let mut reached = target;
+        let (model, segs) = (self.model, &self.segs);
         match &mut self.stepper {
             Stepper::Rk4(rk) => {
-                self.y_save.copy_from_slice(&self.y);
-                self.exc_save.copy_from_slice(&self.exc);
-                self.rhs_evals += rk.step(
-                    self.model,
-                    &self.segs,
-                    t0,
-                    target,
-                    &mut self.y,
-                    &mut self.exc,
-                );
+                self.events.save(&self.y, &self.exc);
+                self.rhs_evals += rk.step(model, segs, t0, target, &mut self.y, &mut self.exc);
                 self.steps += 1;
                 rhs::mesh_states(
-                    self.model,
-                    &self.segs,
+                    model,
+                    segs,
                     target,
                     &self.exc,
                     &self.y,
                     &mut self.end_states,
                 );
-                let tol = EVENT_TOLERANCE * self.h;
-                if contact_changed(&self.start_states, &self.end_states) && target - t0 > 2.0 * tol
+                let tol = events::TOLERANCE * self.h;
+                if events::contact_changed(&self.start_states, &self.end_states)
+                    && target - t0 > 2.0 * tol
                 {
-                    // Regula falsi (Illinois) on the contact distance of the mesh whose change
-                    // comes first by linear estimate, inside a bracket kept by the contact test
-                    // of all meshes; bisection wherever the distances do not bracket.
-                    let (model, start, end) = (self.model, &self.start_states, &self.end_states);
-                    let track = first_change(model, start, end, t0, target);
-                    let (mut lo, mut hi) = (t0, target);
-                    let mut f_lo = contact_distance(model, track, start, end, start);
-                    let mut f_hi = contact_distance(model, track, start, end, end);
-                    let mut last = 0i8;
-                    while hi - lo > tol {
-                        let brackets =
-                            (f_lo > 0.0) != (f_hi > 0.0) && f_lo.is_finite() && f_hi.is_finite();
-                        let estimate = if brackets {
-                            lo + f_lo * (hi - lo) / (f_lo - f_hi)
-                        } else {
-                            0.5 * (lo + hi)
-                        };
-                        // Keep away from the ends, so the bracket shrinks every time.
-                        let mid = estimate.clamp(lo + 0.25 * tol, hi - 0.25 * tol);
-                        self.y_probe.copy_from_slice(&self.y_save);
-                        self.exc_probe.copy_from_slice(&self.exc_save);
-                        self.rhs_evals += rk.step(
-                            self.model,
-                            &self.segs,
+                    let (after, evals) = self.events.locate(
+                        rk,
+                        model,
+                        segs,
+                        (t0, target),
+                        &self.start_states,
+                        &self.end_states,
+                        tol,
+                    );
+                    self.rhs_evals += evals;
+                    if after < target {
+                        self.rhs_evals += self.events.restep(
+                            rk,
+                            model,
+                            segs,
                             t0,
-                            mid,
-                            &mut self.y_probe,
-                            &mut self.exc_probe,
-                        );
-                        rhs::mesh_states(
-                            self.model,
-                            &self.segs,
-                            mid,
-                            &self.exc_probe,
-                            &self.y_probe,
-                            &mut self.probe_states,
-                        );
-                        let f_mid = contact_distance(
-                            self.model,
-                            track,
-                            &self.start_states,
-                            &self.end_states,
-                            &self.probe_states,
-                        );
-                        if contact_changed(&self.start_states, &self.probe_states) {
-                            hi = mid;
-                            f_hi = f_mid;
-                            if last == 1 {
-                                f_lo *= 0.5;
-                            }
-                            last = 1;
-                        } else {
-                            lo = mid;
-                            f_lo = f_mid;
-                            if last == -1 {
-                                f_hi *= 0.5;
-                            }
-                            last = -1;
-                        }
-                    }
-                    if hi < target {
-                        self.y.copy_from_slice(&self.y_save);
-                        self.exc.copy_from_slice(&self.exc_save);
-                        self.rhs_evals +=
-                            rk.step(self.model, &self.segs, t0, hi, &mut self.y, &mut self.exc);
-                        rhs::mesh_states(
-                            self.model,
-                            &self.segs,
-                            hi,
-                            &self.exc,
-                            &self.y,
+                            after,
+                            &mut self.y,
+                            &mut self.exc,
                             &mut self.end_states,
                         );
-                        reached = hi;
+                        reached = after;
                     }
                 }
             }
             Stepper::Dopri5(dp) => {
-                self.rhs_evals += dp.advance(
-                    self.model,
-                    &self.segs,
-                    t0,
-                    target,
-                    &mut self.y,
-                    &mut self.exc,
-                );
+                self.rhs_evals += dp.advance(model, segs, t0, target, &mut self.y, &mut self.exc);
                 rhs::mesh_states(
-                    self.model,
-                    &self.segs,
+                    model,
+                    segs,
                     target,
                     &self.exc,
                     &self.y,

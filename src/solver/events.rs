@@ -1,0 +1,157 @@
+//! Contact events inside an RK4 step. The force law (eqs. 1 and 6) has kinks where a mesh
+//! separates, re-contacts or touches on the back side; a step across one loses RK4's order. The
+//! step is re-integrated to just after the first change, found by regula falsi (Illinois) on
+//! the contact distance of the mesh that changes first, inside a bracket kept by the contact
+//! test of all meshes (bisection wherever the distances do not bracket).
+
+use super::rhs;
+use super::rk4::Rk4;
+use crate::model::mesh::DRIVE_SIDE;
+use crate::model::{MeshState, Model, Segment};
+
+/// Changes are located to this fraction of the grid step (4 ns at the default step of the
+/// Dong train): the step that ends just after a change carries the new state that long at most.
+pub const TOLERANCE: f64 = 1e-3;
+
+/// Did any mesh change its contact state (drive side, separated, back side)?
+pub fn contact_changed(a: &[MeshState], b: &[MeshState]) -> bool {
+    a.iter().zip(b).any(|(x, y)| x.contact != y.contact)
+}
+
+/// Signed distance of mesh `s` from the boundary it crosses between `start` and `end`: the
+/// drive-side boundary lambda = b + g if either end is in drive contact, else lambda = -b.
+fn contact_distance(
+    model: &Model,
+    s: usize,
+    start: &[MeshState],
+    end: &[MeshState],
+    at: &[MeshState],
+) -> f64 {
+    let b = model.meshes[s].half_backlash_m;
+    if start[s].contact == DRIVE_SIDE || end[s].contact == DRIVE_SIDE {
+        at[s].lambda_m - b - at[s].g_m
+    } else {
+        at[s].lambda_m + b
+    }
+}
+
+/// Of the meshes whose contact changed over the step, the one whose crossing comes first by
+/// linear interpolation of its contact distance.
+fn first_change(model: &Model, start: &[MeshState], end: &[MeshState]) -> usize {
+    (0..start.len())
+        .filter(|&s| start[s].contact != end[s].contact)
+        .map(|s| {
+            let (f0, f1) = (
+                contact_distance(model, s, start, end, start),
+                contact_distance(model, s, start, end, end),
+            );
+            (
+                s,
+                if f0 != f1 {
+                    (f0 / (f0 - f1)).clamp(0.0, 1.0)
+                } else {
+                    0.5
+                },
+            )
+        })
+        .min_by(|x, y| x.1.total_cmp(&y.1))
+        .map_or(0, |(s, _)| s)
+}
+
+/// The step's start state and scratch for probes, allocated once per run.
+pub struct EventLocator {
+    y0: Vec<f64>,
+    exc0: Vec<(f64, f64)>,
+    y: Vec<f64>,
+    exc: Vec<(f64, f64)>,
+    states: Vec<MeshState>,
+}
+
+impl EventLocator {
+    pub fn new(n_state: usize, n_mesh: usize) -> Self {
+        Self {
+            y0: vec![0.0; n_state],
+            exc0: vec![(0.0, 0.0); n_mesh],
+            y: vec![0.0; n_state],
+            exc: vec![(0.0, 0.0); n_mesh],
+            states: vec![MeshState::default(); n_mesh],
+        }
+    }
+
+    /// Remember the state at the start of a step.
+    pub fn save(&mut self, y: &[f64], exc: &[(f64, f64)]) {
+        self.y0.copy_from_slice(y);
+        self.exc0.copy_from_slice(exc);
+    }
+
+    /// Integrate from the saved start (at t0) to t1 into y, exc and the mesh states at t1.
+    #[allow(clippy::too_many_arguments)]
+    pub fn restep(
+        &self,
+        rk: &mut Rk4,
+        model: &Model,
+        segs: &[Segment],
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        exc: &mut [(f64, f64)],
+        states: &mut [MeshState],
+    ) -> u64 {
+        y.copy_from_slice(&self.y0);
+        exc.copy_from_slice(&self.exc0);
+        let evals = rk.step(model, segs, t0, t1, y, exc);
+        rhs::mesh_states(model, segs, t1, exc, y, states);
+        evals
+    }
+
+    /// The time within `tol` after the first contact change in `(t0, t1)`, where `start` and
+    /// `end` are the mesh states at the two ends; and the right-hand-side evaluations spent.
+    #[allow(clippy::too_many_arguments)]
+    pub fn locate(
+        &mut self,
+        rk: &mut Rk4,
+        model: &Model,
+        segs: &[Segment],
+        (t0, t1): (f64, f64),
+        start: &[MeshState],
+        end: &[MeshState],
+        tol: f64,
+    ) -> (f64, u64) {
+        let track = first_change(model, start, end);
+        let (mut lo, mut hi) = (t0, t1);
+        let mut f_lo = contact_distance(model, track, start, end, start);
+        let mut f_hi = contact_distance(model, track, start, end, end);
+        let (mut last, mut evals) = (0i8, 0);
+        while hi - lo > tol {
+            let brackets = (f_lo > 0.0) != (f_hi > 0.0) && f_lo.is_finite() && f_hi.is_finite();
+            let estimate = if brackets {
+                lo + f_lo * (hi - lo) / (f_lo - f_hi)
+            } else {
+                0.5 * (lo + hi)
+            };
+            // Keep away from the ends, so the bracket shrinks every time.
+            let mid = estimate.clamp(lo + 0.25 * tol, hi - 0.25 * tol);
+            let mut y = std::mem::take(&mut self.y);
+            let mut exc = std::mem::take(&mut self.exc);
+            let mut states = std::mem::take(&mut self.states);
+            evals += self.restep(rk, model, segs, t0, mid, &mut y, &mut exc, &mut states);
+            let f_mid = contact_distance(model, track, start, end, &states);
+            // Illinois: halve the kept end's distance when the same end is kept twice.
+            if contact_changed(start, &states) {
+                (hi, f_hi) = (mid, f_mid);
+                if last == 1 {
+                    f_lo *= 0.5;
+                }
+                last = 1;
+            } else {
+                (lo, f_lo) = (mid, f_mid);
+                if last == -1 {
+                    f_hi *= 0.5;
+                }
+                last = -1;
+            }
+            (self.y, self.exc, self.states) = (y, exc, states);
+        }
+        (hi, evals)
+    }
+}
