@@ -28,6 +28,18 @@ fn geardyn(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// Write `text` beside `dir` as a campaign file whose base path is absolute.
+fn write_campaign(dir: &Path, text: &str) -> PathBuf {
+    let file = dir.with_extension("toml");
+    let base = dong_dir().join("calibrated.toml");
+    std::fs::write(
+        &file,
+        text.replace("\"calibrated.toml\"", &format!("\"{}\"", base.display())),
+    )
+    .unwrap();
+    file
+}
+
 const HEAD: &str = "[campaign]\nname = \"t\"\nbase = \"calibrated.toml\"\n";
 
 #[test]
@@ -130,15 +142,7 @@ fn unknown_axis_key_fails_before_anything_runs() {
     assert!(e.contains("no mesh `m7`"), "{e}");
     // Through the CLI: non-zero exit and no directory.
     let dir = tmp("unknown");
-    let file = dir.with_extension("toml");
-    std::fs::write(
-        &file,
-        text.replace(
-            "calibrated.toml",
-            dong_dir().join("calibrated.toml").to_str().unwrap(),
-        ),
-    )
-    .unwrap();
+    let file = write_campaign(&dir, &text);
     let out = geardyn(&[
         "campaign",
         "run",
@@ -160,15 +164,7 @@ fn failed_runs_are_recorded_and_the_campaign_goes_on() {
          [[axis]]\nname = \"xi\"\nkeys = [\"meshes.m1.modification.xi\"]\nvalues = [0.5, 0.5, 0.0, 0.3]\n"
     );
     let dir = tmp("failed");
-    let file = dir.with_extension("toml");
-    std::fs::write(
-        &file,
-        text.replace(
-            "calibrated.toml",
-            dong_dir().join("calibrated.toml").to_str().unwrap(),
-        ),
-    )
-    .unwrap();
+    let file = write_campaign(&dir, &text);
     let out = geardyn(&[
         "campaign",
         "run",
@@ -270,14 +266,9 @@ fn kill_test_campaign(dir: &Path) -> PathBuf {
         "{}[set]\n\"solver.discard_cycles\" = 300\n\"solver.record_cycles\" = 20\n\
          [[axis]]\nname = \"rho1\"\nkeys = [\"meshes.m1.modification.rho_um\", \"meshes.m2.modification.rho_um\"]\nfrom = 0.0\nto = 18.0\nsteps = 10\n\
          [[axis]]\nname = \"rho2\"\nkeys = [\"meshes.m3.modification.rho_um\", \"meshes.m4.modification.rho_um\"]\nvalues = [0.0, 5.0, 10.0, 15.0]\n",
-        HEAD.replace(
-            "calibrated.toml",
-            dong_dir().join("calibrated.toml").to_str().unwrap()
-        )
+        HEAD
     );
-    let file = dir.with_extension("toml");
-    std::fs::write(&file, text).unwrap();
-    file
+    write_campaign(dir, &text)
 }
 
 #[test]
@@ -374,15 +365,10 @@ fn kill_9_then_resume_gives_the_clean_archive() {
 #[test]
 fn resume_refuses_a_changed_campaign() {
     let dir = tmp("changed");
-    let file = dir.with_extension("toml");
     let text = format!(
-        "{}[set]\n\"solver.discard_cycles\" = 10\n\"solver.record_cycles\" = 2\n[[axis]]\nname = \"a\"\nkeys = [\"meshes.m1.phase\"]\nvalues = [0.0, 0.1]\n",
-        HEAD.replace(
-            "calibrated.toml",
-            dong_dir().join("calibrated.toml").to_str().unwrap()
-        )
+        "{HEAD}[set]\n\"solver.discard_cycles\" = 10\n\"solver.record_cycles\" = 2\n[[axis]]\nname = \"a\"\nkeys = [\"meshes.m1.phase\"]\nvalues = [0.0, 0.1]\n"
     );
-    std::fs::write(&file, &text).unwrap();
+    let file = write_campaign(&dir, &text);
     let f = file.to_str().unwrap();
     assert!(
         geardyn(&[
@@ -396,7 +382,7 @@ fn resume_refuses_a_changed_campaign() {
         .status
         .success()
     );
-    std::fs::write(&file, text.replace("[0.0, 0.1]", "[0.0, 0.2]")).unwrap();
+    write_campaign(&dir, &text.replace("[0.0, 0.1]", "[0.0, 0.2]"));
     let out = geardyn(&[
         "campaign",
         "run",

@@ -1,6 +1,6 @@
 //! Time histories of trajectory columns (the paper's Fig. 4: Kv of every mesh).
 
-use super::{Figure, axis_label};
+use super::{Figure, axis_label, draw_legend, draw_line};
 use crate::archive::Signals;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -48,24 +48,10 @@ impl Figure for SeriesPlot {
             .axis_desc_style(("sans-serif", 18))
             .draw()?;
         for (i, (name, v)) in s.names.iter().zip(&s.values).enumerate() {
-            let color = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(
-                    t_ms.iter().copied().zip(v.iter().copied()),
-                    color.stroke_width(2),
-                ))?
-                .label(format!("{name} [{}]", s.units[i]))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
-                });
+            let points = t_ms.iter().copied().zip(v.iter().copied());
+            draw_line(&mut chart, i, format!("{name} [{}]", s.units[i]), points)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 16))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        draw_legend(&mut chart)?;
         Ok(())
     }
 }

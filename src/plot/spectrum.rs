@@ -1,6 +1,6 @@
 //! Amplitude spectra with the mesh harmonics of every stage marked.
 
-use super::{Figure, axis_label};
+use super::{Figure, axis_label, draw_legend, draw_line};
 use crate::analysis::spectrum::Spectrum;
 use crate::query::spectrum::Excitation;
 use plotters::coord::Shift;
@@ -70,27 +70,16 @@ impl Figure for SpectrumPlot {
             }
         }
         for (i, (name, s)) in self.names.iter().zip(&self.spectra).enumerate() {
-            let color = Palette99::pick(i).to_rgba();
-            let pts = s
+            let points = s
                 .frequency_hz
                 .iter()
                 .zip(&s.amplitude)
                 .skip(1)
                 .filter(|(f, _)| **f <= self.max_hz)
                 .map(|(f, a)| (*f, *a));
-            chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(2)))?
-                .label(name.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
-                });
+            draw_line(&mut chart, i, name.clone(), points)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 16))
-            .draw()?;
+        draw_legend(&mut chart)?;
         Ok(())
     }
 }
