@@ -214,6 +214,10 @@ fn simulate_into(
     model: &Model,
     every: u64,
 ) -> anyhow::Result<(RunMetrics, u64)> {
+    if sinks.is_empty() {
+        // Summaries only: no rows to hand over, no writer thread.
+        return Ok((sim.run(&mut |_| Ok(()))?, 0));
+    }
     let (n_dof, n_mesh) = (model.n_dof, model.meshes.len());
     let abort = std::sync::atomic::AtomicBool::new(false);
     std::thread::scope(|scope| {
