@@ -231,6 +231,7 @@ pub fn read_signals(
     let reader = builder.with_projection(mask).build()?;
     let mut t = Vec::new();
     let mut values = vec![Vec::new(); names.len()];
+    let mut span = (f64::INFINITY, f64::NEG_INFINITY);
     for batch in reader {
         let batch = batch.with_context(|| {
             format!(
@@ -255,6 +256,10 @@ pub fn read_signals(
             })
         };
         let tb = col("t")?;
+        // The file's whole span, for the message if the window turns out empty.
+        if let (Some(&a), Some(&b)) = (tb.first(), tb.last()) {
+            span = (span.0.min(a), span.1.max(b));
+        }
         let keep: Vec<bool> = tb
             .iter()
             .map(|&x| from_s.is_none_or(|f| x >= f) && to_s.is_none_or(|e| x < e))
@@ -277,7 +282,11 @@ pub fn read_signals(
             from_s.map_or("start".into(), |f| format!("{f} s")),
             to_s.map_or("end".into(), |e| format!("{e} s")),
             t.len(),
-            time_span(path).unwrap_or_else(|_| "an unknown span".into())
+            if span.0 <= span.1 {
+                format!("{:.6} s to {:.6} s", span.0, span.1)
+            } else {
+                "no samples".to_string()
+            }
         );
     }
     units.remove(0);
@@ -288,29 +297,6 @@ pub fn read_signals(
         units,
         scenario_toml,
     })
-}
-
-fn time_span(path: &Path) -> anyhow::Result<String> {
-    let s = read_signals_unbounded_t(path)?;
-    Ok(format!(
-        "{:.6} s to {:.6} s",
-        s.first().copied().unwrap_or(0.0),
-        s.last().copied().unwrap_or(0.0)
-    ))
-}
-
-fn read_signals_unbounded_t(path: &Path) -> anyhow::Result<Vec<f64>> {
-    let builder = open_reader(path)?;
-    let (i, _) = builder
-        .schema()
-        .column_with_name("t")
-        .context("no column t")?;
-    let mask = ProjectionMask::roots(builder.parquet_schema(), [i]);
-    let mut t = Vec::new();
-    for batch in builder.with_projection(mask).build()? {
-        t.extend_from_slice(batch?.column(0).as_primitive::<Float64Type>().values());
-    }
-    Ok(t)
 }
 
 /// All column names of a trajectory.

@@ -88,7 +88,7 @@ pub fn from_str(
     overrides: &[Override],
 ) -> Result<LoadedScenario, InputErrors> {
     let file_map = SourceMap::new(text, origin).map_err(|e| InputErrors(vec![e]))?;
-    let as_written: Scenario = file_map.deserialize(text)?;
+    let as_written: Scenario = file_map.parse_as()?;
     if overrides.is_empty() {
         validate::validate(&as_written, &file_map, &[])?;
         return Ok(LoadedScenario {
@@ -99,7 +99,7 @@ pub fn from_str(
     let resolved = apply_overrides(text, overrides).map_err(|e| InputErrors(vec![e]))?;
     let resolved_map = SourceMap::new(&resolved.text, origin).map_err(|e| InputErrors(vec![e]))?;
     let scenario: Scenario = resolved_map
-        .deserialize(&resolved.text)
+        .parse_as()
         .map_err(|errs| blame_overrides(errs, overrides))?;
     validate::validate(&scenario, &file_map, &resolved.touched)?;
     Ok(LoadedScenario {

@@ -78,11 +78,6 @@ impl SourceMap {
         best
     }
 
-    /// Deserialize the whole text as `T`, with positions on error.
-    pub fn parse_as<T: DeserializeOwned>(&self) -> Result<T, InputErrors> {
-        self.deserialize(self.doc.raw())
-    }
-
     /// An error at a dotted path.
     pub fn error_at(&self, path: &str, message: impl Into<String>) -> InputError {
         InputError {
@@ -93,9 +88,10 @@ impl SourceMap {
         }
     }
 
-    /// Deserialize with serde, turning the error span into a position and a field path.
-    pub fn deserialize<T: DeserializeOwned>(&self, text: &str) -> Result<T, InputErrors> {
-        toml::from_str(text).map_err(|e| {
+    /// Deserialize the mapped text as `T` with serde, turning the error span into a position
+    /// and a field path.
+    pub fn parse_as<T: DeserializeOwned>(&self) -> Result<T, InputErrors> {
+        toml::from_str(self.doc.raw()).map_err(|e| {
             let line_col = e.span().map(|s| self.line_col(s.start));
             let field = e.span().and_then(|s| self.path_at(s.start));
             InputErrors(vec![InputError {
