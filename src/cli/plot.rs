@@ -171,14 +171,12 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
         }
         Command::Spectrum(a) => {
             let opts = a.input.options(3, 5);
-            let (table, _, spectra, excitation) =
-                geardyn::query::spectrum::spectrum(&a.input.run, &opts)?;
-            let names: Vec<String> = table.names[2..].to_vec();
+            let report = geardyn::query::spectrum::spectrum(&a.input.run, &opts)?;
+            let (spectra, units, excitation) = (report.spectra, report.units, report.excitation);
+            let names: Vec<String> = report.table.names[2..].to_vec();
             let max_hz = a.max_hz.unwrap_or_else(|| {
                 4.0 * excitation.mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max)
             });
-            let path = archive::trajectory_path(&a.input.run)?;
-            let units = archive::read_signals(&path, &names, None, None)?.units;
             let title = a.common.title.clone().unwrap_or_else(|| {
                 format!(
                     "Spectrum of {} ({})",

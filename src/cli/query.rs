@@ -69,7 +69,8 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
         }
         Command::Spectrum(a) => {
             let opts = a.input.options(a.harmonics, a.peaks);
-            let (table, notes, _, _) = spectrum::spectrum(&a.input.run, &opts)?;
+            let spectrum::SpectrumReport { table, notes, .. } =
+                spectrum::spectrum(&a.input.run, &opts)?;
             if a.format == OutputFormat::Table {
                 let text = notes.join("\n") + "\n";
                 match a.out {

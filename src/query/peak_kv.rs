@@ -130,12 +130,19 @@ fn campaign_records(dir: &Path, from_trajectories: bool) -> anyhow::Result<Vec<R
         }
         let run_id = ids.text(i);
         let mut peaks = IndexMap::new();
-        let traj = dir.join("runs").join(format!("run_id={run_id}"));
-        for m in &model.meshes {
-            let peak = if from_trajectories && status.text(i) == "ok" {
-                Some(trajectory_peak(&traj, &m.id)?)
-            } else {
-                col(&format!("{}_peak_kv", m.id))?.f64(i)
+        let ids: Vec<String> = model.meshes.iter().map(|m| m.id.clone()).collect();
+        let recomputed = if from_trajectories && status.text(i) == "ok" {
+            Some(trajectory_peaks(
+                &dir.join("runs").join(format!("run_id={run_id}")),
+                &ids,
+            )?)
+        } else {
+            None
+        };
+        for (k, m) in model.meshes.iter().enumerate() {
+            let peak = match &recomputed {
+                Some(p) => Some(p[k]),
+                None => col(&format!("{}_peak_kv", m.id))?.f64(i),
             };
             peaks.insert(m.id.clone(), (m.stage, peak));
         }
@@ -166,13 +173,25 @@ fn run_record(dir: &Path, from_trajectories: bool) -> anyhow::Result<Record> {
             );
         }
     }
+    let meshes: Vec<&serde_json::Value> = s["metrics"]["meshes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .collect();
+    let ids: Vec<String> = meshes
+        .iter()
+        .map(|m| m["id"].as_str().unwrap_or_default().to_string())
+        .collect();
+    let recomputed = if from_trajectories {
+        Some(trajectory_peaks(dir, &ids)?)
+    } else {
+        None
+    };
     let mut peaks = IndexMap::new();
-    for m in s["metrics"]["meshes"].as_array().into_iter().flatten() {
-        let id = m["id"].as_str().unwrap_or_default().to_string();
-        let peak = if from_trajectories {
-            Some(trajectory_peak(dir, &id)?)
-        } else {
-            m["peak_kv"].as_f64()
+    for (k, (m, id)) in meshes.iter().zip(ids).enumerate() {
+        let peak = match &recomputed {
+            Some(p) => Some(p[k]),
+            None => m["peak_kv"].as_f64(),
         };
         peaks.insert(id, (m["stage"].as_u64().unwrap_or(0) as u32, peak));
     }
@@ -192,15 +211,16 @@ fn run_record(dir: &Path, from_trajectories: bool) -> anyhow::Result<Record> {
     })
 }
 
-/// Peak of `<mesh>_kv` in the trajectory file: at output resolution, so it can miss the
-/// right-hand limits at jumps that the summaries include.
-fn trajectory_peak(run_dir: &Path, mesh: &str) -> anyhow::Result<f64> {
+/// Peak of `<mesh>_kv` of every mesh in one read of the trajectory file: at output
+/// resolution, so it can miss the right-hand limits at jumps that the summaries include.
+fn trajectory_peaks(run_dir: &Path, meshes: &[String]) -> anyhow::Result<Vec<f64>> {
     let path = archive::trajectory_path(run_dir)?;
-    let s = archive::read_signals(&path, &[format!("{mesh}_kv")], None, None)?;
-    Ok(s.values[0]
+    let columns: Vec<String> = meshes.iter().map(|m| format!("{m}_kv")).collect();
+    let s = archive::read_signals(&path, &columns, None, None)?;
+    Ok(s.values
         .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max))
+        .map(|v| v.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+        .collect())
 }
 
 fn per_run(records: &[Record], with_source: bool) -> Table {

@@ -44,11 +44,20 @@ pub fn excitation(scenario_toml: &str, origin: &str) -> anyhow::Result<Excitatio
     })
 }
 
+/// What `spectrum` finds.
+pub struct SpectrumReport {
+    /// frequency_hz, order, then one amplitude column per signal.
+    pub table: Table,
+    /// The line report, one string per line.
+    pub notes: Vec<String>,
+    pub spectra: Vec<Spectrum>,
+    /// Unit of each signal.
+    pub units: Vec<String>,
+    pub excitation: Excitation,
+}
+
 /// The spectra as a table (frequency, order, one column per signal) and the line report.
-pub fn spectrum(
-    run: &Path,
-    opts: &Options,
-) -> anyhow::Result<(Table, Vec<String>, Vec<Spectrum>, Excitation)> {
+pub fn spectrum(run: &Path, opts: &Options) -> anyhow::Result<SpectrumReport> {
     let path = archive::trajectory_path(run)?;
     let signals = if opts.signals.is_empty() {
         archive::trajectory_columns(&path)?
@@ -115,7 +124,13 @@ pub fn spectrum(
     for ((name, unit), s) in signals.iter().zip(&data.units).zip(&spectra) {
         notes.extend(lines_report(name, unit, s, &exc, opts));
     }
-    Ok((table, notes, spectra, exc))
+    Ok(SpectrumReport {
+        table,
+        notes,
+        spectra,
+        units: data.units,
+        excitation: exc,
+    })
 }
 
 fn bin_of(s: &Spectrum, f_hz: f64) -> Option<usize> {
