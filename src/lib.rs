@@ -1,14 +1,18 @@
 //! geardyn: nonlinear dynamics of gear transmissions (Dong, Wang, Guo, Lin 2016 and any other
 //! train given as a topology) and a data-logging pipeline for simulation campaigns.
 //!
-//! Flow, one direction: [`scenario`] (TOML, overrides, validation) -> [`model`] (compiled,
-//! immutable) -> [`solver`] (integration) -> [`sample`] -> [`sinks`] and [`metrics`].
+//! Flow, one direction: [`scenario`] (TOML, overrides, validation: a `ValidScenario`) ->
+//! [`model`] (compiled, immutable) -> [`solver`] (integration) -> [`sample`] -> [`sinks`] and
+//! [`metrics`] -> [`archive`] -> [`query`] and [`plot`]. [`topology`] and [`names`] sit below
+//! all of them; [`error`] holds the typed errors of the library surface.
 
 pub mod analysis;
 pub mod archive;
 pub mod campaign;
+pub mod error;
 pub mod metrics;
 pub mod model;
+pub mod names;
 pub mod plot;
 pub mod query;
 pub mod run;
@@ -16,6 +20,11 @@ pub mod sample;
 pub mod scenario;
 pub mod sinks;
 pub mod solver;
+pub mod topology;
+pub mod view;
+pub mod work;
+
+pub use error::{Error, Result};
 
 /// Version stored in every output's provenance.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -6,11 +6,10 @@ use crate::model::mesh::{BACK_SIDE, SEPARATED};
 use crate::model::{MeshState, Model};
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct MeshMetrics {
     pub id: String,
-    pub stage: u32,
-    pub static_force_n: f64,
     pub peak_kv: f64,
     pub peak_kv_time_s: f64,
     pub min_kv: f64,
@@ -24,7 +23,8 @@ pub struct MeshMetrics {
     pub back_contact_fraction: f64,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct RunMetrics {
     pub meshes: Vec<MeshMetrics>,
     /// Accepted integration steps (sub-steps at breakpoints included).
@@ -118,8 +118,6 @@ impl MetricsAccumulator {
             .zip(&self.acc)
             .map(|(m, a)| MeshMetrics {
                 id: m.id.clone(),
-                stage: m.stage,
-                static_force_n: m.static_force_n,
                 peak_kv: a.peak,
                 peak_kv_time_s: a.peak_t,
                 min_kv: a.min,

@@ -1,25 +1,34 @@
 //! One run end to end: compiled model -> simulation -> decimation -> sinks, then the run's
-//! `summary.json`. The summary is written last, so its presence marks a complete run.
+//! `summary.json`. The summary is written last, so its presence marks a complete run; the
+//! whole folder is built as a new generation beside the old one and swapped in when complete,
+//! so a folder never mixes the files of two runs.
 
+use crate::archive::dirs::{self, DirLock, Generation, LockMode};
+use crate::archive::names::{
+    MCAP_FILE, META_PRECISION, META_RUN_FACTS, META_SCENARIO_NAME, META_SCENARIO_TOML,
+    META_VERSION, RRD_FILE, SUMMARY_FILE, TRAJECTORY_FILE,
+};
+use crate::archive::run_summary::{
+    MeshFacts, OutputInfo, RunFacts, RunIdentity, RunStatus, RunSummary, ScenarioRef,
+};
+use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
 use crate::metrics::RunMetrics;
-use crate::model::Model;
-use crate::sample::{self, MeshSample, Sample};
+use crate::model::{Compiled, Model};
+use crate::sample::{MeshSample, Sample};
+use crate::scenario::Provenance;
 use crate::sinks::mcap::McapSink;
 use crate::sinks::parquet::{DEFAULT_ROW_GROUP_ROWS, ParquetSink};
-use crate::sinks::rerun::RerunSink;
-use crate::sinks::{Sink, atomic};
-use crate::solver::Simulation;
-use anyhow::Context;
-use serde::Serialize;
+use crate::sinks::rerun::{RecordingInfo, RerunSink};
+use crate::sinks::{RunEnd, Sink, SinkContext};
+use crate::solver::{RunError, Simulation};
+use crate::view::{SpectraAccumulator, View};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-pub const TRAJECTORY_FILE: &str = "trajectory.parquet";
-pub const MCAP_FILE: &str = "run.mcap";
-pub const RRD_FILE: &str = "run.rrd";
-pub const SUMMARY_FILE: &str = "summary.json";
+use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender};
+use std::time::Duration;
 
 /// A trajectory file format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
     /// trajectory.parquet (pandas, polars, DuckDB)
@@ -40,6 +49,37 @@ impl Format {
             Format::Rrd => RRD_FILE,
         }
     }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Parquet => "parquet",
+            Format::Mcap => "mcap",
+            Format::Rrd => "rrd",
+        }
+    }
+
+    /// A list of formats without repeats (a repeat would write a file twice).
+    pub fn check_unique(formats: &[Format]) -> Result<(), String> {
+        for (i, f) in formats.iter().enumerate() {
+            if formats[..i].contains(f) {
+                return Err(format!("`{}` is given twice", f.name()));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Precision of the floating-point values in the trajectory files.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// Full double precision: the files equal the simulation to the bit.
+    #[default]
+    F64,
+    /// Single precision in Parquet and MCAP (half the size): relative error at most 2^-24
+    /// (6e-8) per value, so Kv to 7 significant digits. Time stays f64 (its spacing, not its
+    /// size, matters). Rerun stores doubles either way.
+    F32,
 }
 
 /// Output settings of a run.
@@ -49,9 +89,14 @@ pub struct RunOptions {
     pub every: u32,
     /// Trajectory formats to write (empty: summary only).
     pub formats: Vec<Format>,
+    pub precision: Precision,
     pub row_group_rows: usize,
-    /// Recording id of the .rrd (default: the scenario name).
-    pub recording_id: Option<String>,
+    /// How the .rrd names itself (default: the scenario name).
+    pub recording: Option<RecordingInfo>,
+    /// Stream the recording to a viewer too (`--connect` / `--spawn`).
+    pub live: Option<crate::sinks::rerun::Live>,
+    /// Store the resolved scenario in the summary (standalone runs; a campaign stores overrides).
+    pub embed_scenario: bool,
 }
 
 impl Default for RunOptions {
@@ -59,109 +104,210 @@ impl Default for RunOptions {
         Self {
             every: 1,
             formats: Format::ALL.to_vec(),
+            precision: Precision::F64,
             row_group_rows: DEFAULT_ROW_GROUP_ROWS,
-            recording_id: None,
+            recording: None,
+            live: None,
+            embed_scenario: true,
         }
     }
 }
 
-#[derive(Debug, Clone, Serialize)]
-pub struct RunSummary<'a> {
-    pub geardyn_version: &'static str,
-    pub status: &'static str,
-    /// Campaign identity of the run (id, axis values), when it belongs to one.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub run: Option<&'a serde_json::Value>,
-    pub scenario_name: &'a str,
-    /// Files written beside the summary.
-    pub files: Vec<String>,
-    pub rows_written: u64,
-    pub every: u32,
-    pub grid_step_s: f64,
-    pub reference_mesh: &'a str,
-    pub reference_period_s: f64,
-    #[serde(rename = "output_torque_Nm")]
-    pub output_torque_nm: f64,
-    pub metrics: &'a RunMetrics,
-    /// The full resolved scenario (overrides applied) as TOML text and as a structure.
-    pub scenario_toml: &'a str,
-    pub scenario: &'a crate::scenario::Scenario,
+/// Derived facts of a model (stored in the summary and the file metadata).
+pub fn facts(model: &Model) -> RunFacts {
+    RunFacts {
+        reference_mesh: model.meshes[model.reference_mesh].id.clone(),
+        reference_period_s: model.reference_period_s,
+        grid_step_s: model.reference_period_s / model.settings.steps_per_mesh_period as f64,
+        input_shaft_hz: model.gears[model.input_gear].speed_rad_s / std::f64::consts::TAU,
+        output_torque_nm: model.output_torque_nm,
+        excitation_period_cycles: model.excitation_period_cycles,
+        meshes: model
+            .meshes
+            .iter()
+            .map(|m| MeshFacts {
+                id: m.id.clone(),
+                stage: m.stage,
+                mesh_hz: 1.0 / m.period_s,
+                static_force_n: m.static_force_n,
+            })
+            .collect(),
+    }
 }
 
 /// Key-value metadata stored in every trajectory file.
-pub fn file_metadata(model: &Model) -> Vec<(String, String)> {
+pub fn file_metadata(
+    model: &Model,
+    provenance: &Provenance,
+    precision: Precision,
+) -> Vec<(String, String)> {
     vec![
-        ("geardyn.version".into(), crate::VERSION.into()),
+        (META_VERSION.into(), crate::VERSION.into()),
+        (META_SCENARIO_NAME.into(), provenance.name.clone()),
+        (META_SCENARIO_TOML.into(), provenance.resolved_toml.clone()),
         (
-            "geardyn.scenario_name".into(),
-            model.scenario.meta.name.clone(),
+            META_RUN_FACTS.into(),
+            serde_json::to_string(&facts(model)).unwrap_or_default(),
         ),
-        ("geardyn.scenario_toml".into(), model.resolved_toml.clone()),
+        (
+            META_PRECISION.into(),
+            serde_json::to_value(precision)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default(),
+        ),
     ]
 }
 
-/// Simulate `model` and write its outputs into `dir` (created if needed).
-pub fn run_to_dir(model: &Model, dir: &Path, opts: &RunOptions) -> anyhow::Result<RunMetrics> {
-    run_to_dir_as(model, dir, opts, None)
-}
-
-/// As [`run_to_dir`], with the run's campaign identity stored in its summary.
-pub fn run_to_dir_as(
-    model: &Model,
+/// Simulate and write every output into `dir` (an empty folder: a new generation). Returns the
+/// summary written last. A physics failure returns `Error::Simulation` and leaves the files
+/// half made: the caller discards the generation.
+pub fn write_run(
+    compiled: &Compiled,
     dir: &Path,
     opts: &RunOptions,
-    run: Option<&serde_json::Value>,
-) -> anyhow::Result<RunMetrics> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output folder {}", dir.display()))?;
-    let channels = sample::channels(model);
+    identity: Option<RunIdentity>,
+) -> Result<RunSummary, Error> {
+    let Compiled { model, provenance } = compiled;
+    let view = View::new(model, opts.every);
+    let ctx = SinkContext {
+        model,
+        provenance,
+        view: &view,
+        metadata: file_metadata(model, provenance, opts.precision),
+        precision: opts.precision,
+    };
     let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
-    let mut files = Vec::new();
-    let metadata = file_metadata(model);
     for &format in &opts.formats {
         let path = dir.join(format.file_name());
         sinks.push(match format {
-            Format::Parquet => Box::new(ParquetSink::create(
-                &path,
-                &channels,
-                &metadata,
-                opts.row_group_rows,
-            )?),
-            Format::Mcap => Box::new(McapSink::create(&path, model, &metadata)?),
+            Format::Parquet => Box::new(ParquetSink::create(&path, &ctx, opts.row_group_rows)?),
+            Format::Mcap => Box::new(McapSink::create(&path, &ctx)?),
             Format::Rrd => {
-                let id = opts.recording_id.clone();
-                let id = id.unwrap_or_else(|| model.scenario.meta.name.clone());
-                Box::new(RerunSink::create(&path, model, &id, opts.every)?)
+                let info = opts
+                    .recording
+                    .clone()
+                    .unwrap_or_else(|| RecordingInfo::standalone(&provenance.name));
+                Box::new(RerunSink::create(&path, &ctx, &info, opts.live.as_ref())?)
             }
         });
-        files.push(format.file_name().to_string());
     }
-    let sim = Simulation::new(model);
-    let grid_step_s = sim.grid_step_s();
-    let (metrics, rows) = simulate_into(sim, sinks, model, opts.every.max(1) as u64)?;
+    let sim = Simulation::new(model)?;
+    let spectra = (opts.formats.contains(&Format::Rrd)).then(|| SpectraAccumulator::new(&view));
+    let (metrics, rows) = simulate_into(sim, sinks, spectra, model, opts.every.max(1) as u64)?;
     let summary = RunSummary {
-        geardyn_version: crate::VERSION,
-        status: "ok",
-        run,
-        scenario_name: &model.scenario.meta.name,
-        files,
-        rows_written: rows,
-        every: opts.every.max(1),
-        grid_step_s,
-        reference_mesh: &model.meshes[model.reference_mesh].id,
-        reference_period_s: model.reference_period_s,
-        output_torque_nm: model.output_torque_nm,
-        metrics: &metrics,
-        scenario_toml: &model.resolved_toml,
-        scenario: &model.scenario,
+        geardyn_version: crate::VERSION.into(),
+        status: RunStatus::Ok,
+        error: None,
+        run: identity,
+        scenario: Some(ScenarioRef {
+            name: provenance.name.clone(),
+            fingerprint: provenance.fingerprint.clone(),
+            toml: opts
+                .embed_scenario
+                .then(|| provenance.resolved_toml.clone()),
+        }),
+        facts: Some(facts(model)),
+        output: Some(OutputInfo {
+            files: opts
+                .formats
+                .iter()
+                .map(|f| f.file_name().to_string())
+                .collect(),
+            rows_written: rows,
+            every: opts.every.max(1),
+            precision: opts.precision,
+        }),
+        metrics: Some(metrics),
     };
-    let json = serde_json::to_vec_pretty(&summary)?;
-    atomic::write(&dir.join(SUMMARY_FILE), &json).context("cannot write summary.json")?;
-    Ok(metrics)
+    summary.write(dir)?;
+    Ok(summary)
+}
+
+/// Is `dir` something a run may replace: absent, an empty folder, or a geardyn run folder?
+fn check_replaceable(dir: &Path) -> Result<(), ArchiveError> {
+    let Ok(meta) = std::fs::symlink_metadata(dir) else {
+        return Ok(());
+    };
+    if meta.file_type().is_symlink() {
+        return Err(ArchiveError::new(
+            dir,
+            ArchiveErrorKind::Mismatch,
+            "is a symbolic link: geardyn does not write through links; give the real folder",
+        ));
+    }
+    if !meta.is_dir() {
+        return Err(ArchiveError::new(
+            dir,
+            ArchiveErrorKind::Mismatch,
+            "exists and is not a folder",
+        ));
+    }
+    let entries: Vec<String> = std::fs::read_dir(dir)
+        .map_err(|e| ArchiveError::io(dir, &e))?
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect();
+    let ours = [TRAJECTORY_FILE, MCAP_FILE, RRD_FILE, SUMMARY_FILE];
+    if entries.is_empty()
+        || entries.iter().any(|e| e == SUMMARY_FILE)
+        || entries.iter().all(|e| ours.contains(&e.as_str()))
+    {
+        return Ok(());
+    }
+    Err(ArchiveError::new(
+        dir,
+        ArchiveErrorKind::Mismatch,
+        "exists and is not a geardyn run folder (no summary.json); refusing to replace it, choose another --out",
+    ))
+}
+
+/// `geardyn run`: lock `dir`, build the run as a new generation beside it and swap it in.
+pub fn run_in_folder(
+    compiled: &Compiled,
+    dir: &Path,
+    opts: &RunOptions,
+) -> Result<RunSummary, Error> {
+    check_replaceable(dir)?;
+    if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| OutputError::io(parent, "cannot create folder", e))?;
+    }
+    let _lock = DirLock::acquire(
+        &dirs::sibling_lock_path(dir),
+        LockMode::Exclusive,
+        &format!("run folder {}", dir.display()),
+    )?;
+    remove_stale_generations(dir);
+    let generation = Generation::create(dir)?;
+    let summary = write_run(compiled, generation.path(), opts, None)?;
+    generation.commit()?;
+    Ok(summary)
+}
+
+/// Leftover generations of `dir` (a crashed run) are removed by whoever holds its lock.
+pub fn remove_stale_generations(dir: &Path) -> usize {
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    dir.parent().map_or(0, |p| {
+        dirs::remove_stale(
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            },
+            &format!("{name}."),
+            true,
+        )
+    })
 }
 
 /// Recorded rows travel to the sinks in blocks of this many.
 const BLOCK_ROWS: usize = 1024;
+/// The simulation gives up on a writer that takes no block for this long (a stuck disk or
+/// network filesystem), rather than waiting for ever.
+const WRITER_STALL: Duration = Duration::from_secs(300);
 
 /// A block of recorded rows, recycled between the simulation and the writer thread so the
 /// hand-over allocates nothing once running.
@@ -206,103 +352,153 @@ impl Block {
     }
 }
 
+/// The writer thread: feeds every block to every sink (and the spectra), then finishes them.
+/// Its error ends the run; the simulation learns of it when the next hand-over fails.
+fn writer_loop(
+    mut sinks: Vec<Box<dyn Sink>>,
+    mut spectra: Option<SpectraAccumulator>,
+    full_rx: Receiver<Block>,
+    empty_tx: SyncSender<Block>,
+    (n_dof, n_mesh): (usize, usize),
+) -> Result<Written, OutputError> {
+    for mut block in full_rx {
+        for s in block.samples(n_dof, n_mesh) {
+            for sink in sinks.iter_mut() {
+                sink.write(&s)?;
+            }
+            if let Some(sp) = spectra.as_mut() {
+                sp.push(&s);
+            }
+        }
+        block.clear();
+        // The simulation may have finished and stopped taking blocks.
+        let _ = empty_tx.send(block);
+    }
+    Ok((sinks, spectra))
+}
+
+/// What the writer hands back: the sinks to finish and the spectra it accumulated.
+type Written = (Vec<Box<dyn Sink>>, Option<SpectraAccumulator>);
+
+/// Hand-over of blocks from the simulation to the writer.
+struct Feeder {
+    block: Block,
+    full_tx: SyncSender<Block>,
+    empty_rx: Receiver<Block>,
+    every: u64,
+    seen: u64,
+    rows: u64,
+}
+
+impl Feeder {
+    fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
+        if self.seen.is_multiple_of(self.every) {
+            self.block.push(s);
+            self.rows += 1;
+            if self.block.t.len() == BLOCK_ROWS {
+                let next = match self.empty_rx.recv_timeout(WRITER_STALL) {
+                    Ok(b) => b,
+                    Err(RecvTimeoutError::Timeout) => {
+                        return Err(OutputError::new(
+                            Path::new("writer"),
+                            format!("no progress for {} s", WRITER_STALL.as_secs()),
+                        ));
+                    }
+                    Err(RecvTimeoutError::Disconnected) => {
+                        return Err(OutputError::new(Path::new("writer"), "the writer stopped"));
+                    }
+                };
+                let full = std::mem::replace(&mut self.block, next);
+                self.full_tx
+                    .send(full)
+                    .map_err(|_| OutputError::new(Path::new("writer"), "the writer stopped"))?;
+            }
+        }
+        self.seen += 1;
+        Ok(())
+    }
+}
+
 /// Run the simulation while a writer thread feeds the sinks, so encoding and compression
 /// overlap with integration. Returns the metrics and the number of rows written.
 fn simulate_into(
     sim: Simulation,
     sinks: Vec<Box<dyn Sink>>,
+    spectra: Option<SpectraAccumulator>,
     model: &Model,
     every: u64,
-) -> anyhow::Result<(RunMetrics, u64)> {
+) -> Result<(RunMetrics, u64), Error> {
     if sinks.is_empty() {
         // Summaries only: no rows to hand over, no writer thread.
-        return Ok((sim.run(&mut |_| Ok(()))?, 0));
+        let metrics = sim.run(&mut crate::solver::Discard).map_err(|e| match e {
+            RunError::Sim(e) => e,
+            RunError::Observer { error, .. } => match error {},
+        })?;
+        return Ok((metrics, 0));
     }
-    let (n_dof, n_mesh) = (model.n_dof, model.meshes.len());
-    let abort = std::sync::atomic::AtomicBool::new(false);
+    let shape = (model.n_dof, model.meshes.len());
     std::thread::scope(|scope| {
-        let abort = &abort;
         let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Block>(2);
         let (empty_tx, empty_rx) = std::sync::mpsc::sync_channel::<Block>(3);
         for _ in 0..3 {
-            empty_tx.send(Block::new(model)).expect("receiver alive");
+            let _ = empty_tx.send(Block::new(model));
         }
-        let writer = scope.spawn(move || -> anyhow::Result<()> {
-            let mut sinks = sinks;
-            for mut block in full_rx {
-                for s in block.samples(n_dof, n_mesh) {
-                    for sink in sinks.iter_mut() {
-                        sink.write(&s)?;
-                    }
-                }
-                block.clear();
-                // The simulation may have finished and stopped taking blocks.
-                let _ = empty_tx.send(block);
-            }
-            if abort.load(std::sync::atomic::Ordering::Acquire) {
-                // Dropping unfinished sinks removes their temporary files.
-                return Ok(());
-            }
-            for sink in sinks {
-                sink.finish()?;
-            }
-            Ok(())
-        });
-        let mut block = empty_rx.recv().expect("blocks were queued");
-        let (mut seen, mut rows) = (0u64, 0u64);
-        let mut observer = |s: &Sample| -> Result<(), String> {
-            if seen.is_multiple_of(every) {
-                block.push(s);
-                rows += 1;
-                if block.t.len() == BLOCK_ROWS {
-                    let next = empty_rx
-                        .recv()
-                        .map_err(|_| "the writer stopped".to_string())?;
-                    let full = std::mem::replace(&mut block, next);
-                    full_tx
-                        .send(full)
-                        .map_err(|_| "the writer stopped".to_string())?;
-                }
-            }
-            seen += 1;
-            Ok(())
+        let writer = scope.spawn(move || writer_loop(sinks, spectra, full_rx, empty_tx, shape));
+        let block = empty_rx
+            .recv()
+            .map_err(|_| OutputError::new(Path::new("writer"), "the writer stopped"))?;
+        let mut feeder = Feeder {
+            block,
+            full_tx,
+            empty_rx,
+            every,
+            seen: 0,
+            rows: 0,
         };
-        let result = sim.run(&mut observer);
-        match &result {
-            Ok(_) if !block.t.is_empty() => {
-                let _ = full_tx.send(block);
-            }
-            Ok(_) => {}
-            Err(_) => abort.store(true, std::sync::atomic::Ordering::Release),
+        let result = sim.run(&mut |s: &Sample| feeder.push(s));
+        let ok = result.is_ok();
+        if ok && !feeder.block.t.is_empty() {
+            let last = std::mem::replace(&mut feeder.block, Block::new(model));
+            let _ = feeder.full_tx.send(last);
         }
-        drop(full_tx);
+        let rows = feeder.rows;
+        drop(feeder);
         // A writer error explains an "output failed" of the simulation: report it first.
-        writer.join().expect("writer thread does not panic")?;
-        Ok((result?, rows))
+        let written = writer
+            .join()
+            .map_err(|_| OutputError::new(Path::new("writer"), "the writer thread panicked"))?;
+        let metrics = match result {
+            Ok(m) => m,
+            Err(RunError::Sim(e)) => return Err(e.into()),
+            Err(RunError::Observer { error, .. }) => {
+                return Err(written.err().unwrap_or(error).into());
+            }
+        };
+        let (sinks, spectra) = written?;
+        let end = RunEnd {
+            metrics: &metrics,
+            spectra: spectra.map(|s| s.finish()),
+        };
+        finish_sinks(sinks, &end)?;
+        Ok((metrics, rows))
     })
 }
 
-/// The summary of a run that failed (invalid point, divergence): complete, so the run counts
-/// as done and a resumed campaign does not retry a deterministic failure.
-pub fn write_failed_summary(
-    dir: &Path,
-    run: &serde_json::Value,
-    error: &str,
-) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let json = serde_json::json!({
-        "geardyn_version": crate::VERSION,
-        "status": "failed",
-        "run": run,
-        "error": error,
-    });
-    atomic::write(&dir.join(SUMMARY_FILE), &serde_json::to_vec_pretty(&json)?)?;
+fn finish_sinks(sinks: Vec<Box<dyn Sink>>, end: &RunEnd) -> Result<(), OutputError> {
+    for sink in sinks {
+        sink.finish(end)?;
+    }
     Ok(())
 }
 
 /// Simulate without writing anything (benchmarks, tests).
-pub fn simulate(model: &Model) -> anyhow::Result<RunMetrics> {
-    Ok(Simulation::new(model).run(&mut |_| Ok(()))?)
+pub fn simulate(model: &Model) -> Result<RunMetrics, crate::solver::SimError> {
+    Simulation::new(model)?
+        .run(&mut crate::solver::Discard)
+        .map_err(|e| match e {
+            RunError::Sim(e) => e,
+            RunError::Observer { error, .. } => match error {},
+        })
 }
 
 /// The default output folder of `geardyn run`: `geardyn-out/<scenario file stem>`.
@@ -310,6 +506,7 @@ pub fn default_out_dir(scenario_path: &Path) -> PathBuf {
     let stem = scenario_path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
+        .filter(|s| crate::names::check(s).is_ok())
         .unwrap_or_else(|| "run".into());
     PathBuf::from("geardyn-out").join(stem)
 }

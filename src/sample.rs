@@ -1,11 +1,14 @@
 //! What the solver hands to sinks: one sample per recorded step, and the channel layout that
 //! names, types and units every value. The solver knows no file format; sinks know no physics.
+//!
+//! The layout is one typed table, built once per model: every channel says where its value
+//! comes from ([`Source`]), so no sink does index arithmetic and no quantity is named twice.
 
-use crate::model::{DOF_NAMES, Model};
+use crate::model::{Dof, GearInfo, MeshModel};
 use serde::Serialize;
 
 /// One mesh at one recorded instant.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct MeshSample {
     pub lambda_m: f64,
     pub k_n_m: f64,
@@ -32,120 +35,244 @@ pub enum ChannelType {
     Int8,
 }
 
+/// A recorded quantity of a gear: the displacement or the velocity of one of its DOFs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GearQuantity {
+    Displacement(Dof),
+    Velocity(Dof),
+}
+
+impl GearQuantity {
+    /// Column order: the four displacements, then the four velocities.
+    pub const ALL: [GearQuantity; 8] = [
+        GearQuantity::Displacement(Dof::X),
+        GearQuantity::Displacement(Dof::Y),
+        GearQuantity::Displacement(Dof::Z),
+        GearQuantity::Displacement(Dof::Theta),
+        GearQuantity::Velocity(Dof::X),
+        GearQuantity::Velocity(Dof::Y),
+        GearQuantity::Velocity(Dof::Z),
+        GearQuantity::Velocity(Dof::Theta),
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            GearQuantity::Displacement(d) => d.name(),
+            GearQuantity::Velocity(Dof::X) => "vx",
+            GearQuantity::Velocity(Dof::Y) => "vy",
+            GearQuantity::Velocity(Dof::Z) => "vz",
+            GearQuantity::Velocity(Dof::Theta) => "omega",
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            GearQuantity::Displacement(Dof::Theta) => "rad",
+            GearQuantity::Displacement(_) => "m",
+            GearQuantity::Velocity(Dof::Theta) => "rad/s",
+            GearQuantity::Velocity(_) => "m/s",
+        }
+    }
+
+    pub fn meaning(self) -> &'static str {
+        match self {
+            GearQuantity::Displacement(Dof::X) => "displacement of the centre along global x",
+            GearQuantity::Displacement(Dof::Y) => "displacement of the centre along global y",
+            GearQuantity::Displacement(Dof::Z) => "axial displacement",
+            GearQuantity::Displacement(Dof::Theta) => {
+                "vibratory rotation in the gear's own running sense"
+            }
+            GearQuantity::Velocity(Dof::X) => "velocity along x",
+            GearQuantity::Velocity(Dof::Y) => "velocity along y",
+            GearQuantity::Velocity(Dof::Z) => "axial velocity",
+            GearQuantity::Velocity(Dof::Theta) => {
+                "vibratory angular velocity (nominal speed excluded)"
+            }
+        }
+    }
+}
+
+/// A recorded quantity of a mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MeshQuantity {
+    Lambda,
+    K,
+    G,
+    Force,
+    Kv,
+    Contact,
+}
+
+impl MeshQuantity {
+    pub const ALL: [MeshQuantity; 6] = [
+        MeshQuantity::Lambda,
+        MeshQuantity::K,
+        MeshQuantity::G,
+        MeshQuantity::Force,
+        MeshQuantity::Kv,
+        MeshQuantity::Contact,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshQuantity::Lambda => "lambda",
+            MeshQuantity::K => "k",
+            MeshQuantity::G => "g",
+            MeshQuantity::Force => "force",
+            MeshQuantity::Kv => "kv",
+            MeshQuantity::Contact => "contact",
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            MeshQuantity::Lambda | MeshQuantity::G => "m",
+            MeshQuantity::K => "N/m",
+            MeshQuantity::Force => "N",
+            MeshQuantity::Kv | MeshQuantity::Contact => "1",
+        }
+    }
+
+    pub fn meaning(self) -> &'static str {
+        match self {
+            MeshQuantity::Lambda => "mesh deflection along the line of action, eq. (2)",
+            MeshQuantity::K => "mesh stiffness (rectangular wave)",
+            MeshQuantity::G => "profile-modification gap, eq. (5)",
+            MeshQuantity::Force => "dynamic mesh force, damping included, eqs. (1) and (6)",
+            MeshQuantity::Kv => "dynamic load factor: force / nominal static force",
+            MeshQuantity::Contact => "1 drive side, 0 separated, -1 back side",
+        }
+    }
+
+    pub fn channel_type(self) -> ChannelType {
+        match self {
+            MeshQuantity::Contact => ChannelType::Int8,
+            _ => ChannelType::Float64,
+        }
+    }
+
+    /// The value of this quantity in a mesh sample (exhaustive: a new quantity does not compile
+    /// until it has a value).
+    #[inline]
+    pub fn of(self, m: &MeshSample) -> f64 {
+        let MeshSample {
+            lambda_m,
+            k_n_m,
+            g_m,
+            force_n,
+            kv,
+            contact,
+        } = *m;
+        match self {
+            MeshQuantity::Lambda => lambda_m,
+            MeshQuantity::K => k_n_m,
+            MeshQuantity::G => g_m,
+            MeshQuantity::Force => force_n,
+            MeshQuantity::Kv => kv,
+            MeshQuantity::Contact => contact as f64,
+        }
+    }
+}
+
+/// Where a channel's value comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Source {
+    Time,
+    Gear { gear: usize, quantity: GearQuantity },
+    Mesh { mesh: usize, quantity: MeshQuantity },
+}
+
 /// One column of the trajectory.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Channel {
     pub name: String,
     #[serde(rename = "type")]
     pub ty: ChannelType,
     pub unit: &'static str,
     pub meaning: String,
+    #[serde(skip)]
+    pub source: Source,
+    /// Id of the gear or mesh the channel belongs to (empty for `t`).
+    #[serde(skip)]
+    pub owner: String,
 }
 
-/// Quantities of a gear, in column order, with unit and meaning.
-pub const GEAR_QUANTITIES: [(&str, &str, &str); 8] = [
-    ("x", "m", "displacement of the centre along global x"),
-    ("y", "m", "displacement of the centre along global y"),
-    ("z", "m", "axial displacement"),
-    (
-        "theta",
-        "rad",
-        "vibratory rotation in the gear's own running sense",
-    ),
-    ("vx", "m/s", "velocity along x"),
-    ("vy", "m/s", "velocity along y"),
-    ("vz", "m/s", "axial velocity"),
-    (
-        "omega",
-        "rad/s",
-        "vibratory angular velocity (nominal speed excluded)",
-    ),
-];
-
-/// Quantities of a mesh, in column order.
-pub const MESH_QUANTITIES: [(&str, &str, &str); 6] = [
-    (
-        "lambda",
-        "m",
-        "mesh deflection along the line of action, eq. (2)",
-    ),
-    ("k", "N/m", "mesh stiffness (rectangular wave)"),
-    ("g", "m", "profile-modification gap, eq. (5)"),
-    (
-        "force",
-        "N",
-        "dynamic mesh force, damping included, eqs. (1) and (6)",
-    ),
-    (
-        "kv",
-        "1",
-        "dynamic load factor: force / nominal static force",
-    ),
-    ("contact", "1", "1 drive side, 0 separated, -1 back side"),
-];
-
 /// The full channel layout of a model: `t`, then per gear, then per mesh.
-pub fn channels(model: &Model) -> Vec<Channel> {
-    let mut out = vec![Channel {
-        name: "t".into(),
-        ty: ChannelType::Float64,
-        unit: "s",
-        meaning: "simulation time".into(),
-    }];
-    for g in &model.gears {
-        for (q, unit, meaning) in GEAR_QUANTITIES {
-            out.push(Channel {
-                name: format!("{}_{q}", g.id),
-                ty: ChannelType::Float64,
-                unit,
-                meaning: format!("gear {}: {meaning}", g.id),
-            });
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ChannelLayout {
+    channels: Vec<Channel>,
+}
+
+impl ChannelLayout {
+    pub fn new(gears: &[GearInfo], meshes: &[MeshModel]) -> Self {
+        let mut channels = vec![Channel {
+            name: "t".into(),
+            ty: ChannelType::Float64,
+            unit: "s",
+            meaning: "simulation time".into(),
+            source: Source::Time,
+            owner: String::new(),
+        }];
+        for (gear, g) in gears.iter().enumerate() {
+            for quantity in GearQuantity::ALL {
+                channels.push(Channel {
+                    name: format!("{}_{}", g.id, quantity.name()),
+                    ty: ChannelType::Float64,
+                    unit: quantity.unit(),
+                    meaning: format!("gear {}: {}", g.id, quantity.meaning()),
+                    source: Source::Gear { gear, quantity },
+                    owner: g.id.clone(),
+                });
+            }
         }
-    }
-    for m in &model.meshes {
-        for (q, unit, meaning) in MESH_QUANTITIES {
-            out.push(Channel {
-                name: format!("{}_{q}", m.id),
-                ty: if q == "contact" {
-                    ChannelType::Int8
-                } else {
-                    ChannelType::Float64
-                },
-                unit,
-                meaning: format!("mesh {}: {meaning}", m.id),
-            });
+        for (mesh, m) in meshes.iter().enumerate() {
+            for quantity in MeshQuantity::ALL {
+                channels.push(Channel {
+                    name: format!("{}_{}", m.id, quantity.name()),
+                    ty: quantity.channel_type(),
+                    unit: quantity.unit(),
+                    meaning: format!("mesh {}: {}", m.id, quantity.meaning()),
+                    source: Source::Mesh { mesh, quantity },
+                    owner: m.id.clone(),
+                });
+            }
         }
+        Self { channels }
     }
-    debug_assert_eq!(DOF_NAMES.len() * 2, GEAR_QUANTITIES.len());
-    out
+
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    pub fn len(&self) -> usize {
+        self.channels.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.channels.is_empty()
+    }
+
+    pub fn by_name(&self, name: &str) -> Option<&Channel> {
+        self.channels.iter().find(|c| c.name == name)
+    }
 }
 
 impl Sample<'_> {
-    /// The value of channel `i` of [`channels`], as f64 (contact as -1, 0, 1).
+    /// The value of a channel, as f64 (contact as -1, 0, 1).
     #[inline]
-    pub fn value(&self, i: usize) -> f64 {
-        if i == 0 {
-            return self.t_s;
+    pub fn value(&self, source: Source) -> f64 {
+        match source {
+            Source::Time => self.t_s,
+            Source::Gear { gear, quantity } => self.gear(gear, quantity),
+            Source::Mesh { mesh, quantity } => quantity.of(&self.meshes[mesh]),
         }
-        let n_gears = self.q.len() / 4;
-        let i = i - 1;
-        if i < n_gears * 8 {
-            let (g, k) = (i / 8, i % 8);
-            return if k < 4 {
-                self.q[g * 4 + k]
-            } else {
-                self.v[g * 4 + k - 4]
-            };
-        }
-        let i = i - n_gears * 8;
-        let m = &self.meshes[i / 6];
-        match i % 6 {
-            0 => m.lambda_m,
-            1 => m.k_n_m,
-            2 => m.g_m,
-            3 => m.force_n,
-            4 => m.kv,
-            _ => m.contact as f64,
+    }
+
+    #[inline]
+    pub fn gear(&self, gear: usize, quantity: GearQuantity) -> f64 {
+        match quantity {
+            GearQuantity::Displacement(d) => self.q[crate::model::dof_index(gear, d)],
+            GearQuantity::Velocity(d) => self.v[crate::model::dof_index(gear, d)],
         }
     }
 }

@@ -32,11 +32,11 @@ fn allocations(cycles: u32, integrator: &str) -> usize {
         ],
     );
     let before = ALLOCS.load(Ordering::Relaxed);
-    let sim = geardyn::solver::Simulation::new(&m);
+    let sim = geardyn::solver::Simulation::new(&m).unwrap();
     let mut rows = 0u64;
-    sim.run(&mut |_| {
+    sim.run(&mut |_: &geardyn::sample::Sample| {
         rows += 1;
-        Ok(())
+        Ok::<(), std::convert::Infallible>(())
     })
     .unwrap();
     ALLOCS.load(Ordering::Relaxed) - before

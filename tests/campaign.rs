@@ -3,41 +3,29 @@
 
 mod common;
 
-use geardyn::campaign::{AxisValue, Campaign};
+use common::{TempDir, dong_dir, geardyn};
+use geardyn::archive::AxisValue;
+use geardyn::campaign::Campaign;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn dong_dir() -> PathBuf {
-    common::repo().join("runs/dong2016")
-}
 
 fn campaign(text: &str) -> Campaign {
     Campaign::from_str(text, "test-campaign.toml", &dong_dir()).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("geardyn-campaign-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+/// A temporary folder with the campaign file written in it; the campaign's output goes to
+/// `out` inside (absent until run).
+struct Setup {
+    tmp: TempDir,
+    file: PathBuf,
+    out: PathBuf,
 }
 
-fn geardyn(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_geardyn"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-/// Write `text` beside `dir` as a campaign file whose base path is absolute.
-fn write_campaign(dir: &Path, text: &str) -> PathBuf {
-    let file = dir.with_extension("toml");
-    let base = dong_dir().join("calibrated.toml");
-    std::fs::write(
-        &file,
-        text.replace("\"calibrated.toml\"", &format!("\"{}\"", base.display())),
-    )
-    .unwrap();
-    file
+fn setup(name: &str, text: &str) -> Setup {
+    let tmp = TempDir::new(name);
+    let file = common::write_campaign(tmp.path(), "c", text);
+    let out = tmp.join("out");
+    Setup { tmp, file, out }
 }
 
 const HEAD: &str = "[campaign]\nname = \"t\"\nbase = \"calibrated.toml\"\n";
@@ -141,8 +129,11 @@ fn unknown_axis_key_fails_before_anything_runs() {
         .to_string();
     assert!(e.contains("no mesh `m7`"), "{e}");
     // Through the CLI: non-zero exit and no directory.
-    let dir = tmp("unknown");
-    let file = write_campaign(&dir, &text);
+    let Setup {
+        tmp: _tmp,
+        file,
+        out: dir,
+    } = setup("unknown", &text);
     let out = geardyn(&[
         "campaign",
         "run",
@@ -160,11 +151,14 @@ fn failed_runs_are_recorded_and_the_campaign_goes_on() {
     let text = format!(
         "{HEAD}combine = \"zip\"\n[set]\n\"solver.discard_cycles\" = 20\n\"solver.record_cycles\" = 5\n\
          [[axis]]\nname = \"speed\"\nkeys = [\"operating.input_speed_rpm\"]\nvalues = [5500.0, 500.0, 5500.0, 5500.0]\n\
-         [[axis]]\nname = \"steps\"\nkeys = [\"solver.steps_per_mesh_period\"]\nvalues = [100, 8, 100, 100]\n\
+         [[axis]]\nname = \"steps_per_period\"\nkeys = [\"solver.steps_per_mesh_period\"]\nvalues = [100, 8, 100, 100]\n\
          [[axis]]\nname = \"xi\"\nkeys = [\"meshes.m1.modification.xi\"]\nvalues = [0.5, 0.5, 0.0, 0.3]\n"
     );
-    let dir = tmp("failed");
-    let file = write_campaign(&dir, &text);
+    let Setup {
+        tmp: _tmp,
+        file,
+        out: dir,
+    } = setup("failed", &text);
     let out = geardyn(&[
         "campaign",
         "run",
@@ -261,21 +255,23 @@ fn read_summary(dir: &Path) -> Vec<Row> {
     rows
 }
 
-fn kill_test_campaign(dir: &Path) -> PathBuf {
-    let text = format!(
+fn kill_test_campaign() -> String {
+    format!(
         "{}[set]\n\"solver.discard_cycles\" = 300\n\"solver.record_cycles\" = 20\n\
          [[axis]]\nname = \"rho1\"\nkeys = [\"meshes.m1.modification.rho_um\", \"meshes.m2.modification.rho_um\"]\nfrom = 0.0\nto = 18.0\nsteps = 10\n\
          [[axis]]\nname = \"rho2\"\nkeys = [\"meshes.m3.modification.rho_um\", \"meshes.m4.modification.rho_um\"]\nvalues = [0.0, 5.0, 10.0, 15.0]\n",
         HEAD
-    );
-    write_campaign(dir, &text)
+    )
 }
 
 #[test]
 fn kill_9_then_resume_gives_the_clean_archive() {
-    let clean = tmp("clean");
-    let killed = tmp("killed");
-    let file = kill_test_campaign(&clean);
+    let Setup {
+        tmp,
+        file,
+        out: clean,
+    } = setup("kill", &kill_test_campaign());
+    let killed = tmp.join("killed");
     let f = file.to_str().unwrap();
     let out = geardyn(&[
         "campaign",
@@ -364,11 +360,14 @@ fn kill_9_then_resume_gives_the_clean_archive() {
 
 #[test]
 fn resume_refuses_a_changed_campaign() {
-    let dir = tmp("changed");
     let text = format!(
         "{HEAD}[set]\n\"solver.discard_cycles\" = 10\n\"solver.record_cycles\" = 2\n[[axis]]\nname = \"a\"\nkeys = [\"meshes.m1.phase\"]\nvalues = [0.0, 0.1]\n"
     );
-    let file = write_campaign(&dir, &text);
+    let Setup {
+        tmp,
+        file,
+        out: dir,
+    } = setup("changed", &text);
     let f = file.to_str().unwrap();
     assert!(
         geardyn(&[
@@ -382,7 +381,7 @@ fn resume_refuses_a_changed_campaign() {
         .status
         .success()
     );
-    write_campaign(&dir, &text.replace("[0.0, 0.1]", "[0.0, 0.2]"));
+    common::write_campaign(tmp.path(), "c", &text.replace("[0.0, 0.1]", "[0.0, 0.2]"));
     let out = geardyn(&[
         "campaign",
         "run",
@@ -395,7 +394,7 @@ fn resume_refuses_a_changed_campaign() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("different campaign definition"));
     // --resume of a directory that holds nothing is refused as well.
-    let empty = tmp("nothing");
+    let empty = tmp.join("nothing");
     let out = geardyn(&[
         "campaign",
         "run",

@@ -2,35 +2,23 @@
 
 mod common;
 
+use common::{TempDir, geardyn};
 use parquet::file::reader::{FileReader, SerializedFileReader};
-use std::process::Command;
-
-fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("geardyn-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 #[test]
 fn run_writes_trajectory_and_summary() {
-    let out = tmp("run");
-    let st = Command::new(env!("CARGO_BIN_EXE_geardyn"))
-        .args(["run", common::scenario_path("reference").to_str().unwrap()])
-        .args([
-            "--set",
-            "meshes.*.modification.rho_um=9",
-            "--every",
-            "2",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    let tmp = TempDir::new("run");
+    let out = tmp.join("out");
+    common::ok(&geardyn(&[
+        "run".as_ref(),
+        common::scenario_path("reference").as_os_str(),
+        "--set".as_ref(),
+        "meshes.*.modification.rho_um=9".as_ref(),
+        "--every".as_ref(),
+        "2".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]));
 
     let file = std::fs::File::open(out.join("trajectory.parquet")).unwrap();
     let reader = SerializedFileReader::new(file).unwrap();
@@ -71,21 +59,30 @@ fn run_writes_trajectory_and_summary() {
         &arrow::datatypes::DataType::Int8
     );
 
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["status"], "ok");
-    assert_eq!(summary["rows_written"], 5400);
-    assert_eq!(
-        summary["scenario"]["meshes"]["m3"]["modification"]["rho_um"],
-        9.0
+    let summary = geardyn::archive::read_run_summary(&out).unwrap().unwrap();
+    assert_eq!(summary.status, geardyn::archive::RunStatus::Ok);
+    assert_eq!(summary.output.as_ref().unwrap().rows_written, 5400);
+    let stored = summary.scenario.as_ref().unwrap().toml.as_ref().unwrap();
+    assert!(
+        stored.contains("rho_um = 9"),
+        "a standalone run stores its scenario"
     );
+    let facts = summary.facts.as_ref().unwrap();
+    assert_eq!(facts.meshes[2].stage, 2);
+    assert!((facts.meshes[0].mesh_hz - 2475.0).abs() < 1e-9, "{facts:?}");
     let model = common::model("reference", &common::s(&["meshes.*.modification.rho_um=9"]));
     let metrics = common::simulate(&model);
-    for (i, m) in metrics.meshes.iter().enumerate() {
+    for (got, m) in summary
+        .metrics
+        .as_ref()
+        .unwrap()
+        .meshes
+        .iter()
+        .zip(&metrics.meshes)
+    {
         assert_eq!(
-            summary["metrics"]["meshes"][i]["peak_kv"].as_f64().unwrap(),
-            m.peak_kv,
-            "deterministic"
+            got.peak_kv, m.peak_kv,
+            "deterministic, and read back bit-exact"
         );
     }
     // No temporary files remain.
@@ -99,40 +96,41 @@ fn run_writes_trajectory_and_summary() {
 fn divergence_is_reported_with_time_and_place() {
     // At 500 rpm, 8 steps per mesh period are 0.55 ms: omega h = 26 at the 7.5 kHz mode, far
     // beyond RK4's stability limit of 2.8, so the run blows up within a few cycles.
-    let out = tmp("diverge");
-    let st = Command::new(env!("CARGO_BIN_EXE_geardyn"))
-        .args(["run", common::scenario_path("reference").to_str().unwrap()])
-        .args([
-            "--set",
-            "solver.steps_per_mesh_period=8",
-            "--set",
-            "operating.input_speed_rpm=500",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(!st.status.success());
-    let err = String::from_utf8_lossy(&st.stderr);
-    assert!(
-        err.contains("diverged at t =") && err.contains("exceeds solver.max_deflection_m"),
-        "{err}"
-    );
+    let tmp = TempDir::new("diverge");
+    let out = tmp.join("out");
+    let st = geardyn(&[
+        "run".as_ref(),
+        common::scenario_path("reference").as_os_str(),
+        "--set".as_ref(),
+        "solver.steps_per_mesh_period=8".as_ref(),
+        "--set".as_ref(),
+        "operating.input_speed_rpm=500".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    let err = common::refused(&st, "diverged at t =");
+    assert!(err.contains("exceeds solver.max_deflection_m"), "{err}");
     assert!(!out.exists(), "a failed run leaves no folder behind");
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+    assert!(
+        left.iter().all(|e| e
+            .as_ref()
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .ends_with(".lock")),
+        "{left:?}"
+    );
 }
 
 #[test]
 fn modes_json_lists_every_dof() {
-    let st = Command::new(env!("CARGO_BIN_EXE_geardyn"))
-        .args([
-            "modes",
-            common::scenario_path("reference").to_str().unwrap(),
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(st.status.success());
-    let v: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
+    let st = common::ok(&geardyn(&[
+        "modes",
+        common::scenario_path("reference").to_str().unwrap(),
+        "--json",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(&st).unwrap();
     assert_eq!(v.as_array().unwrap().len(), 24);
     assert!((v[1]["frequency_hz"].as_f64().unwrap() - 491.32).abs() < 0.01);
 }

@@ -22,7 +22,7 @@ const CALIBRATED_HZ: [f64; 24] = [
 fn natural_frequencies_match_parameters_md() {
     // 0.1 % (the bound); the table is printed to 0.01 Hz, far finer.
     for (name, table) in [("reference", REFERENCE_HZ), ("calibrated", CALIBRATED_HZ)] {
-        let m = modes(&model(name, &[]));
+        let m = modes(&model(name, &[])).unwrap();
         assert_eq!(m.len(), 24);
         assert!(
             m[0].frequency_hz.abs() < 1e-2,
@@ -43,7 +43,7 @@ fn natural_frequencies_match_parameters_md() {
 
 #[test]
 fn modal_damping_and_families_match_parameters_md() {
-    let m = modes(&model("reference", &[]));
+    let m = modes(&model("reference", &[])).unwrap();
     // zeta printed to 4 decimals; allow one unit in the last place plus rounding.
     let zeta = [(2, 0.0200), (3, 0.0070), (4, 0.0135), (24, 0.0967)];
     for (i, z) in zeta {
@@ -67,7 +67,7 @@ fn static_solution_matches_parameters_md() {
         (14.457, 37.916),
     ];
     let m = model("reference", &[]);
-    let q = m.static_solution();
+    let q = m.static_solution().unwrap();
     for (g, (x, y)) in expected_um.iter().enumerate() {
         assert!(
             (q[4 * g] * 1e6 - x).abs() < 1.5e-3,
@@ -275,7 +275,7 @@ fn harmonic_amplitude(x: &[f64], per: usize) -> f64 {
 fn linear_single_pair_matches_closed_form() {
     // Constant stiffness, harmonic TE: m_e d'' + c d' + k d = m_e A w^2 sin(w t), so the dynamic
     // force has amplitude m_e A w^2 |k + i c w| / |k - m_e w^2 + i c w|.
-    let m = model_from_str(common::SINGLE_PAIR, &[]);
+    let m = model_from_str(common::trains::SINGLE_PAIR, &[]);
     let mesh = &m.meshes[0];
     let (i1, i2) = (m.mass[3], m.mass[7]);
     let (r1, r2) = (m.gears[0].base_radius_m, m.gears[1].base_radius_m);
@@ -302,7 +302,7 @@ fn linear_single_pair_matches_closed_form() {
 fn constant_gap_makes_static_transmission_error_flat() {
     // MODEL.md section 6: a step gap g0 = F (1/k_s - 1/k_d) over the whole double-contact zone
     // makes the static deflection the same in both zones, so Kv -> 1 at full speed.
-    let base = model_from_str(common::SINGLE_PAIR, &[]);
+    let base = model_from_str(common::trains::SINGLE_PAIR, &[]);
     let (ks, kd) = (4.05e8, 7.09e8);
     let f = base.meshes[0].static_force_n;
     let g0_um = f * (1.0 / ks - 1.0 / kd) * 1e6;
@@ -313,7 +313,7 @@ fn constant_gap_makes_static_transmission_error_flat() {
         format!("meshes.m1.modification.rho_um={g0_um:e}"),
         "meshes.m1.modification.shape=\"step\"".into(),
     ];
-    let r = simulate(&model_from_str(common::SINGLE_PAIR, &sets));
+    let r = simulate(&model_from_str(common::trains::SINGLE_PAIR, &sets));
     let m = &r.meshes[0];
     // The transient from the mean-stiffness start decays by e^-60 in the 100 discarded cycles;
     // 1e-6 is round-off of the jump cancellation k_d (F/k_s - g0) = F.
@@ -324,7 +324,7 @@ fn constant_gap_makes_static_transmission_error_flat() {
     // Control: the same pair without the gap is strongly excited.
     let mut plain = sets.clone();
     plain[3] = "meshes.m1.modification.rho_um=0.0".into();
-    let r = simulate(&model_from_str(common::SINGLE_PAIR, &plain));
+    let r = simulate(&model_from_str(common::trains::SINGLE_PAIR, &plain));
     assert!(r.meshes[0].peak_kv > 1.2, "{:?}", r.meshes[0]);
 }
 
@@ -362,7 +362,8 @@ fn energy_error(steps: u32) -> (f64, f64) {
     let (k, _) = m.dense_linearised(|mesh| mesh.k_single_n_m);
     let (mut e0, mut worst, mut scale) = (None, 0.0f64, 0.0f64);
     geardyn::solver::Simulation::new(&m)
-        .run(&mut |smp| {
+        .unwrap()
+        .run(&mut |smp: &geardyn::sample::Sample| {
             let e = energy(&m, &k, smp.q, smp.v);
             let kin: f64 = (0..m.n_dof)
                 .map(|i| 0.5 * m.mass[i] * smp.v[i] * smp.v[i])
@@ -370,7 +371,7 @@ fn energy_error(steps: u32) -> (f64, f64) {
             let e0 = *e0.get_or_insert(e);
             worst = worst.max((e - e0).abs());
             scale = scale.max(kin);
-            Ok(())
+            Ok::<(), std::convert::Infallible>(())
         })
         .unwrap();
     (worst, scale)

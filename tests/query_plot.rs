@@ -2,28 +2,15 @@
 
 mod common;
 
+use common::{TempDir, geardyn, ok, refused};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
-
-fn geardyn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_geardyn"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("geardyn-qp-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 /// A small campaign (the smoke grid) shared by the tests of this file.
 fn campaign() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let dir = tmp("smoke");
+        let dir = TempDir::new("qp-smoke").keep().join("smoke");
         let smoke = common::repo().join("runs/dong2016/smoke.toml");
         let out = geardyn(&[
             "campaign",
@@ -44,27 +31,6 @@ fn campaign() -> &'static Path {
 
 fn run_dir() -> PathBuf {
     campaign().join("runs/run_id=r00004")
-}
-
-fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-/// Fails cleanly: non-zero exit, the message contains `what`, and nothing panicked.
-fn refused(out: &Output, what: &str) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success(),
-        "accepted: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    assert!(err.contains(what), "`{what}` not in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]
@@ -164,7 +130,8 @@ fn png_check(path: &Path, size: (u32, u32)) {
 
 #[test]
 fn plots_are_drawn() {
-    let dir = tmp("plots");
+    let tmp = TempDir::new("plots");
+    let dir = tmp.path();
     let c = campaign().to_str().unwrap();
     let r = run_dir();
     let contour = dir.join("contour.png");
@@ -226,8 +193,8 @@ fn plots_are_drawn() {
 
 #[test]
 fn bad_input_gets_clear_errors() {
-    let dir = tmp("bad");
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = TempDir::new("bad");
+    let dir = tmp.path();
     let d = dir.to_str().unwrap();
     // A directory that is no campaign and no run.
     refused(

@@ -12,66 +12,89 @@ fn columns_json() -> Value {
     .unwrap()
 }
 
-#[test]
-fn parquet_columns_match_the_schema_file() {
-    let model = common::model("reference", &[]);
-    let doc = columns_json();
+/// The concrete columns the JSON spec describes for a train, in the spec's own order: `t`,
+/// then for every gear the `<gear>_` patterns as listed, then for every mesh the `<mesh>_` ones.
+fn spec_columns(
+    doc: &Value,
+    gears: &[&str],
+    meshes: &[&str],
+) -> Vec<(String, String, String, String)> {
     let spec = doc["columns"].as_array().unwrap();
-    let mut expected = Vec::new();
-    for c in spec {
-        let name = c["name"].as_str().unwrap();
-        let owners: Vec<String> = if name.starts_with("<gear>") {
-            model.gears.iter().map(|g| g.id.clone()).collect()
-        } else if name.starts_with("<mesh>") {
-            model.meshes.iter().map(|m| m.id.clone()).collect()
-        } else {
-            vec![String::new()]
-        };
+    let field = |c: &Value, k: &str| c[k].as_str().unwrap().to_string();
+    let mut out = Vec::new();
+    for c in spec
+        .iter()
+        .filter(|c| !c["name"].as_str().unwrap().contains('<'))
+    {
+        out.push((
+            field(c, "name"),
+            field(c, "type"),
+            field(c, "unit"),
+            field(c, "meaning"),
+        ));
+    }
+    for (pattern, owners) in [("<gear>", gears), ("<mesh>", meshes)] {
         for o in owners {
-            let concrete = name.replace("<gear>", &o).replace("<mesh>", &o);
-            expected.push((
-                concrete,
-                c["type"].as_str().unwrap().to_string(),
-                c["unit"].as_str().unwrap().to_string(),
-                c["meaning"].as_str().unwrap().to_string(),
-            ));
+            for c in spec
+                .iter()
+                .filter(|c| c["name"].as_str().unwrap().starts_with(pattern))
+            {
+                let name = field(c, "name").replace(pattern, o);
+                out.push((
+                    name,
+                    field(c, "type"),
+                    field(c, "unit"),
+                    field(c, "meaning"),
+                ));
+            }
         }
     }
-    // Columns are ordered t, all gear quantities of each gear, then each mesh's.
-    expected.sort_by_key(|e| {
-        geardyn::sample::channels(&model)
-            .iter()
-            .position(|c| c.name == e.0)
-            .unwrap_or(usize::MAX)
-    });
-    let channels = geardyn::sample::channels(&model);
-    assert_eq!(channels.len(), expected.len());
-    for (c, (name, ty, unit, meaning)) in channels.iter().zip(&expected) {
-        assert_eq!(&c.name, name);
-        assert_eq!(
-            serde_json::to_value(c.ty).unwrap(),
-            Value::String(ty.clone()),
-            "{name}"
-        );
-        assert_eq!(c.unit, unit, "{name}");
-        assert!(
-            c.meaning.ends_with(meaning.as_str()),
-            "{name}: `{}` vs `{meaning}`",
-            c.meaning
-        );
+    out
+}
+
+#[test]
+fn parquet_columns_match_the_schema_file() {
+    // The underscore train too: owners are not found by splitting names at `_`.
+    for compiled in [
+        common::compiled("reference", &[]),
+        common::compiled_from_str(&common::trains::underscore_ids(), &[]),
+    ] {
+        let model = &compiled.model;
+        let doc = columns_json();
+        let gears: Vec<&str> = model.gears.iter().map(|g| g.id.as_str()).collect();
+        let meshes: Vec<&str> = model.meshes.iter().map(|m| m.id.as_str()).collect();
+        let expected = spec_columns(&doc, &gears, &meshes);
+        let channels = model.layout.channels();
+        assert_eq!(channels.len(), expected.len());
+        for (c, (name, ty, unit, meaning)) in channels.iter().zip(&expected) {
+            assert_eq!(&c.name, name, "column order of the spec");
+            assert_eq!(
+                serde_json::to_value(c.ty).unwrap(),
+                Value::String(ty.clone()),
+                "{name}"
+            );
+            assert_eq!(c.unit, unit, "{name}");
+            assert!(
+                c.meaning.ends_with(meaning.as_str()),
+                "{name}: `{}` vs `{meaning}`",
+                c.meaning
+            );
+        }
+        let mut metadata: Vec<String> =
+            geardyn::run::file_metadata(model, &compiled.provenance, geardyn::run::Precision::F64)
+                .into_iter()
+                .map(|(k, _)| k)
+                .collect();
+        metadata.sort();
+        let mut documented: Vec<String> = doc["file_metadata"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .cloned()
+            .collect();
+        documented.sort();
+        assert_eq!(metadata, documented);
     }
-    let mut metadata: Vec<String> = geardyn::run::file_metadata(&model)
-        .into_iter()
-        .map(|(k, _)| k)
-        .collect();
-    metadata.sort();
-    let documented: Vec<String> = doc["file_metadata"]
-        .as_object()
-        .unwrap()
-        .keys()
-        .cloned()
-        .collect();
-    assert_eq!(metadata, documented);
 }
 
 #[test]
@@ -93,10 +116,11 @@ fn readme_documents_every_column_pattern_and_unit() {
 #[test]
 fn proto_fields_are_the_trajectory_quantities() {
     let proto = std::fs::read_to_string(common::repo().join("schemas/geardyn.proto")).unwrap();
-    for (q, _, _) in geardyn::sample::GEAR_QUANTITIES
+    let names = geardyn::sample::GearQuantity::ALL
         .iter()
-        .chain(&geardyn::sample::MESH_QUANTITIES)
-    {
+        .map(|q| q.name())
+        .chain(geardyn::sample::MeshQuantity::ALL.iter().map(|q| q.name()));
+    for q in names {
         assert!(
             proto.contains(&format!(" {q} = ")),
             "geardyn.proto lacks field {q}"

@@ -3,10 +3,11 @@
 
 mod common;
 
+use common::{TempDir, geardyn};
 use geardyn::campaign::Shard;
 use geardyn::campaign::shard::from_slurm;
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 #[test]
@@ -46,7 +47,7 @@ fn partition_covers_every_run_once_and_is_balanced() {
     }
 }
 
-fn slurm(vars: &[(&str, &str)]) -> anyhow::Result<Shard> {
+fn slurm(vars: &[(&str, &str)]) -> Result<Shard, String> {
     let env: HashMap<String, String> = vars
         .iter()
         .map(|(k, v)| (k.to_string(), v.to_string()))
@@ -54,7 +55,7 @@ fn slurm(vars: &[(&str, &str)]) -> anyhow::Result<Shard> {
     from_slurm(|k| env.get(k).cloned())
 }
 
-fn array(id: i64, min: i64, step: Option<i64>, count: i64) -> anyhow::Result<Shard> {
+fn array(id: i64, min: i64, step: Option<i64>, count: i64) -> Result<Shard, String> {
     let (id, min, count) = (id.to_string(), min.to_string(), count.to_string());
     let step = step.map(|s| s.to_string());
     let mut v = vec![
@@ -124,19 +125,6 @@ fn slurm_array_variables_map_to_shards() {
     assert!(e.contains("not an integer"), "{e}");
 }
 
-fn geardyn(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_geardyn"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("geardyn-shard-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 /// Everything that must agree between two archives of the same campaign: summary rows without
 /// wall time, every trajectory byte, and the manifest's counts.
 /// Summary rows, (file, bytes) of every trajectory, manifest essentials.
@@ -181,7 +169,8 @@ fn archive_digest(dir: &Path) -> Digest {
 fn concurrent_shards_give_the_single_process_archive() {
     let smoke = common::repo().join("runs/dong2016/smoke.toml");
     let f = smoke.to_str().unwrap();
-    let single = tmp("single");
+    let tmp = TempDir::new("shards");
+    let single = tmp.join("single");
     let out = geardyn(&[
         "campaign",
         "run",
@@ -198,7 +187,7 @@ fn concurrent_shards_give_the_single_process_archive() {
         String::from_utf8_lossy(&out.stderr)
     );
 
-    let sharded = tmp("sharded");
+    let sharded = tmp.join("sharded");
     let d = sharded.to_str().unwrap().to_string();
     let children: Vec<_> = (0..4)
         .map(|k| {
@@ -241,7 +230,8 @@ fn concurrent_shards_give_the_single_process_archive() {
 #[test]
 fn merge_names_missing_runs() {
     let smoke = common::repo().join("runs/dong2016/smoke.toml");
-    let dir = tmp("partial");
+    let tmp = TempDir::new("partial");
+    let dir = tmp.join("out");
     let d = dir.to_str().unwrap();
     let out = geardyn(&[
         "campaign",

@@ -1,12 +1,21 @@
 //! Campaign files: a base scenario, constant overrides and axes, expanded into runs with stable
-//! ids. Checked as strictly as scenarios, before anything runs.
+//! ids. Checked as strictly as scenarios, before anything runs: keys against the base, names
+//! against the name rules and the summary's own columns, sizes against bounds.
 
-use crate::run::Format;
-use crate::scenario::{self, InputError, InputErrors, Override, SourceMap};
+use crate::archive::AxisValue;
+use crate::archive::manifest::{MeshInfo, OutputSettings};
+use crate::archive::names::{BASE_FILE, CAMPAIGN_FILE, RUNS_DIR, run_dir_name};
+use crate::run::{Format, Precision};
+use crate::scenario::{self, Base, InputError, InputErrors, Override, SourceMap, ValidScenario};
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
+
+/// Most runs one campaign may expand to (a grid beyond this is a typo, not a study).
+pub const MAX_RUNS: u64 = 1_000_000;
+/// Most values of one axis.
+pub const MAX_AXIS_VALUES: u32 = 100_000;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,6 +42,9 @@ struct Header {
     combine: Combine,
     /// Path of the base scenario, relative to the campaign file.
     base: Option<String>,
+    /// Reference-mesh cycles discarded by a continued point of a sweep chain (default: the
+    /// base's `solver.discard_cycles`).
+    continued_discard_cycles: Option<u64>,
 }
 
 /// How axes combine: every combination (grid, first axis slowest) or element by element (zip).
@@ -52,6 +64,33 @@ pub enum Spacing {
     Log,
 }
 
+/// A continuation axis: each point starts from the final state of the previous point of its
+/// chain, in the direction(s) given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Continuation {
+    Up,
+    Down,
+    Both,
+}
+
+/// The direction of one chain along a continuation axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    Up,
+    Down,
+}
+
+impl Direction {
+    pub fn name(self) -> &'static str {
+        match self {
+            Direction::Up => "up",
+            Direction::Down => "down",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct AxisFile {
@@ -64,10 +103,11 @@ struct AxisFile {
     steps: Option<u32>,
     #[serde(default)]
     spacing: Spacing,
+    continuation: Option<Continuation>,
 }
 
 /// Output settings of a campaign.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
     /// Trajectory formats written per run; `[]` for summaries only.
@@ -76,6 +116,8 @@ pub struct Output {
     /// Keep every K-th recorded step in the trajectory files.
     #[serde(default = "one")]
     pub every: u32,
+    #[serde(default)]
+    pub precision: Precision,
 }
 
 fn all_formats() -> Vec<Format> {
@@ -91,37 +133,17 @@ impl Default for Output {
         Self {
             formats: all_formats(),
             every: 1,
+            precision: Precision::F64,
         }
     }
 }
 
-/// One axis value, typed so the summary table gets a typed column.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum AxisValue {
-    Bool(bool),
-    Int(i64),
-    Float(f64),
-    Str(String),
-}
-
-impl AxisValue {
-    fn from_toml(v: &toml::Value) -> Option<Self> {
-        Some(match v {
-            toml::Value::Boolean(b) => Self::Bool(*b),
-            toml::Value::Integer(i) => Self::Int(*i),
-            toml::Value::Float(f) => Self::Float(*f),
-            toml::Value::String(s) => Self::Str(s.clone()),
-            _ => return None,
-        })
-    }
-
-    pub fn to_toml_edit(&self) -> toml_edit::Value {
-        match self {
-            Self::Bool(b) => (*b).into(),
-            Self::Int(i) => (*i).into(),
-            Self::Float(f) => (*f).into(),
-            Self::Str(s) => s.as_str().into(),
+impl Output {
+    pub fn settings(&self) -> OutputSettings {
+        OutputSettings {
+            formats: self.formats.clone(),
+            every: self.every,
+            precision: self.precision,
         }
     }
 }
@@ -131,18 +153,24 @@ pub struct Axis {
     pub name: String,
     pub keys: Vec<String>,
     pub values: Vec<AxisValue>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<Continuation>,
 }
 
 /// One run of the campaign.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunPoint {
     pub index: usize,
     pub id: String,
     /// The value of every axis at this point, in axis order.
     pub values: Vec<AxisValue>,
+    /// Along a continuation axis: the chain's direction.
+    pub direction: Option<Direction>,
+    /// Along a continuation axis: the chain (index) and the position on it (0 = cold start).
+    pub chain: Option<(usize, usize)>,
 }
 
-/// A campaign ready to run: base scenario text, overrides and the expanded points.
+/// A campaign ready to run: the base parsed once, overrides and the expanded points.
 #[derive(Debug, Clone)]
 pub struct Campaign {
     pub name: String,
@@ -151,11 +179,15 @@ pub struct Campaign {
     /// The campaign file as written.
     pub text: String,
     pub base_text: String,
-    pub base_origin: String,
+    pub base: Base,
     pub constant: Vec<Override>,
     pub axes: Vec<Axis>,
     pub output: Output,
     pub points: Vec<RunPoint>,
+    /// Mesh ids and stages of the base.
+    pub meshes: Vec<MeshInfo>,
+    pub mesh_ids: Vec<String>,
+    pub continued_discard_cycles: Option<u64>,
     /// SHA-256 over everything that decides the runs' results and ids.
     pub fingerprint: String,
 }
@@ -163,26 +195,21 @@ pub struct Campaign {
 impl Campaign {
     pub fn load(path: &Path) -> Result<Self, InputErrors> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| one_error(&origin, format!("cannot read campaign: {e}")))?;
+        let text = scenario::read_input(path, "campaign")?;
         Self::from_str(&text, &origin, path.parent().unwrap_or(Path::new(".")))
     }
 
     /// A campaign as stored in its directory: campaign.toml with the base from base.toml.
     pub fn load_archived(dir: &Path) -> Result<Self, InputErrors> {
-        let path = dir.join("campaign.toml");
-        let origin = path.display().to_string();
-        let read = |p: &Path| {
-            std::fs::read_to_string(p)
-                .map_err(|e| one_error(&p.display().to_string(), format!("cannot read: {e}")))
-        };
-        let text = read(&path)?;
-        let base = read(&dir.join("base.toml"))?;
+        let path = dir.join(CAMPAIGN_FILE);
+        let text = scenario::read_input(&path, "campaign")?;
+        let base_path = dir.join(BASE_FILE);
+        let base = scenario::read_input(&base_path, "base scenario")?;
         Self::parse(
             &text,
-            &origin,
+            &path.display().to_string(),
             dir,
-            Some((base, dir.join("base.toml").display().to_string())),
+            Some((base, base_path.display().to_string())),
         )
     }
 
@@ -197,117 +224,51 @@ impl Campaign {
         dir: &Path,
         stored_base: Option<(String, String)>,
     ) -> Result<Self, InputErrors> {
-        let map = SourceMap::new(text, origin).map_err(|e| InputErrors(vec![e]))?;
+        let map = SourceMap::new(text, origin)?;
         let file: CampaignFile = map.parse_as()?;
-        let (base_text, base_origin) = match (&file.campaign.base, &file.base, stored_base) {
-            (_, _, Some(stored)) => stored,
-            (Some(_), Some(_), None) | (None, None, None) => {
-                return Err(InputErrors(vec![map.error_at(
-                    "campaign",
-                    "give the base scenario either as `base = \"file.toml\"` in [campaign] or inline as a [base] table",
-                )]));
-            }
-            (Some(p), None, None) => {
-                let full: PathBuf = dir.join(p);
-                let t = std::fs::read_to_string(&full).map_err(|e| {
-                    InputErrors(vec![map.error_at(
-                        "campaign.base",
-                        format!("cannot read base scenario {}: {e}", full.display()),
-                    )])
-                })?;
-                (t, full.display().to_string())
-            }
-            (None, Some(t), None) => (
-                toml::to_string(t).expect("a table serialises"),
-                format!("{origin} [base]"),
-            ),
-        };
-        // The base must be a valid scenario on its own.
-        scenario::from_str(&base_text, &base_origin, &[])?;
+        let (base_text, base_origin) = resolve_base(&file, &map, origin, dir, stored_base)?;
+        // The base must be a valid scenario on its own; it is parsed here once for all runs.
+        let base = Base::parse(&base_text, &base_origin)?;
+        let meshes = mesh_infos(base.valid());
+        let mesh_ids: Vec<String> = meshes.iter().map(|m| m.id.clone()).collect();
+        let stages = meshes.iter().map(|m| m.stage).max().unwrap_or(1);
 
         let mut errors = Vec::new();
+        check_header(&file, &map, &mut errors);
         let mut constant = Vec::new();
         flatten(&file.set, &mut Vec::new(), &mut constant);
-        let axes = build_axes(&file.axis, &map, &mut errors);
-        if file.campaign.name.trim().is_empty() {
-            errors.push(map.error_at("campaign.name", "must not be empty"));
-        }
-        if file.output.every == 0 {
-            errors.push(map.error_at("output.every", "must be >= 1"));
-        }
-        if file.campaign.combine == Combine::Zip
-            && axes
-                .windows(2)
-                .any(|w| w[0].values.len() != w[1].values.len())
-        {
-            let lens: Vec<String> = axes
-                .iter()
-                .map(|a| format!("{} has {}", a.name, a.values.len()))
-                .collect();
-            errors.push(map.error_at(
-                "campaign.combine",
-                format!("zipped axes need equal lengths: {}", lens.join(", ")),
-            ));
-        }
+        let reserved = super::summary::reserved_names(
+            &mesh_ids.iter().map(String::as_str).collect::<Vec<_>>(),
+            stages,
+        );
+        let axes = build_axes(&file.axis, &map, &reserved, &mut errors);
+        check_run_count(&axes, file.campaign.combine, &map, &mut errors);
         if !errors.is_empty() {
             return Err(InputErrors(errors));
         }
-        // Every key must exist in the base scenario: try each axis with its first value.
-        if let Err(e) = scenario::apply_overrides(&base_text, &constant)
-            .map_err(|e| InputErrors(vec![e]))
-            .and_then(|r| check_structure(&r.text, &base_origin))
-        {
-            return Err(InputErrors(
-                e.0.into_iter()
-                    .map(|mut x| {
-                        x.message = format!("in [set]: {}", x.message);
-                        x
-                    })
-                    .collect(),
-            ));
-        }
-        for (i, axis) in axes.iter().enumerate() {
-            let sets: Vec<Override> = axis
-                .keys
-                .iter()
-                .map(|k| Override::new(k, axis.values[0].to_toml_edit()))
-                .collect();
-            let checked = scenario::apply_overrides(&base_text, &sets)
-                .map_err(|e| InputErrors(vec![e]))
-                .and_then(|r| check_structure(&r.text, &base_origin));
-            if let Err(e) = checked {
-                let first = &e.0[0];
-                errors.push(map.error_at(
-                    &format!("axis.{i}.keys"),
-                    format!(
-                            "axis `{}` does not fit the base scenario: {}{}",
-                            axis.name,
-                            first
-                                .field
-                                .as_ref()
-                                .map(|f| format!("{f}: "))
-                                .unwrap_or_default(),
-                            first.message
-                        ),
-                ));
-            }
-        }
-        if !errors.is_empty() {
-            return Err(InputErrors(errors));
-        }
+        check_keys(&base, &constant, &axes, &map)?;
         let points = expand(&axes, file.campaign.combine);
-        let fingerprint = fingerprint(&base_text, &constant, &axes, file.campaign.combine);
+        let fingerprint = fingerprint(
+            &base_text,
+            &constant,
+            &axes,
+            file.campaign.combine,
+            file.campaign.continued_discard_cycles,
+        );
         Ok(Self {
             name: file.campaign.name,
             description: file.campaign.description,
             combine: file.campaign.combine,
             text: text.to_string(),
             base_text,
-            base_origin,
+            base,
             constant,
             axes,
             output: file.output,
             points,
+            meshes,
+            mesh_ids,
+            continued_discard_cycles: file.campaign.continued_discard_cycles,
             fingerprint,
         })
     }
@@ -321,26 +282,189 @@ impl Campaign {
         o
     }
 
+    /// The validated scenario of one run: the base parsed once, with the point's overrides.
+    pub fn point_scenario(&self, point: &RunPoint) -> Result<ValidScenario, InputErrors> {
+        self.base.with_overrides(&self.overrides(point))
+    }
+
+    /// The resolved scenario text of one run (recovery from base.toml and its overrides).
+    pub fn point_text(&self, point: &RunPoint) -> Result<String, InputErrors> {
+        self.base.resolved_text(&self.overrides(point))
+    }
+
     /// Folder of a run below the campaign directory: `runs/run_id=r00042`.
     pub fn run_dir(&self, dir: &Path, point: &RunPoint) -> PathBuf {
-        dir.join("runs").join(format!("run_id={}", point.id))
+        dir.join(RUNS_DIR).join(run_dir_name(&point.id))
+    }
+
+    /// SHA-256 of base.toml.
+    pub fn base_fingerprint(&self) -> &str {
+        self.base.fingerprint()
+    }
+
+    /// Axis values of a point by axis name.
+    pub fn params(&self, point: &RunPoint) -> IndexMap<String, AxisValue> {
+        self.axes
+            .iter()
+            .zip(&point.values)
+            .map(|(a, v)| (a.name.clone(), v.clone()))
+            .collect()
+    }
+
+    /// Does any point run along a continuation chain?
+    pub fn has_directions(&self) -> bool {
+        self.axes.iter().any(|a| a.continuation.is_some())
     }
 }
 
-fn one_error(origin: &str, message: String) -> InputErrors {
-    InputErrors(vec![InputError {
-        origin: origin.into(),
-        line_col: None,
-        field: None,
-        message,
-    }])
+fn mesh_infos(valid: &ValidScenario) -> Vec<MeshInfo> {
+    valid
+        .scenario()
+        .meshes
+        .keys()
+        .zip(&valid.topology().stage)
+        .map(|(id, &stage)| MeshInfo {
+            id: id.clone(),
+            stage,
+        })
+        .collect()
 }
 
-/// Only the structure (keys and types): physical validity is judged per run, and a run whose
-/// point is invalid fails on its own without stopping the campaign.
-fn check_structure(text: &str, origin: &str) -> Result<(), InputErrors> {
-    let map = SourceMap::new(text, origin).map_err(|e| InputErrors(vec![e]))?;
-    map.parse_as::<scenario::Scenario>().map(|_| ())
+/// The base scenario's text and origin: stored (an archived campaign), a path, or inline.
+fn resolve_base(
+    file: &CampaignFile,
+    map: &SourceMap,
+    origin: &str,
+    dir: &Path,
+    stored: Option<(String, String)>,
+) -> Result<(String, String), InputErrors> {
+    match (&file.campaign.base, &file.base, stored) {
+        (_, _, Some(stored)) => Ok(stored),
+        (Some(_), Some(_), None) | (None, None, None) => Err(map
+            .error_at(
+                "campaign",
+                "give the base scenario either as `base = \"file.toml\"` in [campaign] or inline as a [base] table",
+            )
+            .into()),
+        (Some(p), None, None) => {
+            let full: PathBuf = dir.join(p);
+            let t = scenario::read_input(&full, "base scenario").map_err(|e| {
+                InputErrors::from(map.error_at(
+                    "campaign.base",
+                    e.0.first().map_or(String::new(), |x| x.message.clone()),
+                ))
+            })?;
+            Ok((t, full.display().to_string()))
+        }
+        (None, Some(t), None) => Ok((
+            toml::to_string(t).map_err(|e| InputErrors::from(map.error_at("base", e.to_string())))?,
+            format!("{origin} [base]"),
+        )),
+    }
+}
+
+fn check_header(file: &CampaignFile, map: &SourceMap, errors: &mut Vec<InputError>) {
+    if let Err(m) = crate::names::check(&file.campaign.name) {
+        errors.push(map.error_at("campaign.name", format!("invalid campaign name: {m}")));
+    }
+    if file.output.every == 0 {
+        errors.push(map.error_at("output.every", "must be >= 1"));
+    }
+    if let Err(m) = Format::check_unique(&file.output.formats) {
+        errors.push(map.error_at("output.formats", m));
+    }
+}
+
+/// Refuse a grid whose run count overflows the bound, before anything is expanded.
+fn check_run_count(axes: &[Axis], combine: Combine, map: &SourceMap, errors: &mut Vec<InputError>) {
+    let count = match combine {
+        Combine::Grid => axes
+            .iter()
+            .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64)),
+        Combine::Zip => Some(axes.first().map_or(1, |a| a.values.len() as u64)),
+    };
+    let directions: u64 = axes
+        .iter()
+        .map(|a| {
+            if a.continuation == Some(Continuation::Both) {
+                2
+            } else {
+                1
+            }
+        })
+        .product();
+    match count.and_then(|n| n.checked_mul(directions)) {
+        Some(n) if n <= MAX_RUNS => {}
+        n => errors.push(map.error_at(
+            "axis",
+            format!(
+                "the axes expand to {} runs; a campaign may have at most {MAX_RUNS}",
+                n.map_or("more than 2^64".to_string(), |n| n.to_string())
+            ),
+        )),
+    }
+    if combine == Combine::Zip
+        && axes
+            .windows(2)
+            .any(|w| w[0].values.len() != w[1].values.len())
+    {
+        let lens: Vec<String> = axes
+            .iter()
+            .map(|a| format!("{} has {}", a.name, a.values.len()))
+            .collect();
+        errors.push(map.error_at(
+            "campaign.combine",
+            format!("zipped axes need equal lengths: {}", lens.join(", ")),
+        ));
+    }
+    if axes.iter().filter(|a| a.continuation.is_some()).count() > 1 {
+        errors.push(map.error_at("axis", "at most one axis can be a continuation axis"));
+    }
+}
+
+/// Every key must exist in the base scenario with the right type: try the constants, then
+/// each axis with its first value. Values are judged per run (an invalid point fails alone).
+fn check_keys(
+    base: &Base,
+    constant: &[Override],
+    axes: &[Axis],
+    map: &SourceMap,
+) -> Result<(), InputErrors> {
+    if let Err(e) = base.check_structure(constant) {
+        return Err(InputErrors(
+            e.0.into_iter()
+                .map(|mut x| {
+                    x.message = format!("in [set]: {}", x.message);
+                    x
+                })
+                .collect(),
+        ));
+    }
+    let mut errors = Vec::new();
+    for (i, axis) in axes.iter().enumerate() {
+        let sets: Vec<Override> = axis
+            .keys
+            .iter()
+            .map(|k| Override::new(k, axis.values[0].to_toml_edit()))
+            .collect();
+        if let Err(e) = base.check_structure(&sets) {
+            let first = &e.0[0];
+            errors.push(map.error_at(
+                &format!("axis.{i}.keys"),
+                format!(
+                    "axis `{}` does not fit the base scenario: {}{}",
+                    axis.name,
+                    first.field.as_ref().map(|f| format!("{f}: ")).unwrap_or_default(),
+                    first.message
+                ),
+            ));
+        }
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(InputErrors(errors))
+    }
 }
 
 /// `[set]` may use dotted keys, nested tables or quoted keys with dots: all become paths.
@@ -350,8 +474,10 @@ fn flatten(t: &toml::Table, prefix: &mut Vec<String>, out: &mut Vec<Override>) {
         match v {
             toml::Value::Table(inner) => flatten(inner, prefix, out),
             leaf => {
-                let value: toml_edit::Value =
-                    leaf.to_string().parse().expect("TOML value text reparses");
+                let value = leaf
+                    .to_string()
+                    .parse::<toml_edit::Value>()
+                    .unwrap_or_else(|_| toml_edit::Value::from(leaf.to_string()));
                 out.push(Override::new(&prefix.join("."), value));
             }
         }
@@ -359,61 +485,79 @@ fn flatten(t: &toml::Table, prefix: &mut Vec<String>, out: &mut Vec<Override>) {
     }
 }
 
-fn build_axes(defs: &[AxisFile], map: &SourceMap, errors: &mut Vec<InputError>) -> Vec<Axis> {
+fn build_axes(
+    defs: &[AxisFile],
+    map: &SourceMap,
+    reserved: &[String],
+    errors: &mut Vec<InputError>,
+) -> Vec<Axis> {
     let mut axes = Vec::new();
     for (i, a) in defs.iter().enumerate() {
         let at = |f: &str| format!("axis.{i}.{f}");
         if a.keys.is_empty() {
             errors.push(map.error_at(&at("keys"), format!("axis `{}` sets no keys", a.name)));
         }
-        if defs[..i].iter().any(|b| b.name == a.name)
-            || a.name.is_empty()
-            || a.name == "run_id"
-            || a.name == "status"
-        {
+        if let Err(m) = crate::names::check(&a.name) {
+            errors.push(map.error_at(&at("name"), format!("invalid axis name: {m}")));
+        } else if reserved.contains(&a.name) {
             errors.push(map.error_at(
                 &at("name"),
-                format!("axis name `{}` is empty, reserved or used twice", a.name),
+                format!(
+                    "axis name `{}` is a column of summary.parquet already; choose another",
+                    a.name
+                ),
             ));
+        } else if defs[..i].iter().any(|b| b.name == a.name) {
+            errors.push(map.error_at(&at("name"), format!("axis name `{}` is used twice", a.name)));
         }
-        let values = match (&a.values, a.from, a.to, a.steps) {
-            (Some(v), None, None, None) => {
-                let typed: Option<Vec<AxisValue>> = v.iter().map(AxisValue::from_toml).collect();
-                match typed {
-                    Some(t) if !t.is_empty() => t,
-                    _ => {
-                        errors.push(map.error_at(
-                            &at("values"),
-                            "values must be a non-empty list of numbers, strings or booleans",
-                        ));
-                        continue;
-                    }
-                }
-            }
-            (None, Some(from), Some(to), Some(steps)) if steps >= 1 => {
-                match spaced(from, to, steps, a.spacing) {
-                    Ok(v) => v.into_iter().map(AxisValue::Float).collect(),
-                    Err(m) => {
-                        errors.push(map.error_at(&at("from"), m));
-                        continue;
-                    }
-                }
-            }
-            _ => {
-                errors.push(map.error_at(
-                    &format!("axis.{i}"),
-                    format!("axis `{}` needs either `values = [...]` or `from`, `to` and `steps` (>= 1)", a.name),
-                ));
-                continue;
-            }
-        };
-        axes.push(Axis {
-            name: a.name.clone(),
-            keys: a.keys.clone(),
-            values,
-        });
+        match axis_values(a) {
+            Ok(values) => axes.push(Axis {
+                name: a.name.clone(),
+                keys: a.keys.clone(),
+                values,
+                continuation: a.continuation,
+            }),
+            Err((field, m)) => errors.push(map.error_at(
+                &if field.is_empty() {
+                    format!("axis.{i}")
+                } else {
+                    at(field)
+                },
+                m,
+            )),
+        }
     }
     axes
+}
+
+/// The values of one axis: a list, or `steps` values from `from` to `to`.
+fn axis_values(a: &AxisFile) -> Result<Vec<AxisValue>, (&'static str, String)> {
+    match (&a.values, a.from, a.to, a.steps) {
+        (Some(v), None, None, None) => {
+            let typed: Option<Vec<AxisValue>> = v.iter().map(AxisValue::from_toml).collect();
+            match typed {
+                Some(t) if !t.is_empty() && t.len() <= MAX_AXIS_VALUES as usize => Ok(t),
+                _ => Err((
+                    "values",
+                    format!(
+                        "values must be a list of 1 to {MAX_AXIS_VALUES} numbers, strings or booleans"
+                    ),
+                )),
+            }
+        }
+        (None, Some(from), Some(to), Some(steps)) if (1..=MAX_AXIS_VALUES).contains(&steps) => {
+            spaced(from, to, steps, a.spacing)
+                .map(|v| v.into_iter().map(AxisValue::Float).collect())
+                .map_err(|m| ("from", m))
+        }
+        _ => Err((
+            "",
+            format!(
+                "axis `{}` needs either `values = [...]` or `from`, `to` and `steps` (1 to {MAX_AXIS_VALUES})",
+                a.name
+            ),
+        )),
+    }
 }
 
 /// `steps` values from `from` to `to` inclusive, linearly or geometrically spaced.
@@ -458,27 +602,32 @@ pub fn spaced(from: f64, to: f64, steps: u32, spacing: Spacing) -> Result<Vec<f6
 /// Round to 12 significant digits, so 0.025 + 0.375 is 0.4 and not 0.39999999999999997: the
 /// value a user would type, in ids, tables and resolved scenarios.
 fn snap(v: f64) -> f64 {
-    format!("{v:.11e}").parse().expect("formatted float parses")
+    format!("{v:.11e}").parse().unwrap_or(v)
 }
 
 /// Points in a fixed order, so the same campaign always gives the same id to the same point.
+/// A continuation axis is expanded last (fastest): each chain is the run of points along it,
+/// with all other axes fixed; `both` gives every chain twice, up then down.
 pub fn expand(axes: &[Axis], combine: Combine) -> Vec<RunPoint> {
-    let combos: Vec<Vec<AxisValue>> = match combine {
+    let cont = axes.iter().position(|a| a.continuation.is_some());
+    let order: Vec<usize> = (0..axes.len())
+        .filter(|&k| Some(k) != cont)
+        .chain(cont)
+        .collect();
+    let combos: Vec<Vec<usize>> = match combine {
         Combine::Zip => {
             let n = axes.first().map_or(1, |a| a.values.len());
-            (0..n)
-                .map(|i| axes.iter().map(|a| a.values[i].clone()).collect())
-                .collect()
+            (0..n).map(|i| vec![i; axes.len()]).collect()
         }
         Combine::Grid => {
-            let mut combos = vec![Vec::new()];
-            for a in axes {
+            let mut combos = vec![vec![0usize; axes.len()]];
+            for &k in &order {
                 combos = combos
                     .into_iter()
                     .flat_map(|c| {
-                        a.values.iter().map(move |v| {
+                        (0..axes[k].values.len()).map(move |i| {
                             let mut c = c.clone();
-                            c.push(v.clone());
+                            c[k] = i;
                             c
                         })
                     })
@@ -487,33 +636,129 @@ pub fn expand(axes: &[Axis], combine: Combine) -> Vec<RunPoint> {
             combos
         }
     };
-    let width = combos.len().saturating_sub(1).to_string().len().max(5);
-    combos
-        .into_iter()
-        .enumerate()
-        .map(|(index, values)| RunPoint {
-            index,
-            id: format!("r{index:0width$}"),
-            values,
-        })
-        .collect()
+    let directions: Vec<Option<Direction>> = match cont.and_then(|k| axes[k].continuation) {
+        None => vec![None],
+        Some(Continuation::Up) => vec![Some(Direction::Up)],
+        Some(Continuation::Down) => vec![Some(Direction::Down)],
+        Some(Continuation::Both) => vec![Some(Direction::Up), Some(Direction::Down)],
+    };
+    let chain_len = cont.map_or(1, |k| {
+        if combine == Combine::Grid {
+            axes[k].values.len()
+        } else {
+            combos.len()
+        }
+    });
+    let mut points = Vec::new();
+    for (c, group) in combos.chunks(chain_len.max(1)).enumerate() {
+        for (d, dir) in directions.iter().enumerate() {
+            let chain = c * directions.len() + d;
+            let along: Vec<&Vec<usize>> = match dir {
+                Some(Direction::Down) => group.iter().rev().collect(),
+                _ => group.iter().collect(),
+            };
+            for (pos, idx) in along.into_iter().enumerate() {
+                points.push(RunPoint {
+                    index: 0,
+                    id: String::new(),
+                    values: idx
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &i)| axes[k].values[i].clone())
+                        .collect(),
+                    direction: *dir,
+                    chain: dir.map(|_| (chain, pos)),
+                });
+            }
+        }
+    }
+    let width = points.len().saturating_sub(1).to_string().len().max(5);
+    for (index, p) in points.iter_mut().enumerate() {
+        p.index = index;
+        p.id = format!("r{index:0width$}");
+    }
+    points
 }
 
-fn fingerprint(base: &str, constant: &[Override], axes: &[Axis], combine: Combine) -> String {
+fn fingerprint(
+    base: &str,
+    constant: &[Override],
+    axes: &[Axis],
+    combine: Combine,
+    continued: Option<u64>,
+) -> String {
     let mut h = Sha256::new();
     h.update(base.as_bytes());
     for o in constant {
         h.update(o.to_string().as_bytes());
         h.update([0]);
     }
-    h.update(serde_json::to_vec(&(axes, combine)).expect("axes serialise"));
+    h.update(serde_json::to_vec(&(axes, combine)).unwrap_or_default());
+    if let Some(c) = continued {
+        h.update(format!("continued_discard_cycles={c}").as_bytes());
+    }
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Axis values as JSON, for summaries and manifests.
-pub fn point_params(axes: &[Axis], point: &RunPoint) -> IndexMap<String, AxisValue> {
-    axes.iter()
-        .zip(&point.values)
-        .map(|(a, v)| (a.name.clone(), v.clone()))
-        .collect()
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axis(name: &str, n: usize, continuation: Option<Continuation>) -> Axis {
+        Axis {
+            name: name.into(),
+            keys: vec![],
+            values: (0..n as i64).map(AxisValue::Int).collect(),
+            continuation,
+        }
+    }
+
+    #[test]
+    fn grid_first_axis_slowest_and_stable_ids() {
+        let p = expand(&[axis("a", 2, None), axis("b", 3, None)], Combine::Grid);
+        assert_eq!(p.len(), 6);
+        assert_eq!(p[4].values, vec![AxisValue::Int(1), AxisValue::Int(1)]);
+        assert_eq!(p[5].id, "r00005");
+        assert!(p.iter().all(|x| x.chain.is_none()));
+    }
+
+    #[test]
+    fn continuation_axis_runs_fastest_in_chains() {
+        // Continuation on the first axis: it still varies fastest, one chain per value of b.
+        let p = expand(
+            &[
+                axis("speed", 3, Some(Continuation::Both)),
+                axis("b", 2, None),
+            ],
+            Combine::Grid,
+        );
+        assert_eq!(p.len(), 12);
+        let chain0: Vec<i64> = p[..3]
+            .iter()
+            .map(|x| {
+                if let AxisValue::Int(i) = x.values[0] {
+                    i
+                } else {
+                    -1
+                }
+            })
+            .collect();
+        assert_eq!(chain0, [0, 1, 2]);
+        assert_eq!(p[3].direction, Some(Direction::Down));
+        assert_eq!(p[3].values[0], AxisValue::Int(2), "down starts at the top");
+        assert_eq!(p[4].chain, Some((1, 1)));
+        assert_eq!(p[6].values[1], AxisValue::Int(1), "next chain: next b");
+    }
+
+    #[test]
+    fn spacing() {
+        assert_eq!(
+            spaced(0.0, 1.0, 5, Spacing::Linear).unwrap(),
+            vec![0.0, 0.25, 0.5, 0.75, 1.0]
+        );
+        let l = spaced(1.0, 100.0, 3, Spacing::Log).unwrap();
+        assert!((l[1] - 10.0).abs() < 1e-9);
+        assert!(spaced(0.0, 1.0, 3, Spacing::Log).is_err());
+        assert!(spaced(f64::NAN, 1.0, 3, Spacing::Linear).is_err());
+    }
 }

@@ -1,29 +1,30 @@
 //! Campaigns: scenario matrices run in parallel into one archive directory, resumable after a
 //! crash, with one summary row per run.
 //!
-//! Layout of a campaign directory:
+//! Layout of a campaign directory (names in [`crate::archive::names`]):
 //!
 //! ```text
 //! DIR/campaign.toml                      the campaign file as run
 //! DIR/base.toml                          its base scenario
-//! DIR/manifest.json                      version, fingerprint, axes, counts, times
+//! DIR/manifest.json                      version, fingerprint, axes, output settings, counts, times
 //! DIR/summary.parquet                    one row per completed run
 //! DIR/runs/run_id=r00000/summary.json    per run; its presence marks the run complete
-//! DIR/runs/run_id=r00000/trajectory.parquet
+//! DIR/runs/run_id=r00000/trajectory.parquet  run.mcap  run.rrd
+//! DIR/recordings/r00000.rrd              hard links: the campaign as one Rerun dataset
 //! ```
 
 mod definition;
-mod manifest;
 mod progress;
 mod runner;
 pub mod shard;
 pub mod slurm;
-mod summary;
+pub mod summary;
 
 pub use definition::{
-    Axis, AxisValue, Campaign, Combine, Output, RunPoint, Spacing, expand, spaced,
+    Axis, Campaign, Combine, Continuation, Direction, MAX_RUNS, Output, RunPoint, Spacing, expand,
+    spaced,
 };
-pub use manifest::{Manifest, StatusCounts};
-pub use runner::{CampaignOptions, CampaignReport, merge, run_campaign, status};
+pub use runner::{
+    CampaignOptions, CampaignReport, merge, read_archive, run_campaign, status, write_definition,
+};
 pub use shard::Shard;
-pub use summary::{SUMMARY_PARQUET, write_summary_table};

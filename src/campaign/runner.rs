@@ -1,17 +1,32 @@
 //! Running a campaign: parallel runs (rayon), crash-safe outputs, resume, progress.
+//!
+//! Ownership: an unsharded run holds the campaign directory's lock exclusively, shards of one
+//! campaign share it, and every run is claimed with a lock of its own while it is written, so
+//! two processes never write one run and a second campaign on the same directory is refused
+//! with the holder named. Each run is written as a new generation and swapped in whole.
+//!
+//! Faults are not results: an I/O error stops the campaign and leaves the run "not done" (a
+//! resume redoes it); only an invalid point or a divergence is recorded as a failed run.
 
-use super::definition::{Campaign, RunPoint, point_params};
-use super::manifest::{MANIFEST_FILE, Manifest, StatusCounts, now_rfc3339};
+use super::definition::{Campaign, RunPoint};
 use super::progress::Progress;
 use super::shard::Shard;
-use super::summary::write_summary_table;
-use crate::run::{RunOptions, SUMMARY_FILE, run_to_dir_as, write_failed_summary};
-use crate::scenario;
-use crate::sinks::atomic;
-use anyhow::{Context, bail};
+use super::summary::{counts, write_summary_table};
+use crate::archive::RunState;
+use crate::archive::dirs::{self, DirLock, Generation, LockMode};
+use crate::archive::manifest::{
+    AxisInfo, Manifest, RERUN_SDK_VERSION, StatusCounts, now_rfc3339, read_manifest,
+};
+use crate::archive::names::{
+    BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RECORDINGS_DIR, RRD_FILE, RUNS_DIR,
+};
+use crate::archive::run_summary::{RunIdentity, RunSummary};
+use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
+use crate::run::{Format, RunOptions, write_run};
+use crate::sinks::rerun::RecordingInfo;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 #[derive(Debug, Clone)]
 pub struct CampaignOptions {
@@ -30,230 +45,472 @@ pub struct CampaignReport {
     pub counts: StatusCounts,
     /// Runs done by this invocation (the rest were complete already).
     pub ran: usize,
+    /// Runs another process was writing (left to it).
+    pub busy: usize,
+    /// Runs whose summary was unreadable or foreign, redone (with the reason).
+    pub redone: Vec<String>,
     pub wall_time_s: f64,
 }
 
+/// What became of one run.
+enum Outcome {
+    Ok,
+    Failed,
+    /// Another process holds the run.
+    Busy,
+    /// Complete already (another process finished it meanwhile).
+    Done,
+}
+
+/// The chains of `points` held by `shard`: a continuation chain is a unit (its points run in
+/// order); any other point is a chain of its own. Shards take whole chains.
+fn chains(c: &Campaign, shard: Shard) -> Vec<Vec<&RunPoint>> {
+    let mut out: Vec<Vec<&RunPoint>> = Vec::new();
+    for p in &c.points {
+        match (p.chain, out.last_mut()) {
+            (Some((_, pos)), Some(last)) if pos > 0 => last.push(p),
+            _ => out.push(vec![p]),
+        }
+    }
+    out.into_iter()
+        .enumerate()
+        .filter(|(k, _)| shard.holds(*k))
+        .map(|(_, chain)| chain)
+        .collect()
+}
+
 /// Run every incomplete run of `c` into `opts.out`, then write summary.parquet and the manifest.
-pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> anyhow::Result<CampaignReport> {
+pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignReport, Error> {
     let started = std::time::Instant::now();
     let dir = &opts.out;
     let sharded = opts.shard != Shard::ALL;
-    let manifest = prepare_dir(c, dir, opts.resume, sharded)?;
-    let mine: Vec<&RunPoint> = c
-        .points
+    let (manifest, _lock) = prepare_dir(c, dir, opts.resume, sharded)?;
+    let units = chains(c, opts.shard);
+    let mine: Vec<&RunPoint> = units.iter().flatten().copied().collect();
+    let mut redone = Vec::new();
+    let todo: Vec<Vec<&RunPoint>> = units
         .iter()
-        .filter(|p| opts.shard.holds(p.index))
+        .map(|chain| {
+            chain
+                .iter()
+                .copied()
+                .filter(|p| match state(c, dir, p) {
+                    RunState::Done(_) => false,
+                    RunState::NotDone { reason } => {
+                        redone.extend(reason);
+                        true
+                    }
+                })
+                .collect::<Vec<_>>()
+        })
+        .filter(|chain: &Vec<&RunPoint>| !chain.is_empty())
         .collect();
-    let todo: Vec<&RunPoint> = mine
-        .iter()
-        .copied()
-        .filter(|p| !is_complete(c, dir, p))
-        .collect();
-    let already = mine.len() - todo.len();
-
+    let todo_count: usize = todo.iter().map(Vec::len).sum();
     let name = if sharded {
         format!("{} shard {}", c.name, opts.shard)
     } else {
         c.name.clone()
     };
-    let progress = Progress::new(&name, mine.len() as u64, already as u64, opts.quiet);
+    let progress = Progress::new(
+        &name,
+        mine.len() as u64,
+        (mine.len() - todo_count) as u64,
+        opts.quiet,
+    );
     let failed = AtomicU64::new(0);
+    let busy = AtomicU64::new(0);
+    let stop = AtomicBool::new(false);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs)
-        .build()?;
-    let results: Vec<anyhow::Result<()>> = pool.install(|| {
+        .build()
+        .map_err(|e| OutputError::new(dir, format!("cannot start worker threads: {e}")))?;
+    let results: Vec<Result<(), Error>> = pool.install(|| {
         todo.par_iter()
-            .map(|p| {
-                let ok = run_point(c, dir, p)?;
-                let f = if ok {
-                    failed.load(Ordering::Relaxed)
-                } else {
-                    failed.fetch_add(1, Ordering::Relaxed) + 1
-                };
-                progress.run_done(f, !ok);
+            .map(|chain| {
+                for p in chain {
+                    // After a fault anywhere, start nothing new: the campaign stops.
+                    if stop.load(Ordering::Acquire) {
+                        return Ok(());
+                    }
+                    let outcome = run_point(c, dir, p)
+                        .inspect_err(|_| stop.store(true, Ordering::Release))?;
+                    let is_failed = matches!(outcome, Outcome::Failed);
+                    let f = if is_failed {
+                        failed.fetch_add(1, Ordering::Relaxed) + 1
+                    } else {
+                        failed.load(Ordering::Relaxed)
+                    };
+                    if matches!(outcome, Outcome::Busy) {
+                        busy.fetch_add(1, Ordering::Relaxed);
+                    }
+                    progress.run_done(f, is_failed);
+                }
                 Ok(())
             })
             .collect()
     });
     progress.finish();
-    // An I/O error (disk full, permissions) is not a run failure: stop and say so.
+    // A fault (disk full, permissions) is not a run failure: stop and say so.
     for r in results {
         r?;
     }
+    let states: Vec<(&RunPoint, RunState)> = mine.iter().map(|p| (*p, state(c, dir, p))).collect();
     let counts = if sharded {
-        tally(c, dir, mine.iter().copied()).0
+        counts(states.iter().map(|(_, s)| s))
     } else {
-        finalize(c, dir, manifest)?
+        finalize(c, dir, manifest, &states)?
     };
     Ok(CampaignReport {
         counts,
-        ran: todo.len(),
+        ran: todo_count,
+        busy: busy.load(Ordering::Relaxed) as usize,
+        redone,
         wall_time_s: started.elapsed().as_secs_f64(),
     })
 }
 
-/// Counts of `points` by status, and the ids of the incomplete ones.
-fn tally<'a>(
+/// The run identity a point's summary must carry.
+fn identity(c: &Campaign, p: &RunPoint) -> RunIdentity {
+    RunIdentity {
+        campaign: c.name.clone(),
+        run_id: p.id.clone(),
+        params: c.params(p),
+        overrides: c.overrides(p).iter().map(|o| o.to_string()).collect(),
+        base_fingerprint: c.base_fingerprint().to_string(),
+        direction: p.direction.map(|d| d.name().to_string()),
+    }
+}
+
+/// How far point `p` got: a summary counts only if it is readable and is this point's (a
+/// forged, foreign or corrupt one makes the run "not done").
+pub(super) fn state(c: &Campaign, dir: &Path, p: &RunPoint) -> RunState {
+    let expected = identity(c, p);
+    RunState::of(&c.run_dir(dir, p), |s: &RunSummary| match &s.run {
+        Some(id) if *id == expected => Ok(()),
+        Some(id) if id.run_id != expected.run_id => Err(format!("belongs to run {}", id.run_id)),
+        Some(_) => Err("was made with other overrides or another base scenario".into()),
+        None => Err("names no campaign run".into()),
+    })
+}
+
+/// Create the directory or check that it belongs to this campaign with these output settings,
+/// and take its lock. Shards of one campaign may race here: every step is idempotent and the
+/// manifest is written last.
+fn prepare_dir(
     c: &Campaign,
     dir: &Path,
-    points: impl IntoIterator<Item = &'a RunPoint>,
-) -> (StatusCounts, Vec<String>) {
-    let mut counts = StatusCounts::default();
-    let mut missing = Vec::new();
-    for p in points {
-        match run_status(c, dir, p) {
-            None => {
-                counts.missing += 1;
-                missing.push(p.id.clone());
-            }
-            Some(true) => counts.ok += 1,
-            Some(false) => counts.failed += 1,
-        }
-    }
-    (counts, missing)
-}
-
-/// None: incomplete; Some(ok).
-fn run_status(c: &Campaign, dir: &Path, p: &RunPoint) -> Option<bool> {
-    let bytes = std::fs::read(c.run_dir(dir, p).join(SUMMARY_FILE)).ok()?;
-    let s: serde_json::Value = serde_json::from_slice(&bytes).unwrap_or_default();
-    Some(s["status"] == "ok")
-}
-
-/// Build summary.parquet and manifest.json from the per-run results of every shard.
-/// Returns the counts and the ids of the runs still missing.
-pub fn merge(dir: &Path) -> anyhow::Result<(StatusCounts, Vec<String>)> {
-    let (m, c) = read_archive(dir)?;
-    if c.fingerprint != m.fingerprint {
-        bail!(
-            "{}: campaign.toml and base.toml do not match the manifest's fingerprint",
-            dir.display()
-        );
-    }
-    let missing = tally(&c, dir, &c.points).1;
-    let counts = finalize(&c, dir, m)?;
-    Ok((counts, missing))
-}
-
-/// Create the directory or check that it belongs to this campaign. Shards of one campaign may
-/// race here: every step is idempotent and the manifest is written last.
-fn prepare_dir(c: &Campaign, dir: &Path, resume: bool, sharded: bool) -> anyhow::Result<Manifest> {
-    let manifest_path = dir.join(MANIFEST_FILE);
-    if manifest_path.exists() {
-        let old: Manifest = serde_json::from_slice(&std::fs::read(&manifest_path)?)
-            .with_context(|| format!("{} is not a geardyn manifest", manifest_path.display()))?;
-        if old.fingerprint != c.fingerprint {
-            bail!(
-                "{} was made by a different campaign definition ({} with fingerprint {}, this is {} with {}): \
-                 refusing to mix results; choose another --out",
-                dir.display(),
-                old.campaign,
-                &old.fingerprint[..12],
-                c.name,
-                &c.fingerprint[..12]
-            );
-        }
-        return Ok(old);
+    resume: bool,
+    sharded: bool,
+) -> Result<(Manifest, DirLock), Error> {
+    let mode = if sharded {
+        LockMode::Shared
+    } else {
+        LockMode::Exclusive
+    };
+    if dir.join(MANIFEST_FILE).exists() {
+        let lock = DirLock::acquire(
+            &dir.join(LOCK_FILE),
+            mode,
+            &format!("campaign directory {}", dir.display()),
+        )?;
+        let old = read_manifest(dir)?;
+        check_same_campaign(c, dir, &old)?;
+        clean_top_level(dir, mode);
+        return Ok((old, lock));
     }
     if resume {
-        bail!(
-            "--resume: {} holds no campaign to resume (no {MANIFEST_FILE})",
-            dir.display()
-        );
+        return Err(ArchiveError::not_found(
+            dir,
+            format!("--resume: holds no campaign to resume (no {MANIFEST_FILE})"),
+        )
+        .into());
     }
-    if !sharded && dir.exists() && std::fs::read_dir(dir)?.next().is_some() {
-        bail!(
-            "{} exists, is not empty and holds no campaign; choose another --out",
-            dir.display()
-        );
+    if dirs::is_symlink(dir) {
+        return Err(ArchiveError::new(
+            dir,
+            ArchiveErrorKind::Mismatch,
+            "is a symbolic link; give the real directory",
+        )
+        .into());
     }
-    std::fs::create_dir_all(dir.join("runs"))
-        .with_context(|| format!("cannot create {}", dir.display()))?;
-    atomic::write(&dir.join("campaign.toml"), c.text.as_bytes())?;
-    atomic::write(&dir.join("base.toml"), c.base_text.as_bytes())?;
-    let m = Manifest::new(c, now_rfc3339());
-    atomic::write(&manifest_path, &serde_json::to_vec_pretty(&m)?)?;
+    let non_empty = std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_some());
+    if !sharded && non_empty {
+        return Err(ArchiveError::new(
+            dir,
+            ArchiveErrorKind::Mismatch,
+            "exists, is not empty and holds no campaign; choose another --out",
+        )
+        .into());
+    }
+    std::fs::create_dir_all(dir.join(RUNS_DIR))
+        .map_err(|e| OutputError::io(dir, "cannot create", e))?;
+    let lock = DirLock::acquire(
+        &dir.join(LOCK_FILE),
+        mode,
+        &format!("campaign directory {}", dir.display()),
+    )?;
+    let m = write_definition(c, dir)?;
+    Ok((m, lock))
+}
+
+/// campaign.toml, base.toml and a fresh manifest (also what `campaign slurm` prepares).
+pub fn write_definition(c: &Campaign, dir: &Path) -> Result<Manifest, OutputError> {
+    std::fs::create_dir_all(dir.join(RUNS_DIR))
+        .map_err(|e| OutputError::io(dir, "cannot create", e))?;
+    crate::sinks::atomic::write(&dir.join(CAMPAIGN_FILE), c.text.as_bytes())?;
+    crate::sinks::atomic::write(&dir.join(BASE_FILE), c.base_text.as_bytes())?;
+    let m = new_manifest(c);
+    m.write(dir)?;
     Ok(m)
 }
 
-pub(super) fn is_complete(c: &Campaign, dir: &Path, p: &RunPoint) -> bool {
-    c.run_dir(dir, p).join(SUMMARY_FILE).exists()
-}
-
-/// One run: build its scenario, simulate, write. Returns whether it succeeded; a failure is
-/// recorded in its summary. Only I/O errors of the summary itself are errors here.
-fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> anyhow::Result<bool> {
-    let run_dir = c.run_dir(dir, p);
-    remove_leftovers(&run_dir)?;
-    let identity = serde_json::json!({
-        "campaign": c.name,
-        "run_id": p.id,
-        "params": point_params(&c.axes, p),
-    });
-    let opts = RunOptions {
-        every: c.output.every,
-        formats: c.output.formats.clone(),
-        recording_id: Some(format!("{}/{}", c.name, p.id)),
-        ..Default::default()
+fn new_manifest(c: &Campaign) -> Manifest {
+    let natural_frequencies_hz = {
+        let compiled = crate::model::compile(c.base.valid().clone());
+        crate::model::modes::modes(&compiled.model)
+            .map(|m| m.iter().map(|m| m.frequency_hz).collect())
+            .unwrap_or_default()
     };
-    let outcome = scenario::from_str(&c.base_text, &c.base_origin, &c.overrides(p))
-        .map_err(|e| anyhow::anyhow!("invalid point: {e}"))
-        .and_then(|loaded| crate::model::compile(&loaded))
-        .and_then(|model| run_to_dir_as(&model, &run_dir, &opts, Some(&identity)));
-    match outcome {
-        Ok(_) => Ok(true),
-        Err(e) => {
-            remove_leftovers(&run_dir)?;
-            write_failed_summary(&run_dir, &identity, &format!("{e:#}"))?;
-            Ok(false)
-        }
+    Manifest {
+        geardyn_version: crate::VERSION.into(),
+        campaign: c.name.clone(),
+        description: c.description.clone(),
+        fingerprint: c.fingerprint.clone(),
+        base_fingerprint: c.base_fingerprint().to_string(),
+        combine: format!("{:?}", c.combine).to_lowercase(),
+        axes: c
+            .axes
+            .iter()
+            .map(|a| AxisInfo {
+                name: a.name.clone(),
+                keys: a.keys.clone(),
+                values: a.values.clone(),
+                continuation: a.continuation.map(|k| format!("{k:?}").to_lowercase()),
+            })
+            .collect(),
+        meshes: c.meshes.clone(),
+        natural_frequencies_hz,
+        run_count: c.points.len(),
+        run_ids: [
+            c.points.first().map(|p| p.id.clone()).unwrap_or_default(),
+            c.points.last().map(|p| p.id.clone()).unwrap_or_default(),
+        ],
+        started: now_rfc3339(),
+        ended: None,
+        status: StatusCounts {
+            missing: c.points.len(),
+            ..Default::default()
+        },
+        output: c.output.settings(),
+        rerun_sdk_version: RERUN_SDK_VERSION.into(),
     }
 }
 
-/// Files of an incomplete run (a crash mid-run): temporaries and finished files of a run whose
-/// summary never appeared. The run is redone from scratch.
-fn remove_leftovers(run_dir: &Path) -> anyhow::Result<()> {
-    if let Ok(entries) = std::fs::read_dir(run_dir) {
-        for e in entries {
-            let path = e?.path();
-            if path.is_file() {
-                std::fs::remove_file(&path)
-                    .with_context(|| format!("cannot remove {}", path.display()))?;
+/// A directory is resumed only by the campaign that made it, with the same name and outputs.
+fn check_same_campaign(c: &Campaign, dir: &Path, old: &Manifest) -> Result<(), ArchiveError> {
+    let mismatch = |m: String| ArchiveError::new(dir, ArchiveErrorKind::Mismatch, m);
+    if old.fingerprint != c.fingerprint {
+        return Err(mismatch(format!(
+            "was made by a different campaign definition ({} with fingerprint {}, this is {} with {}): refusing to mix results; choose another --out",
+            old.campaign,
+            old.short_fingerprint(),
+            c.name,
+            c.fingerprint.get(..12).unwrap_or(&c.fingerprint)
+        )));
+    }
+    if old.campaign != c.name {
+        return Err(mismatch(format!(
+            "was made by campaign `{}`, this one is named `{}`: run ids and recordings carry the name; keep it or choose another --out",
+            old.campaign, c.name
+        )));
+    }
+    let new = c.output.settings();
+    if old.output != new {
+        return Err(mismatch(format!(
+            "was run with output {} and this run asks for {}: the runs would mix files of two settings; use the same [output] (and --formats) or choose another --out",
+            describe_output(&old.output),
+            describe_output(&new)
+        )));
+    }
+    Ok(())
+}
+
+fn describe_output(o: &crate::archive::manifest::OutputSettings) -> String {
+    let formats: Vec<&str> = o.formats.iter().map(|f| f.name()).collect();
+    format!(
+        "formats [{}], every {}, precision {:?}",
+        formats.join(", "),
+        o.every,
+        o.precision
+    )
+    .to_lowercase()
+}
+
+/// Leftover temporaries at the top of the directory and of its runs folder: all of them under
+/// the exclusive lock, those of dead processes under a shared one.
+fn clean_top_level(dir: &Path, mode: LockMode) {
+    let all = mode == LockMode::Exclusive;
+    dirs::remove_stale(dir, "", all);
+    dirs::remove_stale(&dir.join(RUNS_DIR), "", all);
+    dirs::remove_stale(&dir.join(RECORDINGS_DIR), "", all);
+}
+
+/// One run: claim it, build its scenario, simulate, write it as a new generation and swap it
+/// in. A physics or input failure is recorded in the run's summary; a fault is returned.
+fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
+    let run_dir = c.run_dir(dir, p);
+    let lock = match DirLock::acquire(
+        &dirs::sibling_lock_path(&run_dir),
+        LockMode::Exclusive,
+        &format!("run {}", p.id),
+    ) {
+        Ok(l) => l,
+        Err(e) if e.kind == ArchiveErrorKind::Locked => return Ok(Outcome::Busy),
+        Err(e) => return Err(e.into()),
+    };
+    crate::run::remove_stale_generations(&run_dir);
+    if state(c, dir, p).is_done() {
+        return Ok(Outcome::Done);
+    }
+    let ident = identity(c, p);
+    let opts = RunOptions {
+        every: c.output.every,
+        formats: c.output.formats.clone(),
+        precision: c.output.precision,
+        recording: Some(RecordingInfo::campaign_run(&c.name, &p.id, c.params(p))),
+        embed_scenario: false,
+        ..Default::default()
+    };
+    let generation = Generation::create(&run_dir)?;
+    let result = c.point_scenario(p).map_err(Error::from).and_then(|valid| {
+        write_run(
+            &crate::model::compile(valid),
+            generation.path(),
+            &opts,
+            Some(ident.clone()),
+        )
+    });
+    let outcome = match result {
+        Ok(_) => {
+            generation.commit()?;
+            Outcome::Ok
+        }
+        Err(e) if e.is_fault() => return Err(e),
+        Err(e) => {
+            // Discard whatever the failed run wrote; its record is the summary alone.
+            drop(generation);
+            let generation = Generation::create(&run_dir)?;
+            RunSummary::failed(Some(ident), e.to_string()).write(generation.path())?;
+            generation.commit()?;
+            Outcome::Failed
+        }
+    };
+    if c.output.formats.contains(&Format::Rrd) {
+        link_recording(dir, &run_dir, &p.id)?;
+    }
+    drop(lock);
+    Ok(outcome)
+}
+
+/// `recordings/<run_id>.rrd`: a hard link to the run's recording, so `rerun server -d
+/// DIR/recordings` serves every complete run as one segment of one dataset.
+fn link_recording(dir: &Path, run_dir: &Path, run_id: &str) -> Result<(), OutputError> {
+    let src = run_dir.join(RRD_FILE);
+    let links = dir.join(RECORDINGS_DIR);
+    let dest = links.join(format!("{run_id}.rrd"));
+    let _ = std::fs::remove_file(&dest);
+    if !src.exists() {
+        return Ok(());
+    }
+    std::fs::create_dir_all(&links).map_err(|e| OutputError::io(&links, "cannot create", e))?;
+    std::fs::hard_link(&src, &dest)
+        .or_else(|_| std::fs::copy(&src, &dest).map(|_| ()))
+        .map_err(|e| OutputError::io(&dest, "cannot link the recording", e))
+}
+
+/// Remove links of runs that are not complete ok runs, and add the missing ones.
+fn sync_recordings(
+    c: &Campaign,
+    dir: &Path,
+    states: &[(&RunPoint, RunState)],
+) -> Result<(), OutputError> {
+    if !c.output.formats.contains(&Format::Rrd) {
+        return Ok(());
+    }
+    for (p, s) in states {
+        let dest = dir.join(RECORDINGS_DIR).join(format!("{}.rrd", p.id));
+        match s {
+            RunState::Done(_) => link_recording(dir, &c.run_dir(dir, p), &p.id)?,
+            RunState::NotDone { .. } => {
+                let _ = std::fs::remove_file(&dest);
             }
         }
     }
     Ok(())
 }
 
-fn finalize(c: &Campaign, dir: &Path, mut manifest: Manifest) -> anyhow::Result<StatusCounts> {
-    let counts = write_summary_table(c, dir)?;
+fn finalize(
+    c: &Campaign,
+    dir: &Path,
+    mut manifest: Manifest,
+    states: &[(&RunPoint, RunState)],
+) -> Result<StatusCounts, Error> {
+    write_summary_table(c, dir, states)?;
+    sync_recordings(c, dir, states)?;
+    let counts = counts(states.iter().map(|(_, s)| s));
     manifest.status = counts.clone();
     manifest.ended = (counts.missing == 0).then(now_rfc3339);
-    atomic::write(
-        &dir.join(MANIFEST_FILE),
-        &serde_json::to_vec_pretty(&manifest)?,
-    )?;
+    manifest.write(dir)?;
     Ok(counts)
 }
 
-/// Counts of done, failed and missing runs of a campaign directory.
-pub fn status(dir: &Path) -> anyhow::Result<(Manifest, StatusCounts, Vec<String>)> {
+/// Build summary.parquet and manifest.json from the per-run results of every shard.
+/// Returns the counts and the ids of the runs still missing.
+pub fn merge(dir: &Path) -> Result<(StatusCounts, Vec<String>), Error> {
+    let _lock = DirLock::acquire(
+        &dir.join(LOCK_FILE),
+        LockMode::Shared,
+        &format!("campaign directory {}", dir.display()),
+    )?;
     let (m, c) = read_archive(dir)?;
-    let (counts, missing) = tally(&c, dir, &c.points);
-    Ok((m, counts, missing))
+    let states: Vec<(&RunPoint, RunState)> =
+        c.points.iter().map(|p| (p, state(&c, dir, p))).collect();
+    let missing = missing_ids(&states);
+    let counts = finalize(&c, dir, m, &states)?;
+    Ok((counts, missing))
 }
 
-/// The manifest and the campaign stored in a campaign directory.
-fn read_archive(dir: &Path) -> anyhow::Result<(Manifest, Campaign)> {
-    let path = dir.join(MANIFEST_FILE);
-    let bytes = std::fs::read(&path).with_context(|| {
-        format!(
-            "{} is not a campaign directory (no {MANIFEST_FILE})",
-            dir.display()
+fn missing_ids(states: &[(&RunPoint, RunState)]) -> Vec<String> {
+    states
+        .iter()
+        .filter(|(_, s)| !s.is_done())
+        .map(|(p, _)| p.id.clone())
+        .collect()
+}
+
+/// Counts of done, failed and missing runs of a campaign directory.
+pub fn status(dir: &Path) -> Result<(Manifest, StatusCounts, Vec<String>), Error> {
+    let (m, c) = read_archive(dir)?;
+    let states: Vec<(&RunPoint, RunState)> =
+        c.points.iter().map(|p| (p, state(&c, dir, p))).collect();
+    Ok((
+        m,
+        counts(states.iter().map(|(_, s)| s)),
+        missing_ids(&states),
+    ))
+}
+
+/// The manifest and the campaign stored in a campaign directory, checked against each other.
+pub fn read_archive(dir: &Path) -> Result<(Manifest, Campaign), Error> {
+    let m = read_manifest(dir)?;
+    let c = Campaign::load_archived(dir)?;
+    if c.fingerprint != m.fingerprint {
+        return Err(ArchiveError::new(
+            dir,
+            ArchiveErrorKind::Mismatch,
+            "campaign.toml and base.toml do not match the manifest's fingerprint",
         )
-    })?;
-    let m: Manifest = serde_json::from_slice(&bytes)
-        .with_context(|| format!("{} is not a geardyn manifest", path.display()))?;
-    let c = Campaign::load_archived(dir).map_err(|e| anyhow::anyhow!("{e}"))?;
+        .into());
+    }
     Ok((m, c))
 }

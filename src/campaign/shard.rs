@@ -2,7 +2,6 @@
 //! (balanced to one run, independent of everything but the index), and the Slurm array
 //! variables that choose K and N under `--shard auto`.
 
-use anyhow::{Context, bail};
 use std::fmt;
 use std::str::FromStr;
 
@@ -28,23 +27,23 @@ impl fmt::Display for Shard {
 }
 
 impl FromStr for Shard {
-    type Err = anyhow::Error;
+    type Err = String;
 
     /// `K/N` with 0 <= K < N.
-    fn from_str(s: &str) -> anyhow::Result<Self> {
+    fn from_str(s: &str) -> Result<Self, String> {
         let (k, n) = s
             .split_once('/')
-            .with_context(|| format!("--shard `{s}`: expected K/N (e.g. 0/4) or auto"))?;
+            .ok_or_else(|| format!("--shard `{s}`: expected K/N (e.g. 0/4) or auto"))?;
         let index: usize = k
             .trim()
             .parse()
-            .with_context(|| format!("--shard `{s}`: K is not a number"))?;
+            .map_err(|_| format!("--shard `{s}`: K is not a number"))?;
         let count: usize = n
             .trim()
             .parse()
-            .with_context(|| format!("--shard `{s}`: N is not a number"))?;
+            .map_err(|_| format!("--shard `{s}`: N is not a number"))?;
         if count == 0 || index >= count {
-            bail!("--shard `{s}`: need 0 <= K < N");
+            return Err(format!("--shard `{s}`: need 0 <= K < N"));
         }
         Ok(Shard { index, count })
     }
@@ -54,14 +53,14 @@ impl FromStr for Shard {
 /// SLURM_ARRAY_TASK_STEP and N = SLURM_ARRAY_TASK_COUNT, so `--array=1-3`, `--array=0-30:10` and
 /// any contiguous or evenly stepped range map onto 0..N-1. An index that maps elsewhere (an
 /// uneven list such as `--array=1,5,7`) is refused rather than silently skipping runs.
-pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> anyhow::Result<Shard> {
-    let get = |name: &str| -> anyhow::Result<i64> {
-        let v = var(name).with_context(|| {
+pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Shard, String> {
+    let get = |name: &str| -> Result<i64, String> {
+        let v = var(name).ok_or_else(|| {
             format!("--shard auto: {name} is not set (not inside a Slurm array job?)")
         })?;
         v.trim()
             .parse()
-            .with_context(|| format!("--shard auto: {name} = `{v}` is not an integer"))
+            .map_err(|_| format!("--shard auto: {name} = `{v}` is not an integer"))
     };
     let id = get("SLURM_ARRAY_TASK_ID")?;
     let min = get("SLURM_ARRAY_TASK_MIN")?;
@@ -72,17 +71,17 @@ pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> anyhow::Result<Shard>
         None => 1,
     };
     if count < 1 || step < 1 {
-        bail!(
+        return Err(format!(
             "--shard auto: SLURM_ARRAY_TASK_COUNT = {count} and SLURM_ARRAY_TASK_STEP = {step} must be >= 1"
-        );
+        ));
     }
-    let offset = id - min;
+    let offset = id.checked_sub(min).unwrap_or(-1);
     if offset < 0 || offset % step != 0 || offset / step >= count {
-        bail!(
+        return Err(format!(
             "--shard auto: array index {id} maps outside shards 0..{} (min {min}, step {step}, count {count}); \
              use a contiguous or evenly stepped --array, or --shard K/N",
             count - 1
-        );
+        ));
     }
     Ok(Shard {
         index: (offset / step) as usize,

@@ -1,8 +1,13 @@
 //! Slurm job arrays: one shard per array task, then a merge job that depends on all of them.
 //! geardyn writes plain sbatch scripts (inspectable, re-submittable) and, if asked, submits them.
+//! Every value in a script is single-quoted, and a value with a control character (a newline
+//! would start a command of its own) is refused.
 
 use super::definition::Campaign;
-use anyhow::{Context, bail};
+use crate::archive::names::{MANIFEST_FILE, SLURM_DIR};
+use crate::error::{Error, OutputError};
+use crate::names::shell_quote;
+use crate::scenario::{InputError, InputErrors};
 use std::path::{Path, PathBuf};
 
 pub struct SlurmOptions {
@@ -18,66 +23,110 @@ pub struct Scripts {
     pub merge: PathBuf,
 }
 
-fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
+fn absolute(p: &Path) -> std::io::Result<PathBuf> {
     if p.is_absolute() {
         return Ok(p.to_path_buf());
     }
     Ok(std::env::current_dir()?.join(p))
 }
 
-fn quote(p: &Path) -> String {
-    format!("'{}'", p.display().to_string().replace('\'', "'\\''"))
+/// A command-line value for a script, quoted; the option name is blamed if it is refused.
+fn quoted(option: &str, value: &str) -> Result<String, Error> {
+    shell_quote(value).map_err(|m| InputErrors::from(InputError::whole(option, m)).into())
 }
 
-/// Write DIR/slurm/array.sbatch and DIR/slurm/merge.sbatch.
+/// A `#SBATCH --flag=value` line: sbatch reads these itself, so the value must be one plain
+/// token (no quotes, spaces or control characters).
+fn directive(flag: &str, value: &str) -> Result<String, Error> {
+    if value.is_empty()
+        || !value
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_:.,+@".contains(c))
+    {
+        return Err(InputErrors::from(InputError::whole(
+            format!("--{flag}"),
+            format!(
+                "`{}` is not a plain Slurm value (letters, digits and -_:.,+@ only)",
+                value.escape_debug()
+            ),
+        ))
+        .into());
+    }
+    Ok(format!("#SBATCH --{flag}={value}\n"))
+}
+
+/// Write DIR/slurm/array.sbatch and DIR/slurm/merge.sbatch, and prepare DIR as the campaign's
+/// directory (so the shards and `campaign run` recognise it).
 pub fn write_scripts(
     c: &Campaign,
     campaign_file: &Path,
     opts: &SlurmOptions,
-) -> anyhow::Result<Scripts> {
+) -> Result<Scripts, Error> {
     if opts.tasks == 0 || opts.cpus == 0 {
-        bail!("--tasks and --cpus must be >= 1");
+        return Err(InputErrors::from(InputError::whole(
+            "--tasks",
+            "--tasks and --cpus must be >= 1",
+        ))
+        .into());
     }
-    let exe = std::env::current_exe().context("cannot locate the geardyn binary")?;
-    let out = absolute(&opts.out)?;
-    let file = absolute(campaign_file)?;
-    let dir = out.join("slurm");
-    std::fs::create_dir_all(dir.join("logs"))
-        .with_context(|| format!("cannot create {}", dir.display()))?;
+    let exe = std::env::current_exe()
+        .map_err(|e| OutputError::io(Path::new("geardyn"), "cannot locate the binary", e))?;
+    let out = absolute(&opts.out).map_err(|e| OutputError::io(&opts.out, "cannot resolve", e))?;
+    let file =
+        absolute(campaign_file).map_err(|e| OutputError::io(campaign_file, "cannot resolve", e))?;
+    let dir = out.join(SLURM_DIR);
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).map_err(|e| OutputError::io(&logs, "cannot create", e))?;
+    if !out.join(MANIFEST_FILE).exists() {
+        super::write_definition(c, &out)?;
+    }
     let mut head = String::from("#!/bin/bash\n");
     if let Some(p) = &opts.partition {
-        head += &format!("#SBATCH --partition={p}\n");
+        head += &directive("partition", p)?;
     }
     if let Some(t) = &opts.time {
-        head += &format!("#SBATCH --time={t}\n");
+        head += &directive("time", t)?;
+    }
+    let logs_text = logs.display().to_string();
+    // Log paths go on #SBATCH lines, which sbatch splits itself: refuse what it cannot take.
+    if logs_text
+        .chars()
+        .any(|c| c.is_whitespace() || c.is_control() || "'\"\\$`".contains(c))
+    {
+        return Err(InputErrors::from(InputError::whole(
+            "--out",
+            format!(
+                "`{}`: Slurm log paths cannot hold spaces, quotes or control characters",
+                logs_text.escape_debug()
+            ),
+        ))
+        .into());
     }
     let n = opts.tasks;
+    let (exe, file, out_q) = (
+        quoted("geardyn binary path", &exe.display().to_string())?,
+        quoted("campaign file path", &file.display().to_string())?,
+        quoted("--out", &out.display().to_string())?,
+    );
+    let this = dir.join("array.sbatch").display().to_string();
     let array = format!(
-        "{head}#SBATCH --job-name=geardyn-{name}\n#SBATCH --array=0-{last}\n#SBATCH --cpus-per-task={cpus}\n#SBATCH --output={logs}/array-%A_%a.out\n\
-         # One shard of campaign `{name}` ({runs} runs in {n} shards). Re-submit failed shards alone with\n\
+        "{head}#SBATCH --job-name=geardyn-{name}\n#SBATCH --array=0-{last}\n#SBATCH --cpus-per-task={cpus}\n#SBATCH --output={logs_text}/array-%A_%a.out\n\
+         # One shard of campaign {name} ({runs} runs in {n} shards). Re-submit failed shards alone with\n\
          #   sbatch --array=K[,K...] {this}\n\
          # (the array index is the shard; complete runs are skipped).\n\
          set -euo pipefail\n\
-         exec {exe} campaign run {file} --out {out} --shard \"${{SLURM_ARRAY_TASK_ID}}/{n}\" --jobs \"${{SLURM_CPUS_PER_TASK:-{cpus}}}\" --quiet\n",
+         exec {exe} campaign run {file} --out {out_q} --shard \"${{SLURM_ARRAY_TASK_ID}}/{n}\" --jobs \"${{SLURM_CPUS_PER_TASK:-{cpus}}}\" --quiet\n",
         name = c.name,
         last = n - 1,
         cpus = opts.cpus,
-        logs = dir.join("logs").display(),
         runs = c.points.len(),
-        this = dir.join("array.sbatch").display(),
-        exe = quote(&exe),
-        file = quote(&file),
-        out = quote(&out),
     );
     let merge = format!(
-        "{head}#SBATCH --job-name=geardyn-{name}-merge\n#SBATCH --cpus-per-task=1\n#SBATCH --output={logs}/merge-%j.out\n\
+        "{head}#SBATCH --job-name=geardyn-{name}-merge\n#SBATCH --cpus-per-task=1\n#SBATCH --output={logs_text}/merge-%j.out\n\
          # Builds summary.parquet and manifest.json once every shard is done; lists missing runs.\n\
          set -euo pipefail\n\
-         exec {exe} campaign merge {out}\n",
+         exec {exe} campaign merge {out_q}\n",
         name = c.name,
-        logs = dir.join("logs").display(),
-        exe = quote(&exe),
-        out = quote(&out),
     );
     let scripts = Scripts {
         array: dir.join("array.sbatch"),
@@ -89,18 +138,18 @@ pub fn write_scripts(
 }
 
 /// `sbatch --parsable` and the job id it prints.
-fn sbatch(args: &[&str]) -> anyhow::Result<String> {
+fn sbatch(args: &[&str]) -> Result<String, String> {
     let out = std::process::Command::new("sbatch")
         .arg("--parsable")
         .args(args)
         .output()
-        .context("cannot run sbatch (is Slurm installed and on PATH?)")?;
+        .map_err(|e| format!("cannot run sbatch (is Slurm installed and on PATH?): {e}"))?;
     if !out.status.success() {
-        bail!(
+        return Err(format!(
             "sbatch {} failed: {}",
             args.join(" "),
             String::from_utf8_lossy(&out.stderr).trim()
-        );
+        ));
     }
     let id = String::from_utf8_lossy(&out.stdout)
         .trim()
@@ -108,16 +157,24 @@ fn sbatch(args: &[&str]) -> anyhow::Result<String> {
         .next()
         .unwrap_or_default()
         .to_string();
-    if id.is_empty() {
-        bail!("sbatch printed no job id");
+    if id.is_empty() || !id.bytes().all(|b| b.is_ascii_digit() || b == b'_') {
+        return Err(format!(
+            "sbatch printed no job id (got `{}`)",
+            id.escape_debug()
+        ));
     }
     Ok(id)
 }
 
 /// Submit the array and the merge job that waits for all of it (afterok).
-pub fn submit(s: &Scripts) -> anyhow::Result<(String, String)> {
-    let array = sbatch(&[s.array.to_str().context("non-UTF-8 path")?])?;
+pub fn submit(s: &Scripts) -> Result<(String, String), String> {
+    let path = |p: &Path| {
+        p.to_str()
+            .map(String::from)
+            .ok_or("non-UTF-8 path".to_string())
+    };
+    let array = sbatch(&[&path(&s.array)?])?;
     let dep = format!("--dependency=afterok:{array}");
-    let merge = sbatch(&[&dep, s.merge.to_str().context("non-UTF-8 path")?])?;
+    let merge = sbatch(&[&dep, &path(&s.merge)?])?;
     Ok((array, merge))
 }

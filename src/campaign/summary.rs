@@ -1,185 +1,276 @@
-//! `summary.parquet`: one row per completed run, built from the per-run summaries (so a merge
-//! of shards and a single-process run produce the same table).
+//! `summary.parquet`: one row per run, built from the per-run summaries (so a merge of shards
+//! and a single-process run produce the same table).
+//!
+//! One column spec owns the layout: the fixed columns, one typed column per axis, and the
+//! metric columns, which come from exhaustive destructuring of the metrics structs (a new
+//! metric does not compile until it has a column). The same spec yields the reserved names an
+//! axis may not take.
 
-use super::definition::{AxisValue, Campaign};
-use super::manifest::StatusCounts;
-use crate::run::SUMMARY_FILE;
-use crate::sinks::atomic::AtomicFile;
-use crate::sinks::parquet::writer_properties;
-use anyhow::Context;
-use arrow::array::{ArrayRef, BooleanBuilder, Float64Builder, Int64Builder, StringBuilder};
-use arrow::datatypes::{DataType, Field, Schema};
-use arrow::record_batch::RecordBatch;
-use parquet::arrow::ArrowWriter;
-use std::collections::HashMap;
+use super::definition::{Axis, Campaign, RunPoint};
+use crate::archive::names::{
+    META_CAMPAIGN, META_FINGERPRINT, META_MESHES, META_VERSION, SUMMARY_PARQUET,
+};
+use crate::archive::{AxisValue, Column, RunState, RunStatus, StatusCounts, Table};
+use crate::error::OutputError;
+use crate::metrics::{MeshMetrics, RunMetrics};
 use std::path::Path;
-use std::sync::Arc;
 
-pub const SUMMARY_PARQUET: &str = "summary.parquet";
+/// Columns before the axes and after them, whatever the campaign.
+pub const RUN_ID: &str = "run_id";
+pub const STATUS: &str = "status";
+pub const ERROR: &str = "error";
+pub const DIRECTION: &str = "direction";
 
-/// Per-mesh metric columns `<mesh>_<metric>`, with units.
-const MESH_METRICS: [(&str, &str); 7] = [
-    ("peak_kv", "1"),
-    ("min_kv", "1"),
-    ("mean_kv", "1"),
-    ("rms_kv", "1"),
-    ("mean_force_n", "N"),
-    ("separation_fraction", "1"),
-    ("back_contact_fraction", "1"),
-];
-
-enum Col {
-    Str(StringBuilder),
-    F64(Float64Builder),
-    I64(Int64Builder),
-    Bool(BooleanBuilder),
+/// A metric column's value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Metric {
+    F64(f64),
+    I64(i64),
 }
 
-impl Col {
-    fn finish(&mut self) -> ArrayRef {
+impl Metric {
+    fn as_i64(self) -> Option<i64> {
         match self {
-            Col::Str(b) => Arc::new(b.finish()),
-            Col::F64(b) => Arc::new(b.finish()),
-            Col::I64(b) => Arc::new(b.finish()),
-            Col::Bool(b) => Arc::new(b.finish()),
+            Metric::I64(v) => Some(v),
+            Metric::F64(_) => None,
+        }
+    }
+
+    fn as_f64(self) -> Option<f64> {
+        match self {
+            Metric::F64(v) => Some(v),
+            Metric::I64(_) => None,
         }
     }
 }
 
-fn field(name: &str, ty: DataType, nullable: bool, unit: &str) -> Field {
-    Field::new(name, ty, nullable)
-        .with_metadata(HashMap::from([("unit".to_string(), unit.to_string())]))
+/// The metric columns of one mesh, `<mesh>_<suffix>`: (suffix, unit, value).
+pub fn mesh_metric_columns(m: &MeshMetrics) -> [(&'static str, &'static str, f64); 9] {
+    let MeshMetrics {
+        id: _,
+        peak_kv,
+        peak_kv_time_s,
+        min_kv,
+        min_kv_time_s,
+        mean_force_n,
+        mean_kv,
+        rms_kv,
+        separation_fraction,
+        back_contact_fraction,
+    } = m;
+    [
+        ("peak_kv", "1", *peak_kv),
+        ("peak_kv_time_s", "s", *peak_kv_time_s),
+        ("min_kv", "1", *min_kv),
+        ("min_kv_time_s", "s", *min_kv_time_s),
+        ("mean_kv", "1", *mean_kv),
+        ("rms_kv", "1", *rms_kv),
+        ("mean_force_n", "N", *mean_force_n),
+        ("separation_fraction", "1", *separation_fraction),
+        ("back_contact_fraction", "1", *back_contact_fraction),
+    ]
+}
+
+/// The run-level metric columns: (name, unit, value).
+pub fn run_metric_columns(r: &RunMetrics) -> [(&'static str, &'static str, Metric); 7] {
+    let RunMetrics {
+        meshes: _,
+        steps,
+        rejected_steps,
+        rhs_evals,
+        record_start_s,
+        record_end_s,
+        rigid_mode_drift_rad,
+        wall_time_s,
+    } = r;
+    let int = |v: u64| Metric::I64(i64::try_from(v).unwrap_or(i64::MAX));
+    [
+        ("steps", "", int(*steps)),
+        ("rejected_steps", "", int(*rejected_steps)),
+        ("rhs_evals", "", int(*rhs_evals)),
+        ("record_start_s", "s", Metric::F64(*record_start_s)),
+        ("record_end_s", "s", Metric::F64(*record_end_s)),
+        (
+            "rigid_mode_drift_rad",
+            "rad",
+            Metric::F64(*rigid_mode_drift_rad),
+        ),
+        ("wall_time_s", "s", Metric::F64(*wall_time_s)),
+    ]
+}
+
+/// Every column name of a summary table with these meshes, other than the axes' own; plus the
+/// names query derives (`stage<N>_peak_kv`, `source`, `runs`): no axis may take one.
+pub fn reserved_names(mesh_ids: &[&str], stages: u32) -> Vec<String> {
+    let mut names: Vec<String> = [RUN_ID, STATUS, ERROR, DIRECTION, "source", "runs"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for m in mesh_ids {
+        for (suffix, _, _) in mesh_metric_columns(&MeshMetrics::default()) {
+            names.push(format!("{m}_{suffix}"));
+            names.push(format!("best_{m}_{suffix}"));
+        }
+    }
+    for (name, _, _) in run_metric_columns(&RunMetrics::default()) {
+        names.push(name.to_string());
+    }
+    for s in 1..=stages.max(1) {
+        names.push(format!("stage{s}_peak_kv"));
+        names.push(format!("best_stage{s}_peak_kv"));
+    }
+    names
 }
 
 /// Column type of an axis: booleans, integers, numbers (mixed int/float) or strings.
-fn axis_type(values: &[AxisValue]) -> DataType {
-    if values.iter().all(|v| matches!(v, AxisValue::Bool(_))) {
-        DataType::Boolean
-    } else if values.iter().all(|v| matches!(v, AxisValue::Int(_))) {
-        DataType::Int64
-    } else if values
-        .iter()
-        .all(|v| matches!(v, AxisValue::Int(_) | AxisValue::Float(_)))
-    {
-        DataType::Float64
+fn axis_column(values: &[&AxisValue]) -> Column {
+    let all = |f: fn(&AxisValue) -> bool| values.iter().all(|v| f(v));
+    if all(|v| matches!(v, AxisValue::Bool(_))) {
+        Column::Bool(
+            values
+                .iter()
+                .map(|v| Some(matches!(v, AxisValue::Bool(true))))
+                .collect(),
+        )
+    } else if all(|v| matches!(v, AxisValue::Int(_))) {
+        Column::I64(
+            values
+                .iter()
+                .map(|v| {
+                    if let AxisValue::Int(i) = v {
+                        Some(*i)
+                    } else {
+                        None
+                    }
+                })
+                .collect(),
+        )
+    } else if all(|v| matches!(v, AxisValue::Int(_) | AxisValue::Float(_))) {
+        Column::F64(values.iter().map(|v| v.as_f64()).collect())
     } else {
-        DataType::Utf8
+        Column::Str(values.iter().map(|v| Some(v.text())).collect())
     }
 }
 
-/// Read every run's summary and write DIR/summary.parquet. Returns the status counts.
-pub fn write_summary_table(c: &Campaign, dir: &Path) -> anyhow::Result<StatusCounts> {
-    let base = crate::scenario::from_str(&c.base_text, &c.base_origin, &[])?;
-    let mesh_ids: Vec<&String> = base.scenario.meshes.keys().collect();
+/// The summary table of `points` in `states` (same order), and its column units.
+pub fn summary_table(
+    c: &Campaign,
+    points: &[(&RunPoint, &RunState)],
+) -> (Table, Vec<&'static str>) {
+    let mut t = Table::default();
+    let mut units = Vec::new();
+    let mut push = |t: &mut Table, name: String, col: Column, unit: &'static str| {
+        t.push(name, col);
+        units.push(unit);
+    };
+    push(
+        &mut t,
+        RUN_ID.into(),
+        Column::Str(points.iter().map(|(p, _)| Some(p.id.clone())).collect()),
+        "",
+    );
+    for (k, a) in c.axes.iter().enumerate() {
+        let values: Vec<&AxisValue> = points.iter().map(|(p, _)| &p.values[k]).collect();
+        push(&mut t, a.name.clone(), axis_column(&values), "");
+    }
+    if c.has_directions() {
+        let dirs = points
+            .iter()
+            .map(|(p, _)| p.direction.map(|d| d.name().to_string()))
+            .collect();
+        push(&mut t, DIRECTION.into(), Column::Str(dirs), "");
+    }
+    fn summary(s: &RunState) -> Option<&crate::archive::RunSummary> {
+        match s {
+            RunState::Done(s) => Some(s.as_ref()),
+            RunState::NotDone { .. } => None,
+        }
+    }
+    let status = points
+        .iter()
+        .map(|(_, s)| summary(s).map(|s| s.status.as_str().to_string()))
+        .collect();
+    push(&mut t, STATUS.into(), Column::Str(status), "");
+    let errors = points
+        .iter()
+        .map(|(_, s)| summary(s).and_then(|s| s.error.clone()))
+        .collect();
+    push(&mut t, ERROR.into(), Column::Str(errors), "");
+    let metrics: Vec<Option<&RunMetrics>> = points
+        .iter()
+        .map(|(_, s)| summary(s).and_then(|s| s.metrics.as_ref()))
+        .collect();
+    for (k, m) in c.mesh_ids.iter().enumerate() {
+        for (j, (suffix, unit, _)) in mesh_metric_columns(&MeshMetrics::default())
+            .into_iter()
+            .enumerate()
+        {
+            let col = metrics
+                .iter()
+                .map(|r| {
+                    r.and_then(|r| r.meshes.get(k))
+                        .map(|mm| mesh_metric_columns(mm)[j].2)
+                })
+                .collect();
+            push(&mut t, format!("{m}_{suffix}"), Column::F64(col), unit);
+        }
+    }
+    for (j, (name, unit, kind)) in run_metric_columns(&RunMetrics::default())
+        .into_iter()
+        .enumerate()
+    {
+        let values = metrics
+            .iter()
+            .map(|r| r.map(|r| run_metric_columns(r)[j].2));
+        let col = match kind {
+            Metric::I64(_) => Column::I64(values.map(|v| v.and_then(Metric::as_i64)).collect()),
+            Metric::F64(_) => Column::F64(values.map(|v| v.and_then(Metric::as_f64)).collect()),
+        };
+        push(&mut t, name.to_string(), col, unit);
+    }
+    (t, units)
+}
 
-    let mut fields = vec![field("run_id", DataType::Utf8, false, "")];
-    let mut cols = vec![Col::Str(StringBuilder::new())];
-    let axis_types: Vec<DataType> = c.axes.iter().map(|a| axis_type(&a.values)).collect();
-    for (a, ty) in c.axes.iter().zip(&axis_types) {
-        fields.push(field(&a.name, ty.clone(), false, ""));
-        cols.push(match ty {
-            DataType::Boolean => Col::Bool(BooleanBuilder::new()),
-            DataType::Int64 => Col::I64(Int64Builder::new()),
-            DataType::Float64 => Col::F64(Float64Builder::new()),
-            _ => Col::Str(StringBuilder::new()),
-        });
-    }
-    fields.push(field("status", DataType::Utf8, false, ""));
-    cols.push(Col::Str(StringBuilder::new()));
-    fields.push(field("error", DataType::Utf8, true, ""));
-    cols.push(Col::Str(StringBuilder::new()));
-    for m in &mesh_ids {
-        for (metric, unit) in MESH_METRICS {
-            fields.push(field(
-                &format!("{m}_{metric}"),
-                DataType::Float64,
-                true,
-                unit,
-            ));
-            cols.push(Col::F64(Float64Builder::new()));
+/// Counts by status.
+pub fn counts<'a>(states: impl IntoIterator<Item = &'a RunState>) -> StatusCounts {
+    let mut c = StatusCounts::default();
+    for s in states {
+        match s {
+            RunState::Done(s) if s.status == RunStatus::Ok => c.ok += 1,
+            RunState::Done(_) => c.failed += 1,
+            RunState::NotDone { .. } => c.missing += 1,
         }
     }
-    for (name, unit) in [("steps", ""), ("rhs_evals", "")] {
-        fields.push(field(name, DataType::Int64, true, unit));
-        cols.push(Col::I64(Int64Builder::new()));
-    }
-    fields.push(field("wall_time_s", DataType::Float64, true, "s"));
-    cols.push(Col::F64(Float64Builder::new()));
+    c
+}
 
-    let mut counts = StatusCounts::default();
-    for p in &c.points {
-        let path = c.run_dir(dir, p).join(SUMMARY_FILE);
-        let Ok(bytes) = std::fs::read(&path) else {
-            counts.missing += 1;
-            continue;
-        };
-        let s: serde_json::Value = serde_json::from_slice(&bytes)
-            .with_context(|| format!("{} is not valid JSON", path.display()))?;
-        let ok = s["status"] == "ok";
-        if ok {
-            counts.ok += 1;
-        } else {
-            counts.failed += 1;
-        }
-        let mut it = cols.iter_mut();
-        let Some(Col::Str(id)) = it.next() else {
-            unreachable!()
-        };
-        id.append_value(&p.id);
-        for (v, col) in p.values.iter().zip(it.by_ref()) {
-            match (col, v) {
-                (Col::Bool(b), AxisValue::Bool(x)) => b.append_value(*x),
-                (Col::I64(b), AxisValue::Int(x)) => b.append_value(*x),
-                (Col::F64(b), AxisValue::Int(x)) => b.append_value(*x as f64),
-                (Col::F64(b), AxisValue::Float(x)) => b.append_value(*x),
-                (Col::Str(b), v) => b.append_value(match v {
-                    AxisValue::Str(s) => s.clone(),
-                    other => serde_json::to_string(other).expect("serialises"),
-                }),
-                _ => unreachable!("column type follows the axis values"),
-            }
-        }
-        let mut next_str = |v: Option<&str>| match it.next() {
-            Some(Col::Str(b)) => b.append_option(v),
-            _ => unreachable!(),
-        };
-        next_str(s["status"].as_str());
-        next_str(s["error"].as_str());
-        let metrics = &s["metrics"];
-        for (mi, _) in mesh_ids.iter().enumerate() {
-            for (metric, _) in MESH_METRICS {
-                let Some(Col::F64(b)) = it.next() else {
-                    unreachable!()
-                };
-                b.append_option(metrics["meshes"][mi][metric].as_f64());
-            }
-        }
-        for name in ["steps", "rhs_evals"] {
-            let Some(Col::I64(b)) = it.next() else {
-                unreachable!()
-            };
-            b.append_option(metrics[name].as_i64());
-        }
-        let Some(Col::F64(b)) = it.next() else {
-            unreachable!()
-        };
-        b.append_option(metrics["wall_time_s"].as_f64());
-    }
-
-    let schema = Arc::new(Schema::new(fields));
-    let arrays: Vec<ArrayRef> = cols.iter_mut().map(Col::finish).collect();
-    let batch = RecordBatch::try_new(schema.clone(), arrays)?;
+/// Write DIR/summary.parquet from the complete runs of `states` (rows of missing runs left out).
+pub fn write_summary_table(
+    c: &Campaign,
+    dir: &Path,
+    states: &[(&RunPoint, RunState)],
+) -> Result<(), OutputError> {
+    let done: Vec<(&RunPoint, &RunState)> = states
+        .iter()
+        .filter(|(_, s)| s.is_done())
+        .map(|(p, s)| (*p, s))
+        .collect();
+    let (table, units) = summary_table(c, &done);
+    let meshes = serde_json::to_string(&c.meshes).unwrap_or_default();
     let metadata = vec![
-        ("geardyn.version".to_string(), crate::VERSION.to_string()),
-        ("geardyn.campaign".to_string(), c.name.clone()),
-        ("geardyn.fingerprint".to_string(), c.fingerprint.clone()),
+        (META_VERSION.to_string(), crate::VERSION.to_string()),
+        (META_CAMPAIGN.to_string(), c.name.clone()),
+        (META_FINGERPRINT.to_string(), c.fingerprint.clone()),
+        (META_MESHES.to_string(), meshes),
     ];
-    let props = writer_properties(&schema, &metadata, 1 << 20)?;
-    let dest = dir.join(SUMMARY_PARQUET);
-    let (guard, file) = AtomicFile::create(&dest)?;
-    let mut w = ArrowWriter::try_new(file, schema, Some(props))?;
-    w.write(&batch)?;
-    let file = w.into_inner()?;
-    guard.commit(file)?;
-    Ok(counts)
+    let nullable = |name: &str| {
+        name != RUN_ID && name != STATUS && !c.axes.iter().any(|a: &Axis| a.name == name)
+    };
+    crate::archive::table::write_table(
+        &dir.join(SUMMARY_PARQUET),
+        &table,
+        &units,
+        nullable,
+        &metadata,
+    )
 }

@@ -1,4 +1,7 @@
+use super::WorkArgs;
+use crate::outln;
 use geardyn::campaign::{self, Campaign, CampaignOptions, Shard};
+use geardyn::work::Work;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -12,6 +15,16 @@ pub enum Command {
     Merge(StatusArgs),
     /// Write (and with --submit, submit) a Slurm array job, one shard per task, and a merge job.
     Slurm(SlurmArgs),
+    /// Print the resolved scenario of one run (base.toml with the run's overrides).
+    Scenario(ScenarioArgs),
+}
+
+#[derive(clap::Args)]
+pub struct ScenarioArgs {
+    /// Campaign directory.
+    dir: PathBuf,
+    /// Run id, e.g. r00042.
+    run_id: String,
 }
 
 #[derive(clap::Args)]
@@ -60,6 +73,11 @@ pub struct RunArgs {
     /// `none` for summaries only).
     #[arg(long, value_delimiter = ',')]
     formats: Option<Vec<String>>,
+    /// Floating-point precision of the trajectory files (overrides [output] precision).
+    #[arg(long, value_enum)]
+    precision: Option<geardyn::run::Precision>,
+    #[command(flatten)]
+    work: WorkArgs,
 }
 
 #[derive(clap::Args)]
@@ -77,22 +95,63 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
         Command::Status(a) => status(a),
         Command::Merge(a) => merge(a),
         Command::Slurm(a) => slurm(a),
+        Command::Scenario(a) => scenario(a),
     }
 }
 
+fn load(path: &std::path::Path) -> anyhow::Result<Campaign> {
+    Campaign::load(path).map_err(|e| anyhow::anyhow!("invalid campaign\n{e}"))
+}
+
+/// The work of every point of `c` (estimated from its first and last point), checked.
+fn check_work(c: &Campaign, work: &WorkArgs) -> anyhow::Result<()> {
+    let per_run = [c.points.first(), c.points.last()]
+        .into_iter()
+        .flatten()
+        .filter_map(|p| c.point_scenario(p).ok())
+        .map(|v| {
+            let m = geardyn::model::compile(v).model;
+            Work::of_run(&m, &c.output.formats, c.output.every, c.output.precision)
+        })
+        .max_by_key(|w| w.steps)
+        .unwrap_or_default();
+    work.check(&per_run.times(c.points.len() as u64))
+}
+
+fn scenario(a: ScenarioArgs) -> anyhow::Result<ExitCode> {
+    let (_, c) = campaign::read_archive(&a.dir)?;
+    let p = c.points.iter().find(|p| p.id == a.run_id).ok_or_else(|| {
+        anyhow::anyhow!(
+            "{}: no run {} (runs {} to {})",
+            a.dir.display(),
+            a.run_id,
+            c.points[0].id,
+            c.points[c.points.len() - 1].id
+        )
+    })?;
+    let text = c.point_text(p).map_err(|e| anyhow::anyhow!("{e}"))?;
+    outln!("{text}")?;
+    Ok(ExitCode::SUCCESS)
+}
+
 fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
-    let mut c =
-        Campaign::load(&a.campaign).map_err(|e| anyhow::anyhow!("invalid campaign\n{e}"))?;
+    let mut c = load(&a.campaign)?;
     if let Some(list) = &a.formats {
         c.output.formats = super::parse_formats(list)?;
     }
+    if let Some(p) = a.precision {
+        c.output.precision = p;
+    }
+    check_work(&c, &a.work)?;
+    // The name was validated: the default folder stays below geardyn-out/.
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("geardyn-out").join(&c.name));
     let shard = match a.shard.as_deref() {
         None => Shard::ALL,
-        Some("auto") => geardyn::campaign::shard::from_slurm(|v| std::env::var(v).ok())?,
-        Some(s) => s.parse()?,
+        Some("auto") => geardyn::campaign::shard::from_slurm(|v| std::env::var(v).ok())
+            .map_err(anyhow::Error::msg)?,
+        Some(s) => s.parse().map_err(anyhow::Error::msg)?,
     };
     let opts = CampaignOptions {
         out: out.clone(),
@@ -102,8 +161,17 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         shard,
     };
     let r = campaign::run_campaign(&c, &opts)?;
+    for note in &r.redone {
+        eprintln!("redone: {note}");
+    }
+    if r.busy > 0 {
+        eprintln!(
+            "{} run(s) were being written by another process and were left to it",
+            r.busy
+        );
+    }
     if shard != Shard::ALL {
-        println!(
+        outln!(
             "{} shard {shard}: {} ok, {} failed, {} missing; {} run now in {:.1} s (merge with `geardyn campaign merge {}`)",
             c.name,
             r.counts.ok,
@@ -112,14 +180,14 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
             r.ran,
             r.wall_time_s,
             out.display()
-        );
+        )?;
         return Ok(if r.counts.failed > 0 {
             ExitCode::from(1)
         } else {
             ExitCode::SUCCESS
         });
     }
-    println!(
+    outln!(
         "{}: {} runs ({} ok, {} failed, {} missing); {} run now in {:.1} s",
         c.name,
         c.points.len(),
@@ -128,8 +196,8 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         r.counts.missing,
         r.ran,
         r.wall_time_s
-    );
-    println!("wrote {}/summary.parquet", out.display());
+    )?;
+    outln!("wrote {}/summary.parquet", out.display())?;
     if r.counts.failed > 0 {
         eprintln!(
             "some runs failed: see the `error` column of summary.parquet or `geardyn campaign status {}`",
@@ -142,15 +210,17 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
 
 fn status(a: StatusArgs) -> anyhow::Result<ExitCode> {
     let (m, counts, missing) = campaign::status(&a.dir)?;
-    println!(
+    outln!(
         "campaign  {} ({} runs, geardyn {})",
-        m.campaign, m.run_count, m.geardyn_version
-    );
-    println!("done      {}", counts.ok);
-    println!("failed    {}", counts.failed);
-    println!("missing   {}", counts.missing);
+        m.campaign,
+        m.run_count,
+        m.geardyn_version
+    )?;
+    outln!("done      {}", counts.ok)?;
+    outln!("failed    {}", counts.failed)?;
+    outln!("missing   {}", counts.missing)?;
     if a.list && !missing.is_empty() {
-        println!("missing runs: {}", missing.join(" "));
+        outln!("missing runs: {}", missing.join(" "))?;
     }
     Ok(if counts.missing == 0 && counts.failed == 0 {
         ExitCode::SUCCESS
@@ -161,14 +231,14 @@ fn status(a: StatusArgs) -> anyhow::Result<ExitCode> {
 
 fn merge(a: StatusArgs) -> anyhow::Result<ExitCode> {
     let (counts, missing) = campaign::merge(&a.dir)?;
-    println!(
+    outln!(
         "merged {}: {} ok, {} failed, {} missing; wrote {}/summary.parquet",
         a.dir.display(),
         counts.ok,
         counts.failed,
         counts.missing,
         a.dir.display()
-    );
+    )?;
     if !missing.is_empty() {
         eprintln!(
             "missing runs (rerun their shards, or `geardyn campaign run` into this directory): {}",
@@ -181,7 +251,7 @@ fn merge(a: StatusArgs) -> anyhow::Result<ExitCode> {
 
 fn slurm(a: SlurmArgs) -> anyhow::Result<ExitCode> {
     use geardyn::campaign::slurm::{SlurmOptions, submit, write_scripts};
-    let c = Campaign::load(&a.campaign).map_err(|e| anyhow::anyhow!("invalid campaign\n{e}"))?;
+    let c = load(&a.campaign)?;
     let opts = SlurmOptions {
         out: a.out.clone(),
         tasks: a.tasks,
@@ -190,23 +260,23 @@ fn slurm(a: SlurmArgs) -> anyhow::Result<ExitCode> {
         cpus: a.cpus,
     };
     let scripts = write_scripts(&c, &a.campaign, &opts)?;
-    println!(
+    outln!(
         "wrote {} and {}",
         scripts.array.display(),
         scripts.merge.display()
-    );
+    )?;
     if a.submit {
-        let (array, merge) = submit(&scripts)?;
-        println!(
+        let (array, merge) = submit(&scripts).map_err(anyhow::Error::msg)?;
+        outln!(
             "submitted array job {array} ({} tasks) and merge job {merge} (afterok:{array})",
             a.tasks
-        );
+        )?;
     } else {
-        println!(
+        outln!(
             "submit: jid=$(sbatch --parsable {}) && sbatch --dependency=afterok:$jid {}",
             scripts.array.display(),
             scripts.merge.display()
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,4 +1,6 @@
 //! Subcommands. Each parses its arguments, calls the library, and prints for humans (or JSON).
+//! Output goes through [`outln!`], which returns the write error: a closed pipe (`geardyn ...
+//! | head`) ends the program cleanly, as in ripgrep.
 
 mod bench;
 mod campaign;
@@ -11,6 +13,15 @@ use clap::{Parser, Subcommand};
 use geardyn::scenario::{self, Override};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// `println!` that returns the error instead of panicking on a closed pipe.
+#[macro_export]
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
 
 #[derive(Parser)]
 #[command(
@@ -53,6 +64,14 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// Is this error (anywhere in its chain) a closed output pipe?
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 /// `--set KEY=VALUE`, repeatable.
 #[derive(clap::Args, Clone)]
 pub struct SetArgs {
@@ -66,11 +85,39 @@ fn parse_override(s: &str) -> Result<Override, String> {
     s.parse()
 }
 
+/// The work estimate's limits, and the way past them.
+#[derive(clap::Args, Clone)]
+pub struct WorkArgs {
+    /// Run even if the estimated work exceeds the limits.
+    #[arg(long)]
+    pub yes: bool,
+    /// Refuse beyond this many integration steps in all (unless --yes).
+    #[arg(long, value_name = "STEPS", default_value_t = geardyn::work::WorkLimits::default().max_steps)]
+    pub limit_steps: u64,
+    /// Refuse beyond this many bytes of trajectory files in all (unless --yes).
+    #[arg(long, value_name = "BYTES", default_value_t = geardyn::work::WorkLimits::default().max_bytes)]
+    pub limit_bytes: u64,
+}
+
+impl WorkArgs {
+    /// Refuse `work` beyond the limits unless --yes.
+    pub fn check(&self, work: &geardyn::work::Work) -> anyhow::Result<()> {
+        if self.yes {
+            return Ok(());
+        }
+        let limits = geardyn::work::WorkLimits {
+            max_steps: self.limit_steps,
+            max_bytes: self.limit_bytes,
+        };
+        work.check(&limits).map_err(anyhow::Error::msg)
+    }
+}
+
 /// Load, override, validate and compile a scenario; input errors are printed in full.
-pub fn load_model(path: &Path, overrides: &[Override]) -> anyhow::Result<geardyn::model::Model> {
-    let loaded =
+pub fn load_model(path: &Path, overrides: &[Override]) -> anyhow::Result<geardyn::model::Compiled> {
+    let valid =
         scenario::load(path, overrides).map_err(|e| anyhow::anyhow!("invalid scenario\n{e}"))?;
-    geardyn::model::compile(&loaded)
+    Ok(geardyn::model::compile(valid))
 }
 
 pub fn reference_scenario() -> PathBuf {
@@ -112,17 +159,46 @@ impl SpectrumInput {
     }
 }
 
-/// `--formats parquet,mcap,rrd` (or `none`: summaries only).
+/// `--formats parquet,mcap,rrd` (or `none`: summaries only), each at most once.
 pub fn parse_formats(list: &[String]) -> anyhow::Result<Vec<geardyn::run::Format>> {
     use clap::ValueEnum;
     if list.iter().any(|f| f == "none") {
+        if list.len() > 1 {
+            anyhow::bail!("--formats: `none` cannot be combined with other formats");
+        }
         return Ok(Vec::new());
     }
-    list.iter()
+    let formats = list
+        .iter()
         .map(|f| {
             geardyn::run::Format::from_str(f, true).map_err(|_| {
                 anyhow::anyhow!("--formats: unknown format `{f}` (parquet, mcap, rrd or none)")
             })
         })
-        .collect()
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    geardyn::run::Format::check_unique(&formats).map_err(|m| anyhow::anyhow!("--formats: {m}"))?;
+    Ok(formats)
+}
+
+/// `--connect [URL]` / `--spawn`: stream the recording to a viewer while it is written.
+#[derive(clap::Args, Clone)]
+pub struct LiveArgs {
+    /// Stream to a running Rerun viewer or server too (default URL: rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "")]
+    pub connect: Option<String>,
+    /// Start a Rerun viewer and stream to it too.
+    #[arg(long, conflicts_with = "connect")]
+    pub spawn: bool,
+}
+
+impl LiveArgs {
+    pub fn live(&self) -> Option<geardyn::sinks::rerun::Live> {
+        use geardyn::sinks::rerun::Live;
+        if self.spawn {
+            return Some(Live::Spawn);
+        }
+        self.connect
+            .as_ref()
+            .map(|u| Live::Connect((!u.is_empty()).then(|| u.clone())))
+    }
 }

@@ -1,4 +1,5 @@
 use super::{SetArgs, load_model};
+use crate::outln;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -14,21 +15,28 @@ pub struct Args {
 }
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
-    let model = load_model(&a.scenario, &a.set.set)?;
-    let modes = geardyn::model::modes::modes(&model);
+    let compiled = load_model(&a.scenario, &a.set.set)?;
+    let modes = geardyn::model::modes::modes(&compiled.model)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&modes)?);
+        outln!("{}", serde_json::to_string_pretty(&modes)?)?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!(
+    outln!(
         "{:>4} {:>10}  {:<10} {:>5} {:>5} {:>5}  {:<12} {:>7}",
-        "mode", "f [Hz]", "family", "tor", "lat", "ax", "gears", "zeta"
-    );
+        "mode",
+        "f [Hz]",
+        "family",
+        "tor",
+        "lat",
+        "ax",
+        "gears",
+        "zeta"
+    )?;
     for m in &modes {
         let zeta = m
             .damping_ratio
             .map_or("-".to_string(), |z| format!("{z:.4}"));
-        println!(
+        outln!(
             "{:>4} {:>10.2}  {:<10} {:>5.2} {:>5.2} {:>5.2}  {:<12} {:>7}",
             m.index,
             m.frequency_hz,
@@ -38,7 +46,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             m.axial_fraction,
             m.gears.join(","),
             zeta
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }

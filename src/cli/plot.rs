@@ -1,10 +1,12 @@
 use super::SpectrumInput;
-use geardyn::archive::{self, Target};
+use crate::outln;
+use geardyn::archive::{self, Table, Target, Window};
 use geardyn::plot::contour::ContourPlot;
 use geardyn::plot::render;
 use geardyn::plot::series::SeriesPlot;
 use geardyn::plot::spectrum::SpectrumPlot;
 use geardyn::query::peak_kv;
+use geardyn::view::SPECTRUM_BAND_MESH_HARMONICS;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -94,111 +96,126 @@ pub struct SpectrumArgs {
 
 pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
     let out = match cmd {
-        Command::Series(a) => {
-            let path = archive::trajectory_path(&a.run)?;
-            let signals = if a.signal.is_empty() {
-                archive::trajectory_columns(&path)?
-                    .into_iter()
-                    .filter(|c| c.ends_with("_kv"))
-                    .collect()
-            } else {
-                a.signal
-            };
-            let data = archive::read_signals(&path, &signals, a.from, a.to)?;
-            let title = a
-                .common
-                .title
-                .clone()
-                .unwrap_or_else(|| format!("{} ({})", signals.join(", "), a.run.display()));
-            render(
-                &a.common.out,
-                a.common.size,
-                &SeriesPlot {
-                    title,
-                    signals: data,
-                },
-            )?;
-            a.common.out
-        }
-        Command::Contour(a) => {
-            let Target::Campaign(dir) = archive::classify(&a.campaign)? else {
-                anyhow::bail!(
-                    "{} is a run, not a campaign directory",
-                    a.campaign.display()
-                );
-            };
-            let (table, _) = peak_kv::peak_kv(
-                std::slice::from_ref(&dir),
-                &peak_kv::Options {
-                    by: vec![],
-                    from_trajectories: false,
-                    sort: None,
-                },
-            )?;
-            let summary = archive::read_table(&dir.join(geardyn::campaign::SUMMARY_PARQUET))?;
-            let col = |n: &str| {
-                table
-                    .column(n)
-                    .or_else(|| summary.column(n))
-                    .ok_or_else(|| {
-                        let mut names = table.names.clone();
-                        names.extend(
-                            summary
-                                .names
-                                .iter()
-                                .filter(|x| !table.names.contains(x))
-                                .cloned(),
-                        );
-                        anyhow::anyhow!(
-                            "{}: no column `{n}` (columns: {})",
-                            dir.display(),
-                            names.join(", ")
-                        )
-                    })
-            };
-            let (x, y, z) = (col(&a.x)?, col(&a.y)?, col(&a.z)?);
-            let pts: Vec<(f64, f64, f64)> = (0..table.rows())
-                .filter_map(|i| Some((x.f64(i)?, y.f64(i)?, z.f64(i).unwrap_or(f64::NAN))))
-                .collect();
-            let title = a
-                .common
-                .title
-                .clone()
-                .unwrap_or_else(|| format!("{} over {} and {}", a.z, a.x, a.y));
-            let plot = ContourPlot::from_points(title, [a.x, a.y, a.z], &pts, a.levels)?;
-            render(&a.common.out, a.common.size, &plot)?;
-            a.common.out
-        }
-        Command::Spectrum(a) => {
-            let opts = a.input.options(3, 5);
-            let report = geardyn::query::spectrum::spectrum(&a.input.run, &opts)?;
-            let (spectra, units, excitation) = (report.spectra, report.units, report.excitation);
-            let names: Vec<String> = report.table.names[2..].to_vec();
-            let max_hz = a.max_hz.unwrap_or_else(|| {
-                4.0 * excitation.mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max)
-            });
-            let title = a.common.title.clone().unwrap_or_else(|| {
-                format!(
-                    "Spectrum of {} ({})",
-                    names.join(", "),
-                    a.input.run.display()
-                )
-            });
-            render(
-                &a.common.out,
-                a.common.size,
-                &SpectrumPlot {
-                    title,
-                    names,
-                    units,
-                    spectra,
-                    excitation,
-                    max_hz,
-                },
-            )?;
-            a.common.out
-        }
+        Command::Series(a) => series(a)?,
+        Command::Contour(a) => contour(a)?,
+        Command::Spectrum(a) => spectrum(a)?,
     };
-    println!("wrote {}", out.display());
+    outln!("wrote {}", out.display())?;
     Ok(ExitCode::SUCCESS)
+}
+
+fn series(a: SeriesArgs) -> anyhow::Result<PathBuf> {
+    let path = archive::trajectory_path(&a.run)?;
+    let signals = if a.signal.is_empty() {
+        archive::trajectory_columns(&path)?
+            .into_iter()
+            .filter(|c| c.ends_with("_kv"))
+            .collect()
+    } else {
+        a.signal
+    };
+    let data = archive::read_signals(
+        &path,
+        &signals,
+        Window {
+            from_s: a.from,
+            to_s: a.to,
+        },
+    )?;
+    let title = a
+        .common
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{} ({})", signals.join(", "), a.run.display()));
+    render(
+        &a.common.out,
+        a.common.size,
+        &SeriesPlot {
+            title,
+            signals: data,
+        },
+    )?;
+    Ok(a.common.out)
+}
+
+/// A column of the peak-Kv table (which has the stage columns) or of summary.parquet.
+fn lookup<'a>(
+    tables: [&'a Table; 2],
+    dir: &std::path::Path,
+    name: &str,
+) -> anyhow::Result<&'a geardyn::archive::Column> {
+    tables.iter().find_map(|t| t.column(name)).ok_or_else(|| {
+        let mut names = tables[0].names.clone();
+        names.extend(
+            tables[1]
+                .names
+                .iter()
+                .filter(|x| !tables[0].names.contains(x))
+                .cloned(),
+        );
+        anyhow::anyhow!(
+            "{}: no column `{name}` (columns: {})",
+            dir.display(),
+            names.join(", ")
+        )
+    })
+}
+
+fn contour(a: ContourArgs) -> anyhow::Result<PathBuf> {
+    let Target::Campaign(dir) = archive::classify(&a.campaign)? else {
+        anyhow::bail!(
+            "{} is a run, not a campaign directory",
+            a.campaign.display()
+        );
+    };
+    let opts = peak_kv::Options {
+        by: vec![],
+        from_trajectories: false,
+        sort: None,
+    };
+    let (table, _) = peak_kv::peak_kv(std::slice::from_ref(&dir), &opts)?;
+    let summary = archive::read_table(&dir.join(geardyn::archive::names::SUMMARY_PARQUET))?;
+    let col = |n: &str| lookup([&table, &summary], &dir, n);
+    let (x, y, z) = (col(&a.x)?, col(&a.y)?, col(&a.z)?);
+    let pts: Vec<(f64, f64, f64)> = (0..table.rows())
+        .filter_map(|i| Some((x.f64(i)?, y.f64(i)?, z.f64(i).unwrap_or(f64::NAN))))
+        .collect();
+    let title = a
+        .common
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{} over {} and {}", a.z, a.x, a.y));
+    let plot = ContourPlot::from_points(title, [a.x, a.y, a.z], &pts, a.levels)?;
+    render(&a.common.out, a.common.size, &plot)?;
+    Ok(a.common.out)
+}
+
+fn spectrum(a: SpectrumArgs) -> anyhow::Result<PathBuf> {
+    let opts = a.input.options(3, 5);
+    let report = geardyn::query::spectrum::spectrum(&a.input.run, &opts)?;
+    let (spectra, units, excitation) = (report.spectra, report.units, report.excitation);
+    let names: Vec<String> = report.table.names[2..].to_vec();
+    let max_hz = a.max_hz.unwrap_or_else(|| {
+        SPECTRUM_BAND_MESH_HARMONICS * excitation.mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max)
+    });
+    if !(max_hz > 0.0 && max_hz.is_finite()) {
+        anyhow::bail!("--max-hz must be a positive number, got {max_hz}");
+    }
+    let title = a.common.title.clone().unwrap_or_else(|| {
+        format!(
+            "Spectrum of {} ({})",
+            names.join(", "),
+            a.input.run.display()
+        )
+    });
+    let plot = SpectrumPlot {
+        title,
+        names,
+        units,
+        spectra,
+        excitation,
+        max_hz,
+    };
+    render(&a.common.out, a.common.size, &plot)?;
+    Ok(a.common.out)
 }

@@ -1,7 +1,8 @@
 use super::SpectrumInput;
-use geardyn::query::output::{OutputFormat, emit};
+use geardyn::query::output::{OutputFormat, render_text, write_file};
 use geardyn::query::{peak_kv, spectrum};
-use std::path::PathBuf;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Subcommand)]
@@ -51,6 +52,31 @@ pub struct SpectrumArgs {
     out: Option<PathBuf>,
 }
 
+/// The table to a file, or (text formats) to standard output; notes on standard error unless
+/// they are part of a text table.
+fn emit(
+    table: &geardyn::archive::Table,
+    format: OutputFormat,
+    out: Option<&Path>,
+    notes: &[String],
+) -> anyhow::Result<()> {
+    let inline = if format == OutputFormat::Table {
+        notes
+    } else {
+        &[]
+    };
+    match out {
+        Some(p) => write_file(table, format, p, inline)?,
+        None => std::io::stdout()
+            .lock()
+            .write_all(&render_text(table, format, inline)?)?,
+    }
+    if format != OutputFormat::Table {
+        notes.iter().for_each(|n| eprintln!("{n}"));
+    }
+    Ok(())
+}
+
 pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
     match cmd {
         Command::PeakKv(a) => {
@@ -60,12 +86,7 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
                 sort: a.sort,
             };
             let (table, notes) = peak_kv::peak_kv(&a.paths, &opts)?;
-            if a.format == OutputFormat::Table {
-                emit(&table, a.format, a.out.as_deref(), &notes)?;
-            } else {
-                emit(&table, a.format, a.out.as_deref(), &[])?;
-                notes.iter().for_each(|n| eprintln!("{n}"));
-            }
+            emit(&table, a.format, a.out.as_deref(), &notes)?;
         }
         Command::Spectrum(a) => {
             let opts = a.input.options(a.harmonics, a.peaks);
@@ -75,11 +96,10 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
                 let text = notes.join("\n") + "\n";
                 match a.out {
                     Some(p) => geardyn::sinks::atomic::write(&p, text.as_bytes())?,
-                    None => print!("{text}"),
+                    None => std::io::stdout().lock().write_all(text.as_bytes())?,
                 }
             } else {
-                emit(&table, a.format, a.out.as_deref(), &[])?;
-                notes.iter().for_each(|n| eprintln!("{n}"));
+                emit(&table, a.format, a.out.as_deref(), &notes)?;
             }
         }
     }

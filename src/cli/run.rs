@@ -1,5 +1,7 @@
-use super::{SetArgs, load_model};
-use geardyn::run::{RunOptions, default_out_dir, run_to_dir};
+use super::{LiveArgs, SetArgs, WorkArgs, load_model};
+use crate::outln;
+use geardyn::run::{Precision, RunOptions, default_out_dir, run_in_folder};
+use geardyn::work::Work;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -18,53 +20,67 @@ pub struct Args {
     /// Trajectory formats, comma-separated: parquet, mcap, rrd, or none.
     #[arg(long, value_delimiter = ',', default_value = "parquet,mcap,rrd")]
     formats: Vec<String>,
+    /// Floating-point precision of the trajectory files (f32 halves Parquet and MCAP).
+    #[arg(long, value_enum, default_value_t = Precision::F64)]
+    precision: Precision,
+    #[command(flatten)]
+    live: LiveArgs,
+    #[command(flatten)]
+    work: WorkArgs,
 }
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let formats = super::parse_formats(&a.formats)?;
-    let model = load_model(&a.scenario, &a.set.set)?;
+    let compiled = load_model(&a.scenario, &a.set.set)?;
+    a.work.check(&Work::of_run(
+        &compiled.model,
+        &formats,
+        a.every,
+        a.precision,
+    ))?;
     let out = a.out.unwrap_or_else(|| default_out_dir(&a.scenario));
     let opts = RunOptions {
         every: a.every,
         formats: formats.clone(),
+        precision: a.precision,
+        live: a.live.live(),
         ..Default::default()
     };
-    let existed = out.exists();
-    let metrics = match run_to_dir(&model, &out, &opts) {
-        Ok(m) => m,
-        Err(e) => {
-            // A failed run leaves nothing behind, not even the folder it created.
-            if !existed {
-                let _ = std::fs::remove_dir(&out);
-            }
-            return Err(e);
-        }
-    };
-    println!(
+    let summary = run_in_folder(&compiled, &out, &opts)?;
+    let metrics = summary.metrics.unwrap_or_default();
+    let facts = summary.facts;
+    outln!(
         "{}: {} steps, {} rhs evaluations, {:.1} ms",
-        model.scenario.meta.name,
+        compiled.provenance.name,
         metrics.steps,
         metrics.rhs_evals,
         metrics.wall_time_s * 1e3
-    );
-    println!(
+    )?;
+    outln!(
         "{:<6} {:>5} {:>9} {:>9} {:>9} {:>11} {:>11}",
-        "mesh", "stage", "peak Kv", "min Kv", "mean Kv", "separated", "back side"
-    );
-    for m in &metrics.meshes {
-        println!(
+        "mesh",
+        "stage",
+        "peak Kv",
+        "min Kv",
+        "mean Kv",
+        "separated",
+        "back side"
+    )?;
+    for (k, m) in metrics.meshes.iter().enumerate() {
+        let stage = facts.as_ref().map_or(0, |f| f.meshes[k].stage);
+        outln!(
             "{:<6} {:>5} {:>9.4} {:>9.4} {:>9.4} {:>10.2}% {:>10.2}%",
             m.id,
-            m.stage,
+            stage,
             m.peak_kv,
             m.min_kv,
             m.mean_kv,
             100.0 * m.separation_fraction,
             100.0 * m.back_contact_fraction
-        );
+        )?;
     }
     let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
-    files.push("summary.json");
-    println!("wrote {} in {}", files.join(", "), out.display());
+    files.push(geardyn::archive::names::SUMMARY_FILE);
+    outln!("wrote {} in {}", files.join(", "), out.display())?;
     Ok(ExitCode::SUCCESS)
 }

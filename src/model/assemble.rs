@@ -1,53 +1,61 @@
-//! Scenario -> compiled model: M, K, C, external load and mesh descriptors (MODEL.md sections 1-3).
+//! Valid scenario -> compiled model: M, K, C, external load and mesh descriptors (MODEL.md
+//! sections 1-3). Compilation consumes a [`ValidScenario`] and cannot fail: everything that can
+//! be wrong was found by validation, and the topology was analysed there, once.
 
 use super::mesh::{MeshModel, RunoutTerm};
-use super::topology::{self, Topology};
-use super::{DOFS_PER_GEAR, GearInfo, Model, Structure};
-use crate::scenario::{LoadedScenario, RotationSense, Scenario};
+use super::{Dof, GearInfo, Model, Structure, dof_index};
+use crate::sample::ChannelLayout;
+use crate::scenario::{Provenance, Scenario, ValidScenario};
+use crate::topology::Topology;
 
-const X: usize = 0;
-const Y: usize = 1;
-const Z: usize = 2;
-const THETA: usize = 3;
+/// A compiled model and where it came from.
+#[derive(Debug, Clone)]
+pub struct Compiled {
+    pub model: Model,
+    pub provenance: Provenance,
+}
 
-/// Build the immutable model. The scenario must have passed validation.
-pub fn compile(loaded: &LoadedScenario) -> anyhow::Result<Model> {
-    let sc = &loaded.scenario;
-    let topo = topology::analyze(sc).map_err(|e| anyhow::anyhow!("{}: {}", e.path, e.message))?;
+/// Build the immutable model.
+pub fn compile(valid: ValidScenario) -> Compiled {
+    let (sc, topo, provenance) = valid.into_parts();
     let n_gears = sc.gears.len();
-    let n_dof = n_gears * DOFS_PER_GEAR;
+    let n_dof = n_gears * Dof::PER_GEAR;
 
     let mut mass = vec![0.0; n_dof];
     for (g, gear) in sc.gears.values().enumerate() {
-        for d in [X, Y, Z] {
-            mass[Model::dof(g, d)] = gear.mass_kg;
+        for d in [Dof::X, Dof::Y, Dof::Z] {
+            mass[dof_index(g, d)] = gear.mass_kg;
         }
-        mass[Model::dof(g, THETA)] = gear.polar_inertia_kgm2;
+        mass[dof_index(g, Dof::Theta)] = gear.polar_inertia_kgm2;
     }
     let inv_mass = mass.iter().map(|m| 1.0 / m).collect();
 
-    let gears = gear_infos(sc, &topo);
-    let structure = structure(sc, n_dof);
-    let meshes = mesh_models(sc, &topo, &gears);
+    let omega_in = sc.operating.input_speed_rpm * std::f64::consts::TAU / 60.0;
+    let speeds = topo.speeds_rad_s(omega_in);
+    let gears = gear_infos(&sc, &speeds);
+    let structure = structure(&sc, n_dof);
+    let meshes = mesh_models(&sc, &topo, &gears);
 
     let output_torque = sc
         .operating
         .output_torque_Nm
-        .unwrap_or(topo.balanced_output_torque_nm);
+        .unwrap_or_else(|| topo.balanced_output_torque_nm(sc.operating.input_torque_Nm));
     let mut f_ext = vec![0.0; n_dof];
-    f_ext[Model::dof(topo.input, THETA)] += sc.operating.input_torque_Nm;
-    f_ext[Model::dof(topo.output, THETA)] -= output_torque;
+    f_ext[dof_index(topo.input, Dof::Theta)] += sc.operating.input_torque_Nm;
+    f_ext[dof_index(topo.output, Dof::Theta)] -= output_torque;
 
     let mut rigid_mode = vec![0.0; n_dof];
     for g in 0..n_gears {
-        rigid_mode[Model::dof(g, THETA)] = topo.rigid_rotation[g];
+        rigid_mode[dof_index(g, Dof::Theta)] = topo.rigid_rotation[g];
     }
     let norm = rigid_mode.iter().map(|r| r * r).sum::<f64>().sqrt();
     rigid_mode.iter_mut().for_each(|r| *r /= norm);
-
-    Ok(Model {
-        scenario: sc.clone(),
-        resolved_toml: loaded.resolved_toml.clone(),
+    // Gears with run-out excite once per revolution; the others only through their meshes.
+    let rotating = gears.iter().enumerate().filter(|(_, g)| g.runout_m > 0.0);
+    let excitation_period_cycles = topo.common_period_cycles(rotating.map(|(k, _)| k));
+    let layout = ChannelLayout::new(&gears, &meshes);
+    let reference_period_s = meshes[topo.reference_mesh].period_s;
+    let model = Model {
         gears,
         meshes,
         n_dof,
@@ -59,85 +67,86 @@ pub fn compile(loaded: &LoadedScenario) -> anyhow::Result<Model> {
         reference_mesh: topo.reference_mesh,
         input_gear: topo.input,
         output_gear: topo.output,
-        reference_period_s: topo.mesh_period_s[topo.reference_mesh],
+        reference_period_s,
+        input_torque_nm: sc.operating.input_torque_Nm,
+        input_speed_rpm: sc.operating.input_speed_rpm,
         output_torque_nm: output_torque,
+        excitation_period_cycles,
         settings: sc.solver.clone(),
-    })
+        layout,
+    };
+    Compiled { model, provenance }
 }
 
-fn gear_infos(sc: &Scenario, topo: &Topology) -> Vec<GearInfo> {
+fn gear_infos(sc: &Scenario, speeds: &[f64]) -> Vec<GearInfo> {
     sc.gears
         .iter()
-        .enumerate()
-        .map(|(g, (id, gear))| GearInfo {
+        .zip(speeds)
+        .map(|((id, gear), &speed_rad_s)| GearInfo {
             id: id.clone(),
             pitch_radius_m: gear.teeth as f64 * gear.module_m / 2.0,
             base_radius_m: gear.base_radius_m,
             center_m: gear.center_m,
             teeth: gear.teeth,
-            speed_rad_s: topo.speed_rad_s[g],
-            sense: match gear.rotation {
-                RotationSense::Ccw => 1.0,
-                RotationSense::Cw => -1.0,
-            },
+            speed_rad_s,
+            sense: gear.rotation.sign(),
+            runout_m: gear.runout_m,
         })
         .collect()
 }
 
-/// Supports (to ground) and shafts (k [[1,-1],[-1,1]] per direction), stiffness and damping.
+/// Supports (to ground) and shafts (k [[1,-1],[-1,1]] per direction), stiffness and damping,
+/// assembled straight into the sparse layout (a diagonal and one entry per shaft coupling).
 fn structure(sc: &Scenario, n_dof: usize) -> Structure {
-    let mut k = vec![vec![0.0; n_dof]; n_dof];
-    let mut c = vec![vec![0.0; n_dof]; n_dof];
+    let mut st = Structure {
+        diag_k: vec![0.0; n_dof],
+        diag_c: vec![0.0; n_dof],
+        pairs: Vec::new(),
+    };
     for (g, gear) in sc.gears.values().enumerate() {
         let s = &gear.support;
         for (d, kv, cv) in [
-            (X, s.kx_N_m, s.cx_Ns_m),
-            (Y, s.ky_N_m, s.cy_Ns_m),
-            (Z, s.kz_N_m, s.cz_Ns_m),
+            (Dof::X, s.kx_N_m, s.cx_Ns_m),
+            (Dof::Y, s.ky_N_m, s.cy_Ns_m),
+            (Dof::Z, s.kz_N_m, s.cz_Ns_m),
         ] {
-            let i = Model::dof(g, d);
-            k[i][i] += kv;
-            c[i][i] += cv;
+            let i = dof_index(g, d);
+            st.diag_k[i] += kv;
+            st.diag_c[i] += cv;
         }
     }
-    let gear_index = |id: &str| sc.gears.get_index_of(id).expect("validated gear id");
+    let gear_index = |id: &str| sc.gears.get_index_of(id).unwrap_or(0);
+    let mut coupling: std::collections::BTreeMap<(usize, usize), (f64, f64)> = Default::default();
     for shaft in sc.shafts.values() {
         let (a, b) = (gear_index(&shaft.gears[0]), gear_index(&shaft.gears[1]));
         let elements = [
-            (X, shaft.kb_N_m, shaft.cb_Ns_m),
-            (Y, shaft.kb_N_m, shaft.cb_Ns_m),
-            (Z, shaft.kte_N_m, shaft.cte_Ns_m),
+            (Dof::X, shaft.kb_N_m, shaft.cb_Ns_m),
+            (Dof::Y, shaft.kb_N_m, shaft.cb_Ns_m),
+            (Dof::Z, shaft.kte_N_m, shaft.cte_Ns_m),
             // The torsional damper is c_t (the paper's eq. 3 writes c_te; correction 2).
-            (THETA, shaft.kt_Nm_rad, shaft.ct_Nms_rad),
+            (Dof::Theta, shaft.kt_Nm_rad, shaft.ct_Nms_rad),
         ];
         for (d, kv, cv) in elements {
-            let (i, j) = (Model::dof(a, d), Model::dof(b, d));
-            for (r, col, sign) in [(i, i, 1.0), (j, j, 1.0), (i, j, -1.0), (j, i, -1.0)] {
-                k[r][col] += sign * kv;
-                c[r][col] += sign * cv;
-            }
+            let (i, j) = (dof_index(a, d), dof_index(b, d));
+            st.diag_k[i] += kv;
+            st.diag_k[j] += kv;
+            st.diag_c[i] += cv;
+            st.diag_c[j] += cv;
+            let e = coupling.entry((i.min(j), i.max(j))).or_insert((0.0, 0.0));
+            e.0 -= kv;
+            e.1 -= cv;
         }
     }
-    let mut st = Structure {
-        diag_k: (0..n_dof).map(|i| k[i][i]).collect(),
-        diag_c: (0..n_dof).map(|i| c[i][i]).collect(),
-        pairs: Vec::new(),
-    };
-    for i in 0..n_dof {
-        for j in i + 1..n_dof {
-            debug_assert!(
-                k[i][j] == k[j][i] && c[i][j] == c[j][i],
-                "K and C are symmetric"
-            );
-            if k[i][j] != 0.0 || c[i][j] != 0.0 {
-                st.pairs.push((i, j, k[i][j], c[i][j]));
-            }
-        }
-    }
+    st.pairs = coupling
+        .into_iter()
+        .filter(|(_, (k, c))| *k != 0.0 || *c != 0.0)
+        .map(|((i, j), (k, c))| (i, j, k, c))
+        .collect();
     st
 }
 
 fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshModel> {
+    let static_force = topo.static_forces_n(sc.operating.input_torque_Nm);
     sc.meshes
         .iter()
         .enumerate()
@@ -147,12 +156,12 @@ fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshMo
             let (sin, cos) = psi.sin_cos();
             // G_s from d lambda / d q (eq. 2 with base radii; MODEL.md section 2).
             let dofs = [
-                Model::dof(i, X),
-                Model::dof(i, Y),
-                Model::dof(i, THETA),
-                Model::dof(j, X),
-                Model::dof(j, Y),
-                Model::dof(j, THETA),
+                dof_index(i, Dof::X),
+                dof_index(i, Dof::Y),
+                dof_index(i, Dof::Theta),
+                dof_index(j, Dof::X),
+                dof_index(j, Dof::Y),
+                dof_index(j, Dof::Theta),
             ];
             let coef = [
                 cos,
@@ -184,7 +193,7 @@ fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshMo
                 driven: j,
                 dofs,
                 coef,
-                period_s: topo.mesh_period_s[s],
+                period_s: std::f64::consts::TAU / (gears[i].teeth as f64 * gears[i].speed_rad_s),
                 phase: m.phase,
                 contact_ratio: m.contact_ratio,
                 k_single_n_m: m.k_single_N_m,
@@ -196,7 +205,7 @@ fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshMo
                 rho_m: m.modification.rho_um * 1e-6,
                 xi,
                 shape: m.modification.shape,
-                static_force_n: topo.static_force_n[s],
+                static_force_n: static_force[s],
                 runout: [runout_term(i, 1.0), runout_term(j, -1.0)],
                 breakpoints,
             }

@@ -10,7 +10,7 @@ pub const SEPARATED: i8 = 0;
 pub const BACK_SIDE: i8 = -1;
 
 /// Run-out of one gear seen by one mesh: e . n_s = sign E cos(omega t + beta - psi_s).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunoutTerm {
     /// +E for the driver, -E for the driven gear (eq. 2 takes e_i - e_j).
     pub signed_amplitude_m: f64,
@@ -21,7 +21,7 @@ pub struct RunoutTerm {
 }
 
 /// Everything the right-hand side needs of a mesh, fixed at compile time.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MeshModel {
     pub id: String,
     pub stage: u32,

@@ -1,24 +1,77 @@
-//! The compiled model: built once from a validated scenario, immutable, shared by every run of a
-//! campaign (the MuJoCo split of model and data; the mutable data lives in the solver).
+//! The compiled model: built from a [`ValidScenario`](crate::scenario::ValidScenario) by
+//! [`compile`], immutable, shared by every run that uses it (the MuJoCo split of spec, model
+//! and data; the mutable data lives in the solver). The model keeps no copy of the spec: the
+//! provenance (name, resolved TOML, fingerprint) travels beside it in [`Compiled`].
 
 mod assemble;
 pub mod mesh;
 pub mod modes;
-pub mod topology;
 
-pub use assemble::compile;
+pub use assemble::{Compiled, compile};
 pub use mesh::{MeshModel, MeshState, Segment};
 
-use crate::scenario::{Scenario, SolverSettings};
+use crate::sample::ChannelLayout;
+use crate::scenario::SolverSettings;
+use nalgebra::{DMatrix, DVector};
 
-/// DOFs per gear node, in this order.
-pub const DOF_NAMES: [&str; 4] = ["x", "y", "z", "theta"];
-pub const DOFS_PER_GEAR: usize = 4;
+/// The degrees of freedom of a gear node, in DOF order (MODEL.md section 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Dof {
+    X,
+    Y,
+    Z,
+    Theta,
+}
+
+impl Dof {
+    pub const ALL: [Dof; 4] = [Dof::X, Dof::Y, Dof::Z, Dof::Theta];
+    pub const PER_GEAR: usize = Self::ALL.len();
+
+    /// Offset within the gear's block of q.
+    pub fn offset(self) -> usize {
+        self as usize
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Dof::X => "x",
+            Dof::Y => "y",
+            Dof::Z => "z",
+            Dof::Theta => "theta",
+        }
+    }
+
+    /// Which kind of motion the DOF is, for mode families.
+    pub fn family(self) -> DofFamily {
+        match self {
+            Dof::X | Dof::Y => DofFamily::Lateral,
+            Dof::Z => DofFamily::Axial,
+            Dof::Theta => DofFamily::Torsional,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DofFamily {
+    Torsional,
+    Lateral,
+    Axial,
+}
+
+/// Index of (gear, dof) in q.
+pub fn dof_index(gear: usize, dof: Dof) -> usize {
+    gear * Dof::PER_GEAR + dof.offset()
+}
+
+/// (gear, dof) of index i of q.
+pub fn dof_at(i: usize) -> (usize, Dof) {
+    (i / Dof::PER_GEAR, Dof::ALL[i % Dof::PER_GEAR])
+}
 
 /// The structural (support + shaft) stiffness and damping, K and C, symmetric and sparse: a
 /// diagonal plus the off-diagonal pairs that shafts couple. This layout is what keeps the
 /// right-hand side short: one pass over the diagonal, a handful of pairs.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Structure {
     pub diag_k: Vec<f64>,
     pub diag_c: Vec<f64>,
@@ -26,7 +79,7 @@ pub struct Structure {
     pub pairs: Vec<(usize, usize, f64, f64)>,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct GearInfo {
     pub id: String,
     pub pitch_radius_m: f64,
@@ -37,13 +90,27 @@ pub struct GearInfo {
     pub speed_rad_s: f64,
     /// +1 counter-clockwise, -1 clockwise (global frame).
     pub sense: f64,
+    /// Run-out (eccentricity) [m]: a gear with run-out excites once per revolution.
+    pub runout_m: f64,
 }
 
-#[derive(Debug, Clone)]
+/// A numerical failure of a model-level solve.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    #[error(
+        "the static solve failed: the mean-stiffness system is not positive definite (check supports, shafts and mesh stiffnesses)"
+    )]
+    StaticSolve,
+    #[error("the static solution is not finite (stiffness or load values out of range)")]
+    StaticNotFinite,
+    #[error("the eigenvalue solver did not converge in {0} iterations")]
+    Eigen(usize),
+    #[error("modes: {n_dof} DOF exceed the {max} that a dense eigen-analysis handles")]
+    TooLargeForModes { n_dof: usize, max: usize },
+}
+
+#[derive(Debug, Clone, PartialEq)]
 pub struct Model {
-    pub scenario: Scenario,
-    /// Resolved scenario text (overrides applied): the provenance stored with every output.
-    pub resolved_toml: String,
     pub gears: Vec<GearInfo>,
     pub meshes: Vec<MeshModel>,
     pub n_dof: usize,
@@ -60,23 +127,29 @@ pub struct Model {
     pub output_gear: usize,
     /// Period of the reference mesh: the step, window and cycle unit [s].
     pub reference_period_s: f64,
+    pub input_torque_nm: f64,
+    pub input_speed_rpm: f64,
     pub output_torque_nm: f64,
+    /// Common period of all excitations in reference-mesh cycles (None: none within bounds).
+    pub excitation_period_cycles: Option<u64>,
     pub settings: SolverSettings,
+    /// Every recorded channel: name, unit, meaning, where its value comes from.
+    pub layout: ChannelLayout,
 }
 
 impl Model {
-    pub fn dof(gear: usize, dof: usize) -> usize {
-        gear * DOFS_PER_GEAR + dof
+    pub fn dof(gear: usize, dof: Dof) -> usize {
+        dof_index(gear, dof)
     }
 
     /// Dense K_struct + sum_s k_s G_s^T G_s, and the matching damping (mesh damping included).
     pub fn dense_linearised(
         &self,
         mesh_k: impl Fn(&MeshModel) -> f64,
-    ) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
         let n = self.n_dof;
-        let mut k = nalgebra::DMatrix::zeros(n, n);
-        let mut c = nalgebra::DMatrix::zeros(n, n);
+        let mut k = DMatrix::zeros(n, n);
+        let mut c = DMatrix::zeros(n, n);
         let st = &self.structure;
         for i in 0..n {
             k[(i, i)] += st.diag_k[i];
@@ -104,9 +177,9 @@ impl Model {
     /// Mean-stiffness static solution with no rigid component (MODEL.md section 3): solves
     /// (K + sum k G^T G + alpha r r^T) q = f_ext + sum k b G^T. The r r^T term pins the free rigid
     /// rotation; since K r = 0 and r . f = 0 the solution is the minimum-norm one.
-    pub fn static_solution(&self) -> Vec<f64> {
+    pub fn static_solution(&self) -> Result<Vec<f64>, ModelError> {
         let (mut k, _) = self.dense_linearised(MeshModel::k_mean_n_m);
-        let mut f = nalgebra::DVector::from_column_slice(&self.f_ext);
+        let mut f = DVector::from_column_slice(&self.f_ext);
         for m in &self.meshes {
             let kb = m.k_mean_n_m() * m.half_backlash_m;
             for a in 0..6 {
@@ -114,13 +187,13 @@ impl Model {
             }
         }
         let alpha = k.diagonal().max();
-        let r = nalgebra::DVector::from_column_slice(&self.rigid_mode);
+        let r = DVector::from_column_slice(&self.rigid_mode);
         k += alpha * &r * r.transpose();
-        let q = k
-            .cholesky()
-            .expect("supports and meshes make the pinned stiffness positive definite")
-            .solve(&f);
-        q.as_slice().to_vec()
+        let q = k.cholesky().ok_or(ModelError::StaticSolve)?.solve(&f);
+        if q.iter().any(|x| !x.is_finite()) {
+            return Err(ModelError::StaticNotFinite);
+        }
+        Ok(q.as_slice().to_vec())
     }
 
     /// Euclidean component of q along the rigid rotation (0 for the static solution).
@@ -136,15 +209,32 @@ impl Model {
             num += r * m * x;
             den += r * m * r;
         }
-        num / den * self.rigid_mode[Self::dof(self.input_gear, 3)]
+        num / den * self.rigid_mode[dof_index(self.input_gear, Dof::Theta)]
     }
 
-    /// Column names of the state, per gear: `<gear>_<dof>`.
+    /// Name of DOF i: `<gear>_<dof>`.
     pub fn dof_label(&self, i: usize) -> String {
-        format!(
-            "{}_{}",
-            self.gears[i / DOFS_PER_GEAR].id,
-            DOF_NAMES[i % DOFS_PER_GEAR]
-        )
+        let (g, d) = dof_at(i);
+        format!("{}_{}", self.gears[g].id, d.name())
+    }
+
+    /// Integration steps of the grid (discarded plus recorded cycles), overflow-checked.
+    pub fn grid_steps(&self) -> Option<u64> {
+        let s = &self.settings;
+        s.discard_cycles
+            .checked_add(s.record_cycles)?
+            .checked_mul(s.steps_per_mesh_period)
+    }
+
+    /// Mesh frequencies of every stage [Hz], ascending by stage.
+    pub fn stage_mesh_hz(&self) -> Vec<(u32, f64)> {
+        let mut out: Vec<(u32, f64)> = Vec::new();
+        for m in &self.meshes {
+            if !out.iter().any(|(s, _)| *s == m.stage) {
+                out.push((m.stage, 1.0 / m.period_s));
+            }
+        }
+        out.sort_by_key(|(s, _)| *s);
+        out
     }
 }

@@ -1,9 +1,20 @@
 //! Linearised natural frequencies (mean mesh stiffness, no backlash) with their DOF family and
 //! damping ratio: `geardyn modes`.
 
-use super::{DOFS_PER_GEAR, MeshModel, Model};
+use super::{Dof, DofFamily, MeshModel, Model, ModelError, dof_at};
 use nalgebra::DMatrix;
 use serde::Serialize;
+
+/// Largest model `modes` analyses: dense eigen-decompositions of n and 2n DOF (1024 DOF take a
+/// few seconds; a real gearbox has well under 200).
+pub const MAX_MODES_DOF: usize = 1024;
+/// Eigen-solver iterations before giving up (QR sweeps converge in a few dozen per eigenvalue;
+/// NaN or absurd scales never do).
+const MAX_EIGEN_ITERATIONS: usize = 100_000;
+/// Relative convergence threshold of the eigen-solvers (near machine precision).
+const EIGEN_EPS: f64 = 1e-14;
+/// A gear is listed with a mode when it holds this share of the mode's kinetic energy.
+const GEAR_SHARE: f64 = 0.1;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Mode {
@@ -20,17 +31,27 @@ pub struct Mode {
     pub damping_ratio: Option<f64>,
 }
 
-pub fn modes(model: &Model) -> Vec<Mode> {
-    let (k, c) = model.dense_linearised(MeshModel::k_mean_n_m);
+pub fn modes(model: &Model) -> Result<Vec<Mode>, ModelError> {
     let n = model.n_dof;
+    if n > MAX_MODES_DOF {
+        return Err(ModelError::TooLargeForModes {
+            n_dof: n,
+            max: MAX_MODES_DOF,
+        });
+    }
+    let (k, c) = model.dense_linearised(MeshModel::k_mean_n_m);
     let m_inv_sqrt: Vec<f64> = model.mass.iter().map(|m| 1.0 / m.sqrt()).collect();
     let kt = DMatrix::from_fn(n, n, |i, j| m_inv_sqrt[i] * k[(i, j)] * m_inv_sqrt[j]);
-    let eig = nalgebra::SymmetricEigen::new(kt);
+    if kt.iter().any(|x| !x.is_finite()) {
+        return Err(ModelError::Eigen(0));
+    }
+    let eig = nalgebra::SymmetricEigen::try_new(kt, EIGEN_EPS, MAX_EIGEN_ITERATIONS)
+        .ok_or(ModelError::Eigen(MAX_EIGEN_ITERATIONS))?;
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let zetas = damping_ratios(model, &k, &c);
+    let zetas = damping_ratios(model, &k, &c)?;
 
-    order
+    Ok(order
         .iter()
         .enumerate()
         .map(|(rank, &e)| {
@@ -40,9 +61,10 @@ pub fn modes(model: &Model) -> Vec<Mode> {
             let share = |pred: &dyn Fn(usize) -> bool| -> f64 {
                 (0..n).filter(|&i| pred(i)).map(|i| phi[i] * phi[i]).sum()
             };
-            let t = share(&|i| i % DOFS_PER_GEAR == 3);
-            let l = share(&|i| i % DOFS_PER_GEAR < 2);
-            let a = share(&|i| i % DOFS_PER_GEAR == 2);
+            let family_of = |i: usize| dof_at(i).1.family();
+            let t = share(&|i| family_of(i) == DofFamily::Torsional);
+            let l = share(&|i| family_of(i) == DofFamily::Lateral);
+            let a = share(&|i| family_of(i) == DofFamily::Axial);
             let family = if t >= l && t >= a {
                 "torsional"
             } else if l >= a {
@@ -54,8 +76,9 @@ pub fn modes(model: &Model) -> Vec<Mode> {
                 .map(|g| {
                     (
                         g,
-                        (0..DOFS_PER_GEAR)
-                            .map(|d| phi[g * DOFS_PER_GEAR + d].powi(2))
+                        Dof::ALL
+                            .iter()
+                            .map(|&d| phi[super::dof_index(g, d)].powi(2))
                             .sum(),
                     )
                 })
@@ -63,7 +86,7 @@ pub fn modes(model: &Model) -> Vec<Mode> {
             per_gear.sort_by(|a, b| b.1.total_cmp(&a.1));
             let gears = per_gear
                 .iter()
-                .filter(|(_, s)| *s >= 0.1)
+                .filter(|(_, s)| *s >= GEAR_SHARE)
                 .map(|(g, _)| model.gears[*g].id.clone())
                 .collect();
             Mode {
@@ -81,12 +104,16 @@ pub fn modes(model: &Model) -> Vec<Mode> {
                 },
             }
         })
-        .collect()
+        .collect())
 }
 
 /// zeta = -Re(s)/|s| of the oscillatory eigenvalues of the first-order system, in ascending |s|
 /// (the rigid pair at s = 0 excluded). Lightly damped modes keep the order of the undamped ones.
-fn damping_ratios(model: &Model, k: &DMatrix<f64>, c: &DMatrix<f64>) -> Vec<f64> {
+fn damping_ratios(
+    model: &Model,
+    k: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+) -> Result<Vec<f64>, ModelError> {
     let n = model.n_dof;
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     for i in 0..n {
@@ -96,7 +123,9 @@ fn damping_ratios(model: &Model, k: &DMatrix<f64>, c: &DMatrix<f64>) -> Vec<f64>
             a[(n + i, n + j)] = -c[(i, j)] * model.inv_mass[i];
         }
     }
-    let all = a.complex_eigenvalues();
+    let all = nalgebra::linalg::Schur::try_new(a, EIGEN_EPS, MAX_EIGEN_ITERATIONS)
+        .ok_or(ModelError::Eigen(MAX_EIGEN_ITERATIONS))?
+        .complex_eigenvalues();
     let scale = all.iter().map(|s| s.norm()).fold(0.0, f64::max);
     // The rigid pair sits at s = 0 up to rounding: drop it by size, not by sign.
     let mut s: Vec<_> = all
@@ -105,5 +134,5 @@ fn damping_ratios(model: &Model, k: &DMatrix<f64>, c: &DMatrix<f64>) -> Vec<f64>
         .copied()
         .collect();
     s.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
-    s.iter().map(|s| -s.re / s.norm()).collect()
+    Ok(s.iter().map(|s| -s.re / s.norm()).collect())
 }

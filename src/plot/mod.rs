@@ -1,88 +1,99 @@
 //! Figures with plotters, as PNG or SVG by the output file's extension: Kv time series (the
-//! paper's Fig. 4), peak-Kv contour maps over two campaign axes (Figs. 5 and 6) and spectra.
+//! paper's Fig. 4), peak-Kv contour maps over two campaign axes (Figs. 5 and 6), spectra and
+//! speed sweeps. Labels use an embedded DejaVu Sans (so plots work on any machine);
+//! `GEARDYN_FONT=/path/to/font.ttf` overrides it.
 
 pub mod contour;
 pub mod series;
 pub mod spectrum;
 
-use anyhow::{Context, bail};
+use crate::error::OutputError;
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
 
-/// Font families tried in order; GEARDYN_FONT names a TTF file to use instead.
-const FONT_CANDIDATES: [&str; 3] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-];
+/// DejaVu Sans, subset to Latin, Greek and math symbols (src/plot/fonts/LICENSE).
+const EMBEDDED_FONT: &[u8] = include_bytes!("fonts/DejaVuSans-subset.ttf");
 
-/// Register a sans-serif font with plotters once (ab_glyph needs the bytes of a TTF file).
-pub fn ensure_font() -> anyhow::Result<()> {
+/// Register the label font with plotters once: GEARDYN_FONT if set, else the embedded one.
+pub fn ensure_font() -> Result<(), OutputError> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
-        let env = std::env::var("GEARDYN_FONT").ok();
-        let path = env.iter().map(String::as_str).chain(FONT_CANDIDATES).find(|p| Path::new(p).exists()).ok_or_else(|| {
-            "no TTF font found for plot labels: install DejaVu Sans (Debian: fonts-dejavu-core) or set GEARDYN_FONT=/path/to/font.ttf"
-                .to_string()
-        })?;
-        let bytes: &'static [u8] = Box::leak(std::fs::read(path).map_err(|e| format!("{path}: {e}"))?.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).map_err(|_| format!("{path}: not a usable TTF font"))
+        let bytes: &'static [u8] = match std::env::var("GEARDYN_FONT") {
+            Ok(path) if !path.is_empty() => Box::leak(
+                std::fs::read(&path)
+                    .map_err(|e| format!("GEARDYN_FONT={path}: {e}"))?
+                    .into_boxed_slice(),
+            ),
+            _ => EMBEDDED_FONT,
+        };
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| "GEARDYN_FONT: not a usable TTF font".to_string())
     })
     .clone()
-    .map_err(anyhow::Error::msg)
+    .map_err(|m| OutputError::new(Path::new("font"), m))
+}
+
+/// A drawing error of plotters, as an output error.
+pub fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> OutputError {
+    OutputError::new(Path::new("figure"), format!("drawing failed: {e}"))
 }
 
 /// A figure that can draw itself on any plotters backend.
 pub trait Figure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> anyhow::Result<()>
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
     where
         DB::ErrorType: 'static;
 }
 
 /// Draw `fig` into a PNG or SVG file of `size` pixels, chosen by the extension of `out`,
 /// written under a temporary name and renamed when complete.
-pub fn render(out: &Path, size: (u32, u32), fig: &impl Figure) -> anyhow::Result<()> {
+pub fn render(out: &Path, size: (u32, u32), fig: &impl Figure) -> Result<(), OutputError> {
     ensure_font()?;
     let ext = out
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| OutputError::io(dir, "cannot create folder", e))?;
     }
     let tmp = crate::sinks::atomic::AtomicPath::reserve(out);
+    let located = |e: OutputError| OutputError::new(out, e.message);
     match ext.as_deref() {
         Some("png") => {
             // The bitmap backend picks its encoder from the file name: keep a .png ending.
             let tmp_png = tmp.tmp().with_extension("tmp.png");
-            let result = (|| -> anyhow::Result<()> {
+            let result = (|| -> Result<(), OutputError> {
                 let root = BitMapBackend::new(&tmp_png, size).into_drawing_area();
-                root.fill(&WHITE)?;
+                root.fill(&WHITE).map_err(draw_err)?;
                 fig.draw(&root)?;
-                root.present()
-                    .with_context(|| format!("cannot write {}", out.display()))?;
+                root.present().map_err(draw_err)?;
                 Ok(())
             })();
             if let Err(e) = result {
                 let _ = std::fs::remove_file(&tmp_png);
-                return Err(e);
+                return Err(located(e));
             }
-            std::fs::rename(&tmp_png, tmp.tmp())?;
+            std::fs::rename(&tmp_png, tmp.tmp())
+                .map_err(|e| OutputError::io(out, "cannot write", e))?;
         }
         Some("svg") => {
             let root = SVGBackend::new(tmp.tmp(), size).into_drawing_area();
-            root.fill(&WHITE)?;
-            fig.draw(&root)?;
-            root.present()
-                .with_context(|| format!("cannot write {}", out.display()))?;
+            root.fill(&WHITE).map_err(draw_err).map_err(located)?;
+            fig.draw(&root).map_err(located)?;
+            root.present().map_err(draw_err).map_err(located)?;
         }
-        _ => bail!("{}: the file name must end in .png or .svg", out.display()),
+        _ => {
+            return Err(OutputError::new(
+                out,
+                "the file name must end in .png or .svg",
+            ));
+        }
     }
-    tmp.commit()?;
-    Ok(())
+    tmp.commit()
 }
 
 /// A readable axis label from a column name and its unit: `rho_stage1_um` -> `rho_stage1 [um]`.
@@ -108,6 +119,16 @@ pub fn axis_label(name: &str, unit: &str) -> String {
     format!("{name} [{unit}]")
 }
 
+/// A tick label: few digits, no trailing zeros.
+pub fn tick_label(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
+        return format!("{v:.1e}");
+    }
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
 /// A chart with f64 axes, as every figure here has.
 pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
@@ -117,20 +138,23 @@ pub fn draw_line<'a, DB: DrawingBackend + 'a>(
     i: usize,
     label: String,
     points: impl IntoIterator<Item = (f64, f64)>,
-) -> anyhow::Result<()>
+) -> Result<(), OutputError>
 where
     DB::ErrorType: 'static,
 {
     let color = Palette99::pick(i).to_rgba();
     chart
-        .draw_series(LineSeries::new(points, color.stroke_width(2)))?
+        .draw_series(LineSeries::new(points, color.stroke_width(2)))
+        .map_err(draw_err)?
         .label(label)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
     Ok(())
 }
 
 /// The legend box, upper right.
-pub fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>) -> anyhow::Result<()>
+pub fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+) -> Result<(), OutputError>
 where
     DB::ErrorType: 'static,
 {
@@ -140,6 +164,26 @@ where
         .border_style(BLACK)
         .label_font(("sans-serif", 16))
         .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+        .draw()
+        .map_err(draw_err)?;
     Ok(())
+}
+
+/// Lower and upper end of finite values, padded by 5 % (a flat line gets a unit band).
+pub fn padded_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .into_iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if lo > hi {
+        return (0.0, 1.0);
+    }
+    let pad = 0.05 * (hi - lo);
+    if pad > 0.0 {
+        (lo - pad, hi + pad)
+    } else {
+        (lo - 0.5, hi + 0.5)
+    }
 }

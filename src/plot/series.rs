@@ -1,7 +1,8 @@
 //! Time histories of trajectory columns (the paper's Fig. 4: Kv of every mesh).
 
-use super::{Figure, axis_label, draw_legend, draw_line};
+use super::{Figure, axis_label, draw_err, draw_legend, draw_line, padded_range};
 use crate::archive::Signals;
+use crate::error::OutputError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -10,22 +11,31 @@ pub struct SeriesPlot {
     pub signals: Signals,
 }
 
-impl Figure for SeriesPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> anyhow::Result<()>
-    where
-        DB::ErrorType: 'static,
-    {
+impl SeriesPlot {
+    /// The drawn lines, (label, points) with time in ms: what the figure draws.
+    pub fn lines(&self) -> Vec<(String, Vec<(f64, f64)>)> {
         let s = &self.signals;
-        let t_ms: Vec<f64> = s.t.iter().map(|t| t * 1e3).collect();
-        let (lo, hi) = s
-            .values
+        s.names
             .iter()
-            .flatten()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
-        let pad = 0.05 * (hi - lo).max(1e-12);
-        let y_label = if s.units.iter().all(|u| u == &s.units[0]) {
+            .zip(&s.values)
+            .zip(&s.units)
+            .map(|((name, v), unit)| {
+                let pts = s.t.iter().map(|t| t * 1e3).zip(v.iter().copied()).collect();
+                (format!("{name} [{unit}]"), pts)
+            })
+            .collect()
+    }
+
+    /// The x range [ms] and y range of the chart.
+    pub fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+        let s = &self.signals;
+        let x = (s.t[0] * 1e3, s.t[s.t.len() - 1] * 1e3);
+        (x, padded_range(s.values.iter().flatten().copied()))
+    }
+
+    fn y_label(&self) -> String {
+        let s = &self.signals;
+        if s.units.iter().all(|u| u == &s.units[0]) {
             if s.names.iter().all(|n| n.ends_with("_kv")) {
                 "Kv [-]".to_string()
             } else {
@@ -33,25 +43,34 @@ impl Figure for SeriesPlot {
             }
         } else {
             "value [mixed units, see legend]".to_string()
-        };
+        }
+    }
+}
+
+impl Figure for SeriesPlot {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let ((x0, x1), (y0, y1)) = self.ranges();
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 26))
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(70)
-            .build_cartesian_2d(t_ms[0]..t_ms[t_ms.len() - 1], (lo - pad)..(hi + pad))?;
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(draw_err)?;
         chart
             .configure_mesh()
             .x_desc("t [ms]")
-            .y_desc(y_label)
+            .y_desc(self.y_label())
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
-            .draw()?;
-        for (i, (name, v)) in s.names.iter().zip(&s.values).enumerate() {
-            let points = t_ms.iter().copied().zip(v.iter().copied());
-            draw_line(&mut chart, i, format!("{name} [{}]", s.units[i]), points)?;
+            .draw()
+            .map_err(draw_err)?;
+        for (i, (label, points)) in self.lines().into_iter().enumerate() {
+            draw_line(&mut chart, i, label, points)?;
         }
-        draw_legend(&mut chart)?;
-        Ok(())
+        draw_legend(&mut chart)
     }
 }

@@ -1,10 +1,14 @@
 //! Amplitude spectra with the mesh harmonics of every stage marked.
 
-use super::{Figure, axis_label, draw_legend, draw_line};
+use super::{Figure, axis_label, draw_err, draw_legend, draw_line};
 use crate::analysis::spectrum::Spectrum;
+use crate::error::OutputError;
 use crate::query::spectrum::Excitation;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+
+/// Most harmonic marks drawn per stage (beyond that they merge into a grey band).
+pub const MAX_MARKS: usize = 40;
 
 pub struct SpectrumPlot {
     pub title: String,
@@ -15,31 +19,65 @@ pub struct SpectrumPlot {
     pub max_hz: f64,
 }
 
-impl Figure for SpectrumPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> anyhow::Result<()>
-    where
-        DB::ErrorType: 'static,
-    {
-        // Bin 0 (the mean) is left out: it would flatten every line of interest.
-        let top = self
-            .spectra
+impl SpectrumPlot {
+    /// The drawn lines, (name, (frequency, amplitude) points) up to `max_hz`, without the mean
+    /// (bin 0), which would flatten every line of interest.
+    pub fn lines(&self) -> Vec<(String, Vec<(f64, f64)>)> {
+        self.names
             .iter()
-            .flat_map(|s| {
-                s.frequency_hz
+            .zip(&self.spectra)
+            .map(|(name, s)| {
+                let pts = s
+                    .frequency_hz
                     .iter()
                     .zip(&s.amplitude)
                     .skip(1)
                     .filter(|(f, _)| **f <= self.max_hz)
-                    .map(|(_, a)| *a)
+                    .map(|(f, a)| (*f, *a))
+                    .collect();
+                (name.clone(), pts)
             })
+            .collect()
+    }
+
+    /// Marked mesh harmonics: (frequency, label).
+    pub fn marks(&self) -> Vec<(f64, String)> {
+        let mut out = Vec::new();
+        for &(stage, fm) in &self.excitation.mesh_hz {
+            if !(fm > 0.0 && fm.is_finite()) {
+                continue;
+            }
+            out.extend(
+                (1..=MAX_MARKS)
+                    .map(|h| (h as f64 * fm, format!("s{stage} {h}x")))
+                    .take_while(|(x, _)| *x <= self.max_hz),
+            );
+        }
+        out
+    }
+
+    fn top(&self) -> f64 {
+        self.lines()
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|q| q.1))
             .fold(0.0f64, f64::max)
-            .max(1e-12);
+            .max(1e-12)
+    }
+}
+
+impl Figure for SpectrumPlot {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let top = self.top();
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 26))
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(80)
-            .build_cartesian_2d(0.0..self.max_hz, 0.0..1.08 * top)?;
+            .build_cartesian_2d(0.0..self.max_hz, 0.0..1.08 * top)
+            .map_err(draw_err)?;
         let unit = self.units.first().cloned().unwrap_or_default();
         let y = if self.names.iter().all(|n| n.ends_with("_kv")) {
             "amplitude of Kv [-]".to_string()
@@ -52,34 +90,26 @@ impl Figure for SpectrumPlot {
             .y_desc(y)
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
-            .draw()?;
-        for &(stage, fm) in &self.excitation.mesh_hz {
-            let mut h = 1.0;
-            while h * fm <= self.max_hz {
-                let x = h * fm;
-                chart.draw_series(std::iter::once(PathElement::new(
+            .draw()
+            .map_err(draw_err)?;
+        for (x, label) in self.marks() {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
                     vec![(x, 0.0), (x, 1.08 * top)],
                     BLACK.mix(0.25).stroke_width(1),
-                )))?;
-                chart.draw_series(std::iter::once(Text::new(
-                    format!("s{stage} {h}x"),
+                )))
+                .map_err(draw_err)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label,
                     (x, 1.04 * top),
                     ("sans-serif", 13).into_font(),
-                )))?;
-                h += 1.0;
-            }
+                )))
+                .map_err(draw_err)?;
         }
-        for (i, (name, s)) in self.names.iter().zip(&self.spectra).enumerate() {
-            let points = s
-                .frequency_hz
-                .iter()
-                .zip(&s.amplitude)
-                .skip(1)
-                .filter(|(f, _)| **f <= self.max_hz)
-                .map(|(f, a)| (*f, *a));
-            draw_line(&mut chart, i, name.clone(), points)?;
+        for (i, (name, points)) in self.lines().into_iter().enumerate() {
+            draw_line(&mut chart, i, name, points)?;
         }
-        draw_legend(&mut chart)?;
-        Ok(())
+        draw_legend(&mut chart)
     }
 }

@@ -1,13 +1,8 @@
 //! Writing a result table as an aligned text table, CSV, JSON or Parquet.
 
 use crate::archive::{Column, Table};
-use crate::sinks::atomic::AtomicFile;
-use anyhow::bail;
-use arrow::array::{ArrayRef, BooleanArray, Float64Array, Int64Array, StringArray};
-use arrow::datatypes::{DataType, Field, Schema};
-use std::io::Write;
+use crate::error::OutputError;
 use std::path::Path;
-use std::sync::Arc;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum OutputFormat {
@@ -17,14 +12,13 @@ pub enum OutputFormat {
     Parquet,
 }
 
-/// Write `table` (plus `notes`, printed after a text table) to `out` or stdout.
-pub fn emit(
+/// `table` (plus `notes`, after a text table) as bytes in a text format.
+pub fn render_text(
     table: &Table,
     format: OutputFormat,
-    out: Option<&Path>,
     notes: &[String],
-) -> anyhow::Result<()> {
-    let bytes = match format {
+) -> Result<Vec<u8>, OutputError> {
+    Ok(match format {
         OutputFormat::Table => {
             let mut s = text_table(table);
             for n in notes {
@@ -34,19 +28,37 @@ pub fn emit(
             s.into_bytes()
         }
         OutputFormat::Csv => csv(table).into_bytes(),
-        OutputFormat::Json => serde_json::to_vec_pretty(&json(table))?,
+        OutputFormat::Json => serde_json::to_vec_pretty(&json(table))
+            .map_err(|e| OutputError::new(Path::new("json"), e))?,
         OutputFormat::Parquet => {
-            let Some(path) = out else {
-                bail!("--format parquet needs --out FILE");
-            };
-            return write_parquet(table, path);
+            return Err(OutputError::new(
+                Path::new("stdout"),
+                "--format parquet needs --out FILE",
+            ));
         }
-    };
-    match out {
-        Some(path) => crate::sinks::atomic::write(path, &bytes)?,
-        None => std::io::stdout().write_all(&bytes)?,
+    })
+}
+
+/// Write `table` into the file `path` in `format` (Parquet or a text format).
+pub fn write_file(
+    table: &Table,
+    format: OutputFormat,
+    path: &Path,
+    notes: &[String],
+) -> Result<(), OutputError> {
+    match format {
+        OutputFormat::Parquet => crate::archive::table::write_table(
+            path,
+            table,
+            &[],
+            |_| true,
+            &[(
+                crate::archive::names::META_VERSION.into(),
+                crate::VERSION.into(),
+            )],
+        ),
+        _ => crate::sinks::atomic::write(path, &render_text(table, format, notes)?),
     }
-    Ok(())
 }
 
 fn cell(c: &Column, i: usize) -> String {
@@ -139,31 +151,4 @@ fn json(t: &Table) -> serde_json::Value {
         })
         .collect();
     serde_json::Value::Array(rows)
-}
-
-fn write_parquet(t: &Table, path: &Path) -> anyhow::Result<()> {
-    let mut fields = Vec::new();
-    let mut arrays: Vec<ArrayRef> = Vec::new();
-    for (n, c) in t.names.iter().zip(&t.columns) {
-        let (ty, a): (DataType, ArrayRef) = match c {
-            Column::F64(v) => (DataType::Float64, Arc::new(Float64Array::from(v.clone()))),
-            Column::I64(v) => (DataType::Int64, Arc::new(Int64Array::from(v.clone()))),
-            Column::Bool(v) => (DataType::Boolean, Arc::new(BooleanArray::from(v.clone()))),
-            Column::Str(v) => (DataType::Utf8, Arc::new(StringArray::from(v.clone()))),
-        };
-        fields.push(Field::new(n, ty, true));
-        arrays.push(a);
-    }
-    let schema = Arc::new(Schema::new(fields));
-    let batch = arrow::record_batch::RecordBatch::try_new(schema.clone(), arrays)?;
-    let props = crate::sinks::parquet::writer_properties(
-        &schema,
-        &[("geardyn.version".into(), crate::VERSION.into())],
-        1 << 20,
-    )?;
-    let (guard, file) = AtomicFile::create(path)?;
-    let mut w = parquet::arrow::ArrowWriter::try_new(file, schema, Some(props))?;
-    w.write(&batch)?;
-    guard.commit(w.into_inner()?)?;
-    Ok(())
 }

@@ -1,8 +1,9 @@
 //! `geardyn query peak-kv`: peak Kv per mesh and per stage of every run, with its axis values,
 //! optionally grouped by axes, and the optimum run of each stage.
 
-use crate::archive::{self, Column, Table, Target};
-use anyhow::{Context, bail};
+use crate::archive::names::{RUNS_DIR, SUMMARY_PARQUET, run_dir_name};
+use crate::archive::{self, AxisValue, Column, RunStatus, Table, Target, Window};
+use crate::error::{ArchiveError, Error};
 use indexmap::IndexMap;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -40,7 +41,7 @@ pub struct Options {
 }
 
 /// The result table and the optimum lines.
-pub fn peak_kv(paths: &[PathBuf], opts: &Options) -> anyhow::Result<(Table, Vec<String>)> {
+pub fn peak_kv(paths: &[PathBuf], opts: &Options) -> Result<(Table, Vec<String>), Error> {
     let mut records = Vec::new();
     for p in paths {
         match archive::classify(p)? {
@@ -51,13 +52,9 @@ pub fn peak_kv(paths: &[PathBuf], opts: &Options) -> anyhow::Result<(Table, Vec<
         }
     }
     if records.is_empty() {
-        bail!(
-            "no completed runs under {}",
-            paths
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
+        let all: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        return Err(
+            ArchiveError::not_found(Path::new(&all.join(", ")), "no completed runs here").into(),
         );
     }
     let notes = optimum_notes(&records);
@@ -84,62 +81,53 @@ fn stage_peaks(r: &Record) -> BTreeMap<u32, Option<f64>> {
     out
 }
 
-fn campaign_records(dir: &Path, from_trajectories: bool) -> anyhow::Result<Vec<Record>> {
-    let summary = dir.join(crate::campaign::SUMMARY_PARQUET);
+fn campaign_records(dir: &Path, from_trajectories: bool) -> Result<Vec<Record>, Error> {
+    let summary = dir.join(SUMMARY_PARQUET);
     if !summary.exists() {
-        bail!(
-            "{}: no summary.parquet yet (is the campaign finished? `geardyn campaign status`)",
-            dir.display()
-        );
+        return Err(ArchiveError::not_found(
+            dir,
+            "no summary.parquet yet (is the campaign finished? `geardyn campaign status`)",
+        )
+        .into());
     }
     let table = archive::read_table(&summary)?;
-    let manifest: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("manifest.json"))?)
-            .with_context(|| format!("{}: manifest.json is not valid JSON", dir.display()))?;
-    let name = manifest["campaign"]
-        .as_str()
-        .unwrap_or_default()
-        .to_string();
-    let axes: Vec<String> = manifest["axes"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|a| a["name"].as_str().map(String::from))
-        .collect();
-    let base = std::fs::read_to_string(dir.join("base.toml"))
-        .with_context(|| format!("{}: no base.toml", dir.display()))?;
-    let loaded =
-        crate::scenario::from_str(&base, &dir.join("base.toml").display().to_string(), &[])?;
-    let model = crate::model::compile(&loaded)?;
+    let manifest = archive::read_manifest(dir)?;
     let col = |n: &str| {
         table
             .column(n)
-            .with_context(|| format!("{}: no column `{n}`", summary.display()))
+            .ok_or_else(|| ArchiveError::invalid(&summary, format!("no column `{n}`")))
     };
     let (ids, status) = (col("run_id")?, col("status")?);
+    let mesh_ids: Vec<String> = manifest.meshes.iter().map(|m| m.id.clone()).collect();
     let mut out = Vec::new();
     for i in 0..table.rows() {
         let mut params = IndexMap::new();
-        for a in &axes {
-            let c = col(a)?;
+        for a in &manifest.axes {
+            let c = col(&a.name)?;
             params.insert(
-                a.clone(),
+                a.name.clone(),
                 c.f64(i)
                     .map_or_else(|| ParamValue::Text(c.text(i)), ParamValue::Num),
             );
         }
         let run_id = ids.text(i);
-        let mut peaks = IndexMap::new();
-        let ids: Vec<String> = model.meshes.iter().map(|m| m.id.clone()).collect();
-        let recomputed = if from_trajectories && status.text(i) == "ok" {
+        let recomputed = if from_trajectories && status.text(i) == RunStatus::Ok.as_str() {
+            if !crate::names::is_run_id(&run_id) {
+                return Err(ArchiveError::invalid(
+                    &summary,
+                    format!("row {i}: `{}` is not a run id", run_id.escape_debug()),
+                )
+                .into());
+            }
             Some(trajectory_peaks(
-                &dir.join("runs").join(format!("run_id={run_id}")),
-                &ids,
+                &dir.join(RUNS_DIR).join(run_dir_name(&run_id)),
+                &mesh_ids,
             )?)
         } else {
             None
         };
-        for (k, m) in model.meshes.iter().enumerate() {
+        let mut peaks = IndexMap::new();
+        for (k, m) in manifest.meshes.iter().enumerate() {
             let peak = match &recomputed {
                 Some(p) => Some(p[k]),
                 None => col(&format!("{}_peak_kv", m.id))?.f64(i),
@@ -147,7 +135,7 @@ fn campaign_records(dir: &Path, from_trajectories: bool) -> anyhow::Result<Vec<R
             peaks.insert(m.id.clone(), (m.stage, peak));
         }
         out.push(Record {
-            source: name.clone(),
+            source: manifest.campaign.clone(),
             run_id,
             params,
             status: status.text(i),
@@ -157,66 +145,62 @@ fn campaign_records(dir: &Path, from_trajectories: bool) -> anyhow::Result<Vec<R
     Ok(out)
 }
 
-fn run_record(dir: &Path, from_trajectories: bool) -> anyhow::Result<Record> {
-    let path = dir.join(crate::run::SUMMARY_FILE);
-    let s: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?,
-    )
-    .with_context(|| format!("{}: not valid JSON", path.display()))?;
+fn run_record(dir: &Path, from_trajectories: bool) -> Result<Record, Error> {
+    let s = archive::read_run_summary(dir)?
+        .ok_or_else(|| ArchiveError::not_found(dir, "no summary.json: not a complete run"))?;
     let mut params = IndexMap::new();
-    if let Some(p) = s["run"]["params"].as_object() {
-        for (k, v) in p {
+    if let Some(id) = &s.run {
+        for (k, v) in &id.params {
             params.insert(
                 k.clone(),
-                v.as_f64()
-                    .map_or_else(|| ParamValue::Text(v.to_string()), ParamValue::Num),
+                match v {
+                    AxisValue::Int(_) | AxisValue::Float(_) => {
+                        ParamValue::Num(v.as_f64().unwrap_or(f64::NAN))
+                    }
+                    other => ParamValue::Text(other.text()),
+                },
             );
         }
     }
-    let meshes: Vec<&serde_json::Value> = s["metrics"]["meshes"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .collect();
-    let ids: Vec<String> = meshes
-        .iter()
-        .map(|m| m["id"].as_str().unwrap_or_default().to_string())
-        .collect();
+    let facts = s.facts.as_ref();
+    let ids: Vec<String> = s.mesh_ids().iter().map(|m| m.to_string()).collect();
     let recomputed = if from_trajectories {
         Some(trajectory_peaks(dir, &ids)?)
     } else {
         None
     };
     let mut peaks = IndexMap::new();
-    for (k, (m, id)) in meshes.iter().zip(ids).enumerate() {
+    for (k, id) in ids.iter().enumerate() {
+        let stage = facts.map_or(0, |f| f.meshes[k].stage);
         let peak = match &recomputed {
             Some(p) => Some(p[k]),
-            None => m["peak_kv"].as_f64(),
+            None => s
+                .metrics
+                .as_ref()
+                .and_then(|m| m.meshes.get(k))
+                .map(|m| m.peak_kv),
         };
-        peaks.insert(id, (m["stage"].as_u64().unwrap_or(0) as u32, peak));
+        peaks.insert(id.clone(), (stage, peak));
     }
     Ok(Record {
         source: dir.display().to_string(),
-        run_id: s["run"]["run_id"]
-            .as_str()
-            .map(String::from)
-            .unwrap_or_else(|| {
-                dir.file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default()
-            }),
+        run_id: s.run.as_ref().map(|r| r.run_id.clone()).unwrap_or_else(|| {
+            dir.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        }),
         params,
-        status: s["status"].as_str().unwrap_or("unknown").to_string(),
+        status: s.status.as_str().to_string(),
         peaks,
     })
 }
 
 /// Peak of `<mesh>_kv` of every mesh in one read of the trajectory file: at output
 /// resolution, so it can miss the right-hand limits at jumps that the summaries include.
-fn trajectory_peaks(run_dir: &Path, meshes: &[String]) -> anyhow::Result<Vec<f64>> {
+fn trajectory_peaks(run_dir: &Path, meshes: &[String]) -> Result<Vec<f64>, Error> {
     let path = archive::trajectory_path(run_dir)?;
     let columns: Vec<String> = meshes.iter().map(|m| format!("{m}_kv")).collect();
-    let s = archive::read_signals(&path, &columns, None, None)?;
+    let s = archive::read_signals(&path, &columns, Window::default())?;
     Ok(s.values
         .iter()
         .map(|v| v.iter().copied().fold(f64::NEG_INFINITY, f64::max))
@@ -225,10 +209,7 @@ fn trajectory_peaks(run_dir: &Path, meshes: &[String]) -> anyhow::Result<Vec<f64
 
 fn per_run(records: &[Record], with_source: bool) -> Table {
     let mut t = Table::default();
-    let mut push = |name: String, col: Column| {
-        t.names.push(name);
-        t.columns.push(col);
-    };
+    let mut push = |name: String, col: Column| t.push(name, col);
     if with_source {
         push(
             "source".into(),
@@ -301,18 +282,14 @@ fn per_run(records: &[Record], with_source: bool) -> Table {
 }
 
 /// Group by axis values: per group the number of runs and the smallest peak of each column.
-fn grouped(records: &[Record], by: &[String]) -> anyhow::Result<Table> {
+fn grouped(records: &[Record], by: &[String]) -> Result<Table, Error> {
     for b in by {
         if !records[0].params.contains_key(b) {
-            let known: Vec<&String> = records[0].params.keys().collect();
-            bail!(
+            let known: Vec<&str> = records[0].params.keys().map(String::as_str).collect();
+            return Err(usage(format!(
                 "--by {b}: no such axis (axes: {})",
-                known
-                    .iter()
-                    .map(|s| s.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
+                known.join(", ")
+            )));
         }
     }
     let flat = per_run(records, false);
@@ -351,12 +328,12 @@ fn grouped(records: &[Record], by: &[String]) -> anyhow::Result<Table> {
     Ok(t)
 }
 
-fn sort_by(t: &mut Table, name: &str) -> anyhow::Result<()> {
+fn sort_by(t: &mut Table, name: &str) -> Result<(), Error> {
     let Some(col) = t.column(name).cloned() else {
-        bail!(
+        return Err(usage(format!(
             "--sort {name}: no such column (columns: {})",
             t.names.join(", ")
-        );
+        )));
     };
     let mut order: Vec<usize> = (0..t.rows()).collect();
     order.sort_by(|&a, &b| match (col.f64(a), col.f64(b)) {
@@ -366,14 +343,14 @@ fn sort_by(t: &mut Table, name: &str) -> anyhow::Result<()> {
         (None, None) => col.text(a).cmp(&col.text(b)),
     });
     for c in &mut t.columns {
-        *c = match c {
-            Column::F64(v) => Column::F64(order.iter().map(|&i| v[i]).collect()),
-            Column::I64(v) => Column::I64(order.iter().map(|&i| v[i]).collect()),
-            Column::Bool(v) => Column::Bool(order.iter().map(|&i| v[i]).collect()),
-            Column::Str(v) => Column::Str(order.iter().map(|&i| v[i].clone()).collect()),
-        };
+        *c = c.reordered(&order);
     }
     Ok(())
+}
+
+/// A bad command-line choice, as an input error.
+fn usage(message: String) -> Error {
+    crate::scenario::InputErrors::from(crate::scenario::InputError::whole("query", message)).into()
 }
 
 /// "optimum stage 1: run r00185 (rho_stage1_um = 8, rho_stage2_um = 10): peak Kv 1.6414".
@@ -383,7 +360,7 @@ fn optimum_notes(records: &[Record]) -> Vec<String> {
     for s in stages {
         let best = records
             .iter()
-            .filter(|r| r.status == "ok")
+            .filter(|r| r.status == RunStatus::Ok.as_str())
             .filter_map(|r| stage_peaks(r).get(&s).copied().flatten().map(|p| (p, r)))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         if let Some((peak, r)) = best {

@@ -2,9 +2,17 @@
 //! at the mesh frequencies of each stage and their harmonics, and the strongest other peaks.
 
 use crate::analysis::spectrum::{Spectrum, Window, amplitude_spectrum};
+use crate::archive::run_summary::RunFacts;
 use crate::archive::{self, Column, Table};
-use anyhow::{Context, bail};
+use crate::error::{ArchiveError, Error};
+use crate::scenario::{InputError, InputErrors};
 use std::path::Path;
+
+/// Samples must be spaced equally to this fraction of the mean step (the writer's grid is
+/// exact to round-off; anything larger is a decimated or edited file).
+const UNIFORM_TOLERANCE: f64 = 1e-6;
+/// Most harmonics or peaks listed (more is never readable, and each costs a pass).
+pub const MAX_LISTED: usize = 1000;
 
 pub struct Options {
     /// Columns to analyse; empty = every `<mesh>_kv`.
@@ -27,21 +35,60 @@ pub struct Excitation {
     pub input_hz: f64,
 }
 
-pub fn excitation(scenario_toml: &str, origin: &str) -> anyhow::Result<Excitation> {
-    let loaded = crate::scenario::from_str(scenario_toml, origin, &[])
-        .map_err(|e| anyhow::anyhow!("stored scenario: {e}"))?;
-    let model = crate::model::compile(&loaded)?;
-    let mut mesh_hz: Vec<(u32, f64)> = Vec::new();
-    for m in &model.meshes {
-        if !mesh_hz.iter().any(|(s, _)| *s == m.stage) {
-            mesh_hz.push((m.stage, 1.0 / m.period_s));
+impl Excitation {
+    /// From the run's facts stored with its trajectory: no model is compiled again.
+    pub fn from_facts(f: &RunFacts) -> Self {
+        Self {
+            mesh_hz: f.stage_mesh_hz(),
+            input_hz: f.input_shaft_hz,
         }
     }
-    mesh_hz.sort_by_key(|(s, _)| *s);
-    Ok(Excitation {
-        mesh_hz,
-        input_hz: model.gears[model.input_gear].speed_rad_s / std::f64::consts::TAU,
-    })
+}
+
+/// The run's facts: from the trajectory's metadata, else from the summary beside it.
+fn facts_of(path: &Path, stored: Option<RunFacts>) -> Result<RunFacts, Error> {
+    if let Some(f) = stored {
+        return Ok(f);
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    archive::read_run_summary(dir)?
+        .and_then(|s| s.facts)
+        .ok_or_else(|| {
+            ArchiveError::invalid(
+                path,
+                "no geardyn.run_facts metadata and no summary.json beside it",
+            )
+            .into()
+        })
+}
+
+/// The time step of a uniform, increasing grid, or why there is none.
+fn uniform_step(path: &Path, t: &[f64]) -> Result<f64, ArchiveError> {
+    let n = t.len();
+    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(ArchiveError::invalid(
+            path,
+            format!("the time column does not increase (step {dt:e} s): no spectrum"),
+        ));
+    }
+    if let Some(k) = t
+        .windows(2)
+        .position(|w| ((w[1] - w[0]) - dt).abs() > UNIFORM_TOLERANCE * dt)
+    {
+        return Err(ArchiveError::invalid(
+            path,
+            format!(
+                "the samples are not uniform in time (row {}), a spectrum needs a uniform grid",
+                k + 1
+            ),
+        ));
+    }
+    Ok(dt)
+}
+
+fn bad_option(message: String) -> Error {
+    InputErrors::from(InputError::whole("spectrum", message)).into()
 }
 
 /// What `spectrum` finds.
@@ -57,7 +104,7 @@ pub struct SpectrumReport {
 }
 
 /// The spectra as a table (frequency, order, one column per signal) and the line report.
-pub fn spectrum(run: &Path, opts: &Options) -> anyhow::Result<SpectrumReport> {
+pub fn spectrum(run: &Path, opts: &Options) -> Result<SpectrumReport, Error> {
     let path = archive::trajectory_path(run)?;
     let signals = if opts.signals.is_empty() {
         archive::trajectory_columns(&path)?
@@ -67,36 +114,39 @@ pub fn spectrum(run: &Path, opts: &Options) -> anyhow::Result<SpectrumReport> {
     } else {
         opts.signals.clone()
     };
-    let data = archive::read_signals(&path, &signals, opts.from_s, opts.to_s)?;
-    let n = data.t.len();
-    let dt = (data.t[n - 1] - data.t[0]) / (n - 1) as f64;
-    if data
-        .t
-        .windows(2)
-        .any(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt)
-    {
-        bail!(
-            "{}: the samples are not uniform in time, a spectrum needs a uniform grid",
-            path.display()
-        );
+    if opts.harmonics > MAX_LISTED || opts.peaks > MAX_LISTED {
+        return Err(bad_option(format!(
+            "--harmonics and --peaks list at most {MAX_LISTED}"
+        )));
     }
+    if signals.is_empty() {
+        return Err(ArchiveError::invalid(
+            &path,
+            "no `<mesh>_kv` columns: name signals with --signal",
+        )
+        .into());
+    }
+    let data = archive::read_signals(
+        &path,
+        &signals,
+        archive::Window {
+            from_s: opts.from_s,
+            to_s: opts.to_s,
+        },
+    )?;
+    let n = data.t.len();
+    let dt = uniform_step(&path, &data.t)?;
     if opts.segments == 0 || n / opts.segments < 8 {
-        bail!(
+        return Err(bad_option(format!(
             "--segments {}: {n} samples give fewer than 8 per segment",
             opts.segments
-        );
+        )));
     }
-    let toml = data
-        .scenario_toml
-        .as_deref()
-        .with_context(|| format!("{}: no geardyn.scenario_toml metadata", path.display()))?;
-    let exc = excitation(toml, &path.display().to_string())?;
+    let exc = Excitation::from_facts(&facts_of(&path, data.facts.clone())?);
     let spectra: Vec<Spectrum> = data
         .values
         .iter()
-        .map(|x| {
-            amplitude_spectrum(x, dt, opts.window, opts.segments).expect("segment length checked")
-        })
+        .filter_map(|x| amplitude_spectrum(x, dt, opts.window, opts.segments))
         .collect();
     let f = &spectra[0].frequency_hz;
     let mut table = Table {
@@ -105,6 +155,7 @@ pub fn spectrum(run: &Path, opts: &Options) -> anyhow::Result<SpectrumReport> {
             Column::F64(f.iter().map(|&x| Some(x)).collect()),
             Column::F64(f.iter().map(|&x| Some(x / exc.input_hz)).collect()),
         ],
+        ..Default::default()
     };
     for (name, s) in signals.iter().zip(&spectra) {
         table.names.push(name.clone());
@@ -134,8 +185,8 @@ pub fn spectrum(run: &Path, opts: &Options) -> anyhow::Result<SpectrumReport> {
 }
 
 fn bin_of(s: &Spectrum, f_hz: f64) -> Option<usize> {
-    let k = (f_hz / s.resolution_hz).round() as usize;
-    (k < s.amplitude.len()).then_some(k)
+    let k = (f_hz / s.resolution_hz).round();
+    (k.is_finite() && k >= 0.0 && (k as usize) < s.amplitude.len()).then_some(k as usize)
 }
 
 fn lines_report(
@@ -146,7 +197,8 @@ fn lines_report(
     opts: &Options,
 ) -> Vec<String> {
     let mut out = vec![format!("{name} [{unit}]: mean {:.6}", s.amplitude[0])];
-    let mut explained = Vec::new();
+    // Bins next to a mesh harmonic are "explained"; the rest may hold other peaks.
+    let mut explained = vec![false; s.amplitude.len() + 1];
     for &(stage, fm) in &exc.mesh_hz {
         let mut parts = Vec::new();
         for h in 1..=opts.harmonics {
@@ -162,15 +214,22 @@ fn lines_report(
             fm / exc.input_hz,
             parts.join(", ")
         ));
-        let mut h = 1.0;
-        while let Some(k) = bin_of(s, h * fm) {
-            explained.extend([k.saturating_sub(1), k, k + 1]);
-            h += 1.0;
+        // Every harmonic inside the spectrum is explained; a bounded loop (fm > 0 and finite
+        // was checked by bin_of, and the spectrum has finitely many bins).
+        let harmonics = (s.frequency_hz.last().copied().unwrap_or(0.0) / fm).floor();
+        if fm > 0.0 && harmonics.is_finite() {
+            for h in 1..=(harmonics as usize).min(s.amplitude.len()) {
+                if let Some(k) = bin_of(s, h as f64 * fm) {
+                    for j in [k.saturating_sub(1), k, k + 1] {
+                        explained[j] = true;
+                    }
+                }
+            }
         }
     }
     let a = &s.amplitude;
     let mut peaks: Vec<usize> = (1..a.len().saturating_sub(1))
-        .filter(|&k| a[k] > a[k - 1] && a[k] >= a[k + 1] && !explained.contains(&k))
+        .filter(|&k| a[k] > a[k - 1] && a[k] >= a[k + 1] && !explained[k])
         .collect();
     peaks.sort_by(|&x, &y| a[y].total_cmp(&a[x]));
     let listed: Vec<String> = peaks

@@ -54,20 +54,12 @@ impl FromStr for Override {
 /// Tables keyed by component id: a `--set` must not invent a new gear, shaft or mesh.
 const ID_TABLES: [&str; 3] = ["gears", "shafts", "meshes"];
 
-/// The text after overrides, and the concrete dotted paths they touched (wildcards expanded).
-pub struct Resolved {
-    pub text: String,
-    pub touched: Vec<String>,
-}
-
-pub fn apply_overrides(text: &str, overrides: &[Override]) -> Result<Resolved, InputError> {
-    let mut doc: toml_edit::DocumentMut =
-        text.parse().map_err(|e: toml_edit::TomlError| InputError {
-            origin: "scenario".into(),
-            line_col: None,
-            field: None,
-            message: e.message().to_string(),
-        })?;
+/// Apply `overrides` to a parsed document in place. Returns the concrete dotted paths they
+/// touched (wildcards expanded).
+pub fn apply_overrides(
+    doc: &mut toml_edit::DocumentMut,
+    overrides: &[Override],
+) -> Result<Vec<String>, InputError> {
     let mut touched = Vec::new();
     for o in overrides {
         let err = |message: String| InputError {
@@ -88,11 +80,33 @@ pub fn apply_overrides(text: &str, overrides: &[Override]) -> Result<Resolved, I
             return Err(err("`*` matched nothing".into()));
         }
     }
-    Ok(Resolved {
-        text: doc.to_string(),
-        touched,
-    })
+    Ok(touched)
 }
+
+/// Fields whose value decides the topology (ids, connections, teeth, radii, senses): a point
+/// that overrides none of them reuses its base's topology analysis.
+pub fn touches_topology(path: &str) -> bool {
+    let parts: Vec<&str> = path.split('.').collect();
+    match parts.as_slice() {
+        ["operating", "input_gear" | "output_gear"] => true,
+        ["gears", _, field, ..] => TOPOLOGY_GEAR_FIELDS.contains(field),
+        ["shafts", _, "gears", ..] => true,
+        ["meshes", _, "driver" | "driven"] => true,
+        [table] => ID_TABLES.contains(table),
+        _ => false,
+    }
+}
+
+/// Gear fields the topology reads (directly, or through the base radius they determine).
+const TOPOLOGY_GEAR_FIELDS: [&str; 7] = [
+    "teeth",
+    "base_radius_m",
+    "rotation",
+    "module_m",
+    "pressure_angle_deg",
+    "profile_shift",
+    "geometry",
+];
 
 /// Set `value` at `path` below `item`; returns how many leaves were set.
 fn set_path(
@@ -110,7 +124,9 @@ fn set_path(
     let table = item
         .as_table_like_mut()
         .ok_or_else(|| format!("{here} is a value, not a table"))?;
-    let (head, rest) = path.split_first().expect("paths are non-empty");
+    let Some((head, rest)) = path.split_first() else {
+        return Err("empty path".into());
+    };
     let keys: Vec<String> = if head == "*" {
         table.iter().map(|(k, _)| k.to_string()).collect()
     } else {
@@ -140,7 +156,9 @@ fn set_path(
                 }
                 table.insert(&key, toml_edit::table());
             }
-            let child = table.get_mut(&key).expect("just checked or inserted");
+            let Some(child) = table.get_mut(&key) else {
+                return Err(format!("cannot create `{key}`"));
+            };
             count += set_path(child, rest, value, prefix, touched)?;
         }
         prefix.pop();
@@ -157,4 +175,54 @@ fn set_leaf(table: &mut dyn toml_edit::TableLike, key: &str, value: &toml_edit::
         new.decor_mut().clear();
     }
     table.insert(key, toml_edit::Item::Value(new));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn doc() -> toml_edit::DocumentMut {
+        "[gears.g1]\nmass_kg = 1.0 # kg\n[gears.g2]\nmass_kg = 2.0\n[meshes.m1]\nphase = 0.0\n"
+            .parse()
+            .unwrap()
+    }
+
+    #[test]
+    fn paths_wildcards_and_comments() {
+        let mut d = doc();
+        let o: Override = "gears.*.mass_kg=3".parse().unwrap();
+        let touched = apply_overrides(&mut d, &[o]).unwrap();
+        assert_eq!(touched, ["gears.g1.mass_kg", "gears.g2.mass_kg"]);
+        let text = d.to_string();
+        assert!(text.contains("mass_kg = 3 # kg"), "comment kept: {text}");
+        // A new leaf in an existing table is allowed; a new component id is not.
+        let o: Override = "meshes.m1.modification.rho_um=6".parse().unwrap();
+        assert!(apply_overrides(&mut d, &[o]).is_ok());
+        let o: Override = "meshes.m9.phase=0.5".parse().unwrap();
+        let e = apply_overrides(&mut d, &[o]).unwrap_err();
+        assert!(e.message.contains("no mesh `m9`"), "{e}");
+        let o: Override = "gears.g1.mass_kg.x=1".parse().unwrap();
+        assert!(
+            apply_overrides(&mut d, &[o])
+                .unwrap_err()
+                .message
+                .contains("is a value")
+        );
+    }
+
+    #[test]
+    fn parsing_overrides() {
+        let o: Override = "solver.integrator=dopri5".parse().unwrap();
+        assert_eq!(o.value.as_str(), Some("dopri5"), "a bare word is a string");
+        assert!("novalue".parse::<Override>().is_err());
+        assert!("a..b=1".parse::<Override>().is_err());
+    }
+
+    #[test]
+    fn topology_fields() {
+        assert!(touches_topology("gears.g1.teeth"));
+        assert!(touches_topology("meshes.m1.driver"));
+        assert!(!touches_topology("meshes.m1.modification.rho_um"));
+        assert!(!touches_topology("operating.input_speed_rpm"));
+    }
 }

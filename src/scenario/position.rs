@@ -5,7 +5,15 @@ use super::InputError;
 use super::InputErrors;
 use serde::de::DeserializeOwned;
 
+/// 1-based line and column of a byte offset, given the offsets where lines start.
+fn line_col(line_starts: &[usize], offset: usize) -> (usize, usize) {
+    let line = line_starts.partition_point(|&s| s <= offset);
+    let start = line_starts[line.saturating_sub(1)];
+    (line.max(1), offset.saturating_sub(start) + 1)
+}
+
 /// A parsed TOML text that can locate dotted paths.
+#[derive(Debug, Clone)]
 pub struct SourceMap {
     origin: String,
     line_starts: Vec<usize>,
@@ -14,32 +22,34 @@ pub struct SourceMap {
 
 impl SourceMap {
     pub fn new(text: &str, origin: &str) -> Result<Self, InputError> {
-        let line_starts = std::iter::once(0)
+        let line_starts: Vec<usize> = std::iter::once(0)
             .chain(text.match_indices('\n').map(|(i, _)| i + 1))
             .collect();
-        let mut map = Self {
+        let doc = toml_edit::Document::parse(text.to_string()).map_err(|e| InputError {
             origin: origin.to_string(),
-            line_starts,
-            doc: toml_edit::Document::parse(String::new()).expect("empty document parses"),
-        };
-        map.doc = toml_edit::Document::parse(text.to_string()).map_err(|e| InputError {
-            origin: origin.to_string(),
-            line_col: e.span().map(|s| map.line_col(s.start)),
+            line_col: e.span().map(|s| line_col(&line_starts, s.start)),
             field: None,
             message: e.message().trim().to_string(),
         })?;
-        Ok(map)
+        Ok(Self {
+            origin: origin.to_string(),
+            line_starts,
+            doc,
+        })
     }
 
     pub fn origin(&self) -> &str {
         &self.origin
     }
 
+    /// An editable copy of the parsed document.
+    pub fn document_mut(&self) -> toml_edit::DocumentMut {
+        self.doc.clone().into_mut()
+    }
+
     /// 1-based line and column of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
-        let line = self.line_starts.partition_point(|&s| s <= offset);
-        let start = self.line_starts[line.saturating_sub(1)];
-        (line.max(1), offset - start + 1)
+        line_col(&self.line_starts, offset)
     }
 
     /// Position of a dotted path: the value if present, otherwise the nearest enclosing table
@@ -124,5 +134,47 @@ impl SourceMap {
         }
         let mut path = Vec::new();
         walk(self.doc.as_item(), offset, &mut path).then(|| path.join("."))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = "[a]\nx = 1\n\n[[axis]]\nname = \"p\"\n[[axis]]\nname = \"q\"\nkeys = []\n";
+
+    #[test]
+    fn locates_values_tables_and_array_entries() {
+        let m = SourceMap::new(TEXT, "t.toml").unwrap();
+        assert_eq!(m.locate("a.x"), Some((2, 5)));
+        // A missing field is reported at its table.
+        assert_eq!(m.locate("a.y"), Some((1, 1)));
+        assert_eq!(m.locate("axis.1.keys"), Some((8, 8)));
+        assert_eq!(m.locate("axis.7.keys").map(|p| p.0), Some(4));
+        assert_eq!(m.locate("nothing"), None);
+    }
+
+    #[test]
+    fn syntax_errors_have_positions() {
+        let e = SourceMap::new("[a]\nx = = 1\n", "t.toml").unwrap_err();
+        assert_eq!(e.line_col.map(|p| p.0), Some(2), "{e}");
+    }
+
+    #[test]
+    fn type_errors_name_the_field() {
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct T {
+            a: A,
+        }
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct A {
+            x: String,
+        }
+        let m = SourceMap::new("[a]\nx = 1\n", "t.toml").unwrap();
+        let e = m.parse_as::<T>().unwrap_err();
+        assert_eq!(e.0[0].field.as_deref(), Some("a.x"), "{e}");
+        assert_eq!(e.0[0].line_col, Some((2, 5)));
     }
 }

@@ -51,12 +51,8 @@ pub struct Operating {
     pub output_torque_Nm: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RotationSense {
-    Cw,
-    Ccw,
-}
+/// Running sense of a gear: `"cw"` or `"ccw"` (the topology's own type).
+pub use crate::topology::Sense as RotationSense;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -171,7 +167,7 @@ pub enum StartState {
     Rest,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSettings {
     #[serde(default)]
@@ -179,13 +175,13 @@ pub struct SolverSettings {
     /// Output grid (and RK4 step) per period of the reference mesh (the first mesh driven by the
     /// input gear).
     #[serde(default = "defaults::steps_per_mesh_period")]
-    pub steps_per_mesh_period: u32,
+    pub steps_per_mesh_period: u64,
     /// Reference-mesh cycles simulated and thrown away before recording (transient).
     #[serde(default = "defaults::discard_cycles")]
-    pub discard_cycles: u32,
+    pub discard_cycles: u64,
     /// Reference-mesh cycles recorded (metrics and trajectory).
     #[serde(default = "defaults::record_cycles")]
-    pub record_cycles: u32,
+    pub record_cycles: u64,
     #[serde(default)]
     pub start: StartState,
     /// Dormand-Prince relative tolerance.
@@ -216,13 +212,13 @@ impl Default for SolverSettings {
 }
 
 mod defaults {
-    pub fn steps_per_mesh_period() -> u32 {
+    pub fn steps_per_mesh_period() -> u64 {
         100
     }
-    pub fn discard_cycles() -> u32 {
+    pub fn discard_cycles() -> u64 {
         400
     }
-    pub fn record_cycles() -> u32 {
+    pub fn record_cycles() -> u64 {
         108
     }
     pub fn rtol() -> f64 {

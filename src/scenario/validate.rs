@@ -1,7 +1,57 @@
-//! Physical plausibility of a scenario, checked field by field before anything runs.
+//! Physical plausibility of a scenario, checked field by field before anything runs, then its
+//! topology. Every error names the field and where it is.
 
 use super::{InputError, InputErrors, Scenario, SourceMap};
-use crate::model::topology;
+use crate::topology::{self, Edge, GearNode, Graph, Topology};
+
+/// Ranges beyond which a value cannot describe a gear train (refused, with the range named).
+/// They are wide on purpose: they stop overflow, 0 Hz modes and runs that cannot end, not
+/// unusual designs.
+#[derive(Debug, Clone, Copy)]
+pub struct Plausible {
+    pub speed_rpm: (f64, f64),
+    pub torque_nm: (f64, f64),
+    pub mass_kg: (f64, f64),
+    pub inertia_kgm2: (f64, f64),
+    /// Translational stiffness of supports, shafts and meshes [N/m].
+    pub stiffness_n_m: (f64, f64),
+    pub torsional_stiffness_nm_rad: (f64, f64),
+    /// Any damping coefficient [N s/m or N m s/rad].
+    pub damping: (f64, f64),
+    /// Module, face width, radii [m].
+    pub size_m: (f64, f64),
+    /// Gear centre coordinates [m].
+    pub position_m: f64,
+    /// Backlash, run-out and transmission-error amplitude [m].
+    pub small_length_m: (f64, f64),
+    pub teeth: (u32, u32),
+    pub modification_um: (f64, f64),
+    pub steps_per_mesh_period: (u64, u64),
+    /// Discarded plus recorded reference-mesh cycles.
+    pub cycles: u64,
+    pub rtol: (f64, f64),
+    pub atol: (f64, f64),
+}
+
+pub const PLAUSIBLE: Plausible = Plausible {
+    speed_rpm: (1e-3, 1e6),
+    torque_nm: (1e-6, 1e9),
+    mass_kg: (1e-6, 1e9),
+    inertia_kgm2: (1e-12, 1e9),
+    stiffness_n_m: (1e2, 1e13),
+    torsional_stiffness_nm_rad: (1e-3, 1e12),
+    damping: (0.0, 1e9),
+    size_m: (1e-5, 10.0),
+    position_m: 100.0,
+    small_length_m: (0.0, 1e-2),
+    teeth: (3, 10_000),
+    modification_um: (0.0, 1e3),
+    steps_per_mesh_period: (8, 1_000_000),
+    cycles: 1_000_000_000,
+    // Below 1e-13 a double cannot tell the difference: the step size would shrink for ever.
+    rtol: (1e-13, 0.1),
+    atol: (1e-20, 1.0),
+};
 
 /// Collects every problem of one scenario.
 struct Checker<'a> {
@@ -29,146 +79,340 @@ impl Checker<'_> {
         true
     }
 
-    fn positive(&mut self, path: &str, v: f64) {
-        if self.finite(path, v) && v <= 0.0 {
-            self.fail(path, format!("must be > 0, got {v}"));
+    /// lo <= v <= hi. Zero and negative values get the plain "must be > 0" / ">= 0"; values
+    /// beyond the plausible range name the range.
+    fn range(&mut self, path: &str, v: f64, (lo, hi): (f64, f64), unit: &str) {
+        if !self.finite(path, v) {
+            return;
         }
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        let message = if lo > 0.0 && v <= 0.0 {
+            format!("must be > 0, got {v}")
+        } else if v < 0.0 && lo == 0.0 {
+            format!("must be >= 0, got {v}")
+        } else if v < lo {
+            format!(
+                "must be at least {lo:e}{unit} (below that no gear train is plausible), got {v:e}"
+            )
+        } else if v > hi {
+            format!(
+                "must be at most {hi:e}{unit} (beyond that no gear train is plausible), got {v:e}"
+            )
+        } else {
+            return;
+        };
+        self.fail(path, message);
     }
 
-    fn non_negative(&mut self, path: &str, v: f64) {
-        if self.finite(path, v) && v < 0.0 {
-            self.fail(path, format!("must be >= 0, got {v}"));
-        }
-    }
-
-    fn within(&mut self, path: &str, v: f64, lo: f64, hi: f64, what: &str) {
-        if self.finite(path, v) && !(v > lo && v < hi) {
-            self.fail(path, format!("{what}, got {v}"));
+    fn name(&mut self, path: &str, name: &str) {
+        if let Err(m) = crate::names::check(name) {
+            self.fail(path, format!("invalid id: {m}"));
         }
     }
 }
 
-pub fn validate(sc: &Scenario, map: &SourceMap, touched: &[String]) -> Result<(), InputErrors> {
+/// Check `sc`; returns its topology (`known` is reused when the caller knows the overrides did
+/// not touch it). `touched` are the paths set by `--set`.
+pub fn validate(
+    sc: &Scenario,
+    map: &SourceMap,
+    touched: &[String],
+    known: Option<&Topology>,
+) -> Result<Topology, InputErrors> {
     let mut c = Checker {
         map,
         touched,
         errors: Vec::new(),
     };
+    check_ids(&mut c, sc);
+    check_operating(&mut c, sc);
+    check_gears(&mut c, sc);
+    check_shafts(&mut c, sc);
+    check_meshes(&mut c, sc);
+    check_solver(&mut c, sc);
+    if !c.errors.is_empty() {
+        return Err(InputErrors(c.errors));
+    }
+    // Topology last: it divides by the values checked above.
+    let topology = match known {
+        Some(t) => t.clone(),
+        None => topology::analyze(&graph(sc)).map_err(|e| {
+            c.fail(&e.path, e.message);
+            InputErrors(std::mem::take(&mut c.errors))
+        })?,
+    };
+    check_output_torque(&mut c, sc, &topology);
+    if c.errors.is_empty() {
+        Ok(topology)
+    } else {
+        Err(InputErrors(c.errors))
+    }
+}
+
+/// The scenario as the topology sees it.
+pub fn graph(sc: &Scenario) -> Graph<'_> {
+    Graph {
+        gears: sc
+            .gears
+            .iter()
+            .map(|(id, g)| GearNode {
+                id,
+                teeth: g.teeth,
+                base_radius_m: g.base_radius_m,
+                sense: g.rotation,
+            })
+            .collect(),
+        shafts: sc
+            .shafts
+            .iter()
+            .map(|(id, s)| Edge {
+                id,
+                gears: [&s.gears[0], &s.gears[1]],
+            })
+            .collect(),
+        meshes: sc
+            .meshes
+            .iter()
+            .map(|(id, m)| Edge {
+                id,
+                gears: [&m.driver, &m.driven],
+            })
+            .collect(),
+        input_gear: &sc.operating.input_gear,
+        output_gear: &sc.operating.output_gear,
+    }
+}
+
+/// Every id is a valid name, and unique across gears, shafts and meshes (they share column
+/// names, entity paths and `--set` paths).
+fn check_ids(c: &mut Checker, sc: &Scenario) {
+    let mut seen: Vec<(&str, &str)> = Vec::new();
+    let tables = [
+        ("gears", sc.gears.keys().collect::<Vec<_>>()),
+        ("shafts", sc.shafts.keys().collect()),
+        ("meshes", sc.meshes.keys().collect()),
+    ];
+    for (table, ids) in &tables {
+        for id in ids {
+            let path = format!("{table}.{id}");
+            c.name(&path, id);
+            if let Some((other, _)) = seen.iter().find(|(_, s)| *s == id.as_str()) {
+                c.fail(
+                    &path,
+                    format!("id `{id}` is used in [{other}] too; ids must be unique across gears, shafts and meshes"),
+                );
+            }
+            seen.push((table, id));
+        }
+    }
+}
+
+fn check_operating(c: &mut Checker, sc: &Scenario) {
     let op = &sc.operating;
-    c.non_negative("operating.input_torque_Nm", op.input_torque_Nm);
-    c.positive("operating.input_speed_rpm", op.input_speed_rpm);
+    let p = PLAUSIBLE;
+    // Kv divides by the nominal force, which is proportional to the input torque.
+    if op.input_torque_Nm.is_finite() && op.input_torque_Nm <= 0.0 {
+        c.fail(
+            "operating.input_torque_Nm",
+            format!(
+                "must be > 0 (the dynamic factor Kv is force / nominal force, undefined at no load), got {}",
+                op.input_torque_Nm
+            ),
+        );
+    } else {
+        c.range(
+            "operating.input_torque_Nm",
+            op.input_torque_Nm,
+            p.torque_nm,
+            "N m",
+        );
+    }
+    c.range(
+        "operating.input_speed_rpm",
+        op.input_speed_rpm,
+        p.speed_rpm,
+        "rpm",
+    );
     if let Some(t) = op.output_torque_Nm {
         c.finite("operating.output_torque_Nm", t);
     }
+}
 
+fn check_gears(c: &mut Checker, sc: &Scenario) {
+    let p = PLAUSIBLE;
     for (id, g) in &sc.gears {
-        let p = |f: &str| format!("gears.{id}.{f}");
-        if g.teeth == 0 {
-            c.fail(&p("teeth"), "must be >= 1".into());
+        let at = |f: &str| format!("gears.{id}.{f}");
+        if !(p.teeth.0..=p.teeth.1).contains(&g.teeth) {
+            c.fail(
+                &at("teeth"),
+                format!("must be in [{}, {}], got {}", p.teeth.0, p.teeth.1, g.teeth),
+            );
         }
-        c.positive(&p("module_m"), g.module_m);
-        c.positive(&p("face_width_m"), g.face_width_m);
-        c.positive(&p("base_radius_m"), g.base_radius_m);
-        c.positive(&p("mass_kg"), g.mass_kg);
-        c.positive(&p("polar_inertia_kgm2"), g.polar_inertia_kgm2);
-        c.finite(&p("center_m"), g.center_m[0] + g.center_m[1]);
-        c.non_negative(&p("runout_m"), g.runout_m);
-        c.finite(&p("runout_phase_rad"), g.runout_phase_rad);
+        c.range(&at("module_m"), g.module_m, p.size_m, "m");
+        c.range(&at("face_width_m"), g.face_width_m, p.size_m, "m");
+        c.range(&at("base_radius_m"), g.base_radius_m, p.size_m, "m");
+        c.range(&at("mass_kg"), g.mass_kg, p.mass_kg, "kg");
+        c.range(
+            &at("polar_inertia_kgm2"),
+            g.polar_inertia_kgm2,
+            p.inertia_kgm2,
+            "kg m^2",
+        );
+        for (k, v) in g.center_m.iter().enumerate() {
+            c.range(
+                &at("center_m"),
+                *v,
+                (-p.position_m, p.position_m),
+                &format!("m (coordinate {k})"),
+            );
+        }
+        c.range(&at("runout_m"), g.runout_m, p.small_length_m, "m");
+        c.finite(&at("runout_phase_rad"), g.runout_phase_rad);
         let s = &g.support;
         for (f, v) in [
             ("kx_N_m", s.kx_N_m),
             ("ky_N_m", s.ky_N_m),
             ("kz_N_m", s.kz_N_m),
         ] {
-            c.positive(&p(&format!("support.{f}")), v);
+            c.range(&at(&format!("support.{f}")), v, p.stiffness_n_m, "N/m");
         }
         for (f, v) in [
             ("cx_Ns_m", s.cx_Ns_m),
             ("cy_Ns_m", s.cy_Ns_m),
             ("cz_Ns_m", s.cz_Ns_m),
         ] {
-            c.non_negative(&p(&format!("support.{f}")), v);
+            c.range(&at(&format!("support.{f}")), v, p.damping, "N s/m");
         }
     }
+}
 
+fn check_shafts(c: &mut Checker, sc: &Scenario) {
+    let p = PLAUSIBLE;
     for (id, s) in &sc.shafts {
-        let p = |f: &str| format!("shafts.{id}.{f}");
-        for (f, v) in [
-            ("kt_Nm_rad", s.kt_Nm_rad),
-            ("kb_N_m", s.kb_N_m),
-            ("kte_N_m", s.kte_N_m),
-        ] {
-            c.positive(&p(f), v);
-        }
-        for (f, v) in [
-            ("ct_Nms_rad", s.ct_Nms_rad),
-            ("cb_Ns_m", s.cb_Ns_m),
-            ("cte_Ns_m", s.cte_Ns_m),
-        ] {
-            c.non_negative(&p(f), v);
-        }
-    }
-
-    for (id, m) in &sc.meshes {
-        let p = |f: &str| format!("meshes.{id}.{f}");
-        c.finite(&p("line_of_action_rad"), m.line_of_action_rad);
-        c.within(
-            &p("contact_ratio"),
-            m.contact_ratio,
-            1.0,
-            2.0,
-            "contact ratio must be in (1, 2) for the two-zone stiffness wave",
+        let at = |f: &str| format!("shafts.{id}.{f}");
+        c.range(
+            &at("kt_Nm_rad"),
+            s.kt_Nm_rad,
+            p.torsional_stiffness_nm_rad,
+            "N m/rad",
         );
-        c.positive(&p("k_single_N_m"), m.k_single_N_m);
-        c.positive(&p("k_double_N_m"), m.k_double_N_m);
-        if c.finite(&p("phase"), m.phase) && !(0.0..1.0).contains(&m.phase) {
+        c.range(&at("kb_N_m"), s.kb_N_m, p.stiffness_n_m, "N/m");
+        c.range(&at("kte_N_m"), s.kte_N_m, p.stiffness_n_m, "N/m");
+        c.range(&at("ct_Nms_rad"), s.ct_Nms_rad, p.damping, "N m s/rad");
+        c.range(&at("cb_Ns_m"), s.cb_Ns_m, p.damping, "N s/m");
+        c.range(&at("cte_Ns_m"), s.cte_Ns_m, p.damping, "N s/m");
+    }
+}
+
+fn check_meshes(c: &mut Checker, sc: &Scenario) {
+    let p = PLAUSIBLE;
+    for (id, m) in &sc.meshes {
+        let at = |f: &str| format!("meshes.{id}.{f}");
+        c.finite(&at("line_of_action_rad"), m.line_of_action_rad);
+        if c.finite(&at("contact_ratio"), m.contact_ratio)
+            && !(m.contact_ratio > 1.0 && m.contact_ratio < 2.0)
+        {
             c.fail(
-                &p("phase"),
+                &at("contact_ratio"),
+                format!(
+                    "contact ratio must be in (1, 2) for the two-zone stiffness wave, got {}",
+                    m.contact_ratio
+                ),
+            );
+        }
+        c.range(&at("k_single_N_m"), m.k_single_N_m, p.stiffness_n_m, "N/m");
+        c.range(&at("k_double_N_m"), m.k_double_N_m, p.stiffness_n_m, "N/m");
+        if c.finite(&at("phase"), m.phase) && !(0.0..1.0).contains(&m.phase) {
+            c.fail(
+                &at("phase"),
                 format!(
                     "meshing phase is a fraction of the period in [0, 1), got {}",
                     m.phase
                 ),
             );
         }
-        c.non_negative(&p("damping_Ns_m"), m.damping_Ns_m);
-        c.non_negative(&p("half_backlash_m"), m.half_backlash_m);
-        c.non_negative(&p("te_amplitude_m"), m.te_amplitude_m);
-        c.finite(&p("te_phase_rad"), m.te_phase_rad);
-        c.non_negative(&p("modification.rho_um"), m.modification.rho_um);
+        c.range(&at("damping_Ns_m"), m.damping_Ns_m, p.damping, "N s/m");
+        c.range(
+            &at("half_backlash_m"),
+            m.half_backlash_m,
+            p.small_length_m,
+            "m",
+        );
+        c.range(
+            &at("te_amplitude_m"),
+            m.te_amplitude_m,
+            p.small_length_m,
+            "m",
+        );
+        c.finite(&at("te_phase_rad"), m.te_phase_rad);
+        c.range(
+            &at("modification.rho_um"),
+            m.modification.rho_um,
+            p.modification_um,
+            "um",
+        );
         if let Some(xi) = m.modification.xi
-            && c.finite(&p("modification.xi"), xi)
+            && c.finite(&at("modification.xi"), xi)
             && !(xi > 0.0 && xi <= 1.0)
         {
             c.fail(
-                &p("modification.xi"),
+                &at("modification.xi"),
                 format!("relative modification length must be in (0, 1], got {xi}"),
             );
         }
     }
+}
 
+fn check_solver(c: &mut Checker, sc: &Scenario) {
     let s = &sc.solver;
-    if s.steps_per_mesh_period < 8 {
+    let p = PLAUSIBLE;
+    let (lo, hi) = p.steps_per_mesh_period;
+    if !(lo..=hi).contains(&s.steps_per_mesh_period) {
         c.fail(
             "solver.steps_per_mesh_period",
-            format!("must be >= 8, got {}", s.steps_per_mesh_period),
+            format!("must be in [{lo}, {hi}], got {}", s.steps_per_mesh_period),
         );
     }
     if s.record_cycles == 0 {
         c.fail("solver.record_cycles", "must be >= 1".into());
     }
-    c.positive("solver.rtol", s.rtol);
-    c.positive("solver.atol", s.atol);
-    c.positive("solver.max_deflection_m", s.max_deflection_m);
-
-    // Topology last: it divides by the values checked above.
-    if c.errors.is_empty()
-        && let Err(e) = topology::analyze(sc)
-    {
-        c.fail(&e.path, e.message);
+    match s.discard_cycles.checked_add(s.record_cycles) {
+        Some(n) if n <= p.cycles => {}
+        _ => c.fail(
+            "solver.discard_cycles",
+            format!(
+                "discard_cycles + record_cycles = {} + {} exceeds {} cycles",
+                s.discard_cycles, s.record_cycles, p.cycles
+            ),
+        ),
     }
-    if c.errors.is_empty() {
-        Ok(())
-    } else {
-        Err(InputErrors(c.errors))
+    c.range("solver.rtol", s.rtol, p.rtol, "");
+    c.range("solver.atol", s.atol, p.atol, "");
+    c.range(
+        "solver.max_deflection_m",
+        s.max_deflection_m,
+        (1e-12, 1.0),
+        "m",
+    );
+}
+
+/// A given output torque must balance the input along the free rigid rotation.
+fn check_output_torque(c: &mut Checker, sc: &Scenario, t: &Topology) {
+    let balanced = t.balanced_output_torque_nm(sc.operating.input_torque_Nm);
+    if let Some(given) = sc.operating.output_torque_Nm
+        && (given - balanced).abs() > 1e-6 * balanced.abs().max(1e-9)
+    {
+        c.fail(
+            "operating.output_torque_Nm",
+            format!(
+                "unbalanced output torque: {given} N m given, but {balanced:.9} N m (input torque x overall ratio {:.9}) balances the input; \
+                 an unbalanced train accelerates along its free rotation. Omit the field to use the balanced value",
+                t.overall_ratio
+            ),
+        );
     }
 }

@@ -2,13 +2,16 @@
 //! renamed over the final name only when complete, so a crash never leaves a half-written file
 //! under a name readers trust.
 
+use crate::archive::dirs::owner_tag;
+use crate::error::OutputError;
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A temporary name beside `dest`, unique across processes and hosts on a shared filesystem
-/// (shards of one campaign write the same campaign files): `.NAME.tmp-PID-NANOS-SEQ`.
+/// (shards of one campaign write the same campaign files): `.NAME.tmp-HOST-PID-NANOS-SEQ`. The
+/// host and pid let a later run tell a dead writer's leftovers from a live one's.
 fn temporary_name(dest: &Path) -> PathBuf {
     static SEQ: AtomicU64 = AtomicU64::new(0);
     let name = dest
@@ -19,11 +22,12 @@ fn temporary_name(dest: &Path) -> PathBuf {
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.subsec_nanos());
     let seq = SEQ.fetch_add(1, Ordering::Relaxed);
-    dest.with_file_name(format!(".{name}.tmp-{}-{nanos}-{seq}", std::process::id()))
+    dest.with_file_name(format!(".{name}.tmp-{}-{nanos}-{seq}", owner_tag()))
 }
 
 /// A temporary name for `dest`, renamed on commit and removed if dropped uncommitted. Used
 /// directly where a library creates the file itself (by path).
+#[derive(Debug)]
 pub struct AtomicPath {
     tmp: PathBuf,
     dest: PathBuf,
@@ -44,16 +48,23 @@ impl AtomicPath {
         &self.tmp
     }
 
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+
     /// Make the file durable and give it its final name.
-    pub fn commit(self) -> std::io::Result<()> {
-        let file = File::open(&self.tmp)?;
+    pub fn commit(self) -> Result<(), OutputError> {
+        let file =
+            File::open(&self.tmp).map_err(|e| OutputError::io(&self.dest, "cannot reopen", e))?;
         self.commit_file(file)
     }
 
-    fn commit_file(mut self, file: File) -> std::io::Result<()> {
-        file.sync_all()?;
+    fn commit_file(mut self, file: File) -> Result<(), OutputError> {
+        file.sync_all()
+            .map_err(|e| OutputError::io(&self.dest, "cannot write", e))?;
         drop(file);
-        std::fs::rename(&self.tmp, &self.dest)?;
+        std::fs::rename(&self.tmp, &self.dest)
+            .map_err(|e| OutputError::io(&self.dest, "cannot rename into place", e))?;
         self.committed = true;
         Ok(())
     }
@@ -68,25 +79,32 @@ impl Drop for AtomicPath {
 }
 
 /// A file we write ourselves under a temporary name.
+#[derive(Debug)]
 pub struct AtomicFile(AtomicPath);
 
 impl AtomicFile {
     /// Create a temporary file beside `dest`.
-    pub fn create(dest: &Path) -> std::io::Result<(Self, File)> {
+    pub fn create(dest: &Path) -> Result<(Self, File), OutputError> {
         let path = AtomicPath::reserve(dest);
-        let file = File::create(path.tmp())?;
+        let file =
+            File::create(path.tmp()).map_err(|e| OutputError::io(dest, "cannot create", e))?;
         Ok((Self(path), file))
     }
 
+    pub fn dest(&self) -> &Path {
+        self.0.dest()
+    }
+
     /// Make the file durable and give it its final name.
-    pub fn commit(self, file: File) -> std::io::Result<()> {
+    pub fn commit(self, file: File) -> Result<(), OutputError> {
         self.0.commit_file(file)
     }
 }
 
 /// Write a whole small file atomically.
-pub fn write(dest: &Path, bytes: &[u8]) -> std::io::Result<()> {
+pub fn write(dest: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     let (guard, mut file) = AtomicFile::create(dest)?;
-    file.write_all(bytes)?;
+    file.write_all(bytes)
+        .map_err(|e| OutputError::io(dest, "cannot write", e))?;
     guard.commit(file)
 }

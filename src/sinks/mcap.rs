@@ -3,11 +3,12 @@
 //! simulation time in ns, zstd chunks with message and chunk indexes (readers can seek), the
 //! scenario's key values as a metadata record and the scenario TOML as an attachment.
 
-use super::Sink;
 use super::atomic::AtomicFile;
-use crate::model::Model;
-use crate::sample::Sample;
-use anyhow::Context;
+use super::{RunEnd, Sink, SinkContext};
+use crate::archive::names::{MCAP_METADATA_RECORD, MCAP_SCENARIO_ATTACHMENT, META_SCENARIO_TOML};
+use crate::error::OutputError;
+use crate::model::{Dof, Model};
+use crate::sample::{GearQuantity, MeshQuantity, Sample};
 use prost::Message;
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -36,14 +37,15 @@ pub fn time_ns(t_s: f64) -> u64 {
     (t_s * 1e9).round() as u64
 }
 
+fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> OutputError + '_ {
+    move |e| OutputError::new(path, format!("cannot write MCAP: {e}"))
+}
+
 impl McapSink {
-    pub fn create(
-        path: &Path,
-        model: &Model,
-        metadata: &[(String, String)],
-    ) -> anyhow::Result<Self> {
-        let (guard, file) = AtomicFile::create(path)
-            .with_context(|| format!("cannot create {}", path.display()))?;
+    pub fn create(path: &Path, ctx: &SinkContext) -> Result<Self, OutputError> {
+        let model = ctx.model;
+        let err = mcap_err(path);
+        let (guard, file) = AtomicFile::create(path)?;
         // Zstd at level 1: the same size as the default level 3 (2.0x Parquet) for about 30 %
         // less write time (measured with `geardyn bench --formats`); LZ4 is 3x cheaper still but
         // 10 % larger. Message indexes stay on: Python readers need them.
@@ -53,21 +55,24 @@ impl McapSink {
             .chunk_size(Some(4 << 20))
             .profile("")
             .library(format!("geardyn {}", crate::VERSION));
-        let mut writer = opts.create(BufWriter::new(file))?;
-        let gear_schema = writer.add_schema("geardyn.GearState", "protobuf", DESCRIPTOR_SET)?;
-        let mesh_schema = writer.add_schema("geardyn.MeshState", "protobuf", DESCRIPTOR_SET)?;
+        let mut writer = opts.create(BufWriter::new(file)).map_err(&err)?;
+        let gear_schema = writer
+            .add_schema("geardyn.GearState", "protobuf", DESCRIPTOR_SET)
+            .map_err(&err)?;
+        let mesh_schema = writer
+            .add_schema("geardyn.MeshState", "protobuf", DESCRIPTOR_SET)
+            .map_err(&err)?;
         let mut gear_channels = Vec::new();
         for g in &model.gears {
             let meta = BTreeMap::from([
                 ("gear".to_string(), g.id.clone()),
                 ("units".into(), "SI".into()),
             ]);
-            gear_channels.push(writer.add_channel(
-                gear_schema,
-                &format!("/gears/{}", g.id),
-                "protobuf",
-                &meta,
-            )?);
+            gear_channels.push(
+                writer
+                    .add_channel(gear_schema, &format!("/gears/{}", g.id), "protobuf", &meta)
+                    .map_err(&err)?,
+            );
         }
         let mut mesh_channels = Vec::new();
         for m in &model.meshes {
@@ -76,24 +81,27 @@ impl McapSink {
                 ("static_force_N".into(), m.static_force_n.to_string()),
                 ("stage".into(), m.stage.to_string()),
             ]);
-            mesh_channels.push(writer.add_channel(
-                mesh_schema,
-                &format!("/meshes/{}", m.id),
-                "protobuf",
-                &meta,
-            )?);
+            mesh_channels.push(
+                writer
+                    .add_channel(mesh_schema, &format!("/meshes/{}", m.id), "protobuf", &meta)
+                    .map_err(&err)?,
+            );
         }
-        writer.write_metadata(&mcap::records::Metadata {
-            name: "geardyn.scenario".into(),
-            metadata: key_values(model, metadata),
-        })?;
-        writer.attach(&mcap::Attachment {
-            log_time: 0,
-            create_time: 0,
-            name: "scenario.toml".into(),
-            media_type: "application/toml".into(),
-            data: std::borrow::Cow::Borrowed(model.resolved_toml.as_bytes()),
-        })?;
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: MCAP_METADATA_RECORD.into(),
+                metadata: key_values(model, &ctx.metadata),
+            })
+            .map_err(&err)?;
+        writer
+            .attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: MCAP_SCENARIO_ATTACHMENT.into(),
+                media_type: "application/toml".into(),
+                data: std::borrow::Cow::Borrowed(ctx.provenance.resolved_toml.as_bytes()),
+            })
+            .map_err(&err)?;
         Ok(Self {
             guard,
             writer,
@@ -104,9 +112,10 @@ impl McapSink {
         })
     }
 
-    fn put(&mut self, channel_id: u16, time: u64, msg: &impl Message) -> anyhow::Result<()> {
+    fn put(&mut self, channel_id: u16, time: u64, msg: &impl Message) -> Result<(), OutputError> {
         self.buf.clear();
-        msg.encode(&mut self.buf)?;
+        msg.encode(&mut self.buf)
+            .map_err(|e| OutputError::new(self.guard.dest(), e))?;
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -114,44 +123,37 @@ impl McapSink {
             publish_time: time,
         };
         self.sequence = self.sequence.wrapping_add(1);
-        self.writer.write_to_known_channel(&header, &self.buf)?;
+        self.writer
+            .write_to_known_channel(&header, &self.buf)
+            .map_err(mcap_err(self.guard.dest()))?;
         Ok(())
     }
 }
 
 /// The scenario's key values: operating point, solver settings and per-mesh modification.
 fn key_values(model: &Model, metadata: &[(String, String)]) -> BTreeMap<String, String> {
-    let sc = &model.scenario;
     let mut kv: BTreeMap<String, String> = metadata
         .iter()
-        .filter(|(k, _)| k != "geardyn.scenario_toml")
+        .filter(|(k, _)| k != META_SCENARIO_TOML)
         .cloned()
         .collect();
-    kv.insert(
-        "input_torque_Nm".into(),
-        sc.operating.input_torque_Nm.to_string(),
-    );
-    kv.insert(
-        "input_speed_rpm".into(),
-        sc.operating.input_speed_rpm.to_string(),
-    );
+    let s = &model.settings;
+    kv.insert("input_torque_Nm".into(), model.input_torque_nm.to_string());
+    kv.insert("input_speed_rpm".into(), model.input_speed_rpm.to_string());
     kv.insert(
         "output_torque_Nm".into(),
         model.output_torque_nm.to_string(),
     );
     kv.insert(
         "integrator".into(),
-        format!("{:?}", sc.solver.integrator).to_lowercase(),
+        format!("{:?}", s.integrator).to_lowercase(),
     );
     kv.insert(
         "steps_per_mesh_period".into(),
-        sc.solver.steps_per_mesh_period.to_string(),
+        s.steps_per_mesh_period.to_string(),
     );
-    kv.insert(
-        "discard_cycles".into(),
-        sc.solver.discard_cycles.to_string(),
-    );
-    kv.insert("record_cycles".into(), sc.solver.record_cycles.to_string());
+    kv.insert("discard_cycles".into(), s.discard_cycles.to_string());
+    kv.insert("record_cycles".into(), s.record_cycles.to_string());
     for m in &model.meshes {
         kv.insert(format!("{}.rho_um", m.id), (m.rho_m * 1e6).to_string());
         kv.insert(format!("{}.xi", m.id), m.xi.to_string());
@@ -160,31 +162,34 @@ fn key_values(model: &Model, metadata: &[(String, String)]) -> BTreeMap<String, 
 }
 
 impl Sink for McapSink {
-    fn write(&mut self, s: &Sample) -> anyhow::Result<()> {
+    fn write(&mut self, s: &Sample) -> Result<(), OutputError> {
         let time = time_ns(s.t_s);
         for g in 0..self.gear_channels.len() {
-            let (q, v) = (&s.q[4 * g..4 * g + 4], &s.v[4 * g..4 * g + 4]);
+            let q = |d| s.gear(g, GearQuantity::Displacement(d));
+            let v = |d| s.gear(g, GearQuantity::Velocity(d));
+            // Every field of the message from the typed layout (a new proto field does not
+            // compile until it is set here; tests/schemas.rs checks the proto against the layout).
             let msg = proto::GearState {
                 t: s.t_s,
-                x: q[0],
-                y: q[1],
-                z: q[2],
-                theta: q[3],
-                vx: v[0],
-                vy: v[1],
-                vz: v[2],
-                omega: v[3],
+                x: q(Dof::X),
+                y: q(Dof::Y),
+                z: q(Dof::Z),
+                theta: q(Dof::Theta),
+                vx: v(Dof::X),
+                vy: v(Dof::Y),
+                vz: v(Dof::Z),
+                omega: v(Dof::Theta),
             };
             self.put(self.gear_channels[g], time, &msg)?;
         }
         for (m, st) in s.meshes.iter().enumerate() {
             let msg = proto::MeshState {
                 t: s.t_s,
-                lambda: st.lambda_m,
-                k: st.k_n_m,
-                g: st.g_m,
-                force: st.force_n,
-                kv: st.kv,
+                lambda: MeshQuantity::Lambda.of(st),
+                k: MeshQuantity::K.of(st),
+                g: MeshQuantity::G.of(st),
+                force: MeshQuantity::Force.of(st),
+                kv: MeshQuantity::Kv.of(st),
                 contact: st.contact as i32,
             };
             self.put(self.mesh_channels[m], time, &msg)?;
@@ -192,17 +197,18 @@ impl Sink for McapSink {
         Ok(())
     }
 
-    fn finish(self: Box<Self>) -> anyhow::Result<()> {
+    fn finish(self: Box<Self>, _: &RunEnd) -> Result<(), OutputError> {
         let Self {
             guard, mut writer, ..
         } = *self;
+        let dest = guard.dest().to_path_buf();
+        let err = mcap_err(&dest);
         // finish() writes the summary section and indexes; dropping would swallow its errors.
-        writer.finish()?;
+        writer.finish().map_err(&err)?;
         let file = writer
             .into_inner()
             .into_inner()
-            .map_err(|e| e.into_error())?;
-        guard.commit(file)?;
-        Ok(())
+            .map_err(|e| OutputError::new(&dest, e.into_error()))?;
+        guard.commit(file)
     }
 }

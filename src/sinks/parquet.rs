@@ -2,11 +2,12 @@
 //! Arrow field metadata, the resolved scenario in the file metadata. Streams in row groups, so
 //! memory stays flat in run length. Settings per shared/design/FORMATS.md.
 
-use super::Sink;
 use super::atomic::AtomicFile;
-use crate::sample::{Channel, ChannelType, Sample};
-use anyhow::Context;
-use arrow::array::{ArrayRef, Float64Array, Int8Array};
+use super::{RunEnd, Sink, SinkContext};
+use crate::error::OutputError;
+use crate::run::Precision;
+use crate::sample::{Channel, ChannelType, Sample, Source};
+use arrow::array::{ArrayRef, Float32Array, Float64Array, Int8Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use parquet::arrow::ArrowWriter;
@@ -24,28 +25,46 @@ pub const DEFAULT_ROW_GROUP_ROWS: usize = 16_384;
 
 enum Column {
     F64(Vec<f64>),
+    F32(Vec<f32>),
     I8(Vec<i8>),
+}
+
+impl Column {
+    fn is_empty(&self) -> bool {
+        match self {
+            Column::F64(v) => v.is_empty(),
+            Column::F32(v) => v.is_empty(),
+            Column::I8(v) => v.is_empty(),
+        }
+    }
 }
 
 pub struct ParquetSink {
     guard: AtomicFile,
     writer: ArrowWriter<File>,
     schema: Arc<Schema>,
+    sources: Vec<Source>,
     columns: Vec<Column>,
     row_group_rows: usize,
     rows: usize,
 }
 
+/// Arrow type of a channel: time stays f64 whatever the precision (its spacing matters).
+fn arrow_type(c: &Channel, precision: Precision) -> DataType {
+    match (c.ty, precision, c.source) {
+        (ChannelType::Int8, _, _) => DataType::Int8,
+        (ChannelType::Float64, Precision::F32, s) if s != Source::Time => DataType::Float32,
+        (ChannelType::Float64, _, _) => DataType::Float64,
+    }
+}
+
 /// The Arrow schema of a trajectory: every field carries `unit` and `meaning` metadata.
-pub fn schema(channels: &[Channel]) -> Schema {
+pub fn schema(channels: &[Channel], precision: Precision) -> Schema {
     Schema::new(
         channels
             .iter()
             .map(|c| {
-                let ty = match c.ty {
-                    ChannelType::Float64 => DataType::Float64,
-                    ChannelType::Int8 => DataType::Int8,
-                };
+                let ty = arrow_type(c, precision);
                 Field::new(&c.name, ty, false).with_metadata(HashMap::from([
                     ("unit".to_string(), c.unit.to_string()),
                     ("meaning".to_string(), c.meaning.clone()),
@@ -61,10 +80,11 @@ pub fn writer_properties(
     schema: &Schema,
     metadata: &[(String, String)],
     row_group_rows: usize,
-) -> anyhow::Result<WriterProperties> {
+) -> WriterProperties {
+    let level = ZstdLevel::try_new(ZSTD_LEVEL).unwrap_or_default();
     let mut props = WriterProperties::builder()
         .set_writer_version(WriterVersion::PARQUET_2_0)
-        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
+        .set_compression(Compression::ZSTD(level))
         .set_dictionary_enabled(false)
         .set_statistics_enabled(EnabledStatistics::Chunk)
         .set_max_row_group_row_count(Some(row_group_rows))
@@ -77,7 +97,7 @@ pub fn writer_properties(
     for f in schema
         .fields()
         .iter()
-        .filter(|f| f.data_type() == &DataType::Float64)
+        .filter(|f| matches!(f.data_type(), DataType::Float64 | DataType::Float32))
     {
         // Byte-stream split is the lever that makes full-precision doubles compress.
         props = props.set_column_encoding(
@@ -85,45 +105,52 @@ pub fn writer_properties(
             Encoding::BYTE_STREAM_SPLIT,
         );
     }
-    Ok(props.build())
+    props.build()
+}
+
+/// Zstd level of every Parquet file (FORMATS.md: level 3, the library default).
+const ZSTD_LEVEL: i32 = 3;
+
+fn parquet_err(
+    path: &std::path::Path,
+) -> impl Fn(parquet::errors::ParquetError) -> OutputError + '_ {
+    move |e| OutputError::new(path, format!("cannot write Parquet: {e}"))
 }
 
 impl ParquetSink {
-    /// `metadata` goes into the file's key-value metadata (scenario, version, ...).
     pub fn create(
         path: &Path,
-        channels: &[Channel],
-        metadata: &[(String, String)],
+        ctx: &SinkContext,
         row_group_rows: usize,
-    ) -> anyhow::Result<Self> {
-        let schema = Arc::new(schema(channels));
-        let props = writer_properties(&schema, metadata, row_group_rows)?;
-        let (guard, file) = AtomicFile::create(path)
-            .with_context(|| format!("cannot create {}", path.display()))?;
-        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))?;
-        let columns = channels
+    ) -> Result<Self, OutputError> {
+        let channels = ctx.model.layout.channels();
+        let schema = Arc::new(schema(channels, ctx.precision));
+        let props = writer_properties(&schema, &ctx.metadata, row_group_rows);
+        let (guard, file) = AtomicFile::create(path)?;
+        let writer =
+            ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(parquet_err(path))?;
+        let columns = schema
+            .fields()
             .iter()
-            .map(|c| match c.ty {
-                ChannelType::Float64 => Column::F64(Vec::with_capacity(row_group_rows)),
-                ChannelType::Int8 => Column::I8(Vec::with_capacity(row_group_rows)),
+            .map(|f| match f.data_type() {
+                DataType::Int8 => Column::I8(Vec::with_capacity(row_group_rows)),
+                DataType::Float32 => Column::F32(Vec::with_capacity(row_group_rows)),
+                _ => Column::F64(Vec::with_capacity(row_group_rows)),
             })
             .collect();
         Ok(Self {
             guard,
             writer,
             schema,
+            sources: channels.iter().map(|c| c.source).collect(),
             columns,
             row_group_rows,
             rows: 0,
         })
     }
 
-    fn flush_rows(&mut self) -> anyhow::Result<()> {
-        if self
-            .columns
-            .first()
-            .is_none_or(|c| matches!(c, Column::F64(v) if v.is_empty()))
-        {
+    fn flush_rows(&mut self) -> Result<(), OutputError> {
+        if self.columns.first().is_none_or(Column::is_empty) {
             return Ok(());
         }
         let arrays: Vec<ArrayRef> = self
@@ -132,15 +159,19 @@ impl ParquetSink {
             .map(|c| -> ArrayRef {
                 match c {
                     Column::F64(v) => Arc::new(Float64Array::from(std::mem::take(v))),
+                    Column::F32(v) => Arc::new(Float32Array::from(std::mem::take(v))),
                     Column::I8(v) => Arc::new(Int8Array::from(std::mem::take(v))),
                 }
             })
             .collect();
-        let batch = RecordBatch::try_new(self.schema.clone(), arrays)?;
-        self.writer.write(&batch)?;
+        let path = self.guard.dest().to_path_buf();
+        let batch = RecordBatch::try_new(self.schema.clone(), arrays)
+            .map_err(|e| OutputError::new(&path, e))?;
+        self.writer.write(&batch).map_err(parquet_err(&path))?;
         for c in &mut self.columns {
             match c {
                 Column::F64(v) => v.reserve(self.row_group_rows),
+                Column::F32(v) => v.reserve(self.row_group_rows),
                 Column::I8(v) => v.reserve(self.row_group_rows),
             }
         }
@@ -149,11 +180,13 @@ impl ParquetSink {
 }
 
 impl Sink for ParquetSink {
-    fn write(&mut self, sample: &Sample) -> anyhow::Result<()> {
-        for (i, c) in self.columns.iter_mut().enumerate() {
+    fn write(&mut self, sample: &Sample) -> Result<(), OutputError> {
+        for (c, src) in self.columns.iter_mut().zip(&self.sources) {
+            let v = sample.value(*src);
             match c {
-                Column::F64(v) => v.push(sample.value(i)),
-                Column::I8(v) => v.push(sample.value(i) as i8),
+                Column::F64(col) => col.push(v),
+                Column::F32(col) => col.push(v as f32),
+                Column::I8(col) => col.push(v as i8),
             }
         }
         self.rows += 1;
@@ -163,11 +196,11 @@ impl Sink for ParquetSink {
         Ok(())
     }
 
-    fn finish(mut self: Box<Self>) -> anyhow::Result<()> {
+    fn finish(mut self: Box<Self>, _: &RunEnd) -> Result<(), OutputError> {
         self.flush_rows()?;
         let this = *self;
-        let file = this.writer.into_inner()?;
-        this.guard.commit(file)?;
-        Ok(())
+        let path = this.guard.dest().to_path_buf();
+        let file = this.writer.into_inner().map_err(parquet_err(&path))?;
+        this.guard.commit(file)
     }
 }

@@ -1,186 +1,419 @@
-//! The run as a Rerun recording (.rrd) on a `sim_time` timeline: every trajectory channel as a
-//! scalar series (`/gears/<id>/<q>`, `/meshes/<id>/<q>`) sent column-wise in chunks (memory
-//! flat in run length), the scenario as a text document, a 3D view of the train, Kv spectra of
-//! every mesh, and a default layout (blueprint). Settings per shared/design/FORMATS.md.
+//! The run as a Rerun recording (.rrd) on a `sim_time` timeline.
+//!
+//! Layout: one entity per quantity kind, `/gears/<q>` and `/meshes/<q>`, each holding one named
+//! series per gear or mesh (`SeriesLines` names) as a `Scalars` batch per row. One unit per
+//! entity makes one unit per plot, and a row id and a time are paid per quantity kind instead
+//! of per scalar (the file is 2.3x smaller than one entity per channel; one entity per gear or
+//! mesh would be 3 % smaller still but mixes metres, newtons and Kv in one plot).
+//!
+//! Besides the series: typed recording properties (scenario, version, campaign and run id,
+//! every axis value, speed and torque, and at the end each mesh's peak Kv and separation),
+//! the scenario as a text document, the 3D train of [`View`](crate::view::View) with force
+//! arrows, the Kv spectra, and a default layout (blueprint).
 
-use super::Sink;
 use super::atomic::AtomicPath;
-use crate::analysis::spectrum::{Welch, Window};
-use crate::model::Model;
-use crate::sample::{self, Sample};
-use anyhow::Context;
-use rerun::blueprint::{
-    BarChartView, Blueprint, BlueprintActivation, Horizontal, Spatial3DView, Tabs,
-    TextDocumentView, TimeSeriesView, Vertical,
-};
+use super::{RunEnd, Sink, SinkContext};
+use crate::archive::run_summary::AxisValue;
+use crate::error::OutputError;
+use crate::sample::{GearQuantity, MeshQuantity, Sample};
+use crate::view::{DISPLACEMENT_AMPLIFICATION, POSE_EVERY, View};
+use arrow::array::{ArrayRef, BooleanArray, Float64Array, Int64Array, StringArray};
+use indexmap::IndexMap;
 use rerun::{RecordingStream, TimeColumn};
 use std::path::Path;
+use std::sync::Arc;
+use std::time::Duration;
+
+mod blueprint;
 
 /// Rows per `send_columns` chunk.
 const CHUNK_ROWS: usize = 4096;
-/// Gear centre displacements are drawn magnified by this factor in the 3D view.
-pub const DISPLACEMENT_AMPLIFICATION: f64 = 1000.0;
-/// The 3D view gets every N-th recorded step: at 100 steps per mesh period that is still
-/// about 270 poses per revolution of the input gear, and it keeps the file small.
-const TRANSFORM_EVERY: usize = 10;
-/// Axial distance between the stage planes in the 3D view [m].
-const STAGE_PLANE_M: f64 = 0.06;
 pub const TIMELINE: &str = "sim_time";
+/// How long the recording may take to reach the disk at the end before the run fails (a full
+/// or stuck disk must not hang the run).
+const FLUSH_TIMEOUT: Duration = Duration::from_secs(120);
+/// Application id of every geardyn recording (the viewer groups recordings by it).
+pub const APPLICATION_ID: &str = "geardyn";
+
+/// How a recording names itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingInfo {
+    /// Stable id (the catalog's segment id): deterministic, so a rerun replaces it.
+    pub recording_id: String,
+    /// What the viewer lists, e.g. `fig5 r00178 rho_stage1_um=8 rho_stage2_um=10`.
+    pub name: String,
+    pub campaign: Option<String>,
+    pub run_id: Option<String>,
+    pub params: IndexMap<String, AxisValue>,
+}
+
+impl RecordingInfo {
+    pub fn standalone(scenario: &str) -> Self {
+        Self {
+            recording_id: scenario.to_string(),
+            name: scenario.to_string(),
+            campaign: None,
+            run_id: None,
+            params: IndexMap::new(),
+        }
+    }
+
+    pub fn campaign_run(campaign: &str, run_id: &str, params: IndexMap<String, AxisValue>) -> Self {
+        let mut name = format!("{campaign} {run_id}");
+        for (k, v) in &params {
+            name.push_str(&format!(" {k}={}", v.text()));
+        }
+        Self {
+            recording_id: format!("{campaign}_{run_id}"),
+            name,
+            campaign: Some(campaign.to_string()),
+            run_id: Some(run_id.to_string()),
+            params,
+        }
+    }
+}
+
+/// Stream to a viewer while the file is written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Live {
+    /// A running viewer or server at this gRPC URL (default: Rerun's local proxy).
+    Connect(Option<String>),
+    /// Start a native viewer and connect to it.
+    Spawn,
+}
+
+fn rerun_err(path: &Path) -> impl Fn(rerun::RecordingStreamError) -> OutputError + '_ {
+    move |e| OutputError::new(path, format!("rerun: {e}"))
+}
+
+/// The local viewer's gRPC proxy (Rerun's default port).
+fn default_url() -> String {
+    format!(
+        "rerun+http://127.0.0.1:{}/proxy",
+        rerun::DEFAULT_SERVER_PORT
+    )
+}
+
+/// Open a recording stream that saves to `tmp` (and streams live, if asked).
+pub fn open_stream(
+    tmp: &Path,
+    dest: &Path,
+    recording_id: &str,
+    live: Option<&Live>,
+) -> Result<RecordingStream, OutputError> {
+    let builder = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
+        .recording_id(recording_id)
+        .send_properties(false);
+    let file = rerun::sink::FileSink::new(tmp)
+        .map_err(|e| OutputError::new(dest, format!("cannot create: {e}")))?;
+    let url = match live {
+        None => None,
+        Some(Live::Connect(url)) => Some((url.clone().unwrap_or_else(default_url), "--connect")),
+        Some(Live::Spawn) => {
+            rerun::spawn(&rerun::SpawnOptions::default())
+                .map_err(|e| OutputError::new(dest, format!("--spawn: {e}")))?;
+            Some((default_url(), "--spawn"))
+        }
+    };
+    let rec = match url {
+        None => builder.set_sinks((file,)),
+        Some((url, flag)) => {
+            let parsed = url
+                .parse()
+                .map_err(|e| OutputError::new(dest, format!("{flag} {url}: {e}")))?;
+            builder.set_sinks((file, rerun::sink::GrpcSink::new(parsed)))
+        }
+    };
+    rec.map_err(|e| OutputError::new(dest, format!("rerun: {e}")))
+}
+
+/// Flush within [`FLUSH_TIMEOUT`], then drop the stream (the file is complete only after the
+/// drop) and move it into place.
+pub fn finish_stream(rec: RecordingStream, path: AtomicPath) -> Result<(), OutputError> {
+    let dest = path.dest().to_path_buf();
+    rec.flush_with_timeout(FLUSH_TIMEOUT)
+        .map_err(|e| OutputError::new(&dest, format!("cannot write: {e}")))?;
+    drop(rec);
+    path.commit()
+}
+
+/// Typed properties: each value keeps its type (numbers as numbers), so the catalog can filter
+/// and sort segments by them.
+pub fn any_values<'a>(
+    items: impl IntoIterator<Item = (&'a str, &'a AxisValue)>,
+) -> rerun::AnyValues {
+    items
+        .into_iter()
+        .fold(rerun::AnyValues::default(), |acc, (k, v)| {
+            let array: ArrayRef = match v {
+                AxisValue::Bool(b) => Arc::new(BooleanArray::from(vec![*b])),
+                AxisValue::Int(i) => Arc::new(Int64Array::from(vec![*i])),
+                AxisValue::Float(f) => Arc::new(Float64Array::from(vec![*f])),
+                AxisValue::Str(s) => Arc::new(StringArray::from(vec![s.as_str()])),
+            };
+            // Names are validated (non-empty); an empty one is skipped rather than logged.
+            match rerun::ComponentIdentifier::try_new(k) {
+                Ok(id) => acc.with_component_from_data(id, array),
+                Err(_) => acc,
+            }
+        })
+}
+
+/// Entity of a quantity kind: `/gears/theta`, `/meshes/kv`.
+pub fn gear_entity(q: GearQuantity) -> String {
+    format!("/gears/{}", q.name())
+}
+
+pub fn mesh_entity(q: MeshQuantity) -> String {
+    format!("/meshes/{}", q.name())
+}
 
 pub struct RerunSink {
     path: AtomicPath,
     rec: RecordingStream,
-    /// Entity path of every channel but `t`.
-    entities: Vec<String>,
+    n_gears: usize,
+    n_meshes: usize,
     times: Vec<f64>,
-    columns: Vec<Vec<f64>>,
-    gears: Vec<GearView>,
+    /// Row-major values per quantity kind: gear quantities then mesh quantities.
+    gear_values: Vec<Vec<f64>>,
+    mesh_values: Vec<Vec<f64>>,
+    train: Train,
     rows: usize,
-    transform_times: Vec<f64>,
-    translations: Vec<Vec<[f32; 3]>>,
-    rotations: Vec<Vec<rerun::RotationAxisAngle>>,
-    spectra: Vec<(String, Welch)>,
-}
-
-struct GearView {
-    id: String,
-    center: [f64; 2],
-    plane_z: f64,
-    sense: f64,
-    speed_rad_s: f64,
-}
-
-/// Entity path of a trajectory channel: `g1_theta` -> `/gears/g1/theta`.
-pub fn entity_path(model: &Model, channel: &str) -> String {
-    let (owner, quantity) = channel
-        .split_once('_')
-        .expect("channels are <owner>_<quantity>");
-    let kind = if model.gears.iter().any(|g| g.id == owner) {
-        "gears"
-    } else {
-        "meshes"
-    };
-    format!("/{kind}/{owner}/{quantity}")
 }
 
 impl RerunSink {
-    /// `recording_id` names the recording in the viewer and in catalog queries.
     pub fn create(
         path: &Path,
-        model: &Model,
-        recording_id: &str,
-        every: u32,
-    ) -> anyhow::Result<Self> {
+        ctx: &SinkContext,
+        info: &RecordingInfo,
+        live: Option<&Live>,
+    ) -> Result<Self, OutputError> {
         let target = AtomicPath::reserve(path);
-        let rec = rerun::RecordingStreamBuilder::new("geardyn")
-            .recording_id(recording_id)
-            .save(target.tmp())
-            .with_context(|| format!("cannot create {}", path.display()))?;
-        let channels = sample::channels(model);
-        let entities: Vec<String> = channels[1..]
-            .iter()
-            .map(|c| entity_path(model, &c.name))
-            .collect();
-        for (c, e) in channels[1..].iter().zip(&entities) {
-            rec.log_static(
-                e.as_str(),
-                &rerun::SeriesLines::new().with_names([format!("{} [{}]", c.name, c.unit)]),
-            )?;
+        let rec = open_stream(target.tmp(), path, &info.recording_id, live)?;
+        let err = rerun_err(path);
+        let model = ctx.model;
+        send_properties(&rec, ctx, info).map_err(&err)?;
+        for q in GearQuantity::ALL {
+            let names: Vec<String> = model
+                .gears
+                .iter()
+                .map(|g| format!("{} [{}]", g.id, q.unit()))
+                .collect();
+            rec.log_static(gear_entity(q), &rerun::SeriesLines::new().with_names(names))
+                .map_err(&err)?;
+        }
+        for q in MeshQuantity::ALL {
+            let names: Vec<String> = model
+                .meshes
+                .iter()
+                .map(|m| format!("{} [{}]", m.id, q.unit()))
+                .collect();
+            rec.log_static(mesh_entity(q), &rerun::SeriesLines::new().with_names(names))
+                .map_err(&err)?;
         }
         rec.log_static(
             "/scenario",
-            &rerun::TextDocument::new(format!("```toml\n{}\n```", model.resolved_toml))
+            &rerun::TextDocument::new(format!("```toml\n{}\n```", ctx.provenance.resolved_toml))
                 .with_media_type(rerun::MediaType::markdown()),
-        )?;
-        let gears = train_geometry(&rec, model)?;
-        send_blueprint(&rec, model)?;
-
-        // Samples arrive every `every` grid steps. One segment = the common period of all
-        // excitations when the window allows (54 cycles of the reference mesh in the Dong
-        // train), so the mesh lines of both stages fall on bins.
-        let every = every.max(1) as usize;
-        let dt =
-            every as f64 * model.reference_period_s / model.settings.steps_per_mesh_period as f64;
-        let per_cycle = model.settings.steps_per_mesh_period as usize;
-        let cycles = (model.settings.record_cycles as usize).clamp(1, 54);
-        let spectra = model
-            .meshes
-            .iter()
-            .map(|m| {
-                (
-                    m.id.clone(),
-                    Welch::new((per_cycle * cycles / every).max(2), dt, Window::Hann),
-                )
-            })
-            .collect();
-        let n = entities.len();
+        )
+        .map_err(&err)?;
+        let train = Train::log_static(&rec, ctx.view).map_err(&err)?;
+        blueprint::send_run_blueprint(&rec, ctx.model, ctx.view).map_err(&err)?;
         Ok(Self {
             path: target,
             rec,
-            entities,
+            n_gears: model.gears.len(),
+            n_meshes: model.meshes.len(),
             times: Vec::with_capacity(CHUNK_ROWS),
-            columns: vec![Vec::with_capacity(CHUNK_ROWS); n],
+            gear_values: vec![
+                Vec::with_capacity(CHUNK_ROWS * model.gears.len());
+                GearQuantity::ALL.len()
+            ],
+            mesh_values: vec![
+                Vec::with_capacity(CHUNK_ROWS * model.meshes.len());
+                MeshQuantity::ALL.len()
+            ],
+            train,
             rows: 0,
-            transform_times: Vec::with_capacity(CHUNK_ROWS),
-            translations: vec![Vec::with_capacity(CHUNK_ROWS); gears.len()],
-            rotations: vec![Vec::with_capacity(CHUNK_ROWS); gears.len()],
-            gears,
-            spectra,
         })
     }
 
-    fn flush_chunk(&mut self) -> anyhow::Result<()> {
+    fn flush_chunk(&mut self) -> Result<(), OutputError> {
         if self.times.is_empty() {
             return Ok(());
         }
+        let err = rerun_err(self.path.dest());
+        let rows = self.times.len();
         let time = || TimeColumn::new_duration_secs(TIMELINE, self.times.iter().copied());
-        for (e, col) in self.entities.iter().zip(self.columns.iter_mut()) {
-            self.rec.send_columns(
-                e.as_str(),
-                [time()],
-                rerun::Scalars::new(col.drain(..)).columns_of_unit_batches()?,
-            )?;
+        let (rec, ng, nm) = (&self.rec, self.n_gears, self.n_meshes);
+        let send =
+            |entity: String, values: &mut Vec<f64>, width: usize| -> Result<(), OutputError> {
+                let columns = rerun::Scalars::new(values.drain(..))
+                    .columns(std::iter::repeat_n(width, rows))
+                    .map_err(|e| OutputError::new(self.path.dest(), format!("rerun: {e}")))?;
+                rec.send_columns(entity, [time()], columns).map_err(&err)
+            };
+        for (q, values) in GearQuantity::ALL.iter().zip(self.gear_values.iter_mut()) {
+            send(gear_entity(*q), values, ng)?;
         }
-        for (g, (tr, rot)) in self
-            .gears
-            .iter()
-            .zip(self.translations.iter_mut().zip(self.rotations.iter_mut()))
-        {
-            if tr.is_empty() {
-                continue;
-            }
-            let cols = rerun::Transform3D::update_fields()
-                .with_many_translation(tr.drain(..))
-                .with_many_rotation_axis_angle(rot.drain(..))
-                .columns_of_unit_batches()?;
-            let times =
-                TimeColumn::new_duration_secs(TIMELINE, self.transform_times.iter().copied());
-            self.rec
-                .send_columns(format!("/train/{}", g.id), [times], cols)?;
+        for (q, values) in MeshQuantity::ALL.iter().zip(self.mesh_values.iter_mut()) {
+            send(mesh_entity(*q), values, nm)?;
         }
+        self.train.flush(rec).map_err(&err)?;
         self.times.clear();
-        self.transform_times.clear();
         Ok(())
     }
 }
 
 impl Sink for RerunSink {
-    fn write(&mut self, s: &Sample) -> anyhow::Result<()> {
+    fn write(&mut self, s: &Sample) -> Result<(), OutputError> {
         self.times.push(s.t_s);
-        for (i, col) in self.columns.iter_mut().enumerate() {
-            col.push(s.value(i + 1));
+        for (q, values) in GearQuantity::ALL.iter().zip(self.gear_values.iter_mut()) {
+            values.extend((0..self.n_gears).map(|g| s.gear(g, *q)));
         }
-        let pose = self.rows.is_multiple_of(TRANSFORM_EVERY);
+        for (q, values) in MeshQuantity::ALL.iter().zip(self.mesh_values.iter_mut()) {
+            values.extend(s.meshes.iter().map(|m| q.of(m)));
+        }
+        if self.rows.is_multiple_of(POSE_EVERY) {
+            self.train.push(s);
+        }
         self.rows += 1;
-        if pose {
-            self.transform_times.push(s.t_s);
+        if self.times.len() == CHUNK_ROWS {
+            self.flush_chunk()?;
         }
-        for (g, view) in self.gears.iter().enumerate().filter(|_| pose) {
-            let (x, y, theta) = (s.q[4 * g], s.q[4 * g + 1], s.q[4 * g + 3]);
+        Ok(())
+    }
+
+    fn finish(mut self: Box<Self>, end: &RunEnd) -> Result<(), OutputError> {
+        self.flush_chunk()?;
+        let dest = self.path.dest().to_path_buf();
+        let err = rerun_err(&dest);
+        if let Some(spectra) = &end.spectra {
+            for (m, s) in self.train.mesh_ids.iter().zip(spectra) {
+                let chart =
+                    rerun::BarChart::new(s.amplitude.clone()).with_abscissa(s.frequency_hz.clone());
+                self.rec
+                    .log_static(format!("/spectra/{m}/kv"), &chart)
+                    .map_err(&err)?;
+            }
+        }
+        let mut results: Vec<(String, AxisValue)> = Vec::new();
+        for m in &end.metrics.meshes {
+            results.push((format!("{}_peak_kv", m.id), AxisValue::Float(m.peak_kv)));
+            results.push((
+                format!("{}_separation_fraction", m.id),
+                AxisValue::Float(m.separation_fraction),
+            ));
+        }
+        self.rec
+            .send_property(
+                "results",
+                &any_values(results.iter().map(|(k, v)| (k.as_str(), v))),
+            )
+            .map_err(&err)?;
+        let Self { path, rec, .. } = *self;
+        finish_stream(rec, path)
+    }
+}
+
+/// Recording name and typed properties.
+fn send_properties(
+    rec: &RecordingStream,
+    ctx: &SinkContext,
+    info: &RecordingInfo,
+) -> rerun::RecordingStreamResult<()> {
+    rec.send_recording_name(info.name.clone())?;
+    let text = |s: &str| AxisValue::Str(s.to_string());
+    let mut run: Vec<(&str, AxisValue)> = vec![
+        ("scenario", text(&ctx.provenance.name)),
+        ("geardyn_version", text(crate::VERSION)),
+        (
+            "input_speed_rpm",
+            AxisValue::Float(ctx.model.input_speed_rpm),
+        ),
+        (
+            "input_torque_Nm",
+            AxisValue::Float(ctx.model.input_torque_nm),
+        ),
+    ];
+    if let Some(c) = &info.campaign {
+        run.push(("campaign", text(c)));
+    }
+    if let Some(r) = &info.run_id {
+        run.push(("run_id", text(r)));
+    }
+    rec.send_property("run", &any_values(run.iter().map(|(k, v)| (*k, v))))?;
+    if !info.params.is_empty() {
+        rec.send_property(
+            "params",
+            &any_values(info.params.iter().map(|(k, v)| (k.as_str(), v))),
+        )?;
+    }
+    Ok(())
+}
+
+/// The 3D train: static pitch circles with one label per gear, moving poses, force arrows.
+struct Train {
+    view: View,
+    mesh_ids: Vec<String>,
+    times: Vec<f64>,
+    translations: Vec<Vec<[f32; 3]>>,
+    rotations: Vec<Vec<rerun::RotationAxisAngle>>,
+    arrows: Vec<Vec<[f32; 3]>>,
+}
+
+impl Train {
+    fn log_static(rec: &RecordingStream, view: &View) -> rerun::RecordingStreamResult<Self> {
+        rec.log_static("/train", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        for g in &view.gears {
+            let r = g.pitch_radius_m as f32;
+            let circle: Vec<[f32; 3]> = (0..=96)
+                .map(|i| {
+                    let a = std::f32::consts::TAU * i as f32 / 96.0;
+                    [r * a.cos(), r * a.sin(), 0.0]
+                })
+                .collect();
+            // A spoke shows the rotation: one line from the centre to the pitch circle.
+            let spoke = vec![[0.0, 0.0, 0.0], [r, 0.0, 0.0]];
+            rec.log_static(
+                format!("/train/{}", g.id),
+                &rerun::LineStrips3D::new([circle, spoke])
+                    .with_labels([g.id.clone(), String::new()])
+                    .with_show_labels(true),
+            )?;
+        }
+        for m in &view.meshes {
+            rec.log_static(
+                format!("/train/forces/{}", m.id),
+                &rerun::Arrows3D::update_fields()
+                    .with_origins([[
+                        m.origin_m[0] as f32,
+                        m.origin_m[1] as f32,
+                        m.origin_m[2] as f32,
+                    ]])
+                    .with_labels([m.id.clone()]),
+            )?;
+        }
+        Ok(Self {
+            view: view.clone(),
+            mesh_ids: view.meshes.iter().map(|m| m.id.clone()).collect(),
+            times: Vec::new(),
+            translations: vec![Vec::new(); view.gears.len()],
+            rotations: vec![Vec::new(); view.gears.len()],
+            arrows: vec![Vec::new(); view.meshes.len()],
+        })
+    }
+
+    fn push(&mut self, s: &Sample) {
+        self.times.push(s.t_s);
+        for (g, view) in self.view.gears.iter().enumerate() {
+            let x = s.gear(g, GearQuantity::Displacement(crate::model::Dof::X));
+            let y = s.gear(g, GearQuantity::Displacement(crate::model::Dof::Y));
+            let theta = s.gear(g, GearQuantity::Displacement(crate::model::Dof::Theta));
             self.translations[g].push([
-                (view.center[0] + DISPLACEMENT_AMPLIFICATION * x) as f32,
-                (view.center[1] + DISPLACEMENT_AMPLIFICATION * y) as f32,
-                view.plane_z as f32,
+                (view.center_m[0] + DISPLACEMENT_AMPLIFICATION * x) as f32,
+                (view.center_m[1] + DISPLACEMENT_AMPLIFICATION * y) as f32,
+                view.center_m[2] as f32,
             ]);
             // Nominal rotation plus vibration, in the global frame (positive counter-clockwise).
             let angle = view.sense * (view.speed_rad_s * s.t_s + theta);
@@ -189,113 +422,46 @@ impl Sink for RerunSink {
                 rerun::Angle::from_radians(angle as f32),
             ));
         }
-        for ((_, w), m) in self.spectra.iter_mut().zip(s.meshes) {
-            w.push(m.kv);
+        for (k, m) in self.view.meshes.iter().enumerate() {
+            // No arrow while the teeth are apart: Kv is 0 then (damping acts only in contact).
+            let kv = s.meshes[k].kv;
+            let len = if s.meshes[k].contact == 0 {
+                0.0
+            } else {
+                kv * m.length_per_kv_m
+            };
+            self.arrows[k].push([
+                (m.direction[0] * len) as f32,
+                (m.direction[1] * len) as f32,
+                0.0,
+            ]);
         }
-        if self.times.len() == CHUNK_ROWS {
-            self.flush_chunk()?;
+    }
+
+    fn flush(&mut self, rec: &RecordingStream) -> rerun::RecordingStreamResult<()> {
+        if self.times.is_empty() {
+            return Ok(());
         }
+        let times = || TimeColumn::new_duration_secs(TIMELINE, self.times.iter().copied());
+        for (g, (tr, rot)) in self
+            .view
+            .gears
+            .iter()
+            .zip(self.translations.iter_mut().zip(self.rotations.iter_mut()))
+        {
+            let cols = rerun::Transform3D::update_fields()
+                .with_many_translation(tr.drain(..))
+                .with_many_rotation_axis_angle(rot.drain(..))
+                .columns_of_unit_batches()?;
+            rec.send_columns(format!("/train/{}", g.id), [times()], cols)?;
+        }
+        for (m, vectors) in self.view.meshes.iter().zip(self.arrows.iter_mut()) {
+            let cols = rerun::Arrows3D::update_fields()
+                .with_vectors(vectors.drain(..))
+                .columns_of_unit_batches()?;
+            rec.send_columns(format!("/train/forces/{}", m.id), [times()], cols)?;
+        }
+        self.times.clear();
         Ok(())
     }
-
-    fn finish(mut self: Box<Self>) -> anyhow::Result<()> {
-        self.flush_chunk()?;
-        for (id, w) in &self.spectra {
-            if w.segment_len() == 0 {
-                continue;
-            }
-            let s = w.finish();
-            // Bin 0 is the mean Kv (about 1): left out so the dynamic lines are readable.
-            let chart = rerun::BarChart::new(s.amplitude[1..].to_vec())
-                .with_abscissa(s.frequency_hz[1..].to_vec());
-            self.rec.log_static(format!("/spectra/{id}/kv"), &chart)?;
-        }
-        self.rec.flush_blocking()?;
-        let Self { path, rec, .. } = *self;
-        // The file is complete only once the stream is dropped.
-        drop(rec);
-        path.commit()?;
-        Ok(())
-    }
-}
-
-/// Static geometry of the 3D view: each gear's pitch circle and a tooth marker, in the gear's
-/// own frame (the per-step Transform3D moves and turns it).
-fn train_geometry(rec: &RecordingStream, model: &Model) -> anyhow::Result<Vec<GearView>> {
-    rec.log_static("/train", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    let mut views = Vec::new();
-    for (g, gear) in model.gears.iter().enumerate() {
-        let r = gear.pitch_radius_m as f32;
-        let circle: Vec<[f32; 3]> = (0..=72)
-            .map(|i| {
-                let a = std::f32::consts::TAU * i as f32 / 72.0;
-                [r * a.cos(), r * a.sin(), 0.0]
-            })
-            .collect();
-        let marker = vec![[0.0, 0.0, 0.0], [1.15 * r, 0.0, 0.0]];
-        rec.log_static(
-            format!("/train/{}", gear.id),
-            &rerun::LineStrips3D::new([circle, marker])
-                .with_labels([gear.id.clone(), format!("{} tooth", gear.id)]),
-        )?;
-        let stage = model
-            .meshes
-            .iter()
-            .filter(|m| m.driver == g || m.driven == g)
-            .map(|m| m.stage)
-            .min()
-            .unwrap_or(1);
-        views.push(GearView {
-            id: gear.id.clone(),
-            center: gear.center_m,
-            plane_z: -STAGE_PLANE_M * (stage as f64 - 1.0),
-            sense: gear.sense,
-            speed_rad_s: gear.speed_rad_s,
-        });
-    }
-    Ok(views)
-}
-
-/// Default layout: Kv and forces on the left; the train, spectra and scenario on the right.
-fn send_blueprint(rec: &RecordingStream, model: &Model) -> anyhow::Result<()> {
-    let per_mesh = |q: &str| {
-        model
-            .meshes
-            .iter()
-            .map(|m| format!("+ /meshes/{}/{q}", m.id))
-            .collect::<Vec<_>>()
-    };
-    let spectra: Vec<rerun::blueprint::ContainerLike> = model
-        .meshes
-        .iter()
-        .map(|m| {
-            BarChartView::new(format!("Kv spectrum {}", m.id))
-                .with_origin(format!("/spectra/{}", m.id))
-                .into()
-        })
-        .collect();
-    let left = Vertical::new([
-        TimeSeriesView::new("Kv")
-            .with_origin("/meshes")
-            .with_contents(per_mesh("kv"))
-            .into(),
-        TimeSeriesView::new("Mesh forces [N]")
-            .with_origin("/meshes")
-            .with_contents(per_mesh("force"))
-            .into(),
-    ]);
-    let right = Vertical::new([
-        Spatial3DView::new(format!(
-            "Train (displacements x{DISPLACEMENT_AMPLIFICATION})"
-        ))
-        .with_origin("/train")
-        .into(),
-        Tabs::new(spectra).into(),
-        TextDocumentView::new("Scenario")
-            .with_origin("/scenario")
-            .into(),
-    ]);
-    Blueprint::new(Horizontal::new([left.into(), right.into()]))
-        .send(rec, BlueprintActivation::default())?;
-    Ok(())
 }

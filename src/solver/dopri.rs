@@ -1,8 +1,49 @@
 //! Adaptive Dormand-Prince 5(4) with FSAL, the ode45 equivalent, on one smooth interval.
 //! Coefficients: Dormand & Prince (1980), as in Hairer, Norsett, Wanner, Solving ODEs I, table 5.2.
 
+use super::SimError;
 use super::rhs::{excitations, rhs};
 use crate::model::{Model, Segment};
+
+/// A step is "too small" below this fraction of the grid step, or below this many ulps of the
+/// current time (below that, t + h == t and the integration would not advance).
+pub const MIN_STEP_FRACTION: f64 = 1e-9;
+pub const MIN_STEP_ULPS: f64 = 64.0;
+/// Consecutive rejected steps before giving up (a healthy run rejects one or two in a row).
+pub const MAX_CONSECUTIVE_REJECTIONS: u32 = 50;
+
+/// Why Dormand-Prince gave up, and where.
+#[derive(Debug, Clone, Copy)]
+pub struct Failure {
+    t_s: f64,
+    h_s: f64,
+    /// State component with the largest scaled error of the last attempt.
+    component: usize,
+    rejections: Option<u32>,
+}
+
+impl Failure {
+    pub fn into_error(self, model: &Model) -> SimError {
+        let n = model.n_dof;
+        let place = if self.component < n {
+            format!("displacement {}", model.dof_label(self.component))
+        } else {
+            format!("velocity of {}", model.dof_label(self.component - n))
+        };
+        match self.rejections {
+            Some(count) => SimError::TooManyErrorTestFailures {
+                t_s: self.t_s,
+                count,
+                place,
+            },
+            None => SimError::StepSizeTooSmall {
+                t_s: self.t_s,
+                h_s: self.h_s,
+                place,
+            },
+        }
+    }
+}
 
 const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
 const A: [[f64; 6]; 7] = [
@@ -59,6 +100,8 @@ pub struct Dopri5 {
     atol: Vec<f64>,
     pub rejected: u64,
     pub accepted: u64,
+    /// Smallest step allowed, from the grid step.
+    h_floor: f64,
 }
 
 impl Dopri5 {
@@ -76,6 +119,7 @@ impl Dopri5 {
             atol,
             rejected: 0,
             accepted: 0,
+            h_floor: MIN_STEP_FRACTION * h0,
         }
     }
 
@@ -85,7 +129,8 @@ impl Dopri5 {
     }
 
     /// Integrate from t0 to t1 in place with error control. `exc0` holds the excitation at t0
-    /// on entry and at t1 on return. Returns the number of right-hand-side evaluations.
+    /// on entry and at t1 on return. Returns the number of right-hand-side evaluations, or why
+    /// it gave up: a step below the floor, or too many rejections in a row.
     pub fn advance(
         &mut self,
         model: &Model,
@@ -94,9 +139,10 @@ impl Dopri5 {
         t1: f64,
         y: &mut [f64],
         exc0: &mut [(f64, f64)],
-    ) -> u64 {
+    ) -> Result<u64, Failure> {
         let mut evals = 0;
         let mut t = t0;
+        let mut rejections = 0u32;
         if !self.fsal_valid {
             rhs(model, segs, t, exc0, y, &mut self.k[0]);
             evals += 1;
@@ -120,16 +166,27 @@ impl Dopri5 {
                 evals += 1;
             }
             // y_new now holds the 5th-order solution (stage 7 is evaluated at it: FSAL).
-            let mut err2 = 0.0;
+            let (mut err2, mut worst, mut worst_at) = (0.0, 0.0, 0);
             for i in 0..y.len() {
                 let mut e = 0.0;
                 for (j, kj) in self.k.iter().enumerate() {
                     e += E[j] * kj[i];
                 }
                 let sc = self.atol[i] + self.rtol * y[i].abs().max(self.y_new[i].abs());
-                err2 += (h * e / sc).powi(2);
+                let r = (h * e / sc).powi(2);
+                err2 += r;
+                // `>` is false for NaN: a NaN error is reported at the first NaN component.
+                if r > worst || (r.is_nan() && !worst.is_nan()) {
+                    (worst, worst_at) = (r, i);
+                }
             }
             let err = (err2 / y.len() as f64).sqrt();
+            let fail = move |rejections| Failure {
+                t_s: t,
+                h_s: h,
+                component: worst_at,
+                rejections,
+            };
             let factor = if err == 0.0 {
                 5.0
             } else {
@@ -140,16 +197,32 @@ impl Dopri5 {
                 y.copy_from_slice(&self.y_new);
                 self.k.swap(0, 6);
                 self.accepted += 1;
+                rejections = 0;
                 // A shortened last step says little about the step size the solution allows.
                 if !last || h >= self.h {
                     self.h = h * factor;
                 }
             } else {
+                // NaN errors land here too (err <= 1 is false): they shrink the step until
+                // the floor or the rejection limit ends the run.
                 self.rejected += 1;
-                self.h = h * factor.min(1.0);
+                rejections += 1;
+                if rejections >= MAX_CONSECUTIVE_REJECTIONS {
+                    return Err(fail(Some(rejections)));
+                }
+                self.h = h * if factor.is_finite() {
+                    factor.min(1.0)
+                } else {
+                    0.2
+                };
+            }
+            let floor = self.h_floor.max(MIN_STEP_ULPS * f64::EPSILON * t.abs());
+            // The last step of an interval may be short because the interval is.
+            if self.h < floor && t + self.h < t1 {
+                return Err(fail(None));
             }
         }
         excitations(&model.meshes, t1, exc0);
-        evals
+        Ok(evals)
     }
 }

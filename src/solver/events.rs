@@ -12,6 +12,9 @@ use crate::model::{MeshState, Model, Segment};
 /// Changes are located to this fraction of the grid step (4 ns at the default step of the
 /// Dong train): the step that ends just after a change carries the new state that long at most.
 pub const TOLERANCE: f64 = 1e-3;
+/// Trial steps per event at most: regula falsi needs 3-4, bisection of a 1e-3 bracket 10; the
+/// cap only matters where rounding stops the bracket from shrinking (huge t, tiny steps).
+pub const MAX_PROBES: u32 = 64;
 
 /// Did any mesh change its contact state (drive side, separated, back side)?
 pub fn contact_changed(a: &[MeshState], b: &[MeshState]) -> bool {
@@ -121,8 +124,9 @@ impl EventLocator {
         let (mut lo, mut hi) = (t0, t1);
         let mut f_lo = contact_distance(model, track, start, end, start);
         let mut f_hi = contact_distance(model, track, start, end, end);
-        let (mut last, mut evals) = (0i8, 0);
-        while hi - lo > tol {
+        let (mut last, mut evals, mut probes) = (0i8, 0, 0);
+        while hi - lo > tol && probes < MAX_PROBES {
+            probes += 1;
             let brackets = (f_lo > 0.0) != (f_hi > 0.0) && f_lo.is_finite() && f_hi.is_finite();
             let estimate = if brackets {
                 lo + f_lo * (hi - lo) / (f_lo - f_hi)

@@ -9,20 +9,65 @@ mod rk4;
 
 use crate::metrics::{MetricsAccumulator, RunMetrics};
 use crate::model::mesh::BreakpointCursor;
-use crate::model::{MeshState, Model, Segment};
+use crate::model::{MeshState, Model, ModelError, Segment};
 use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
 use dopri::Dopri5;
 use rk4::Rk4;
 use std::time::Instant;
 
-/// Why a run stopped early.
-#[derive(Debug, Clone, thiserror::Error)]
+/// Why a run's physics stopped it (a result, recorded as a failed run).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     #[error("diverged at t = {t_s:.6e} s: {what}")]
     Diverged { t_s: f64, what: String },
-    #[error("output failed at t = {t_s:.6e} s: {message}")]
-    Output { t_s: f64, message: String },
+    /// Dormand-Prince needed a step below the smallest that still advances time.
+    #[error(
+        "diverged at t = {t_s:.6e} s: Dormand-Prince step size too small ({h_s:.3e} s, largest error in {place}); the solution is too stiff or the tolerances too tight"
+    )]
+    StepSizeTooSmall { t_s: f64, h_s: f64, place: String },
+    /// Dormand-Prince rejected this many steps in a row.
+    #[error(
+        "diverged at t = {t_s:.6e} s: Dormand-Prince rejected {count} steps in a row (largest error in {place})"
+    )]
+    TooManyErrorTestFailures { t_s: f64, count: u32, place: String },
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    #[error("the run is too long: {0}")]
+    TooLong(String),
+}
+
+/// What sees every recorded grid step, with an error type of its own (ripgrep's `Sink`
+/// pattern): the solver passes the error through untouched.
+pub trait Observer {
+    type Error;
+    fn sample(&mut self, sample: &Sample) -> Result<(), Self::Error>;
+}
+
+impl<E, F: FnMut(&Sample) -> Result<(), E>> Observer for F {
+    type Error = E;
+    fn sample(&mut self, sample: &Sample) -> Result<(), E> {
+        self(sample)
+    }
+}
+
+/// An observer that keeps nothing.
+pub struct Discard;
+
+impl Observer for Discard {
+    type Error = std::convert::Infallible;
+    fn sample(&mut self, _: &Sample) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+/// Why [`Simulation::run`] stopped: the physics, or the observer.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError<E> {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("at t = {t_s:.6e} s: {error}")]
+    Observer { t_s: f64, error: E },
 }
 
 enum Stepper {
@@ -55,11 +100,17 @@ pub struct Simulation<'m> {
 }
 
 impl<'m> Simulation<'m> {
-    pub fn new(model: &'m Model) -> Self {
+    pub fn new(model: &'m Model) -> Result<Self, SimError> {
         let s = &model.settings;
         let n = model.n_dof;
         let n_mesh = model.meshes.len();
         let h = model.reference_period_s / s.steps_per_mesh_period as f64;
+        let k_end = model.grid_steps().ok_or_else(|| {
+            SimError::TooLong(format!(
+                "({} + {}) cycles x {} steps overflow a 64-bit step count",
+                s.discard_cycles, s.record_cycles, s.steps_per_mesh_period
+            ))
+        })?;
         let stepper = match s.integrator {
             IntegratorKind::Rk4 => Stepper::Rk4(Rk4::new(2 * n, n_mesh)),
             IntegratorKind::Dopri5 => {
@@ -69,9 +120,8 @@ impl<'m> Simulation<'m> {
         };
         let mut y = vec![0.0; 2 * n];
         if s.start == StartState::Static {
-            y[..n].copy_from_slice(&model.static_solution());
+            y[..n].copy_from_slice(&model.static_solution()?);
         }
-        let per = s.steps_per_mesh_period as u64;
         let mut sim = Self {
             model,
             stepper,
@@ -90,8 +140,9 @@ impl<'m> Simulation<'m> {
             events: events::EventLocator::new(2 * n, n_mesh),
             h,
             k_next: 1,
-            k_record: s.discard_cycles as u64 * per,
-            k_end: (s.discard_cycles + s.record_cycles) as u64 * per,
+            // discard <= discard + record, whose product with N did not overflow.
+            k_record: s.discard_cycles * s.steps_per_mesh_period,
+            k_end,
             steps: 0,
             rhs_evals: 0,
             metrics: MetricsAccumulator::new(model),
@@ -99,7 +150,7 @@ impl<'m> Simulation<'m> {
         };
         sim.rigid_start_rad = model.rigid_modal_coordinate_rad(&sim.y[..n]);
         rhs::excitations(&model.meshes, 0.0, &mut sim.exc);
-        sim
+        Ok(sim)
     }
 
     /// Grid step [s]: reference mesh period / steps_per_mesh_period.
@@ -108,10 +159,7 @@ impl<'m> Simulation<'m> {
     }
 
     /// Run to the end of the recorded window. `observer` sees every recorded grid step.
-    pub fn run(
-        mut self,
-        observer: &mut dyn FnMut(&Sample) -> Result<(), String>,
-    ) -> Result<RunMetrics, SimError> {
+    pub fn run<O: Observer>(mut self, observer: &mut O) -> Result<RunMetrics, RunError<O::Error>> {
         let started = Instant::now();
         let tol = 1e-9 * self.h;
         let mut fresh_segments = true;
@@ -155,7 +203,7 @@ impl<'m> Simulation<'m> {
             }
             let t0 = self.t;
             // A contact change inside the step ends it early, at the change (event location).
-            let reached = self.advance_to(target);
+            let reached = self.advance_to(target)?;
             let on_grid = on_grid && reached == target;
             self.check_divergence()?;
             if recording {
@@ -214,7 +262,7 @@ impl<'m> Simulation<'m> {
     /// the mesh states at the end. With RK4, a contact change (separation, re-contact, back
     /// side) inside the step is located and the step ends just after it, so no step straddles
     /// a kink of the force law (`events`). Returns the time reached.
-    fn advance_to(&mut self, target: f64) -> f64 {
+    fn advance_to(&mut self, target: f64) -> Result<f64, SimError> {
         let t0 = self.t;
         let mut reached = target;
         let (model, segs) = (self.model, &self.segs);
@@ -261,7 +309,9 @@ impl<'m> Simulation<'m> {
                 }
             }
             Stepper::Dopri5(dp) => {
-                self.rhs_evals += dp.advance(model, segs, t0, target, &mut self.y, &mut self.exc);
+                self.rhs_evals += dp
+                    .advance(model, segs, t0, target, &mut self.y, &mut self.exc)
+                    .map_err(|f| f.into_error(model))?;
                 rhs::mesh_states(
                     model,
                     segs,
@@ -273,7 +323,7 @@ impl<'m> Simulation<'m> {
             }
         }
         self.t = reached;
-        reached
+        Ok(reached)
     }
 
     fn check_divergence(&self) -> Result<(), SimError> {
@@ -301,11 +351,11 @@ impl<'m> Simulation<'m> {
         Ok(())
     }
 
-    fn emit(
+    fn emit<O: Observer>(
         &mut self,
         use_start: bool,
-        observer: &mut dyn FnMut(&Sample) -> Result<(), String>,
-    ) -> Result<(), SimError> {
+        observer: &mut O,
+    ) -> Result<(), RunError<O::Error>> {
         let states = if use_start {
             &self.start_states
         } else {
@@ -328,9 +378,9 @@ impl<'m> Simulation<'m> {
             v: &self.y[n..],
             meshes: &self.samples,
         };
-        observer(&sample).map_err(|message| SimError::Output {
-            t_s: self.t,
-            message,
-        })
+        let t_s = self.t;
+        observer
+            .sample(&sample)
+            .map_err(|error| RunError::Observer { t_s, error })
     }
 }

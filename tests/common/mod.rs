@@ -1,22 +1,110 @@
-//! Helpers shared by the integration tests.
+//! The test harness shared by the integration tests: paths, temporary folders that clean up
+//! after themselves, the geardyn binary, model helpers and a small catalogue of test trains.
 #![allow(dead_code)]
 
+pub mod trains;
+
 use geardyn::metrics::RunMetrics;
-use geardyn::model::Model;
+use geardyn::model::{Compiled, Model};
 use geardyn::scenario::{self, Override};
-use std::path::PathBuf;
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `shared/` beside the checkout, as in CI.
-pub fn shared() -> PathBuf {
-    repo().join("..").join("shared")
+/// Reference data the tests carry with them (a copy of `shared/reference/`).
+pub fn data() -> PathBuf {
+    repo().join("tests/data")
+}
+
+/// `shared/` beside the checkout, when there is one (CI has it; a plain clone does not).
+pub fn shared() -> Option<PathBuf> {
+    let p = repo().join("..").join("shared");
+    p.is_dir().then_some(p)
+}
+
+pub fn dong_dir() -> PathBuf {
+    repo().join("runs/dong2016")
 }
 
 pub fn scenario_path(name: &str) -> PathBuf {
-    repo().join("runs/dong2016").join(format!("{name}.toml"))
+    dong_dir().join(format!("{name}.toml"))
+}
+
+/// A temporary folder, unique per test and process, removed when dropped.
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    pub fn new(name: &str) -> Self {
+        static SEQ: AtomicU32 = AtomicU32::new(0);
+        let d = std::env::temp_dir().join(format!(
+            "geardyn-test-{name}-{}-{}",
+            std::process::id(),
+            SEQ.fetch_add(1, Ordering::Relaxed)
+        ));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Self(d)
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+
+    pub fn join(&self, p: impl AsRef<Path>) -> PathBuf {
+        self.0.join(p)
+    }
+
+    /// Keep the folder (for a folder shared by a whole test file).
+    pub fn keep(self) -> PathBuf {
+        let p = self.0.clone();
+        std::mem::forget(self);
+        p
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Run the geardyn binary (in the repository root).
+pub fn geardyn<S: AsRef<OsStr>>(args: &[S]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_geardyn"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .unwrap()
+}
+
+/// Succeeded: its standard output.
+pub fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "failed ({:?}): {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Failed cleanly: non-zero exit (not a panic's 101), the message contains `what`.
+pub fn refused(out: &Output, what: &str) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !out.status.success(),
+        "accepted: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_ne!(out.status.code(), Some(101), "panicked: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.contains(what), "`{what}` not in: {err}");
+    err
 }
 
 pub fn overrides(sets: &[String]) -> Vec<Override> {
@@ -25,18 +113,30 @@ pub fn overrides(sets: &[String]) -> Vec<Override> {
         .collect()
 }
 
+pub fn s(items: &[&str]) -> Vec<String> {
+    items.iter().map(|x| x.to_string()).collect()
+}
+
 /// Compile a shipped scenario with `--set` overrides.
-pub fn model(name: &str, sets: &[String]) -> Model {
-    let loaded =
+pub fn compiled(name: &str, sets: &[String]) -> Compiled {
+    let valid =
         scenario::load(&scenario_path(name), &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
-    geardyn::model::compile(&loaded).expect("compiles")
+    geardyn::model::compile(valid)
+}
+
+pub fn model(name: &str, sets: &[String]) -> Model {
+    compiled(name, sets).model
 }
 
 /// Compile scenario text.
-pub fn model_from_str(text: &str, sets: &[String]) -> Model {
-    let loaded =
+pub fn compiled_from_str(text: &str, sets: &[String]) -> Compiled {
+    let valid =
         scenario::from_str(text, "test.toml", &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
-    geardyn::model::compile(&loaded).expect("compiles")
+    geardyn::model::compile(valid)
+}
+
+pub fn model_from_str(text: &str, sets: &[String]) -> Model {
+    compiled_from_str(text, sets).model
 }
 
 pub fn simulate(model: &Model) -> RunMetrics {
@@ -45,15 +145,17 @@ pub fn simulate(model: &Model) -> RunMetrics {
 
 /// Simulate and keep one channel (by name) of every recorded step.
 pub fn series(model: &Model, channel: &str) -> Vec<f64> {
-    let idx = geardyn::sample::channels(model)
-        .iter()
-        .position(|c| c.name == channel)
-        .expect("channel exists");
+    let source = model
+        .layout
+        .by_name(channel)
+        .unwrap_or_else(|| panic!("no channel {channel}"))
+        .source;
     let mut out = Vec::new();
     geardyn::solver::Simulation::new(model)
-        .run(&mut |s| {
-            out.push(s.value(idx));
-            Ok(())
+        .unwrap()
+        .run(&mut |s: &geardyn::sample::Sample| {
+            out.push(s.value(source));
+            Ok::<(), std::convert::Infallible>(())
         })
         .expect("run succeeds");
     out
@@ -73,57 +175,19 @@ pub fn constant_stiffness(
     sets
 }
 
-pub fn s(items: &[&str]) -> Vec<String> {
-    items.iter().map(|x| x.to_string()).collect()
+/// Write `text` as a campaign file in `dir`, with `"calibrated.toml"` as an absolute base path.
+pub fn write_campaign(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let file = dir.join(format!("{name}.toml"));
+    let base = dong_dir().join("calibrated.toml");
+    std::fs::write(
+        &file,
+        text.replace("\"calibrated.toml\"", &format!("\"{}\"", base.display())),
+    )
+    .unwrap();
+    file
 }
 
-/// A single spur pair: g1 (27 teeth, cw) drives g2 (54 teeth, ccw). Lateral masses are huge so
-/// the pair is torsional to ~1e-6 and the closed-form single-DOF results apply.
-pub const SINGLE_PAIR: &str = r#"
-[meta]
-name = "single_pair"
-
-[operating]
-input_gear = "g1"
-output_gear = "g2"
-input_torque_Nm = 600.0
-input_speed_rpm = 5500.0
-
-[solver]
-steps_per_mesh_period = 100
-discard_cycles = 100
-record_cycles = 20
-
-[gears.g1]
-teeth = 27
-module_m = 0.003
-face_width_m = 0.03
-base_radius_m = 0.03805755114182929
-mass_kg = 1.0e6
-polar_inertia_kgm2 = 0.0009605523218762342
-center_m = [0.0, 0.0]
-rotation = "cw"
-support = { kx_N_m = 5e8, ky_N_m = 5e8, kz_N_m = 2e8, cx_Ns_m = 1e5, cy_Ns_m = 1e5, cz_Ns_m = 1e5 }
-
-[gears.g2]
-teeth = 54
-module_m = 0.003
-face_width_m = 0.03
-base_radius_m = 0.07611510228365859
-mass_kg = 1.0e6
-polar_inertia_kgm2 = 0.01596341055777348
-center_m = [0.0, 0.1215]
-rotation = "ccw"
-support = { kx_N_m = 5e8, ky_N_m = 5e8, kz_N_m = 2e8, cx_Ns_m = 1e5, cy_Ns_m = 1e5, cz_Ns_m = 1e5 }
-
-[meshes.m1]
-driver = "g1"
-driven = "g2"
-line_of_action_rad = 0.34906585039886595
-contact_ratio = 1.6987041567932457
-k_single_N_m = 6.0e8
-k_double_N_m = 6.0e8
-damping_Ns_m = 1790.0
-half_backlash_m = 7.025e-05
-te_amplitude_m = 3.0e-6
-"#;
+/// summary.parquet as (column name, values as text) pairs.
+pub fn summary_rows(dir: &Path) -> geardyn::archive::Table {
+    geardyn::archive::read_table(&dir.join("summary.parquet")).unwrap()
+}

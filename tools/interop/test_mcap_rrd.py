@@ -1,6 +1,7 @@
 """MCAP and .rrd checked by the clients users have: the Python `mcap` library with
 mcap-protobuf-support (what Foxglove's tooling uses) and rerun-sdk 0.36.3 (the viewer's own
 reader). Values must equal the Parquet trajectory of the same run to f64 precision."""
+import json
 import os
 import subprocess
 import sys
@@ -64,6 +65,8 @@ def test_mcap_messages_equal_parquet(run_dir, parquet):
 
 
 def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
+    """One entity per quantity kind (/gears/<q>, /meshes/<q>) holding one series per gear or
+    mesh, read through the catalog server: every value equals Parquet to the bit."""
     rerun_cli = os.path.join(os.path.dirname(sys.executable), "rerun")
     env = dict(os.environ, CI="1")
     subprocess.run([rerun_cli, "rrd", "verify", str(run_dir / "run.rrd")], check=True, env=env, capture_output=True)
@@ -71,20 +74,33 @@ def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
         ds = srv.client().get_dataset("runs")
         df = ds.filter_contents(["/meshes/**", "/gears/**"]).reader(index="sim_time").to_pandas()
         everything = ds.filter_contents(["/**"]).reader(index="sim_time").to_arrow_table().column_names
+        segments = ds.segment_table().to_pandas()
     assert len(df) == len(parquet)
     sim_ns = df["sim_time"].astype("int64").to_numpy()
     assert np.array_equal(sim_ns, np.round(parquet["t"].to_numpy() * 1e9).astype("int64")), "sim_time timeline"
-    for m in MESHES:
-        for q in MESH_Q:
-            col = f"/meshes/{m}/{q}:Scalars:scalars"
-            values = np.array([cell[0] for cell in df[col]])
-            assert np.array_equal(values, parquet[f"{m}_{q}"].to_numpy().astype(float)), col
-    for g in GEARS:
-        for q in GEAR_Q:
-            assert f"/gears/{g}/{q}:Scalars:scalars" in df.columns
+    for q in MESH_Q:
+        cells = np.stack(df[f"/meshes/{q}:Scalars:scalars"].to_numpy())
+        assert cells.shape == (len(parquet), len(MESHES)), q
+        for k, m in enumerate(MESHES):
+            assert np.array_equal(cells[:, k], parquet[f"{m}_{q}"].to_numpy().astype(float)), f"{m}_{q}"
+    for q in GEAR_Q:
+        cells = np.stack(df[f"/gears/{q}:Scalars:scalars"].to_numpy())
+        for k, g in enumerate(GEARS):
+            assert np.array_equal(cells[:, k], parquet[f"{g}_{q}"].to_numpy()), f"{g}_{q}"
+    names = df["/meshes/kv:SeriesLines:names"].dropna().iloc[0]
+    assert list(names) == [f"{m} [1]" for m in MESHES], names
     cols = set(everything)
     for g in GEARS:
         assert f"/train/{g}:Transform3D:translation" in cols and f"/train/{g}:LineStrips3D:strips" in cols, g
     for m in MESHES:
         assert f"/spectra/{m}/kv:BarChart:values" in cols and f"/spectra/{m}/kv:BarChart:abscissa" in cols, m
+        assert f"/train/forces/{m}:Arrows3D:vectors" in cols, m
     assert "/scenario:TextDocument:text" in cols
+    # Typed recording properties, one row per segment.
+    row = segments.iloc[0]
+    assert row["property:RecordingInfo:name"][0] == "dong2016_calibrated"
+    assert row["property:run:input_speed_rpm"][0] == 5500.0
+    assert row["property:run:scenario"][0] == "dong2016_calibrated"
+    summary = json.loads((run_dir / "summary.json").read_text())
+    for m, mm in zip(MESHES, summary["metrics"]["meshes"]):
+        assert row[f"property:results:{m}_peak_kv"][0] == mm["peak_kv"], m

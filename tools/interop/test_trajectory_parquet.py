@@ -33,7 +33,7 @@ def test_trajectory_reads_in_pyarrow_pandas_duckdb(geardyn, root, tmp_path):
         meta = table.schema.field(name).metadata
         assert meta[b"unit"].decode() == unit, name
         assert meta[b"meaning"], name
-    assert table.num_rows == 108 * 100 // 4 == summary["rows_written"]
+    assert table.num_rows == 108 * 100 // 4 == summary["output"]["rows_written"]
     assert str(table.schema.field("m1_contact").type) == "int8"
     kv = pq.read_metadata(path).metadata
     assert b"rho_um = 9" in kv[b"geardyn.scenario_toml"]

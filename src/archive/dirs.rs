@@ -1,0 +1,314 @@
+//! Ownership of directories: advisory locks, generations swapped in whole, and the removal of
+//! what dead writers left behind. Nothing here follows a symbolic link to delete.
+//!
+//! - A lock is an advisory `flock` on a small file that names its holder (pid, host), so a
+//!   refusal can say who holds it. A campaign directory is locked inside (`DIR/.geardyn.lock`);
+//!   a run folder beside itself (`runs/.run_id=r00003.lock`), because the folder itself is
+//!   replaced when a new generation is swapped in.
+//! - A run is written into a hidden sibling `.NAME.gen-HOST-PID-NANOS` and renamed into place
+//!   when complete, so a folder never mixes the files of two runs.
+//! - Temporary names carry host and pid: a temporary of a dead process on this host is stale,
+//!   and so is any temporary of a run whose lock we hold.
+
+use crate::error::{ArchiveError, ArchiveErrorKind, OutputError};
+use std::fs::{File, OpenOptions};
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// This machine's name, as it appears in lock files and temporary names.
+pub fn host() -> &'static str {
+    static HOST: OnceLock<String> = OnceLock::new();
+    HOST.get_or_init(|| {
+        let raw = std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .ok()
+            .or_else(|| std::env::var("HOSTNAME").ok())
+            .unwrap_or_else(|| "localhost".into());
+        // Only name characters, so temporary names stay parseable and paths stay plain.
+        let clean: String = raw
+            .trim()
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .take(64)
+            .collect();
+        if clean.is_empty() {
+            "localhost".into()
+        } else {
+            clean
+        }
+    })
+}
+
+/// The tag of temporaries made by this process: `HOST-PID`.
+pub fn owner_tag() -> String {
+    format!("{}-{}", host(), std::process::id())
+}
+
+/// Whether process `pid` is alive on this machine (Linux: /proc/PID exists).
+fn pid_alive(pid: u32) -> bool {
+    pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists()
+}
+
+fn nanos() -> u32 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos())
+}
+
+/// How a lock is held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LockMode {
+    /// One holder: a campaign run without shards, a standalone run, one run of a campaign.
+    Exclusive,
+    /// Many holders of one kind: the shards of one campaign.
+    Shared,
+}
+
+/// A held advisory lock; released when dropped.
+#[derive(Debug)]
+pub struct DirLock {
+    _file: File,
+    pub path: PathBuf,
+}
+
+impl DirLock {
+    /// Take the lock at `path` without waiting. `what` names the thing locked in the refusal.
+    pub fn acquire(path: &Path, mode: LockMode, what: &str) -> Result<Self, ArchiveError> {
+        let mut file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .map_err(|e| ArchiveError::io(path, &e))?;
+        let taken = match mode {
+            LockMode::Exclusive => file.try_lock(),
+            LockMode::Shared => file.try_lock_shared(),
+        };
+        match taken {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                let holder = holder.trim();
+                return Err(ArchiveError::new(
+                    path,
+                    ArchiveErrorKind::Locked,
+                    format!(
+                        "{what} is in use by another geardyn process ({})",
+                        if holder.is_empty() {
+                            "holder unknown"
+                        } else {
+                            holder
+                        }
+                    ),
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(ArchiveError::io(path, &e)),
+        }
+        if mode == LockMode::Exclusive {
+            // Name the holder for whoever is refused next.
+            let _ = file.set_len(0);
+            let _ = file.rewind();
+            let _ = write!(
+                file,
+                "pid {} on host {}, since {}",
+                std::process::id(),
+                host(),
+                humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+            );
+            let _ = file.flush();
+        }
+        Ok(Self {
+            _file: file,
+            path: path.to_path_buf(),
+        })
+    }
+}
+
+/// The lock file of a run folder: a hidden sibling, `.NAME.lock`.
+pub fn sibling_lock_path(dir: &Path) -> PathBuf {
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    dir.with_file_name(format!(".{name}.lock"))
+}
+
+/// Is `path` a symbolic link (not followed)?
+pub fn is_symlink(path: &Path) -> bool {
+    std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink())
+}
+
+/// Remove `path` without following links: a link is unlinked, never its target's content; a
+/// directory is removed with its content (std's remove_dir_all does not follow links inside).
+pub fn remove_no_follow(path: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+        Ok(m) if m.is_dir() => std::fs::remove_dir_all(path),
+        Ok(_) => std::fs::remove_file(path),
+    }
+}
+
+/// A new generation of a folder, built beside it and swapped in when complete. Dropped
+/// without [`Generation::commit`], it removes itself.
+#[derive(Debug)]
+pub struct Generation {
+    tmp: PathBuf,
+    dest: PathBuf,
+    committed: bool,
+}
+
+impl Generation {
+    /// Create the hidden sibling `.NAME.gen-HOST-PID-NANOS` of `dest`.
+    pub fn create(dest: &Path) -> Result<Self, OutputError> {
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .ok_or_else(|| OutputError::new(dest, "not a folder name"))?;
+        if let Some(parent) = dest.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .map_err(|e| OutputError::io(parent, "cannot create folder", e))?;
+        }
+        let tmp = dest.with_file_name(format!(".{name}.gen-{}-{}", owner_tag(), nanos()));
+        std::fs::create_dir(&tmp).map_err(|e| OutputError::io(&tmp, "cannot create folder", e))?;
+        Ok(Self {
+            tmp,
+            dest: dest.to_path_buf(),
+            committed: false,
+        })
+    }
+
+    /// Where to write the files of the new generation.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Replace `dest` by the new generation. An old folder is renamed aside first and removed
+    /// after (a link in its place is unlinked, its target untouched).
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        let dest = self.dest.clone();
+        if std::fs::symlink_metadata(&dest).is_ok() {
+            let name = dest
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned();
+            let old = dest.with_file_name(format!(".{name}.old-{}-{}", owner_tag(), nanos()));
+            std::fs::rename(&dest, &old)
+                .map_err(|e| OutputError::io(&dest, "cannot move the old folder aside", e))?;
+            std::fs::rename(&self.tmp, &dest)
+                .map_err(|e| OutputError::io(&dest, "cannot move the new folder in", e))?;
+            self.committed = true;
+            remove_no_follow(&old)
+                .map_err(|e| OutputError::io(&old, "cannot remove the old folder", e))?;
+        } else {
+            std::fs::rename(&self.tmp, &dest)
+                .map_err(|e| OutputError::io(&dest, "cannot move the new folder in", e))?;
+            self.committed = true;
+        }
+        sync_dir(dest.parent());
+        Ok(())
+    }
+}
+
+impl Drop for Generation {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = remove_no_follow(&self.tmp);
+        }
+    }
+}
+
+/// Make renames in `dir` durable (best effort: not every filesystem supports it).
+pub fn sync_dir(dir: Option<&Path>) {
+    if let Some(d) = dir.filter(|d| !d.as_os_str().is_empty())
+        && let Ok(f) = File::open(d)
+    {
+        let _ = f.sync_all();
+    }
+}
+
+/// The owner (`HOST`, pid) of a temporary name `.NAME.(tmp|gen|old)-HOST-PID-...`, if it is one.
+fn temporary_owner(name: &str) -> Option<(&str, u32)> {
+    if !name.starts_with('.') {
+        return None;
+    }
+    let rest = [".tmp-", ".gen-", ".old-"]
+        .iter()
+        .find_map(|m| name.find(m).map(|i| &name[i + m.len()..]))?;
+    // HOST may contain '-': the pid is the first all-digit field after it.
+    let fields: Vec<&str> = rest.split('-').collect();
+    let at = (1..fields.len())
+        .find(|&i| !fields[i].is_empty() && fields[i].bytes().all(|b| b.is_ascii_digit()))?;
+    let host_len = fields[..at].iter().map(|f| f.len() + 1).sum::<usize>() - 1;
+    Some((&rest[..host_len], fields[at].parse().ok()?))
+}
+
+/// Remove temporaries in `dir` whose name starts with `.PREFIX` (every temporary if `prefix`
+/// is empty): those of dead processes on this host, and all of them if `all` (the caller holds
+/// the lock that covers them). Returns how many were removed.
+pub fn remove_stale(dir: &Path, prefix: &str, all: bool) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.starts_with(&format!(".{prefix}")) {
+            continue;
+        }
+        let Some((host_name, pid)) = temporary_owner(&name) else {
+            continue;
+        };
+        let mine = host_name == host() && pid == std::process::id();
+        let dead = host_name == host() && !pid_alive(pid);
+        if !mine && (all || dead) && remove_no_follow(&e.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temporary_names_parse() {
+        assert_eq!(temporary_owner(".x.tmp-box-12-34-5"), Some(("box", 12)));
+        assert_eq!(
+            temporary_owner(".run_id=r1.gen-my-host-99-7"),
+            Some(("my-host", 99))
+        );
+        assert_eq!(temporary_owner("run_id=r1"), None);
+        assert_eq!(temporary_owner(".x.lock"), None);
+    }
+
+    #[test]
+    fn lock_refusal_names_the_holder() {
+        let dir = std::env::temp_dir().join(format!("geardyn-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(LOCK_NAME_FOR_TEST);
+        let held = DirLock::acquire(&p, LockMode::Exclusive, "x").unwrap();
+        let e = DirLock::acquire(&p, LockMode::Exclusive, "x").unwrap_err();
+        assert_eq!(e.kind, ArchiveErrorKind::Locked);
+        assert!(
+            e.message.contains(&format!("pid {}", std::process::id())),
+            "{e}"
+        );
+        drop(held);
+        let _again = DirLock::acquire(&p, LockMode::Shared, "x").unwrap();
+        let _shared = DirLock::acquire(&p, LockMode::Shared, "x").unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    const LOCK_NAME_FOR_TEST: &str = ".t.lock";
+}

@@ -1,0 +1,89 @@
+//! The archive on disk: one owner per format. File names and metadata keys ([`names`]), the
+//! typed records of a run ([`run_summary`]) and a campaign ([`manifest`]) with their one reader
+//! each, directory ownership ([`dirs`]), and the Parquet readers ([`table`]).
+
+pub mod dirs;
+pub mod manifest;
+pub mod names;
+pub mod run_summary;
+pub mod table;
+
+pub use manifest::{Manifest, StatusCounts, read_manifest};
+pub use run_summary::{AxisValue, RunStatus, RunSummary, read_run_summary};
+pub use table::{
+    Column, Signals, Table, Window, read_signals, read_table, trajectory_columns, trajectory_path,
+};
+
+use crate::error::ArchiveError;
+use std::path::{Path, PathBuf};
+
+/// What a path on the command line points at.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    /// A campaign directory (manifest.json, summary.parquet).
+    Campaign(PathBuf),
+    /// A run directory (summary.json, maybe trajectory.parquet).
+    Run(PathBuf),
+}
+
+pub fn classify(path: &Path) -> Result<Target, ArchiveError> {
+    if !path.exists() {
+        return Err(ArchiveError::not_found(path, "no such file or directory"));
+    }
+    if path.is_dir() && path.join(names::MANIFEST_FILE).exists() {
+        return Ok(Target::Campaign(path.to_path_buf()));
+    }
+    if path.is_dir()
+        && (path.join(names::SUMMARY_FILE).exists() || path.join(names::TRAJECTORY_FILE).exists())
+    {
+        return Ok(Target::Run(path.to_path_buf()));
+    }
+    if path.is_file()
+        && path
+            .file_name()
+            .is_some_and(|n| n == names::TRAJECTORY_FILE)
+    {
+        return Ok(Target::Run(
+            path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+        ));
+    }
+    Err(ArchiveError::invalid(
+        path,
+        "neither a campaign directory (with manifest.json) nor a run directory (with summary.json or trajectory.parquet)",
+    ))
+}
+
+/// How far one run of a campaign got.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunState {
+    /// Complete: its summary is readable and belongs to this point.
+    Done(Box<RunSummary>),
+    /// To be (re)done; `reason` says why if there is something there (a corrupt or foreign
+    /// summary).
+    NotDone { reason: Option<String> },
+}
+
+impl RunState {
+    pub fn is_done(&self) -> bool {
+        matches!(self, RunState::Done(_))
+    }
+
+    /// Read the run in `dir`; `belongs` checks that a readable summary is this point's.
+    pub fn of(dir: &Path, belongs: impl Fn(&RunSummary) -> Result<(), String>) -> Self {
+        match read_run_summary(dir) {
+            Ok(None) => RunState::NotDone { reason: None },
+            Ok(Some(s)) => match belongs(&s) {
+                Ok(()) => RunState::Done(Box::new(s)),
+                Err(why) => RunState::NotDone {
+                    reason: Some(format!(
+                        "{}: {why}",
+                        dir.join(names::SUMMARY_FILE).display()
+                    )),
+                },
+            },
+            Err(e) => RunState::NotDone {
+                reason: Some(e.to_string()),
+            },
+        }
+    }
+}

@@ -1,0 +1,42 @@
+//! Every file name and metadata key of the archive, once. Nothing else spells them.
+
+/// Per run: the trajectory, Foxglove's file, Rerun's file, and the summary written last.
+pub const TRAJECTORY_FILE: &str = "trajectory.parquet";
+pub const MCAP_FILE: &str = "run.mcap";
+pub const RRD_FILE: &str = "run.rrd";
+pub const SUMMARY_FILE: &str = "summary.json";
+/// Per run, when continued along a sweep chain: the final state of the point.
+pub const STATE_FILE: &str = "state.json";
+
+/// Per campaign.
+pub const CAMPAIGN_FILE: &str = "campaign.toml";
+pub const BASE_FILE: &str = "base.toml";
+pub const MANIFEST_FILE: &str = "manifest.json";
+pub const SUMMARY_PARQUET: &str = "summary.parquet";
+pub const CAMPAIGN_RRD: &str = "campaign.rrd";
+pub const RUNS_DIR: &str = "runs";
+/// Hard links to every complete run's .rrd, one folder that `rerun server -d` serves.
+pub const RECORDINGS_DIR: &str = "recordings";
+pub const SLURM_DIR: &str = "slurm";
+/// Advisory lock of a campaign directory (inside it) or of a run folder (beside it).
+pub const LOCK_FILE: &str = ".geardyn.lock";
+
+/// Folder of a run below the campaign directory: `run_id=r00042` (hive style, so DuckDB and
+/// pyarrow read `run_id` as a column).
+pub fn run_dir_name(run_id: &str) -> String {
+    format!("run_id={run_id}")
+}
+
+/// Key-value metadata of trajectory files (Parquet file metadata, MCAP metadata record).
+pub const META_VERSION: &str = "geardyn.version";
+pub const META_SCENARIO_NAME: &str = "geardyn.scenario_name";
+pub const META_SCENARIO_TOML: &str = "geardyn.scenario_toml";
+pub const META_RUN_FACTS: &str = "geardyn.run_facts";
+pub const META_PRECISION: &str = "geardyn.precision";
+/// MCAP: the metadata record's name, and the attachment with the resolved scenario.
+pub const MCAP_METADATA_RECORD: &str = "geardyn.scenario";
+pub const MCAP_SCENARIO_ATTACHMENT: &str = "scenario.toml";
+/// summary.parquet file metadata.
+pub const META_CAMPAIGN: &str = "geardyn.campaign";
+pub const META_FINGERPRINT: &str = "geardyn.fingerprint";
+pub const META_MESHES: &str = "geardyn.meshes";

@@ -1,0 +1,106 @@
+//! The library's error types, one per layer (thiserror), and [`Error`] that holds any of them.
+//! Only `src/cli` turns them into `anyhow` for printing.
+//!
+//! The split matters for campaigns: an [`Error::Input`] or [`Error::Simulation`] is a *result*
+//! (the run is recorded as failed and the campaign goes on), while [`Error::Output`] and
+//! [`Error::Archive`] are *faults* (disk full, permissions, a corrupt archive): the campaign
+//! stops and the run stays "not done", so a resume redoes it.
+
+use crate::scenario::InputErrors;
+use crate::solver::SimError;
+use std::path::{Path, PathBuf};
+
+/// Writing a file failed.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {message}", path.display())]
+pub struct OutputError {
+    pub path: PathBuf,
+    pub message: String,
+}
+
+impl OutputError {
+    pub fn new(path: &Path, message: impl std::fmt::Display) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            message: message.to_string(),
+        }
+    }
+
+    /// `context: error`, e.g. "cannot create: No space left on device (os error 28)".
+    pub fn io(path: &Path, context: &str, e: impl std::fmt::Display) -> Self {
+        Self::new(path, format!("{context}: {e}"))
+    }
+}
+
+/// What is wrong with an archive being read (a run or campaign directory).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArchiveErrorKind {
+    /// A file or directory that should be there is not.
+    NotFound,
+    /// A file is there but is not what geardyn wrote (truncated, corrupt, foreign).
+    Invalid,
+    /// Another process holds the directory.
+    Locked,
+    /// The directory belongs to something else (another campaign definition, other settings).
+    Mismatch,
+    /// The operating system refused (permissions, I/O error).
+    Io,
+}
+
+/// Reading or claiming an archive failed.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{}: {message}", path.display())]
+pub struct ArchiveError {
+    pub path: PathBuf,
+    pub kind: ArchiveErrorKind,
+    pub message: String,
+}
+
+impl ArchiveError {
+    pub fn new(path: &Path, kind: ArchiveErrorKind, message: impl std::fmt::Display) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            kind,
+            message: message.to_string(),
+        }
+    }
+
+    pub fn not_found(path: &Path, message: impl std::fmt::Display) -> Self {
+        Self::new(path, ArchiveErrorKind::NotFound, message)
+    }
+
+    pub fn invalid(path: &Path, message: impl std::fmt::Display) -> Self {
+        Self::new(path, ArchiveErrorKind::Invalid, message)
+    }
+
+    pub fn io(path: &Path, e: &std::io::Error) -> Self {
+        let kind = if e.kind() == std::io::ErrorKind::NotFound {
+            ArchiveErrorKind::NotFound
+        } else {
+            ArchiveErrorKind::Io
+        };
+        Self::new(path, kind, e)
+    }
+}
+
+/// Any error of the library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("invalid input\n{0}")]
+    Input(#[from] InputErrors),
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+    #[error(transparent)]
+    Archive(#[from] ArchiveError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+impl Error {
+    /// A fault of the machine or the archive, not a result of the run's physics or input.
+    pub fn is_fault(&self) -> bool {
+        matches!(self, Error::Archive(_) | Error::Output(_))
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

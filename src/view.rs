@@ -1,0 +1,214 @@
+//! What a run's recording shows, decided once from the model: the 3D train (centres, pitch
+//! circles, stage planes, rotation, force arrows along the lines of action), the spectra (which
+//! signal, segment length, useful band) and the opening time window. The Rerun sink draws what
+//! this hands it; it knows no physics.
+
+use crate::analysis::spectrum::{Spectrum, Welch, Window};
+use crate::model::Model;
+use crate::sample::Sample;
+
+/// Axial distance between the planes of successive stages in the 3D view [m], as a multiple of
+/// the largest pitch radius (so a two-stage train reads as two layers at any size).
+const STAGE_GAP_RADII: f64 = 0.6;
+/// Gear centre displacements are drawn magnified by this factor: micrometres become visible
+/// without moving a gear off its place (20 um -> 2 mm on a 40 mm pitch radius).
+pub const DISPLACEMENT_AMPLIFICATION: f64 = 100.0;
+/// A force arrow of Kv = 1 is this fraction of the smaller pitch radius of its mesh.
+const ARROW_PER_KV_RADII: f64 = 0.5;
+/// The 3D view gets a pose every this many recorded samples (at 100 steps per mesh period,
+/// 10 poses per tooth passing: the rotation reads smoothly and the file stays small).
+pub const POSE_EVERY: usize = 10;
+/// Spectra are drawn up to this many times the highest mesh frequency.
+pub const SPECTRUM_BAND_MESH_HARMONICS: f64 = 4.0;
+/// Plots open on this many reference-mesh cycles at the end of the record.
+pub const OPENING_CYCLES: f64 = 3.0;
+
+#[derive(Debug, Clone)]
+pub struct GearView {
+    pub id: String,
+    /// Centre of the gear in the 3D view (x, y of the layout, z of its stage plane) [m].
+    pub center_m: [f64; 3],
+    pub pitch_radius_m: f64,
+    pub teeth: u32,
+    /// +1 counter-clockwise, -1 clockwise.
+    pub sense: f64,
+    pub speed_rad_s: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct MeshView {
+    pub id: String,
+    pub driver: usize,
+    pub driven: usize,
+    /// Unit vector of the force on the driven gear (the line of action) in the view plane.
+    pub direction: [f64; 2],
+    /// Where the arrow starts: the pitch point on the centre line, in the driver's plane [m].
+    pub origin_m: [f64; 3],
+    /// Arrow length per unit Kv [m].
+    pub length_per_kv_m: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct SpectrumView {
+    /// Samples per Welch segment: the common excitation period when the record holds it, so
+    /// every mesh harmonic falls on a bin; else the whole record.
+    pub segment_len: usize,
+    pub dt_s: f64,
+    /// Upper end of the useful band [Hz].
+    pub max_hz: f64,
+    pub window: Window,
+}
+
+/// Everything the recording shows that is not a recorded channel.
+#[derive(Debug, Clone)]
+pub struct View {
+    pub gears: Vec<GearView>,
+    pub meshes: Vec<MeshView>,
+    pub spectrum: SpectrumView,
+    /// Half-extent of the scene around its centre, for the camera [m].
+    pub scene_center_m: [f64; 3],
+    pub scene_radius_m: f64,
+    /// Plots open on [end - opening, end] of the record [s].
+    pub opening_window_s: (f64, f64),
+    /// Stage mesh frequencies, for labels.
+    pub stage_mesh_hz: Vec<(u32, f64)>,
+}
+
+impl View {
+    pub fn new(model: &Model, every: u32) -> Self {
+        let every = every.max(1) as usize;
+        let r_max = model
+            .gears
+            .iter()
+            .map(|g| g.pitch_radius_m)
+            .fold(0.0, f64::max);
+        let gears: Vec<GearView> = model
+            .gears
+            .iter()
+            .enumerate()
+            .map(|(g, gear)| {
+                let stage = model
+                    .meshes
+                    .iter()
+                    .filter(|m| m.driver == g || m.driven == g)
+                    .map(|m| m.stage)
+                    .min()
+                    .unwrap_or(1);
+                GearView {
+                    id: gear.id.clone(),
+                    center_m: [
+                        gear.center_m[0],
+                        gear.center_m[1],
+                        -STAGE_GAP_RADII * r_max * (stage as f64 - 1.0),
+                    ],
+                    pitch_radius_m: gear.pitch_radius_m,
+                    teeth: gear.teeth,
+                    sense: gear.sense,
+                    speed_rad_s: gear.speed_rad_s,
+                }
+            })
+            .collect();
+        let meshes = model
+            .meshes
+            .iter()
+            .map(|m| {
+                let (a, b) = (&gears[m.driver], &gears[m.driven]);
+                let d = [b.center_m[0] - a.center_m[0], b.center_m[1] - a.center_m[1]];
+                // The pitch point divides the centre distance in the ratio of the pitch radii.
+                let f =
+                    a.pitch_radius_m / (a.pitch_radius_m + b.pitch_radius_m).max(f64::MIN_POSITIVE);
+                MeshView {
+                    id: m.id.clone(),
+                    driver: m.driver,
+                    driven: m.driven,
+                    // G_s starts with (cos psi, sin psi) at the driver's x, y (MODEL.md 2).
+                    direction: [m.coef[0], m.coef[1]],
+                    origin_m: [
+                        a.center_m[0] + f * d[0],
+                        a.center_m[1] + f * d[1],
+                        a.center_m[2],
+                    ],
+                    length_per_kv_m: ARROW_PER_KV_RADII * a.pitch_radius_m.min(b.pitch_radius_m),
+                }
+            })
+            .collect();
+        let (center, radius) = scene_bounds(&gears);
+        let s = &model.settings;
+        let dt_s = every as f64 * model.reference_period_s / s.steps_per_mesh_period as f64;
+        let cycles = model
+            .excitation_period_cycles
+            .filter(|&c| c <= s.record_cycles)
+            .unwrap_or(s.record_cycles);
+        let samples = cycles.saturating_mul(s.steps_per_mesh_period) / every as u64;
+        let stage_mesh_hz = model.stage_mesh_hz();
+        let top_mesh_hz = stage_mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max);
+        let end_s = (s.discard_cycles + s.record_cycles) as f64 * model.reference_period_s;
+        let opening = OPENING_CYCLES.min(s.record_cycles as f64) * model.reference_period_s;
+        Self {
+            gears,
+            meshes,
+            spectrum: SpectrumView {
+                segment_len: (samples as usize).max(2),
+                dt_s,
+                max_hz: (SPECTRUM_BAND_MESH_HARMONICS * top_mesh_hz).min(0.5 / dt_s),
+                window: Window::Hann,
+            },
+            scene_center_m: center,
+            scene_radius_m: radius,
+            opening_window_s: (end_s - opening, end_s),
+            stage_mesh_hz,
+        }
+    }
+}
+
+/// Centre and radius of a sphere around every pitch circle.
+fn scene_bounds(gears: &[GearView]) -> ([f64; 3], f64) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for g in gears {
+        for k in 0..3 {
+            let r = if k < 2 { g.pitch_radius_m } else { 0.0 };
+            lo[k] = lo[k].min(g.center_m[k] - r);
+            hi[k] = hi[k].max(g.center_m[k] + r);
+        }
+    }
+    let center = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
+    let radius = (0..3).map(|k| 0.5 * (hi[k] - lo[k])).fold(0.0, f64::max);
+    (center, radius.max(1e-3))
+}
+
+/// Kv spectra of every mesh, accumulated while the run is written (bounded memory: one
+/// segment per mesh).
+pub struct SpectraAccumulator {
+    welch: Vec<Welch>,
+    max_hz: f64,
+}
+
+impl SpectraAccumulator {
+    pub fn new(view: &View) -> Self {
+        let sp = &view.spectrum;
+        Self {
+            welch: view
+                .meshes
+                .iter()
+                .map(|_| Welch::new(sp.segment_len, sp.dt_s, sp.window))
+                .collect(),
+            max_hz: sp.max_hz,
+        }
+    }
+
+    pub fn push(&mut self, s: &Sample) {
+        for (w, m) in self.welch.iter_mut().zip(s.meshes) {
+            w.push(m.kv);
+        }
+    }
+
+    /// The spectra up to the band limit, without the 0 Hz bin (the mean Kv, about 1, would
+    /// flatten every line of interest).
+    pub fn finish(self) -> Vec<Spectrum> {
+        self.welch
+            .iter()
+            .map(|w| w.finish().band(self.max_hz))
+            .collect()
+    }
+}
