@@ -30,6 +30,30 @@ impl OutputError {
     pub fn io(path: &Path, context: &str, e: impl std::fmt::Display) -> Self {
         Self::new(path, format!("{context}: {e}"))
     }
+
+    /// `context: error: its source: ...`, so a library error that wraps an I/O error still
+    /// says what the operating system said (a full disk, a permission).
+    pub fn chain(path: &Path, context: &str, e: &dyn std::error::Error) -> Self {
+        let mut message = format!("{context}: {e}");
+        let mut source = e.source();
+        while let Some(s) = source {
+            let text = s.to_string();
+            if !message.contains(&text) {
+                message.push_str(&format!(": {text}"));
+            }
+            source = s.source();
+        }
+        Self::new(path, message)
+    }
+
+    /// The same error about `to` instead of `from` (a file written under a temporary folder
+    /// is reported under its final name).
+    pub fn relocated(mut self, from: &Path, to: &Path) -> Self {
+        if let Ok(rest) = self.path.strip_prefix(from) {
+            self.path = to.join(rest);
+        }
+        self
+    }
 }
 
 /// What is wrong with an archive being read (a run or campaign directory).

@@ -28,3 +28,14 @@ pub use error::{Error, Result};
 
 /// Version stored in every output's provenance.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Models for the unit tests, from the test trains in tests/data/trains.
+#[cfg(test)]
+pub(crate) mod testing {
+    pub const SINGLE_PAIR: &str = include_str!("../tests/data/trains/single_pair.toml");
+
+    pub fn model(text: &str, sets: &[&str]) -> crate::model::Model {
+        let o: Vec<crate::scenario::Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
+        crate::model::compile(crate::scenario::from_str(text, "test.toml", &o).unwrap()).model
+    }
+}

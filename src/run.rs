@@ -279,7 +279,8 @@ pub fn run_in_folder(
     )?;
     remove_stale_generations(dir);
     let generation = Generation::create(dir)?;
-    let summary = write_run(compiled, generation.path(), opts, None)?;
+    let summary =
+        write_run(compiled, generation.path(), opts, None).map_err(|e| generation.relocate(e))?;
     generation.commit()?;
     Ok(summary)
 }

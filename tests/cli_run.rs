@@ -134,3 +134,46 @@ fn modes_json_lists_every_dof() {
     assert_eq!(v.as_array().unwrap().len(), 24);
     assert!((v[1]["frequency_hz"].as_f64().unwrap() - 491.32).abs() < 0.01);
 }
+
+#[test]
+fn ids_with_underscores_keep_their_owners() {
+    // `m1_ring` is a gear whose id starts like a mesh's; `sun_gear` holds a `_`: every sink
+    // files a channel under its owner from the typed layout, never by splitting the name.
+    let tmp = TempDir::new("underscore");
+    let file = tmp.join("u.toml");
+    std::fs::write(&file, common::trains::underscore_ids()).unwrap();
+    let out = tmp.join("out");
+    common::ok(&geardyn(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]));
+    let compiled = common::compiled_from_str(&common::trains::underscore_ids(), &[]);
+    let layout = compiled.model.layout.channels();
+    let owner_of = |name: &str| {
+        layout
+            .iter()
+            .find(|c| c.name == name)
+            .unwrap()
+            .owner
+            .clone()
+    };
+    assert_eq!(owner_of("m1_ring_theta"), "m1_ring");
+    assert_eq!(owner_of("sun_gear_omega"), "sun_gear");
+    assert_eq!(owner_of("mesh_a_kv"), "mesh_a");
+    let file = std::fs::File::open(out.join("trajectory.parquet")).unwrap();
+    let reader = SerializedFileReader::new(file).unwrap();
+    let names: Vec<String> = reader
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    assert!(
+        names.contains(&"m1_ring_vx".to_string()) && names.contains(&"mesh_a_contact".to_string()),
+        "{names:?}"
+    );
+}

@@ -390,3 +390,34 @@ fn energy_is_conserved_without_damping() {
         "error ratio under step halving {ratio} (h^4 gives 16, h^5 32)"
     );
 }
+
+#[test]
+fn an_idler_passes_the_load_through() {
+    // Constant stiffness and no excitation: both meshes carry the input force F = T / rb1
+    // exactly (the idler's torque balance), so Kv = 1 on both to rounding (1e-9, as for the
+    // symmetric Dong variant), and the output torque is T z3 / z1.
+    let base = model_from_str(common::trains::IDLER, &[]);
+    let mut sets = constant_stiffness(&base, |m| m.k_mean_n_m());
+    sets.push("meshes.*.te_amplitude_m=0.0".into());
+    let m = model_from_str(common::trains::IDLER, &sets);
+    assert!((m.output_torque_nm - 100.0 * 40.0 / 20.0).abs() < 1e-9);
+    assert_eq!(m.meshes.iter().map(|x| x.stage).collect::<Vec<_>>(), [1, 2]);
+    let r = simulate(&m);
+    for mesh in &r.meshes {
+        assert!(
+            (mesh.peak_kv - 1.0).abs() < 1e-9 && (mesh.min_kv - 1.0).abs() < 1e-9,
+            "{mesh:?}"
+        );
+    }
+    let f = modes(&m).unwrap();
+    assert_eq!(f.len(), 12);
+    assert!(f[0].frequency_hz.abs() < 1e-2, "one free rigid rotation");
+    // With the rectangular waves the idler train runs and separates nowhere at this load.
+    let r = simulate(&base);
+    assert!(
+        r.meshes
+            .iter()
+            .all(|x| x.peak_kv > 1.0 && x.separation_fraction == 0.0),
+        "{r:?}"
+    );
+}

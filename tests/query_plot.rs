@@ -107,25 +107,74 @@ fn spectrum_reports_mesh_lines() {
     assert!(text.contains("strongest other peaks"), "{text}");
 }
 
+/// A PNG file of this size (what is drawn where is tested on the figures' geometry).
 fn png_check(path: &Path, size: (u32, u32)) {
     let img = image::open(path).unwrap().to_rgb8();
-    assert_eq!(img.dimensions(), size);
-    let white = img.pixels().filter(|p| p.0 == [255, 255, 255]).count();
-    let total = (size.0 * size.1) as usize;
-    assert!(
-        white < total * 95 / 100,
-        "{}: {white} of {total} pixels white",
-        path.display()
+    assert_eq!(img.dimensions(), size, "{}", path.display());
+}
+
+#[test]
+fn the_smoke_map_puts_cells_and_lines_where_the_data_are() {
+    // The quick start's figure: axes [0, 6, 9] are not uniform, so the cells span the
+    // midpoints (-3..3, 3..7.5, 7.5..10.5), and every contour vertex interpolates linearly
+    // between the grid values it lies between.
+    use geardyn::plot::contour::ContourPlot;
+    let (table, _) = geardyn::query::peak_kv::peak_kv(
+        &[campaign().to_path_buf()],
+        &geardyn::query::peak_kv::Options {
+            by: vec![],
+            from_trajectories: false,
+            sort: None,
+        },
+    )
+    .unwrap();
+    let col = |n: &str| table.column(n).unwrap();
+    let (x, y, z) = (
+        col("rho_stage1_um"),
+        col("rho_stage2_um"),
+        col("stage1_peak_kv"),
     );
-    let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
-    colours.sort();
-    colours.dedup();
-    assert!(
-        colours.len() > 20,
-        "{}: only {} colours",
-        path.display(),
-        colours.len()
-    );
+    let pts: Vec<(f64, f64, f64)> = (0..table.rows())
+        .map(|i| (x.f64(i).unwrap(), y.f64(i).unwrap(), z.f64(i).unwrap()))
+        .collect();
+    let plot = ContourPlot::from_points("t".into(), ["x".into(), "y".into(), "z".into()], &pts, 10)
+        .unwrap();
+    let g = plot.geometry().unwrap();
+    assert_eq!(g.x_edges, vec![-3.0, 3.0, 7.5, 10.5]);
+    assert_eq!(g.y_edges, vec![-3.0, 3.0, 7.5, 10.5]);
+    let at = |xv: f64, yv: f64| pts.iter().find(|p| p.0 == xv && p.1 == yv).unwrap().2;
+    for (level, parts) in &g.lines {
+        for &(px, py) in parts.iter().flatten() {
+            // The vertex lies on a grid line; the field interpolated along it equals the level.
+            let on_x = [0.0, 6.0, 9.0].iter().find(|v| (px - **v).abs() < 1e-9);
+            let on_y = [0.0, 6.0, 9.0].iter().find(|v| (py - **v).abs() < 1e-9);
+            let grid = [0.0, 6.0, 9.0];
+            let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+            let value = match (on_x, on_y) {
+                (Some(&gx), _) => {
+                    let k = grid
+                        .windows(2)
+                        .position(|w| py >= w[0] - 1e-12 && py <= w[1] + 1e-12)
+                        .unwrap();
+                    let t = (py - grid[k]) / (grid[k + 1] - grid[k]);
+                    lerp(at(gx, grid[k]), at(gx, grid[k + 1]), t)
+                }
+                (None, Some(&gy)) => {
+                    let k = grid
+                        .windows(2)
+                        .position(|w| px >= w[0] - 1e-12 && px <= w[1] + 1e-12)
+                        .unwrap();
+                    let t = (px - grid[k]) / (grid[k + 1] - grid[k]);
+                    lerp(at(grid[k], gy), at(grid[k + 1], gy), t)
+                }
+                (None, None) => panic!("vertex ({px}, {py}) is on no grid line"),
+            };
+            assert!(
+                (value - level).abs() < 1e-9,
+                "level {level} at ({px}, {py}) reads {value}"
+            );
+        }
+    }
 }
 
 #[test]
@@ -174,6 +223,19 @@ fn plots_are_drawn() {
         spectrum.to_str().unwrap(),
     ]));
     png_check(&spectrum, (1200, 700));
+    // Without a system font the embedded one draws; a bad GEARDYN_FONT is named.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_geardyn"))
+        .args([
+            "plot",
+            "series",
+            r.to_str().unwrap(),
+            "--out",
+            dir.join("f.png").to_str().unwrap(),
+        ])
+        .env("GEARDYN_FONT", "/nonexistent/font.ttf")
+        .output()
+        .unwrap();
+    refused(&out, "GEARDYN_FONT=/nonexistent/font.ttf");
     let svg = dir.join("series.svg");
     ok(&geardyn(&[
         "plot",

@@ -131,18 +131,7 @@ fn slurm_array_variables_map_to_shards() {
 type Digest = (Vec<String>, Vec<(String, Vec<u8>)>, serde_json::Value);
 
 fn archive_digest(dir: &Path) -> Digest {
-    let t = geardyn::archive::read_table(&dir.join("summary.parquet")).unwrap();
-    let rows = (0..t.rows())
-        .map(|i| {
-            t.names
-                .iter()
-                .zip(&t.columns)
-                .filter(|(n, _)| *n != "wall_time_s")
-                .map(|(_, c)| c.text(i))
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect();
+    let rows = common::summary_text(dir);
     let mut files = Vec::new();
     for e in std::fs::read_dir(dir.join("runs")).unwrap() {
         let run = e.unwrap().path();

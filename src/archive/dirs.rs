@@ -191,6 +191,14 @@ impl Generation {
         &self.tmp
     }
 
+    /// An error about a file of the generation, reported under the file's final name.
+    pub fn relocate(&self, e: crate::error::Error) -> crate::error::Error {
+        match e {
+            crate::error::Error::Output(o) => o.relocated(&self.tmp, &self.dest).into(),
+            other => other,
+        }
+    }
+
     /// Replace `dest` by the new generation. An old folder is renamed aside first and removed
     /// after (a link in its place is unlinked, its target untouched).
     pub fn commit(mut self) -> Result<(), OutputError> {

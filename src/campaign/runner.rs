@@ -395,7 +395,7 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
             generation.commit()?;
             Outcome::Ok
         }
-        Err(e) if e.is_fault() => return Err(e),
+        Err(e) if e.is_fault() => return Err(generation.relocate(e)),
         Err(e) => {
             // Discard whatever the failed run wrote; its record is the summary alone.
             drop(generation);

@@ -214,3 +214,68 @@ impl BreakpointCursor {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{SINGLE_PAIR, model};
+
+    #[test]
+    fn cursor_walks_breakpoints_in_order_without_drift() {
+        let m = model(
+            SINGLE_PAIR,
+            &[
+                "meshes.m1.phase=0.3",
+                "meshes.m1.modification.rho_um=5",
+                "meshes.m1.modification.xi=0.4",
+            ],
+        );
+        let mesh = &m.meshes[0];
+        assert_eq!(
+            mesh.breakpoints.len(),
+            3,
+            "stiffness jumps and the end of the ramp"
+        );
+        let mut c = BreakpointCursor::after(mesh, 0.0, 0.0);
+        let mut last = 0.0;
+        for k in 0..30_000 {
+            let t = c.time(mesh);
+            assert!(
+                t > last || k == 0 && t > 0.0,
+                "breakpoint {k} at {t} after {last}"
+            );
+            // Every breakpoint sits at its cycle position exactly (no accumulated rounding):
+            // tt(t) is one of the breakpoints to round-off of t / T.
+            let tt = mesh.cycle_position(t);
+            let off = mesh
+                .breakpoints
+                .iter()
+                .map(|b| (b - tt).abs().min(1.0 - (b - tt).abs()))
+                .fold(1.0, f64::min);
+            assert!(off < 1e-9, "breakpoint {k}: tt = {tt}");
+            last = t;
+            c.advance(mesh);
+        }
+        // `after` skips everything up to t + tol.
+        let t = 10.3 * mesh.period_s;
+        assert!(BreakpointCursor::after(mesh, t, 0.0).time(mesh) > t);
+    }
+
+    #[test]
+    fn force_law_is_continuous_at_contact_and_zero_in_free_flight() {
+        let m = model(SINGLE_PAIR, &[]);
+        let mesh = &m.meshes[0];
+        let seg = mesh.segment_at(0.1 * mesh.period_s);
+        let b = mesh.half_backlash_m;
+        let q = vec![0.0; m.n_dof];
+        let state = |lambda: f64| mesh.state(&seg, 0.0, (lambda, 0.0), &q, &q);
+        assert_eq!(state(0.0).force_n, 0.0);
+        assert_eq!(state(0.0).contact, SEPARATED);
+        assert!(
+            state(b * (1.0 + 1e-12)).force_n.abs() < 1e-3,
+            "continuous at the drive flank"
+        );
+        assert_eq!(state(-b * (1.0 + 1e-9)).contact, BACK_SIDE);
+        assert!((state(b + 1e-6).force_n - seg.k_n_m * 1e-6).abs() < 1e-6 * seg.k_n_m * 1e-9);
+    }
+}

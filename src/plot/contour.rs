@@ -214,9 +214,14 @@ impl ContourPlot {
             .map_err(|e| input_error(format!("contouring failed: {e:?}")))?;
         // The crate puts value (i, j) at point (i + 0.5, j + 0.5) and closes every ring along
         // the grid border; map through the axis values and drop the border runs, which are
-        // not contours.
-        let on_border = |c: &geo_types::Coord<f64>| {
-            c.x <= 0.5 || c.x >= nx as f64 - 0.5 || c.y <= 0.5 || c.y >= ny as f64 - 0.5
+        // not contours. A border run lies along one side; a contour piece that cuts a corner
+        // cell joins two different sides and stays.
+        let (x_hi, y_hi) = (nx as f64 - 0.5, ny as f64 - 0.5);
+        let along_border = |a: &geo_types::Coord<f64>, b: &geo_types::Coord<f64>| {
+            (a.x <= 0.5 && b.x <= 0.5)
+                || (a.x >= x_hi && b.x >= x_hi)
+                || (a.y <= 0.5 && b.y <= 0.5)
+                || (a.y >= y_hi && b.y >= y_hi)
         };
         let to_data = |c: &geo_types::Coord<f64>| {
             (
@@ -231,7 +236,7 @@ impl ContourPlot {
                 for ring in &l.geometry().0 {
                     let mut current: Polyline = Vec::new();
                     for w in ring.0.windows(2) {
-                        if on_border(&w[0]) && on_border(&w[1]) {
+                        if along_border(&w[0], &w[1]) {
                             if current.len() > 1 {
                                 parts.push(std::mem::take(&mut current));
                             }
@@ -427,6 +432,63 @@ mod tests {
         assert_eq!(index_to_data(&v, 0.5), 3.0);
         assert_eq!(index_to_data(&v, 1.5), 7.5);
         assert_eq!(index_to_data(&v, 2.0), 9.0);
+    }
+
+    /// The map of `z(x, y)` over the grid `xs` x `ys`, with about `n` levels.
+    fn map(xs: &[f64], ys: &[f64], z: impl Fn(f64, f64) -> f64, n: usize) -> ContourPlot {
+        let pts: Vec<(f64, f64, f64)> = ys
+            .iter()
+            .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
+            .map(|(x, y)| (x, y, z(x, y)))
+            .collect();
+        ContourPlot::from_points("t".into(), ["x".into(), "y".into(), "z".into()], &pts, n).unwrap()
+    }
+
+    /// Every vertex of every contour line satisfies z(x, y) = level to `tol` (relative to the
+    /// level); and every level that the data spans has a line.
+    fn assert_on_level(plot: &ContourPlot, z: impl Fn(f64, f64) -> f64, tol: f64) {
+        let g = plot.geometry().unwrap();
+        assert_eq!(g.lines.len(), plot.levels.len());
+        for (level, parts) in &g.lines {
+            assert!(!parts.is_empty(), "level {level} has no line");
+            for &(x, y) in parts.iter().flatten() {
+                let err = (z(x, y) - level).abs() / level.abs().max(1.0);
+                assert!(
+                    err < tol,
+                    "level {level}: vertex ({x}, {y}) has z = {}",
+                    z(x, y)
+                );
+            }
+        }
+    }
+
+    // Marching squares interpolates linearly along cell edges; z = x and z = x y are linear
+    // along every grid line, so every vertex lies exactly on its level (1e-9: round-off).
+    const ON_LEVEL: f64 = 1e-9;
+
+    #[test]
+    fn lines_lie_on_their_level_for_uniform_non_uniform_and_log_axes() {
+        let uniform = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let non_uniform = [0.0, 6.0, 9.0, 10.0, 14.0];
+        let log = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
+        let ys = [1.0, 3.0, 4.0, 7.0];
+        for xs in [&uniform[..], &non_uniform, &log] {
+            let zx = |x: f64, _: f64| x;
+            assert_on_level(&map(xs, &ys, zx, 6), zx, ON_LEVEL);
+            let zxy = |x: f64, y: f64| x * y;
+            assert_on_level(&map(xs, &ys, zxy, 6), zxy, ON_LEVEL);
+        }
+        assert_eq!(map(&log, &ys, |x, _| x, 5).x_scale, Scale::Log);
+        // z = x: a level's line is the vertical x = level, in data coordinates.
+        let g = map(&non_uniform, &ys, |x, _| x, 6).geometry().unwrap();
+        let (level, parts) = &g.lines[0];
+        assert!(
+            parts
+                .iter()
+                .flatten()
+                .all(|p| (p.0 - level).abs() < ON_LEVEL)
+        );
+        assert_eq!(g.x_edges, vec![-3.0, 3.0, 7.5, 9.5, 12.0, 16.0]);
     }
 
     #[test]

@@ -74,3 +74,33 @@ impl Figure for SeriesPlot {
         draw_legend(&mut chart)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn samples_are_drawn_where_they_are() {
+        let t: Vec<f64> = (0..100).map(|i| 0.05 + i as f64 * 1e-5).collect();
+        let v: Vec<f64> = t.iter().map(|t| (t * 1e4).sin()).collect();
+        let plot = SeriesPlot {
+            title: "t".into(),
+            signals: Signals {
+                t: t.clone(),
+                names: vec!["m1_kv".into()],
+                values: vec![v.clone()],
+                units: vec!["1".into()],
+                scenario_toml: None,
+                facts: None,
+            },
+        };
+        let lines = plot.lines();
+        assert_eq!(lines[0].0, "m1_kv [1]");
+        for ((x, y), (t, v)) in lines[0].1.iter().zip(t.iter().zip(&v)) {
+            assert_eq!((*x, *y), (t * 1e3, *v), "time in ms on x, the value on y");
+        }
+        let ((x0, x1), (y0, y1)) = plot.ranges();
+        assert_eq!((x0, x1), (50.0, 50.0 + 99.0 * 1e-2));
+        assert!(y0 < -0.99 && y1 > 0.99, "every value inside the y range");
+    }
+}

@@ -113,3 +113,58 @@ impl Figure for SpectrumPlot {
         draw_legend(&mut chart)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::spectrum::{Window, amplitude_spectrum};
+
+    #[test]
+    fn a_sine_peaks_at_its_frequency_on_the_axis() {
+        // 1000 Hz sampled at 50 kHz for 0.2 s: bins of 5 Hz, the tone on bin 200.
+        let (dt, f0) = (2e-5, 1000.0);
+        let x: Vec<f64> = (0..10_000)
+            .map(|i| 1.0 + 0.3 * (std::f64::consts::TAU * f0 * i as f64 * dt).sin())
+            .collect();
+        let s = amplitude_spectrum(&x, dt, Window::Hann, 1).unwrap();
+        let plot = SpectrumPlot {
+            title: "t".into(),
+            names: vec!["m1_kv".into()],
+            units: vec!["1".into()],
+            spectra: vec![s],
+            excitation: Excitation {
+                mesh_hz: vec![(1, 1000.0)],
+                input_hz: 37.0,
+            },
+            max_hz: 4000.0,
+        };
+        let lines = plot.lines();
+        let (f_peak, a_peak) = lines[0]
+            .1
+            .iter()
+            .copied()
+            .fold((0.0, 0.0), |best, p| if p.1 > best.1 { p } else { best });
+        assert!((f_peak - f0).abs() < 1e-9, "peak drawn at {f_peak} Hz");
+        assert!((a_peak - 0.3).abs() < 3e-3, "amplitude {a_peak}");
+        // No point beyond the band, the mean left out, one mark per harmonic in the band.
+        assert!(lines[0].1.iter().all(|p| p.0 > 0.0 && p.0 <= 4000.0));
+        let marks: Vec<f64> = plot.marks().iter().map(|m| m.0).collect();
+        assert_eq!(marks, vec![1000.0, 2000.0, 3000.0, 4000.0]);
+    }
+
+    #[test]
+    fn marks_are_bounded() {
+        let plot = SpectrumPlot {
+            title: String::new(),
+            names: vec![],
+            units: vec![],
+            spectra: vec![],
+            excitation: Excitation {
+                mesh_hz: vec![(1, 1e-300), (2, f64::NAN)],
+                input_hz: 1.0,
+            },
+            max_hz: 1e300,
+        };
+        assert!(plot.marks().len() <= MAX_MARKS);
+    }
+}

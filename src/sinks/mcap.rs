@@ -38,7 +38,7 @@ pub fn time_ns(t_s: f64) -> u64 {
 }
 
 fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> OutputError + '_ {
-    move |e| OutputError::new(path, format!("cannot write MCAP: {e}"))
+    move |e| OutputError::chain(path, "cannot write MCAP", &e)
 }
 
 impl McapSink {

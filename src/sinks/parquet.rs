@@ -114,7 +114,7 @@ const ZSTD_LEVEL: i32 = 3;
 fn parquet_err(
     path: &std::path::Path,
 ) -> impl Fn(parquet::errors::ParquetError) -> OutputError + '_ {
-    move |e| OutputError::new(path, format!("cannot write Parquet: {e}"))
+    move |e| OutputError::chain(path, "cannot write Parquet", &e)
 }
 
 impl ParquetSink {

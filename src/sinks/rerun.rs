@@ -83,7 +83,7 @@ pub enum Live {
 }
 
 fn rerun_err(path: &Path) -> impl Fn(rerun::RecordingStreamError) -> OutputError + '_ {
-    move |e| OutputError::new(path, format!("rerun: {e}"))
+    move |e| OutputError::chain(path, "cannot write the recording", &e)
 }
 
 /// The local viewer's gRPC proxy (Rerun's default port).
@@ -131,10 +131,28 @@ pub fn open_stream(
 /// drop) and move it into place.
 pub fn finish_stream(rec: RecordingStream, path: AtomicPath) -> Result<(), OutputError> {
     let dest = path.dest().to_path_buf();
-    rec.flush_with_timeout(FLUSH_TIMEOUT)
-        .map_err(|e| OutputError::new(&dest, format!("cannot write: {e}")))?;
+    rec.flush_with_timeout(FLUSH_TIMEOUT).map_err(|e| {
+        // The SDK's writer thread only logs why it stopped: ask the folder itself.
+        let cause = dest.parent().and_then(writable_error);
+        let message = match cause {
+            Some(c) => format!("cannot write: {e} ({c})"),
+            None => format!("cannot write: {e}"),
+        };
+        OutputError::new(&dest, message)
+    })?;
     drop(rec);
     path.commit()
+}
+
+/// Why `dir` takes no more data, if it does not: a 1 MiB probe file written and removed.
+fn writable_error(dir: &Path) -> Option<String> {
+    use std::io::Write;
+    let probe = AtomicPath::reserve(&dir.join("write-probe"));
+    let result = std::fs::File::create(probe.tmp()).and_then(|mut f| {
+        f.write_all(&vec![0u8; 1 << 20])?;
+        f.sync_all()
+    });
+    result.err().map(|e| e.to_string())
 }
 
 /// Typed properties: each value keeps its type (numbers as numbers), so the catalog can filter

@@ -159,3 +159,58 @@ impl EventLocator {
         (hi, evals)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{SINGLE_PAIR, model};
+
+    #[test]
+    fn a_separation_inside_a_step_is_located_to_the_tolerance() {
+        // From the static state, a transmission error far larger than the static deflection
+        // (50 um against 9 um) throws the teeth apart within a mesh cycle: take the first step
+        // whose contact state changes and locate the change in it.
+        let m = model(SINGLE_PAIR, &["meshes.m1.te_amplitude_m=5e-5"]);
+        let n = m.n_dof;
+        let h = m.reference_period_s / m.settings.steps_per_mesh_period as f64;
+        let mut rk = Rk4::new(2 * n, 1);
+        let mut loc = EventLocator::new(2 * n, 1);
+        let segs = vec![m.meshes[0].segment_at(0.5 * h)];
+        let mut y = vec![0.0; 2 * n];
+        y[..n].copy_from_slice(&m.static_solution().unwrap());
+        let mut exc = vec![(0.0, 0.0)];
+        rhs::excitations(&m.meshes, 0.0, &mut exc);
+        let (mut a, mut b) = (vec![MeshState::default()], vec![MeshState::default()]);
+        let mut t = 0.0;
+        rhs::mesh_states(&m, &segs, t, &exc, &y, &mut a);
+        assert_eq!(a[0].contact, DRIVE_SIDE, "the static state is in contact");
+        for _ in 0..200 {
+            loc.save(&y, &exc);
+            rk.step(&m, &segs, t, t + h, &mut y, &mut exc);
+            rhs::mesh_states(&m, &segs, t + h, &exc, &y, &mut b);
+            if contact_changed(&a, &b) {
+                let tol = TOLERANCE * h;
+                let (after, evals) = loc.locate(&mut rk, &m, &segs, (t, t + h), &a, &b, tol);
+                assert!(after > t && after <= t + h, "inside the step");
+                assert!(evals <= 4 * MAX_PROBES as u64);
+                // Just before `after - tol` the state is still the old one, at `after` the new.
+                let mut probe = |t1: f64| {
+                    let (mut y1, mut e1, mut s1) = (
+                        vec![0.0; 2 * n],
+                        vec![(0.0, 0.0)],
+                        vec![MeshState::default()],
+                    );
+                    loc.restep(&mut rk, &m, &segs, t, t1, &mut y1, &mut e1, &mut s1);
+                    s1[0].contact
+                };
+                assert_eq!(probe(after), b[0].contact);
+                let before = (after - tol).max(t + 1e-3 * tol);
+                assert_eq!(probe(before), a[0].contact);
+                return;
+            }
+            t += h;
+            std::mem::swap(&mut a, &mut b);
+        }
+        panic!("no contact change in 200 steps");
+    }
+}

@@ -187,7 +187,23 @@ pub fn write_campaign(dir: &Path, name: &str, text: &str) -> PathBuf {
     file
 }
 
-/// summary.parquet as (column name, values as text) pairs.
+/// summary.parquet of a campaign directory.
 pub fn summary_rows(dir: &Path) -> geardyn::archive::Table {
     geardyn::archive::read_table(&dir.join("summary.parquet")).unwrap()
+}
+
+/// summary.parquet's rows as text, without the wall time (which differs between runs).
+pub fn summary_text(dir: &Path) -> Vec<String> {
+    let t = summary_rows(dir);
+    (0..t.rows())
+        .map(|i| {
+            t.names
+                .iter()
+                .zip(&t.columns)
+                .filter(|(n, _)| *n != "wall_time_s")
+                .map(|(_, c)| c.text(i))
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
 }
