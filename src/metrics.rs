@@ -6,8 +6,9 @@ use crate::model::mesh::{BACK_SIDE, SEPARATED};
 use crate::model::{MeshState, Model};
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+/// The metrics of one mesh. Stored as a row of a small table ([`crate::archive::rows`]),
+/// whose columns come from [`MeshMetrics::fields`].
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct MeshMetrics {
     pub id: String,
     pub peak_kv: f64,
@@ -23,9 +24,95 @@ pub struct MeshMetrics {
     pub back_contact_fraction: f64,
 }
 
+/// Number of numeric metrics of a mesh.
+pub const MESH_METRICS: usize = 9;
+
+impl MeshMetrics {
+    /// (name, unit, value) of every numeric metric, in table order. Exhaustive destructuring:
+    /// a new field does not compile until it has a column here (and so in summary.json and
+    /// summary.parquet).
+    pub fn fields(&self) -> [(&'static str, &'static str, f64); MESH_METRICS] {
+        let Self {
+            id: _,
+            peak_kv,
+            peak_kv_time_s,
+            min_kv,
+            min_kv_time_s,
+            mean_force_n,
+            mean_kv,
+            rms_kv,
+            separation_fraction,
+            back_contact_fraction,
+        } = self;
+        [
+            ("peak_kv", "1", *peak_kv),
+            ("peak_kv_time_s", "s", *peak_kv_time_s),
+            ("min_kv", "1", *min_kv),
+            ("min_kv_time_s", "s", *min_kv_time_s),
+            ("mean_kv", "1", *mean_kv),
+            ("rms_kv", "1", *rms_kv),
+            ("mean_force_n", "N", *mean_force_n),
+            ("separation_fraction", "1", *separation_fraction),
+            ("back_contact_fraction", "1", *back_contact_fraction),
+        ]
+    }
+
+    /// The inverse of [`Self::fields`].
+    pub fn from_values(id: String, v: [f64; MESH_METRICS]) -> Self {
+        let [
+            peak_kv,
+            peak_kv_time_s,
+            min_kv,
+            min_kv_time_s,
+            mean_kv,
+            rms_kv,
+            mean_force_n,
+            separation_fraction,
+            back_contact_fraction,
+        ] = v;
+        Self {
+            id,
+            peak_kv,
+            peak_kv_time_s,
+            min_kv,
+            min_kv_time_s,
+            mean_force_n,
+            mean_kv,
+            rms_kv,
+            separation_fraction,
+            back_contact_fraction,
+        }
+    }
+
+    /// Column names of the stored table: `id`, then the numeric metrics.
+    pub fn column_names() -> Vec<&'static str> {
+        std::iter::once("id")
+            .chain(Self::default().fields().iter().map(|f| f.0))
+            .collect()
+    }
+}
+
+impl crate::archive::rows::Row for MeshMetrics {
+    type Values = (String, [f64; MESH_METRICS]);
+
+    fn columns() -> Vec<&'static str> {
+        Self::column_names()
+    }
+
+    fn to_values(&self) -> Self::Values {
+        (self.id.clone(), self.fields().map(|f| f.2))
+    }
+
+    fn from_values((id, v): Self::Values) -> Self {
+        Self::from_values(id, v)
+    }
+}
+
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RunMetrics {
+    /// Stored as a table: column names once, a row per mesh.
+    #[serde(with = "crate::archive::rows")]
     pub meshes: Vec<MeshMetrics>,
     /// Accepted integration steps (sub-steps at breakpoints included).
     pub steps: u64,

@@ -95,7 +95,8 @@ pub struct RunOptions {
     pub recording: Option<RecordingInfo>,
     /// Stream the recording to a viewer too (`--connect` / `--spawn`).
     pub live: Option<crate::sinks::rerun::Live>,
-    /// Store the resolved scenario in the summary (standalone runs; a campaign stores overrides).
+    /// Store the scenario (name, fingerprint, resolved text) in the summary: standalone runs; a
+    /// campaign run stores its overrides and the base's fingerprint instead.
     pub embed_scenario: bool,
 }
 
@@ -200,12 +201,12 @@ pub fn write_run(
         status: RunStatus::Ok,
         error: None,
         run: identity,
-        scenario: Some(ScenarioRef {
+        // A campaign run is identified by its overrides and base fingerprint instead (its
+        // scenario is base.toml with those overrides), which keeps its summary small.
+        scenario: opts.embed_scenario.then(|| ScenarioRef {
             name: provenance.name.clone(),
             fingerprint: provenance.fingerprint.clone(),
-            toml: opts
-                .embed_scenario
-                .then(|| provenance.resolved_toml.clone()),
+            toml: Some(provenance.resolved_toml.clone()),
         }),
         facts: Some(facts(model)),
         output: Some(OutputInfo {

@@ -405,3 +405,52 @@ fn resume_refuses_a_changed_campaign() {
     ]);
     assert!(!out.status.success());
 }
+
+#[test]
+fn run_summaries_stay_small_and_the_scenario_is_recoverable() {
+    let tmp = TempDir::new("small-summaries");
+    let out = tmp.join("out");
+    let smoke = dong_dir().join("smoke.toml");
+    common::ok(&geardyn(&[
+        "campaign".as_ref(),
+        "run".as_ref(),
+        smoke.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--quiet".as_ref(),
+    ]));
+    for i in 0..9 {
+        let run = out.join(format!("runs/run_id=r{i:05}"));
+        let size = std::fs::metadata(run.join("summary.json")).unwrap().len();
+        assert!(size <= 2048, "r{i:05}: summary.json is {size} bytes");
+        // The run's scenario is base.toml with the run's overrides: the command that prints it
+        // gives exactly the text stored in the trajectory's metadata.
+        let text = common::ok(&geardyn(&[
+            "campaign".as_ref(),
+            "scenario".as_ref(),
+            out.as_os_str(),
+            format!("r{i:05}").as_ref(),
+        ]));
+        let file = std::fs::File::open(run.join("trajectory.parquet")).unwrap();
+        let meta = parquet::file::reader::FileReader::metadata(
+            &parquet::file::reader::SerializedFileReader::new(file).unwrap(),
+        )
+        .file_metadata()
+        .key_value_metadata()
+        .unwrap()
+        .iter()
+        .find(|k| k.key == "geardyn.scenario_toml")
+        .and_then(|k| k.value.clone())
+        .unwrap();
+        assert_eq!(text.trim_end(), meta.trim_end(), "r{i:05}");
+    }
+    common::refused(
+        &geardyn(&[
+            "campaign".as_ref(),
+            "scenario".as_ref(),
+            out.as_os_str(),
+            "r99".as_ref(),
+        ]),
+        "no run r99",
+    );
+}

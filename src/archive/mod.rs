@@ -5,6 +5,7 @@
 pub mod dirs;
 pub mod manifest;
 pub mod names;
+pub mod rows;
 pub mod run_summary;
 pub mod table;
 

@@ -124,11 +124,39 @@ pub struct RunFacts {
     /// Common period of all excitations in reference-mesh cycles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub excitation_period_cycles: Option<u64>,
+    /// Stored as a table: column names once, a row per mesh.
+    #[serde(with = "crate::archive::rows")]
     pub meshes: Vec<MeshFacts>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+impl crate::archive::rows::Row for MeshFacts {
+    type Values = (String, u32, f64, f64);
+
+    fn columns() -> Vec<&'static str> {
+        vec!["id", "stage", "mesh_hz", "static_force_n"]
+    }
+
+    fn to_values(&self) -> Self::Values {
+        let Self {
+            id,
+            stage,
+            mesh_hz,
+            static_force_n,
+        } = self;
+        (id.clone(), *stage, *mesh_hz, *static_force_n)
+    }
+
+    fn from_values((id, stage, mesh_hz, static_force_n): Self::Values) -> Self {
+        Self {
+            id,
+            stage,
+            mesh_hz,
+            static_force_n,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
 pub struct MeshFacts {
     pub id: String,
     pub stage: u32,

@@ -44,33 +44,6 @@ impl Metric {
     }
 }
 
-/// The metric columns of one mesh, `<mesh>_<suffix>`: (suffix, unit, value).
-pub fn mesh_metric_columns(m: &MeshMetrics) -> [(&'static str, &'static str, f64); 9] {
-    let MeshMetrics {
-        id: _,
-        peak_kv,
-        peak_kv_time_s,
-        min_kv,
-        min_kv_time_s,
-        mean_force_n,
-        mean_kv,
-        rms_kv,
-        separation_fraction,
-        back_contact_fraction,
-    } = m;
-    [
-        ("peak_kv", "1", *peak_kv),
-        ("peak_kv_time_s", "s", *peak_kv_time_s),
-        ("min_kv", "1", *min_kv),
-        ("min_kv_time_s", "s", *min_kv_time_s),
-        ("mean_kv", "1", *mean_kv),
-        ("rms_kv", "1", *rms_kv),
-        ("mean_force_n", "N", *mean_force_n),
-        ("separation_fraction", "1", *separation_fraction),
-        ("back_contact_fraction", "1", *back_contact_fraction),
-    ]
-}
-
 /// The run-level metric columns: (name, unit, value).
 pub fn run_metric_columns(r: &RunMetrics) -> [(&'static str, &'static str, Metric); 7] {
     let RunMetrics {
@@ -107,7 +80,7 @@ pub fn reserved_names(mesh_ids: &[&str], stages: u32) -> Vec<String> {
         .map(|s| s.to_string())
         .collect();
     for m in mesh_ids {
-        for (suffix, _, _) in mesh_metric_columns(&MeshMetrics::default()) {
+        for (suffix, _, _) in MeshMetrics::default().fields() {
             names.push(format!("{m}_{suffix}"));
             names.push(format!("best_{m}_{suffix}"));
         }
@@ -201,16 +174,10 @@ pub fn summary_table(
         .map(|(_, s)| summary(s).and_then(|s| s.metrics.as_ref()))
         .collect();
     for (k, m) in c.mesh_ids.iter().enumerate() {
-        for (j, (suffix, unit, _)) in mesh_metric_columns(&MeshMetrics::default())
-            .into_iter()
-            .enumerate()
-        {
+        for (j, (suffix, unit, _)) in MeshMetrics::default().fields().into_iter().enumerate() {
             let col = metrics
                 .iter()
-                .map(|r| {
-                    r.and_then(|r| r.meshes.get(k))
-                        .map(|mm| mesh_metric_columns(mm)[j].2)
-                })
+                .map(|r| r.and_then(|r| r.meshes.get(k)).map(|mm| mm.fields()[j].2))
                 .collect();
             push(&mut t, format!("{m}_{suffix}"), Column::F64(col), unit);
         }

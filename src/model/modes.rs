@@ -13,6 +13,10 @@ pub const MAX_MODES_DOF: usize = 1024;
 const MAX_EIGEN_ITERATIONS: usize = 100_000;
 /// Relative convergence threshold of the eigen-solvers (near machine precision).
 const EIGEN_EPS: f64 = 1e-14;
+/// The rigid pair's eigenvalues sit at 0 up to the solver's round-off of the largest one: below
+/// this fraction of the largest |s| an eigenvalue is the rigid mode (the lowest elastic mode of
+/// a gear train is far above 1e-6 of its highest).
+const RIGID_EIGENVALUE: f64 = 1e-6;
 /// A gear is listed with a mode when it holds this share of the mode's kinetic energy.
 const GEAR_SHARE: f64 = 0.1;
 
@@ -130,7 +134,7 @@ fn damping_ratios(
     // The rigid pair sits at s = 0 up to rounding: drop it by size, not by sign.
     let mut s: Vec<_> = all
         .iter()
-        .filter(|s| s.im > 0.0 && s.norm() > 1e-6 * scale)
+        .filter(|s| s.im > 0.0 && s.norm() > RIGID_EIGENVALUE * scale)
         .copied()
         .collect();
     s.sort_by(|a, b| a.norm().total_cmp(&b.norm()));

@@ -53,6 +53,12 @@ pub const PLAUSIBLE: Plausible = Plausible {
     atol: (1e-20, 1.0),
 };
 
+/// A given output torque must balance the input to this relative tolerance: 1e-6 admits a value
+/// rounded to 7 digits, while the rigid drift of a larger imbalance is visible in a standard run.
+pub const TORQUE_BALANCE: f64 = 1e-6;
+/// The divergence bound on mesh deflections: from a picometre to a metre.
+const MAX_DEFLECTION_M: (f64, f64) = (1e-12, 1.0);
+
 /// Collects every problem of one scenario.
 struct Checker<'a> {
     map: &'a SourceMap,
@@ -395,7 +401,7 @@ fn check_solver(c: &mut Checker, sc: &Scenario) {
     c.range(
         "solver.max_deflection_m",
         s.max_deflection_m,
-        (1e-12, 1.0),
+        MAX_DEFLECTION_M,
         "m",
     );
 }
@@ -404,7 +410,7 @@ fn check_solver(c: &mut Checker, sc: &Scenario) {
 fn check_output_torque(c: &mut Checker, sc: &Scenario, t: &Topology) {
     let balanced = t.balanced_output_torque_nm(sc.operating.input_torque_Nm);
     if let Some(given) = sc.operating.output_torque_Nm
-        && (given - balanced).abs() > 1e-6 * balanced.abs().max(1e-9)
+        && (given - balanced).abs() > TORQUE_BALANCE * balanced.abs().max(f64::MIN_POSITIVE)
     {
         c.fail(
             "operating.output_torque_Nm",

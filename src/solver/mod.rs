@@ -16,6 +16,12 @@ use dopri::Dopri5;
 use rk4::Rk4;
 use std::time::Instant;
 
+/// Breakpoints (and grid times) closer than this fraction of the grid step are one instant:
+/// breakpoint times are products of periods and phases, exact to ~1e-15 relative, so 1e-9 of a
+/// step merges only what is meant to coincide (equal phases of two meshes) and never two real
+/// sub-steps (the shortest real one is ~1e-4 of a step).
+pub const BREAKPOINT_TOLERANCE: f64 = 1e-9;
+
 /// Why a run's physics stopped it (a result, recorded as a failed run).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
@@ -132,7 +138,7 @@ impl<'m> Simulation<'m> {
             cursors: model
                 .meshes
                 .iter()
-                .map(|m| BreakpointCursor::after(m, 0.0, 1e-9 * h))
+                .map(|m| BreakpointCursor::after(m, 0.0, BREAKPOINT_TOLERANCE * h))
                 .collect(),
             start_states: vec![MeshState::default(); n_mesh],
             end_states: vec![MeshState::default(); n_mesh],
@@ -161,7 +167,7 @@ impl<'m> Simulation<'m> {
     /// Run to the end of the recorded window. `observer` sees every recorded grid step.
     pub fn run<O: Observer>(mut self, observer: &mut O) -> Result<RunMetrics, RunError<O::Error>> {
         let started = Instant::now();
-        let tol = 1e-9 * self.h;
+        let tol = BREAKPOINT_TOLERANCE * self.h;
         let mut fresh_segments = true;
         let mut emit_initial = self.k_record == 0;
         while self.k_next <= self.k_end {

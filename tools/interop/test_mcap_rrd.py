@@ -102,5 +102,7 @@ def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
     assert row["property:run:input_speed_rpm"][0] == 5500.0
     assert row["property:run:scenario"][0] == "dong2016_calibrated"
     summary = json.loads((run_dir / "summary.json").read_text())
-    for m, mm in zip(MESHES, summary["metrics"]["meshes"]):
-        assert row[f"property:results:{m}_peak_kv"][0] == mm["peak_kv"], m
+    table = summary["metrics"]["meshes"]
+    peak = table["columns"].index("peak_kv")
+    for m, (mid, values) in zip(MESHES, table["rows"]):
+        assert mid == m and row[f"property:results:{m}_peak_kv"][0] == values[peak - 1], m

@@ -42,7 +42,8 @@ def test_trajectory_reads_in_pyarrow_pandas_duckdb(geardyn, root, tmp_path):
     dt = df["t"].diff().dropna()
     assert abs(dt.max() - dt.min()) < 1e-12, "uniform grid"
     for i, m in enumerate(MESHES):
-        peak = summary["metrics"]["meshes"][i]["peak_kv"]
+        metrics = summary["metrics"]["meshes"]
+        peak = metrics["rows"][i][1][metrics["columns"].index("peak_kv") - 1]
         # The file is decimated; the summary's peak is at full resolution and can only be higher.
         assert df[f"{m}_kv"].max() <= peak + 1e-12
         assert set(df[f"{m}_contact"].unique()) <= {-1, 0, 1}
