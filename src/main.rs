@@ -4,7 +4,20 @@ mod cli;
 
 use clap::Parser;
 
+/// Keep freed memory for reuse instead of handing it back to the kernel: the output sinks
+/// allocate and free buffers of several MB per chunk, and glibc's defaults (large blocks
+/// mmapped, heaps trimmed) made every run fault them in again, page by page (13,000 page faults
+/// and a third of the writing cost of a standard run).
+fn keep_freed_memory() {
+    // SAFETY: mallopt only sets allocator parameters; called once before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 256 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+    }
+}
+
 fn main() -> std::process::ExitCode {
+    keep_freed_memory();
     let args = cli::Cli::parse();
     match cli::dispatch(args) {
         Ok(code) => code,

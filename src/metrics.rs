@@ -93,17 +93,17 @@ impl MeshMetrics {
 }
 
 impl crate::archive::rows::Row for MeshMetrics {
-    type Values = (String, [f64; MESH_METRICS]);
+    type Values = crate::archive::rows::IdAndNumbers<MESH_METRICS>;
 
     fn columns() -> Vec<&'static str> {
         Self::column_names()
     }
 
     fn to_values(&self) -> Self::Values {
-        (self.id.clone(), self.fields().map(|f| f.2))
+        crate::archive::rows::IdAndNumbers(self.id.clone(), self.fields().map(|f| f.2))
     }
 
-    fn from_values((id, v): Self::Values) -> Self {
+    fn from_values(crate::archive::rows::IdAndNumbers(id, v): Self::Values) -> Self {
         Self::from_values(id, v)
     }
 }

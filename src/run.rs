@@ -95,6 +95,8 @@ pub struct RunOptions {
     pub recording: Option<RecordingInfo>,
     /// Stream the recording to a viewer too (`--connect` / `--spawn`).
     pub live: Option<crate::sinks::rerun::Live>,
+    /// How the .rrd groups channels into entities (the default; the other for comparisons).
+    pub rrd_layout: crate::view::SeriesLayout,
     /// Store the scenario (name, fingerprint, resolved text) in the summary: standalone runs; a
     /// campaign run stores its overrides and the base's fingerprint instead.
     pub embed_scenario: bool,
@@ -109,6 +111,7 @@ impl Default for RunOptions {
             row_group_rows: DEFAULT_ROW_GROUP_ROWS,
             recording: None,
             live: None,
+            rrd_layout: crate::view::SeriesLayout::PerQuantity,
             embed_scenario: true,
         }
     }
@@ -189,7 +192,13 @@ pub fn write_run(
                     .recording
                     .clone()
                     .unwrap_or_else(|| RecordingInfo::standalone(&provenance.name));
-                Box::new(RerunSink::create(&path, &ctx, &info, opts.live.as_ref())?)
+                Box::new(RerunSink::create(
+                    &path,
+                    &ctx,
+                    &info,
+                    opts.live.as_ref(),
+                    opts.rrd_layout,
+                )?)
             }
         });
     }

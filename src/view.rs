@@ -5,7 +5,7 @@
 
 use crate::analysis::spectrum::{Spectrum, Welch, Window};
 use crate::model::Model;
-use crate::sample::Sample;
+use crate::sample::{ChannelLayout, Sample, Source};
 
 /// Axial distance between the planes of successive stages in the 3D view [m], as a multiple of
 /// the largest pitch radius (so a two-stage train reads as two layers at any size).
@@ -17,11 +17,73 @@ pub const DISPLACEMENT_AMPLIFICATION: f64 = 100.0;
 const ARROW_PER_KV_RADII: f64 = 0.5;
 /// The 3D view gets a pose every this many recorded samples (at 100 steps per mesh period,
 /// 10 poses per tooth passing: the rotation reads smoothly and the file stays small).
-pub const POSE_EVERY: usize = 10;
+pub const POSE_EVERY: usize = 20;
 /// Spectra are drawn up to this many times the highest mesh frequency.
 pub const SPECTRUM_BAND_MESH_HARMONICS: f64 = 4.0;
 /// Plots open on this many reference-mesh cycles at the end of the record.
 pub const OPENING_CYCLES: f64 = 3.0;
+
+/// How the recorded channels are grouped into time-series entities.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SeriesLayout {
+    /// `/gears/<q>`, `/meshes/<q>`: one entity per quantity kind with a series per gear or
+    /// mesh, so every plot has one unit (the default).
+    #[default]
+    PerQuantity,
+    /// `/gears/<id>`, `/meshes/<id>`: one entity per gear or mesh, its quantities as series
+    /// (fewer entities, mixed units per plot; measured for comparison in `geardyn bench`).
+    PerOwner,
+}
+
+/// One time-series entity: its path, the name of each series and where each value comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeriesGroup {
+    pub entity: String,
+    pub names: Vec<String>,
+    pub sources: Vec<Source>,
+}
+
+/// The recorded channels (all but `t`) grouped by `layout`, in layout order.
+pub fn series_groups(layout: &ChannelLayout, how: SeriesLayout) -> Vec<SeriesGroup> {
+    use crate::sample::Channel;
+    let key = |c: &Channel| -> (String, String) {
+        let (kind, quantity) = match c.source {
+            Source::Gear { quantity, .. } => ("gears", quantity.name()),
+            Source::Mesh { quantity, .. } => ("meshes", quantity.name()),
+            Source::Time => ("", ""),
+        };
+        match how {
+            SeriesLayout::PerQuantity => (
+                format!("/{kind}/{quantity}"),
+                format!("{} [{}]", c.owner, c.unit),
+            ),
+            SeriesLayout::PerOwner => (
+                format!("/{kind}/{}", c.owner),
+                format!("{quantity} [{}]", c.unit),
+            ),
+        }
+    };
+    let mut groups: Vec<SeriesGroup> = Vec::new();
+    for c in layout
+        .channels()
+        .iter()
+        .filter(|c| c.source != Source::Time)
+    {
+        let (entity, name) = key(c);
+        match groups.iter_mut().find(|g| g.entity == entity) {
+            Some(g) => {
+                g.names.push(name);
+                g.sources.push(c.source);
+            }
+            None => groups.push(SeriesGroup {
+                entity,
+                names: vec![name],
+                sources: vec![c.source],
+            }),
+        }
+    }
+    groups
+}
 
 #[derive(Debug, Clone)]
 pub struct GearView {
@@ -57,6 +119,8 @@ pub struct SpectrumView {
     /// Upper end of the useful band [Hz].
     pub max_hz: f64,
     pub window: Window,
+    /// The mesh harmonics inside the band, to be told from the other lines [Hz].
+    pub harmonics_hz: Vec<f64>,
 }
 
 /// Everything the recording shows that is not a recorded channel.
@@ -144,14 +208,22 @@ impl View {
         let top_mesh_hz = stage_mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max);
         let end_s = (s.discard_cycles + s.record_cycles) as f64 * model.reference_period_s;
         let opening = OPENING_CYCLES.min(s.record_cycles as f64) * model.reference_period_s;
+        let max_hz = (SPECTRUM_BAND_MESH_HARMONICS * top_mesh_hz).min(0.5 / dt_s);
         Self {
             gears,
             meshes,
             spectrum: SpectrumView {
                 segment_len: (samples as usize).max(2),
                 dt_s,
-                max_hz: (SPECTRUM_BAND_MESH_HARMONICS * top_mesh_hz).min(0.5 / dt_s),
+                max_hz,
                 window: Window::Hann,
+                harmonics_hz: stage_mesh_hz
+                    .iter()
+                    .flat_map(|&(_, f)| {
+                        (1..=SPECTRUM_BAND_MESH_HARMONICS as usize).map(move |h| h as f64 * f)
+                    })
+                    .filter(|f| *f <= max_hz)
+                    .collect(),
             },
             scene_center_m: center,
             scene_radius_m: radius,

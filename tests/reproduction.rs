@@ -29,6 +29,7 @@ fn own_stage_dominates_and_modification_helps() {
             resume: false,
             quiet: true,
             shard: geardyn::campaign::Shard::ALL,
+            live: None,
         },
     )
     .unwrap();

@@ -134,7 +134,10 @@ fn proto_fields_are_the_trajectory_quantities() {
         .iter()
         .map(|m| m.name().to_string())
         .collect();
-    assert_eq!(names, ["GearState", "MeshState"]);
+    assert_eq!(
+        names,
+        ["GearStates", "GearState", "MeshStates", "MeshState"]
+    );
 }
 
 #[test]

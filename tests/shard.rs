@@ -214,6 +214,15 @@ fn concurrent_shards_give_the_single_process_archive() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert_eq!(archive_digest(&single), archive_digest(&sharded));
+    // Both `campaign run` and `campaign merge` write the overview recording.
+    for d in [&single, &sharded] {
+        let rrd = d.join(geardyn::archive::names::CAMPAIGN_RRD);
+        assert!(
+            rrd.metadata().is_ok_and(|m| m.len() > 0),
+            "{}",
+            rrd.display()
+        );
+    }
 }
 
 #[test]

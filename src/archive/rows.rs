@@ -40,3 +40,70 @@ pub fn deserialize<'de, T: Row, D: Deserializer<'de>>(d: D) -> Result<Vec<T>, D:
     }
     Ok(t.rows.into_iter().map(T::from_values).collect())
 }
+
+/// A row of an id followed by N numbers, stored flat (`["m1", 2.6, 0.04, ...]`) so that the
+/// table reads as one row per record in any JSON reader (pandas: `DataFrame(rows, columns=...)`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdAndNumbers<const N: usize>(pub String, pub [f64; N]);
+
+impl<const N: usize> Serialize for IdAndNumbers<N> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let mut t = s.serialize_tuple(1 + N)?;
+        t.serialize_element(&self.0)?;
+        for v in &self.1 {
+            t.serialize_element(v)?;
+        }
+        t.end()
+    }
+}
+
+impl<'de, const N: usize> Deserialize<'de> for IdAndNumbers<N> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit<const N: usize>;
+        impl<'de, const N: usize> serde::de::Visitor<'de> for Visit<N> {
+            type Value = IdAndNumbers<N>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "a row of an id and {N} numbers")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Self::Value, A::Error> {
+                let id: String = a
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+                let mut v = [0.0; N];
+                for (k, x) in v.iter_mut().enumerate() {
+                    *x = a
+                        .next_element()?
+                        .ok_or_else(|| A::Error::invalid_length(k + 1, &self))?;
+                }
+                if a.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    return Err(A::Error::invalid_length(N + 2, &self));
+                }
+                Ok(IdAndNumbers(id, v))
+            }
+        }
+        d.deserialize_tuple(1 + N, Visit::<N>)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn id_and_numbers_is_one_flat_row() {
+        let r = IdAndNumbers("m1".into(), [1.5, 2.0]);
+        let text = serde_json::to_string(&r).unwrap();
+        assert_eq!(text, r#"["m1",1.5,2.0]"#);
+        assert_eq!(serde_json::from_str::<IdAndNumbers<2>>(&text).unwrap(), r);
+        for bad in [r#"["m1",1.5]"#, r#"["m1",1.5,2.0,3.0]"#, r#"[1,2,3]"#] {
+            assert!(
+                serde_json::from_str::<IdAndNumbers<2>>(bad).is_err(),
+                "{bad}"
+            );
+        }
+    }
+}

@@ -14,6 +14,7 @@
 //! ```
 
 mod definition;
+pub mod overview;
 mod progress;
 mod runner;
 pub mod shard;

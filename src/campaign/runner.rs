@@ -38,6 +38,8 @@ pub struct CampaignOptions {
     pub quiet: bool,
     /// Run only this shard; a sharded run leaves summary.parquet to `campaign merge`.
     pub shard: Shard,
+    /// Stream the campaign overview to a viewer as runs complete.
+    pub live: Option<crate::sinks::rerun::Live>,
 }
 
 #[derive(Debug, Clone)]
@@ -117,6 +119,11 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
         (mine.len() - todo_count) as u64,
         opts.quiet,
     );
+    let live = opts
+        .live
+        .as_ref()
+        .map(|l| super::overview::LiveOverview::new(c, l))
+        .transpose()?;
     let failed = AtomicU64::new(0);
     let busy = AtomicU64::new(0);
     let stop = AtomicBool::new(false);
@@ -144,6 +151,9 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
                         busy.fetch_add(1, Ordering::Relaxed);
                     }
                     progress.run_done(f, is_failed);
+                    if let Some(lv) = &live {
+                        lv.update(c, dir, false);
+                    }
                 }
                 Ok(())
             })
@@ -160,6 +170,9 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     } else {
         finalize(c, dir, manifest, &states)?
     };
+    if let Some(lv) = &live {
+        lv.update(c, dir, true);
+    }
     Ok(CampaignReport {
         counts,
         ran: todo_count,
@@ -455,8 +468,9 @@ fn finalize(
     mut manifest: Manifest,
     states: &[(&RunPoint, RunState)],
 ) -> Result<StatusCounts, Error> {
-    write_summary_table(c, dir, states)?;
+    let table = write_summary_table(c, dir, states)?;
     sync_recordings(c, dir, states)?;
+    super::overview::write_overview(c, dir, &table)?;
     let counts = counts(states.iter().map(|(_, s)| s));
     manifest.status = counts.clone();
     manifest.ended = (counts.missing == 0).then(now_rfc3339);

@@ -216,7 +216,7 @@ pub fn write_summary_table(
     c: &Campaign,
     dir: &Path,
     states: &[(&RunPoint, RunState)],
-) -> Result<(), OutputError> {
+) -> Result<Table, OutputError> {
     let done: Vec<(&RunPoint, &RunState)> = states
         .iter()
         .filter(|(_, s)| s.is_done())
@@ -239,5 +239,6 @@ pub fn write_summary_table(
         &units,
         nullable,
         &metadata,
-    )
+    )?;
+    Ok(table)
 }

@@ -1,10 +1,13 @@
-//! `geardyn bench`: wall time of the standard run and of one right-hand-side evaluation.
-//! A benchmark, not a test: it reports numbers and asserts nothing.
+//! `geardyn bench`: wall and CPU time of the standard run, of one right-hand-side evaluation,
+//! and of writing each output format. A benchmark, not a test: it reports numbers and asserts
+//! nothing.
 
 use super::{SetArgs, load_model, reference_scenario};
 use crate::outln;
-use geardyn::model::Segment;
+use geardyn::model::{Compiled, Model, Segment};
+use geardyn::run::{Format, Precision, RunOptions, run_in_folder};
 use geardyn::solver::rhs;
+use geardyn::view::SeriesLayout;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -23,19 +26,48 @@ pub struct Args {
     formats: bool,
 }
 
+/// CPU time of this process so far, every thread, user and system [s]
+/// (CLOCK_PROCESS_CPUTIME_ID: nanosecond resolution, unlike /proc's 10 ms ticks).
+fn cpu_time_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the valid pointer it is given.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
+}
+
+/// Median wall time and median CPU time of `f` over `n` repetitions (medians: this machine's
+/// neighbours make single runs vary by 2x; the median of 10 is stable to about 10 %).
+fn timed(n: usize, mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<(f64, f64)> {
+    let (mut wall, mut cpu) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for _ in 0..n.max(1) {
+        let (t0, c0) = (Instant::now(), cpu_time_s());
+        f()?;
+        wall.push(t0.elapsed().as_secs_f64());
+        cpu.push(cpu_time_s() - c0);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Ok((median(&mut wall), median(&mut cpu)))
+}
+
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let path = a.scenario.unwrap_or_else(reference_scenario);
     let compiled = load_model(&path, &a.set.set)?;
     let model = &compiled.model;
     let _warm = geardyn::run::simulate(model)?;
-    let mut times = Vec::new();
     let mut last = None;
-    for _ in 0..a.repeat.max(1) {
-        let t0 = Instant::now();
+    let (sim_s, sim_cpu_s) = timed(a.repeat, || {
         last = Some(geardyn::run::simulate(model)?);
-        times.push(t0.elapsed().as_secs_f64());
-    }
-    times.sort_by(f64::total_cmp);
+        Ok(())
+    })?;
     let Some(m) = last else {
         anyhow::bail!("no repetition ran")
     };
@@ -60,14 +92,24 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         m.rhs_evals
     )?;
     outln!(
-        "wall time       median {:.2} ms, min {:.2} ms, max {:.2} ms over {} runs",
-        1e3 * times[times.len() / 2],
-        1e3 * times[0],
-        1e3 * times[times.len() - 1],
-        times.len()
+        "wall time       median {:.2} ms over {} runs; CPU {:.1} ms per run",
+        1e3 * sim_s,
+        a.repeat.max(1),
+        1e3 * sim_cpu_s
     )?;
+    let bare = rhs_time_s(model)?;
+    outln!(
+        "rhs share       {:.0} % of the run",
+        100.0 * bare * m.rhs_evals as f64 / sim_s
+    )?;
+    if a.formats {
+        bench_formats(&compiled, sim_s, sim_cpu_s, a.repeat.clamp(3, 15))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
 
-    // One right-hand-side evaluation at the static state.
+/// One right-hand-side evaluation at the static state, without and with the excitation terms.
+fn rhs_time_s(model: &Model) -> anyhow::Result<f64> {
     let n = model.n_dof;
     let mut y = vec![0.0; 2 * n];
     y[..n].copy_from_slice(&model.static_solution()?);
@@ -93,71 +135,68 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         bare * 1e9,
         with_exc * 1e9
     )?;
-    outln!(
-        "rhs share       {:.0} % of the run",
-        100.0 * bare * m.rhs_evals as f64 / times[times.len() / 2]
-    )?;
-    if a.formats {
-        bench_formats(&compiled, times[times.len() / 2], a.repeat.clamp(1, 5))?;
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(bare)
 }
 
-/// Wall time of `geardyn run` per format against the simulation alone, and file sizes.
+/// Wall and CPU time of `geardyn run` per format against the simulation alone, and file sizes.
 fn bench_formats(
-    compiled: &geardyn::model::Compiled,
+    compiled: &Compiled,
     sim_s: f64,
+    sim_cpu_s: f64,
     repeat: usize,
 ) -> anyhow::Result<()> {
-    use geardyn::run::{Format, RunOptions, run_in_folder};
     let dir = std::env::temp_dir().join(format!("geardyn-bench-{}", std::process::id()));
-    let cases: Vec<(String, Vec<Format>)> = Format::ALL
-        .iter()
-        .map(|f| (format!("{f:?}").to_lowercase(), vec![*f]))
-        .chain([("all three".to_string(), Format::ALL.to_vec())])
-        .collect();
+    let opts = |formats: &[Format], precision, rrd_layout| RunOptions {
+        formats: formats.to_vec(),
+        precision,
+        rrd_layout,
+        ..Default::default()
+    };
+    let (q, o) = (SeriesLayout::PerQuantity, SeriesLayout::PerOwner);
+    let cases = [
+        ("parquet", opts(&[Format::Parquet], Precision::F64, q)),
+        ("parquet f32", opts(&[Format::Parquet], Precision::F32, q)),
+        ("mcap", opts(&[Format::Mcap], Precision::F64, q)),
+        ("rrd", opts(&[Format::Rrd], Precision::F64, q)),
+        ("rrd by owner", opts(&[Format::Rrd], Precision::F64, o)),
+        ("all three", opts(&Format::ALL, Precision::F64, q)),
+    ];
     outln!(
-        "{:<12} {:>10} {:>12} {:>10} {:>12}",
+        "{:<13} {:>9} {:>10} {:>9} {:>10} {:>10}",
         "format",
         "run [ms]",
-        "write [ms]",
-        "x sim",
-        "size [MB]"
+        "write CPU",
+        "x sim CPU",
+        "size [MB]",
+        "x parquet"
     )?;
     let mut parquet_size = None;
-    for (name, formats) in cases {
-        let opts = RunOptions {
-            formats: formats.clone(),
-            ..Default::default()
-        };
-        let mut t = Vec::new();
-        for _ in 0..repeat {
-            let _ = std::fs::remove_dir_all(&dir);
-            let t0 = Instant::now();
-            run_in_folder(compiled, &dir, &opts)?;
-            t.push(t0.elapsed().as_secs_f64());
-        }
-        t.sort_by(f64::total_cmp);
-        let run_s = t[t.len() / 2];
-        let size: u64 = formats
+    for (name, o) in cases {
+        let (run_s, cpu_s) = timed(repeat, || {
+            run_in_folder(compiled, &dir, &o)?;
+            Ok(())
+        })?;
+        let size: u64 = o
+            .formats
             .iter()
             .map(|f| std::fs::metadata(dir.join(f.file_name())).map_or(0, |m| m.len()))
             .sum();
-        if formats == [Format::Parquet] {
-            parquet_size = Some(size as f64);
-        }
-        let rel = parquet_size.map_or(String::new(), |p| {
-            format!(" ({:.2}x parquet)", size as f64 / p)
-        });
+        let p = *parquet_size.get_or_insert(size as f64);
         outln!(
-            "{:<12} {:>10.1} {:>12.1} {:>10.2} {:>12.2}{rel}",
+            "{:<13} {:>9.1} {:>8.1}ms {:>9.2} {:>10.2} {:>10.2}",
             name,
             1e3 * run_s,
-            1e3 * (run_s - sim_s),
-            run_s / sim_s,
-            size as f64 / 1e6
+            1e3 * (cpu_s - sim_cpu_s),
+            (cpu_s - sim_cpu_s) / sim_cpu_s,
+            size as f64 / 1e6,
+            size as f64 / p
         )?;
     }
+    outln!(
+        "(write CPU: CPU time of the run with the file(s) minus the simulation's {:.1} ms; wall {:.1} ms)",
+        1e3 * sim_cpu_s,
+        1e3 * sim_s
+    )?;
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }

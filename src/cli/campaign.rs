@@ -78,6 +78,8 @@ pub struct RunArgs {
     precision: Option<geardyn::run::Precision>,
     #[command(flatten)]
     work: WorkArgs,
+    #[command(flatten)]
+    live: super::LiveArgs,
 }
 
 #[derive(clap::Args)]
@@ -159,6 +161,7 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         resume: a.resume,
         quiet: a.quiet,
         shard,
+        live: a.live.live(),
     };
     let r = campaign::run_campaign(&c, &opts)?;
     for note in &r.redone {

@@ -8,6 +8,7 @@ mod modes;
 mod plot;
 mod query;
 mod run;
+mod view;
 
 use clap::{Parser, Subcommand};
 use geardyn::scenario::{self, Override};
@@ -51,6 +52,8 @@ enum Command {
     /// Figures: Kv time series, peak-Kv contour maps, spectra (PNG or SVG).
     #[command(subcommand)]
     Plot(plot::Command),
+    /// Browse a campaign (every run one segment of a Rerun dataset) or a run in the Rerun viewer.
+    View(view::Args),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -61,6 +64,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Campaign(c) => campaign::main(c),
         Command::Query(c) => query::main(c),
         Command::Plot(c) => plot::main(c),
+        Command::View(a) => view::main(a),
     }
 }
 

@@ -1,7 +1,13 @@
 //! The trajectory as MCAP for Foxglove: protobuf messages (schemas/geardyn.proto) whose schema
-//! data is a FileDescriptorSet, one topic per gear and per mesh, log and publish time =
-//! simulation time in ns, zstd chunks with message and chunk indexes (readers can seek), the
-//! scenario's key values as a metadata record and the scenario TOML as an attachment.
+//! data is a FileDescriptorSet, one message per recorded step on each of two topics, `/gears`
+//! (every gear) and `/meshes` (every mesh), log and publish time = simulation time in ns, LZ4
+//! chunks with message and chunk indexes (readers can seek), the scenario's key values as a
+//! metadata record and the scenario TOML as an attachment.
+//!
+//! Why two topics and not one per gear and mesh: MCAP indexes every message with 16
+//! uncompressed bytes (Python's seeking reader needs the indexes), so ten topics cost 1.7 MB of
+//! index alone on a standard Dong run, and the file was 2.0x the Parquet size; two topics make
+//! it 1.4x. Foxglove plots a member as `/meshes.meshes[:]{id=="m1"}.kv`.
 
 use super::atomic::AtomicFile;
 use super::{RunEnd, Sink, SinkContext};
@@ -23,12 +29,18 @@ pub mod proto {
 /// FileDescriptorSet of schemas/geardyn.proto.
 pub const DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/geardyn_fds.bin"));
 
+/// The two topics.
+pub const GEAR_TOPIC: &str = "/gears";
+pub const MESH_TOPIC: &str = "/meshes";
+
 pub struct McapSink {
     guard: AtomicFile,
     writer: mcap::Writer<BufWriter<File>>,
-    gear_channels: Vec<u16>,
-    mesh_channels: Vec<u16>,
+    gear_channel: u16,
+    mesh_channel: u16,
     sequence: u32,
+    gears: proto::GearStates,
+    meshes: proto::MeshStates,
     buf: Vec<u8>,
 }
 
@@ -46,47 +58,61 @@ impl McapSink {
         let model = ctx.model;
         let err = mcap_err(path);
         let (guard, file) = AtomicFile::create(path)?;
-        // Zstd at level 1: the same size as the default level 3 (2.0x Parquet) for about 30 %
-        // less write time (measured with `geardyn bench --formats`); LZ4 is 3x cheaper still but
-        // 10 % larger. Message indexes stay on: Python readers need them.
+        // The default 1 MiB chunks (the maintainers measured compression flat from 256 KiB to
+        // 32 MiB, while large chunks cost readers memory) and message indexes (Python's reader
+        // needs them). LZ4, not zstd: on a standard Dong run zstd at the maintainers' level 3
+        // gives 1.48x the Parquet size for 110 % of the simulation's CPU time, level 1 the same
+        // size for 100 %, LZ4 1.68x for 60 % (instructions counted with callgrind); writing all
+        // three formats must cost at most twice the simulation, so LZ4.
         let opts = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(1)
-            .chunk_size(Some(4 << 20))
+            .compression(Some(mcap::Compression::Lz4))
             .profile("")
             .library(format!("geardyn {}", crate::VERSION));
         let mut writer = opts.create(BufWriter::new(file)).map_err(&err)?;
         let gear_schema = writer
-            .add_schema("geardyn.GearState", "protobuf", DESCRIPTOR_SET)
+            .add_schema("geardyn.GearStates", "protobuf", DESCRIPTOR_SET)
             .map_err(&err)?;
         let mesh_schema = writer
-            .add_schema("geardyn.MeshState", "protobuf", DESCRIPTOR_SET)
+            .add_schema("geardyn.MeshStates", "protobuf", DESCRIPTOR_SET)
             .map_err(&err)?;
-        let mut gear_channels = Vec::new();
-        for g in &model.gears {
-            let meta = BTreeMap::from([
-                ("gear".to_string(), g.id.clone()),
-                ("units".into(), "SI".into()),
-            ]);
-            gear_channels.push(
-                writer
-                    .add_channel(gear_schema, &format!("/gears/{}", g.id), "protobuf", &meta)
-                    .map_err(&err)?,
-            );
-        }
-        let mut mesh_channels = Vec::new();
-        for m in &model.meshes {
-            let meta = BTreeMap::from([
-                ("mesh".to_string(), m.id.clone()),
-                ("static_force_N".into(), m.static_force_n.to_string()),
-                ("stage".into(), m.stage.to_string()),
-            ]);
-            mesh_channels.push(
-                writer
-                    .add_channel(mesh_schema, &format!("/meshes/{}", m.id), "protobuf", &meta)
-                    .map_err(&err)?,
-            );
-        }
+        let ids = |v: Vec<&str>| v.join(",");
+        let gear_meta = BTreeMap::from([
+            (
+                "gears".to_string(),
+                ids(model.gears.iter().map(|g| g.id.as_str()).collect()),
+            ),
+            ("units".into(), "SI".into()),
+        ]);
+        let gear_channel = writer
+            .add_channel(gear_schema, GEAR_TOPIC, "protobuf", &gear_meta)
+            .map_err(&err)?;
+        let mesh_meta = BTreeMap::from([
+            (
+                "meshes".to_string(),
+                ids(model.meshes.iter().map(|m| m.id.as_str()).collect()),
+            ),
+            (
+                "static_force_N".into(),
+                model
+                    .meshes
+                    .iter()
+                    .map(|m| m.static_force_n.to_string())
+                    .collect::<Vec<_>>()
+                    .join(","),
+            ),
+            (
+                "stage".into(),
+                model
+                    .meshes
+                    .iter()
+                    .map(|m| m.stage.to_string())
+                    .collect::<Vec<_>>()
+                    .join(","),
+            ),
+        ]);
+        let mesh_channel = writer
+            .add_channel(mesh_schema, MESH_TOPIC, "protobuf", &mesh_meta)
+            .map_err(&err)?;
         writer
             .write_metadata(&mcap::records::Metadata {
                 name: MCAP_METADATA_RECORD.into(),
@@ -102,20 +128,48 @@ impl McapSink {
                 data: std::borrow::Cow::Borrowed(ctx.provenance.resolved_toml.as_bytes()),
             })
             .map_err(&err)?;
+        let gears = proto::GearStates {
+            t: 0.0,
+            gears: model
+                .gears
+                .iter()
+                .map(|g| proto::GearState {
+                    id: g.id.clone(),
+                    ..Default::default()
+                })
+                .collect(),
+        };
+        let meshes = proto::MeshStates {
+            t: 0.0,
+            meshes: model
+                .meshes
+                .iter()
+                .map(|m| proto::MeshState {
+                    id: m.id.clone(),
+                    ..Default::default()
+                })
+                .collect(),
+        };
         Ok(Self {
             guard,
             writer,
-            gear_channels,
-            mesh_channels,
+            gear_channel,
+            mesh_channel,
             sequence: 0,
-            buf: Vec::with_capacity(128),
+            gears,
+            meshes,
+            buf: Vec::with_capacity(1024),
         })
     }
 
-    fn put(&mut self, channel_id: u16, time: u64, msg: &impl Message) -> Result<(), OutputError> {
+    fn put(&mut self, channel_id: u16, time: u64, gears: bool) -> Result<(), OutputError> {
         self.buf.clear();
-        msg.encode(&mut self.buf)
-            .map_err(|e| OutputError::new(self.guard.dest(), e))?;
+        let encoded = if gears {
+            self.gears.encode(&mut self.buf)
+        } else {
+            self.meshes.encode(&mut self.buf)
+        };
+        encoded.map_err(|e| OutputError::new(self.guard.dest(), e))?;
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -125,8 +179,7 @@ impl McapSink {
         self.sequence = self.sequence.wrapping_add(1);
         self.writer
             .write_to_known_channel(&header, &self.buf)
-            .map_err(mcap_err(self.guard.dest()))?;
-        Ok(())
+            .map_err(mcap_err(self.guard.dest()))
     }
 }
 
@@ -164,37 +217,47 @@ fn key_values(model: &Model, metadata: &[(String, String)]) -> BTreeMap<String, 
 impl Sink for McapSink {
     fn write(&mut self, s: &Sample) -> Result<(), OutputError> {
         let time = time_ns(s.t_s);
-        for g in 0..self.gear_channels.len() {
+        self.gears.t = s.t_s;
+        for (g, msg) in self.gears.gears.iter_mut().enumerate() {
             let q = |d| s.gear(g, GearQuantity::Displacement(d));
             let v = |d| s.gear(g, GearQuantity::Velocity(d));
-            // Every field of the message from the typed layout (a new proto field does not
-            // compile until it is set here; tests/schemas.rs checks the proto against the layout).
-            let msg = proto::GearState {
-                t: s.t_s,
-                x: q(Dof::X),
-                y: q(Dof::Y),
-                z: q(Dof::Z),
-                theta: q(Dof::Theta),
-                vx: v(Dof::X),
-                vy: v(Dof::Y),
-                vz: v(Dof::Z),
-                omega: v(Dof::Theta),
-            };
-            self.put(self.gear_channels[g], time, &msg)?;
+            // Every field of the message from the typed layout (exhaustive: a new proto field
+            // does not compile until it is set here; tests/schemas.rs checks the proto against
+            // the layout).
+            let proto::GearState {
+                id: _,
+                x,
+                y,
+                z,
+                theta,
+                vx,
+                vy,
+                vz,
+                omega,
+            } = msg;
+            (*x, *y, *z, *theta) = (q(Dof::X), q(Dof::Y), q(Dof::Z), q(Dof::Theta));
+            (*vx, *vy, *vz, *omega) = (v(Dof::X), v(Dof::Y), v(Dof::Z), v(Dof::Theta));
         }
-        for (m, st) in s.meshes.iter().enumerate() {
-            let msg = proto::MeshState {
-                t: s.t_s,
-                lambda: MeshQuantity::Lambda.of(st),
-                k: MeshQuantity::K.of(st),
-                g: MeshQuantity::G.of(st),
-                force: MeshQuantity::Force.of(st),
-                kv: MeshQuantity::Kv.of(st),
-                contact: st.contact as i32,
-            };
-            self.put(self.mesh_channels[m], time, &msg)?;
+        self.meshes.t = s.t_s;
+        for (st, msg) in s.meshes.iter().zip(self.meshes.meshes.iter_mut()) {
+            let proto::MeshState {
+                id: _,
+                lambda,
+                k,
+                g,
+                force,
+                kv,
+                contact,
+            } = msg;
+            *lambda = MeshQuantity::Lambda.of(st);
+            *k = MeshQuantity::K.of(st);
+            *g = MeshQuantity::G.of(st);
+            *force = MeshQuantity::Force.of(st);
+            *kv = MeshQuantity::Kv.of(st);
+            *contact = st.contact as i32;
         }
-        Ok(())
+        self.put(self.gear_channel, time, true)?;
+        self.put(self.mesh_channel, time, false)
     }
 
     fn finish(self: Box<Self>, _: &RunEnd) -> Result<(), OutputError> {

@@ -5,6 +5,7 @@
 
 pub mod atomic;
 pub mod mcap;
+pub mod overview;
 pub mod parquet;
 pub mod rerun;
 

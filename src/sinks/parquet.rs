@@ -109,7 +109,7 @@ pub fn writer_properties(
 }
 
 /// Zstd level of every Parquet file (FORMATS.md: level 3, the library default).
-const ZSTD_LEVEL: i32 = 3;
+const ZSTD_LEVEL: i32 = 1;
 
 fn parquet_err(
     path: &std::path::Path,

@@ -15,8 +15,10 @@ use super::atomic::AtomicPath;
 use super::{RunEnd, Sink, SinkContext};
 use crate::archive::run_summary::AxisValue;
 use crate::error::OutputError;
-use crate::sample::{GearQuantity, MeshQuantity, Sample};
-use crate::view::{DISPLACEMENT_AMPLIFICATION, POSE_EVERY, View};
+use crate::sample::{GearQuantity, Sample};
+use crate::view::{
+    DISPLACEMENT_AMPLIFICATION, POSE_EVERY, SeriesGroup, SeriesLayout, View, series_groups,
+};
 use arrow::array::{ArrayRef, BooleanArray, Float64Array, Int64Array, StringArray};
 use indexmap::IndexMap;
 use rerun::{RecordingStream, TimeColumn};
@@ -24,10 +26,10 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
-mod blueprint;
+pub mod blueprint;
 
 /// Rows per `send_columns` chunk.
-const CHUNK_ROWS: usize = 4096;
+const CHUNK_ROWS: usize = 16384;
 pub const TIMELINE: &str = "sim_time";
 /// How long the recording may take to reach the disk at the end before the run fails (a full
 /// or stuck disk must not hang the run).
@@ -94,6 +96,29 @@ fn default_url() -> String {
     )
 }
 
+/// The gRPC sink of a live view (starting a viewer first for `--spawn`); `dest` names the
+/// output in errors.
+fn live_sink(live: &Live, dest: &Path) -> Result<rerun::sink::GrpcSink, OutputError> {
+    let (url, flag) = match live {
+        Live::Connect(url) => (url.clone().unwrap_or_else(default_url), "--connect"),
+        Live::Spawn => {
+            rerun::spawn(&rerun::SpawnOptions::default())
+                .map_err(|e| OutputError::new(dest, format!("--spawn: {e}")))?;
+            (default_url(), "--spawn")
+        }
+    };
+    let parsed = url
+        .parse()
+        .map_err(|e| OutputError::new(dest, format!("{flag} {url}: {e}")))?;
+    Ok(rerun::sink::GrpcSink::new(parsed))
+}
+
+fn builder(recording_id: &str) -> rerun::RecordingStreamBuilder {
+    rerun::RecordingStreamBuilder::new(APPLICATION_ID)
+        .recording_id(recording_id)
+        .send_properties(false)
+}
+
 /// Open a recording stream that saves to `tmp` (and streams live, if asked).
 pub fn open_stream(
     tmp: &Path,
@@ -101,30 +126,21 @@ pub fn open_stream(
     recording_id: &str,
     live: Option<&Live>,
 ) -> Result<RecordingStream, OutputError> {
-    let builder = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
-        .recording_id(recording_id)
-        .send_properties(false);
     let file = rerun::sink::FileSink::new(tmp)
         .map_err(|e| OutputError::new(dest, format!("cannot create: {e}")))?;
-    let url = match live {
-        None => None,
-        Some(Live::Connect(url)) => Some((url.clone().unwrap_or_else(default_url), "--connect")),
-        Some(Live::Spawn) => {
-            rerun::spawn(&rerun::SpawnOptions::default())
-                .map_err(|e| OutputError::new(dest, format!("--spawn: {e}")))?;
-            Some((default_url(), "--spawn"))
-        }
-    };
-    let rec = match url {
-        None => builder.set_sinks((file,)),
-        Some((url, flag)) => {
-            let parsed = url
-                .parse()
-                .map_err(|e| OutputError::new(dest, format!("{flag} {url}: {e}")))?;
-            builder.set_sinks((file, rerun::sink::GrpcSink::new(parsed)))
-        }
+    let rec = match live {
+        None => builder(recording_id).set_sinks((file,)),
+        Some(l) => builder(recording_id).set_sinks((file, live_sink(l, dest)?)),
     };
     rec.map_err(|e| OutputError::new(dest, format!("rerun: {e}")))
+}
+
+/// A stream to a viewer only (no file): the live campaign overview.
+pub fn open_live(recording_id: &str, live: &Live) -> Result<RecordingStream, OutputError> {
+    let what = Path::new("live view");
+    builder(recording_id)
+        .set_sinks((live_sink(live, what)?,))
+        .map_err(|e| OutputError::new(what, format!("rerun: {e}")))
 }
 
 /// Flush within [`FLUSH_TIMEOUT`], then drop the stream (the file is complete only after the
@@ -177,24 +193,13 @@ pub fn any_values<'a>(
         })
 }
 
-/// Entity of a quantity kind: `/gears/theta`, `/meshes/kv`.
-pub fn gear_entity(q: GearQuantity) -> String {
-    format!("/gears/{}", q.name())
-}
-
-pub fn mesh_entity(q: MeshQuantity) -> String {
-    format!("/meshes/{}", q.name())
-}
-
 pub struct RerunSink {
     path: AtomicPath,
     rec: RecordingStream,
-    n_gears: usize,
-    n_meshes: usize,
     times: Vec<f64>,
-    /// Row-major values per quantity kind: gear quantities then mesh quantities.
-    gear_values: Vec<Vec<f64>>,
-    mesh_values: Vec<Vec<f64>>,
+    /// The time-series entities, and the row-major values of each since the last chunk.
+    groups: Vec<SeriesGroup>,
+    values: Vec<Vec<f64>>,
     train: Train,
     rows: usize,
 }
@@ -205,29 +210,20 @@ impl RerunSink {
         ctx: &SinkContext,
         info: &RecordingInfo,
         live: Option<&Live>,
+        layout: SeriesLayout,
     ) -> Result<Self, OutputError> {
         let target = AtomicPath::reserve(path);
         let rec = open_stream(target.tmp(), path, &info.recording_id, live)?;
         let err = rerun_err(path);
         let model = ctx.model;
         send_properties(&rec, ctx, info).map_err(&err)?;
-        for q in GearQuantity::ALL {
-            let names: Vec<String> = model
-                .gears
-                .iter()
-                .map(|g| format!("{} [{}]", g.id, q.unit()))
-                .collect();
-            rec.log_static(gear_entity(q), &rerun::SeriesLines::new().with_names(names))
-                .map_err(&err)?;
-        }
-        for q in MeshQuantity::ALL {
-            let names: Vec<String> = model
-                .meshes
-                .iter()
-                .map(|m| format!("{} [{}]", m.id, q.unit()))
-                .collect();
-            rec.log_static(mesh_entity(q), &rerun::SeriesLines::new().with_names(names))
-                .map_err(&err)?;
+        let groups = series_groups(&model.layout, layout);
+        for g in &groups {
+            rec.log_static(
+                g.entity.as_str(),
+                &rerun::SeriesLines::new().with_names(g.names.clone()),
+            )
+            .map_err(&err)?;
         }
         rec.log_static(
             "/scenario",
@@ -240,17 +236,12 @@ impl RerunSink {
         Ok(Self {
             path: target,
             rec,
-            n_gears: model.gears.len(),
-            n_meshes: model.meshes.len(),
+            values: groups
+                .iter()
+                .map(|g| Vec::with_capacity(CHUNK_ROWS * g.sources.len()))
+                .collect(),
+            groups,
             times: Vec::with_capacity(CHUNK_ROWS),
-            gear_values: vec![
-                Vec::with_capacity(CHUNK_ROWS * model.gears.len());
-                GearQuantity::ALL.len()
-            ],
-            mesh_values: vec![
-                Vec::with_capacity(CHUNK_ROWS * model.meshes.len());
-                MeshQuantity::ALL.len()
-            ],
             train,
             rows: 0,
         })
@@ -263,19 +254,21 @@ impl RerunSink {
         let err = rerun_err(self.path.dest());
         let rows = self.times.len();
         let time = || TimeColumn::new_duration_secs(TIMELINE, self.times.iter().copied());
-        let (rec, ng, nm) = (&self.rec, self.n_gears, self.n_meshes);
-        let send =
-            |entity: String, values: &mut Vec<f64>, width: usize| -> Result<(), OutputError> {
-                let columns = rerun::Scalars::new(values.drain(..))
-                    .columns(std::iter::repeat_n(width, rows))
+        let rec = &self.rec;
+        for (g, values) in self.groups.iter().zip(self.values.iter_mut()) {
+            // The values as one Float64 array handed to Arrow without a per-value conversion
+            // (Scalars::new would wrap and re-serialise each value), then cut into rows.
+            let width = g.sources.len();
+            let array = Arc::new(Float64Array::from(std::mem::replace(
+                values,
+                Vec::with_capacity(CHUNK_ROWS * width),
+            )));
+            let column =
+                rerun::SerializedComponentBatch::new(array, rerun::Scalars::descriptor_scalars())
+                    .partitioned(std::iter::repeat_n(width, rows))
                     .map_err(|e| OutputError::new(self.path.dest(), format!("rerun: {e}")))?;
-                rec.send_columns(entity, [time()], columns).map_err(&err)
-            };
-        for (q, values) in GearQuantity::ALL.iter().zip(self.gear_values.iter_mut()) {
-            send(gear_entity(*q), values, ng)?;
-        }
-        for (q, values) in MeshQuantity::ALL.iter().zip(self.mesh_values.iter_mut()) {
-            send(mesh_entity(*q), values, nm)?;
+            rec.send_columns(g.entity.as_str(), [time()], [column])
+                .map_err(&err)?;
         }
         self.train.flush(rec).map_err(&err)?;
         self.times.clear();
@@ -283,14 +276,52 @@ impl RerunSink {
     }
 }
 
+impl RerunSink {
+    /// A Kv spectrum as bars one bin wide, and the bins of the mesh harmonics (as the view
+    /// lists them) again in a second colour on top, so they can be told from the rest.
+    fn log_spectrum(
+        &self,
+        mesh: &str,
+        s: &crate::analysis::spectrum::Spectrum,
+    ) -> rerun::RecordingStreamResult<()> {
+        let width = s.resolution_hz as f32;
+        let bars = |f: Vec<f64>, a: Vec<f64>, color: [u8; 3]| {
+            rerun::BarChart::new(a)
+                .with_widths(std::iter::repeat_n(width, f.len()))
+                .with_abscissa(f)
+                .with_color(rerun::Color::from_rgb(color[0], color[1], color[2]))
+        };
+        self.rec.log_static(
+            format!("/spectra/{mesh}/kv"),
+            &bars(s.frequency_hz.clone(), s.amplitude.clone(), [90, 120, 170]),
+        )?;
+        let marked: Vec<usize> = self
+            .train
+            .view
+            .spectrum
+            .harmonics_hz
+            .iter()
+            .filter_map(|f| {
+                let k = ((f - s.frequency_hz.first()?) / s.resolution_hz).round();
+                (k >= 0.0 && (k as usize) < s.frequency_hz.len()).then_some(k as usize)
+            })
+            .collect();
+        self.rec.log_static(
+            format!("/spectra/{mesh}/mesh_harmonics"),
+            &bars(
+                marked.iter().map(|&k| s.frequency_hz[k]).collect(),
+                marked.iter().map(|&k| s.amplitude[k]).collect(),
+                [230, 120, 30],
+            ),
+        )
+    }
+}
+
 impl Sink for RerunSink {
     fn write(&mut self, s: &Sample) -> Result<(), OutputError> {
         self.times.push(s.t_s);
-        for (q, values) in GearQuantity::ALL.iter().zip(self.gear_values.iter_mut()) {
-            values.extend((0..self.n_gears).map(|g| s.gear(g, *q)));
-        }
-        for (q, values) in MeshQuantity::ALL.iter().zip(self.mesh_values.iter_mut()) {
-            values.extend(s.meshes.iter().map(|m| q.of(m)));
+        for (g, values) in self.groups.iter().zip(self.values.iter_mut()) {
+            values.extend(g.sources.iter().map(|src| s.value(*src)));
         }
         if self.rows.is_multiple_of(POSE_EVERY) {
             self.train.push(s);
@@ -308,11 +339,7 @@ impl Sink for RerunSink {
         let err = rerun_err(&dest);
         if let Some(spectra) = &end.spectra {
             for (m, s) in self.train.mesh_ids.iter().zip(spectra) {
-                let chart =
-                    rerun::BarChart::new(s.amplitude.clone()).with_abscissa(s.frequency_hz.clone());
-                self.rec
-                    .log_static(format!("/spectra/{m}/kv"), &chart)
-                    .map_err(&err)?;
+                self.log_spectrum(m, s).map_err(&err)?;
             }
         }
         let mut results: Vec<(String, AxisValue)> = Vec::new();
@@ -409,7 +436,7 @@ impl Train {
                         m.origin_m[1] as f32,
                         m.origin_m[2] as f32,
                     ]])
-                    .with_labels([m.id.clone()]),
+                    .with_colors([rerun::Color::from_rgb(220, 60, 40)]),
             )?;
         }
         Ok(Self {

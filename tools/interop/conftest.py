@@ -19,6 +19,7 @@ def geardyn():
     def run(*args, check=True):
         return subprocess.run([exe, *map(str, args)], cwd=ROOT, check=check, capture_output=True, text=True)
 
+    run.exe = exe
     return run
 
 

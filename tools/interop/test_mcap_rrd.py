@@ -33,15 +33,19 @@ def parquet(run_dir):
 
 
 def test_mcap_messages_equal_parquet(run_dir, parquet):
+    """Two topics, /gears and /meshes, one message per recorded step on each, holding every
+    gear (mesh) in scenario order: values equal the Parquet trajectory to the bit."""
     with open(run_dir / "run.mcap", "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         assert summary is not None and summary.chunk_indexes, "summary section with chunk indexes"
+        assert all(c.compression == "lz4" for c in summary.chunk_indexes)
         topics = {c.topic: i for i, c in summary.channels.items()}
-        assert sorted(topics) == sorted([f"/gears/{g}" for g in GEARS] + [f"/meshes/{m}" for m in MESHES])
+        assert sorted(topics) == ["/gears", "/meshes"]
         for topic, cid in topics.items():
             assert summary.statistics.channel_message_counts[cid] == len(parquet), topic
         assert all(s.encoding == "protobuf" for s in summary.schemas.values())
+        assert sorted(s.name for s in summary.schemas.values()) == ["geardyn.GearStates", "geardyn.MeshStates"]
         got = {t: [] for t in topics}
         for _, channel, message, decoded in reader.iter_decoded_messages():
             assert message.log_time == message.publish_time == round(decoded.t * 1e9)
@@ -49,19 +53,34 @@ def test_mcap_messages_equal_parquet(run_dir, parquet):
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
         attachments = {a.name: a.data for a in reader.iter_attachments()}
     t = parquet["t"].to_numpy()
-    for g in GEARS:
-        msgs = got[f"/gears/{g}"]
-        assert np.array_equal([m.t for m in msgs], t)
+    gears, meshes = got["/gears"], got["/meshes"]
+    assert np.array_equal([m.t for m in gears], t) and np.array_equal([m.t for m in meshes], t)
+    assert all([s.id for s in m.gears] == GEARS for m in gears)
+    assert all([s.id for s in m.meshes] == MESHES for m in meshes)
+    for k, g in enumerate(GEARS):
         for q in GEAR_Q:
-            assert np.array_equal([getattr(m, q) for m in msgs], parquet[f"{g}_{q}"].to_numpy()), f"{g}_{q}"
-    for m in MESHES:
-        msgs = got[f"/meshes/{m}"]
+            got_q = [getattr(m.gears[k], q) for m in gears]
+            assert np.array_equal(got_q, parquet[f"{g}_{q}"].to_numpy()), f"{g}_{q}"
+    for k, me in enumerate(MESHES):
         for q in MESH_Q:
-            assert np.array_equal([getattr(x, q) for x in msgs], parquet[f"{m}_{q}"].to_numpy()), f"{m}_{q}"
+            got_q = [getattr(m.meshes[k], q) for m in meshes]
+            assert np.array_equal(got_q, parquet[f"{me}_{q}"].to_numpy()), f"{me}_{q}"
     assert meta["geardyn.scenario"]["input_torque_Nm"] == "600"
     assert meta["geardyn.scenario"]["m1.rho_um"] == "6"
     stored = pq.read_metadata(run_dir / "trajectory.parquet").metadata[b"geardyn.scenario_toml"]
     assert attachments["scenario.toml"] == stored
+
+
+def test_archive_sizes_stay_within_budget(geardyn, tmp_path):
+    """Issue 12's size budget on the standard run (what `geardyn bench --formats` measures):
+    MCAP at most 1.8x and .rrd at most 2x the Parquet trajectory. Sizes are deterministic for a
+    given build, so this is a check, not a timing."""
+    out = tmp_path / "std"
+    geardyn("run", "runs/dong2016/reference.toml", "--out", out)
+    parquet_b = (out / "trajectory.parquet").stat().st_size
+    for name, budget in [("run.mcap", 1.8), ("run.rrd", 2.0)]:
+        ratio = (out / name).stat().st_size / parquet_b
+        assert ratio <= budget, f"{name} is {ratio:.2f}x the Parquet trajectory (budget {budget}x)"
 
 
 def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
@@ -104,5 +123,5 @@ def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
     summary = json.loads((run_dir / "summary.json").read_text())
     table = summary["metrics"]["meshes"]
     peak = table["columns"].index("peak_kv")
-    for m, (mid, values) in zip(MESHES, table["rows"]):
-        assert mid == m and row[f"property:results:{m}_peak_kv"][0] == values[peak - 1], m
+    for m, values in zip(MESHES, table["rows"]):
+        assert values[0] == m and row[f"property:results:{m}_peak_kv"][0] == values[peak], m

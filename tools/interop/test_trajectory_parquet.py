@@ -3,6 +3,7 @@ provenance, and values consistent with summary.json."""
 import json
 
 import duckdb
+import pandas as pd
 import pyarrow.parquet as pq
 
 GEARS = [f"g{i}" for i in range(1, 7)]
@@ -41,9 +42,11 @@ def test_trajectory_reads_in_pyarrow_pandas_duckdb(geardyn, root, tmp_path):
     df = table.to_pandas()
     dt = df["t"].diff().dropna()
     assert abs(dt.max() - dt.min()) < 1e-12, "uniform grid"
-    for i, m in enumerate(MESHES):
-        metrics = summary["metrics"]["meshes"]
-        peak = metrics["rows"][i][1][metrics["columns"].index("peak_kv") - 1]
+    metrics = summary["metrics"]["meshes"]
+    # The metric table reads straight into pandas: one row per mesh.
+    by_mesh = pd.DataFrame(metrics["rows"], columns=metrics["columns"]).set_index("id")
+    for m in MESHES:
+        peak = by_mesh.loc[m, "peak_kv"]
         # The file is decimated; the summary's peak is at full resolution and can only be higher.
         assert df[f"{m}_kv"].max() <= peak + 1e-12
         assert set(df[f"{m}_contact"].unique()) <= {-1, 0, 1}

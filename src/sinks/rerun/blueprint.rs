@@ -167,17 +167,20 @@ fn log_node(
 }
 
 /// Send `root` as the default (and active) blueprint of `rec`.
-pub fn send(rec: &RecordingStream, seed: &str, root: Node) -> RecordingStreamResult<()> {
+/// Send the layout `root` as the default blueprint of `rec`. Ids derive from the recording id,
+/// so the same recording always gets the same blueprint.
+pub fn send(rec: &RecordingStream, root: Node) -> RecordingStreamResult<()> {
+    let seed = rec
+        .store_info()
+        .map(|i| i.store_id.recording_id().to_string())
+        .unwrap_or_default();
     let (bp_rec, storage) = rerun::RecordingStreamBuilder::new(super::APPLICATION_ID)
         .recording_id(format!("{seed}_blueprint"))
         .blueprint()
         .memory()?;
     // Required for the viewer to identify blueprint data.
     bp_rec.set_time_sequence("blueprint", 0);
-    let mut ids = Ids {
-        seed: seed.to_string(),
-        next: 0,
-    };
+    let mut ids = Ids { seed, next: 0 };
     // The root of a layout is a container.
     let root = match root {
         v @ Node::View { .. } => Node::tabs("", vec![v]),
@@ -218,8 +221,8 @@ pub fn time_axis(from_s: f64, to_s: f64) -> bp::TimeAxis {
         }))
 }
 
-/// A camera that frames a sphere of `radius` around `center`, looking down at the gear plane
-/// from the front and above.
+/// A camera that frames a sphere of `radius` around `center`, looking at the gear planes from
+/// the front, above and a little to the side, so stacked stage planes separate.
 pub fn eye_on(center: [f64; 3], radius: f64) -> bp::EyeControls3D {
     let c = center.map(|v| v as f32);
     let r = radius as f32;
@@ -282,13 +285,8 @@ pub fn send_run_blueprint(
         ],
         Some(vec![1.2, 1.0, 0.6]),
     );
-    let seed = rec
-        .store_info()
-        .map(|i| i.store_id.recording_id().to_string())
-        .unwrap_or_default();
     send(
         rec,
-        &seed,
         Node::horizontal(vec![left, right], Some(vec![1.3, 1.0])),
     )
 }

@@ -1,0 +1,438 @@
+//! Drawing the campaign overview into a Rerun recording: curves and coloured maps drawn as 2D
+//! primitives (lines, an image, labelled points) on a canvas of their own, with axes, ticks,
+//! a colour bar and the optimum marked, so a user sees where the optimum is without reading a
+//! number. The figures' content is decided by `campaign::overview`.
+
+use super::atomic::AtomicPath;
+use super::rerun::blueprint::{Node, send};
+use super::rerun::{Live, finish_stream, open_stream};
+use crate::error::OutputError;
+use plotters::prelude::Color;
+use plotters::style::colors::colormaps::ViridisRGB;
+use rerun::RecordingStream;
+use std::path::Path;
+
+/// Plot area of every figure, in canvas units (the 2D view scales it to fit).
+const WIDTH: f32 = 800.0;
+const HEIGHT: f32 = 500.0;
+/// Room for tick labels and axis names around the plot area.
+const LEFT: f32 = 110.0;
+const TOP: f32 = 40.0;
+/// Most tick labels on a categorical (map) axis.
+const MAX_TICKS: usize = 11;
+/// Palette of the curves: one colour per series.
+const PALETTE: [[u8; 3]; 6] = [
+    [31, 119, 180],
+    [214, 39, 40],
+    [44, 160, 44],
+    [148, 103, 189],
+    [255, 127, 14],
+    [23, 190, 207],
+];
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marker {
+    pub at: (f64, f64),
+    pub label: String,
+}
+
+/// Curves over one axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    pub title: String,
+    pub x_name: String,
+    pub y_name: String,
+    pub series: Vec<Series>,
+    pub marker: Option<Marker>,
+}
+
+/// Values on a rectilinear grid: z[j * x.len() + i] at (x[i], y[j]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<Option<f64>>,
+}
+
+/// A coloured map over two axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Map {
+    pub title: String,
+    pub x_name: String,
+    pub y_name: String,
+    pub z_name: String,
+    pub grid: Grid,
+    pub marker: Option<Marker>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Figure {
+    Curve(Curve),
+    Map(Map),
+    /// Nothing to draw (no numeric axis): the table says it all.
+    Empty(String),
+}
+
+impl Figure {
+    fn title(&self) -> String {
+        match self {
+            Figure::Curve(c) => c.title.clone(),
+            Figure::Map(m) => m.title.clone(),
+            Figure::Empty(n) => format!("{n} (no numeric axis)"),
+        }
+    }
+}
+
+/// Canvas position of a value on an axis spanning [lo, hi] over `len` units.
+fn scale(v: f64, (lo, hi): (f64, f64), len: f32) -> f32 {
+    let span = hi - lo;
+    if span > 0.0 {
+        ((v - lo) / span) as f32 * len
+    } else {
+        0.5 * len
+    }
+}
+
+/// Lower and upper end of finite values, padded by 5 %.
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    crate::plot::padded_range(values)
+}
+
+/// Text and tick labels: dark grey, readable on the light and the dark viewer theme.
+const LABEL_GREY: [u8; 3] = [40, 40, 40];
+
+/// A dark text label at a canvas point.
+fn label(
+    rec: &RecordingStream,
+    path: &str,
+    at: [f32; 2],
+    text: &str,
+) -> rerun::RecordingStreamResult<()> {
+    let [r, g, b] = LABEL_GREY;
+    labelled_point(rec, path, at, text, 0.5, rerun::Color::from_rgb(r, g, b))
+}
+
+/// Dark text labels (tick labels) at canvas points, as one entity.
+fn labels(
+    rec: &RecordingStream,
+    path: &str,
+    points: &[([f32; 2], String)],
+) -> rerun::RecordingStreamResult<()> {
+    rec.log_static(
+        path,
+        &rerun::Points2D::new(points.iter().map(|p| p.0))
+            .with_radii([0.5])
+            .with_colors([rerun::Color::from_rgb(
+                LABEL_GREY[0],
+                LABEL_GREY[1],
+                LABEL_GREY[2],
+            )])
+            .with_labels(points.iter().map(|p| p.1.clone()))
+            .with_show_labels(true),
+    )
+}
+
+fn labelled_point(
+    rec: &RecordingStream,
+    path: &str,
+    at: [f32; 2],
+    text: &str,
+    radius: f32,
+    colour: rerun::Color,
+) -> rerun::RecordingStreamResult<()> {
+    rec.log_static(
+        path,
+        &rerun::Points2D::new([at])
+            .with_radii([radius])
+            .with_colors([colour])
+            .with_labels([text.to_string()])
+            .with_show_labels(true),
+    )
+}
+
+/// A point (x, y) of a plot as canvas coordinates (y up on the plot, down on the canvas).
+fn canvas(x: f32, y: f32) -> [f32; 2] {
+    [LEFT + x, TOP + HEIGHT - y]
+}
+
+/// Frame, ticks and their labels, axis names.
+fn axes(
+    rec: &RecordingStream,
+    base: &str,
+    x_ticks: &[(f32, String)],
+    y_ticks: &[(f32, String)],
+    names: (&str, &str),
+) -> rerun::RecordingStreamResult<()> {
+    let frame = vec![
+        canvas(0.0, 0.0),
+        canvas(WIDTH, 0.0),
+        canvas(WIDTH, HEIGHT),
+        canvas(0.0, HEIGHT),
+        canvas(0.0, 0.0),
+    ];
+    let mut strips = vec![frame];
+    strips.extend(
+        x_ticks
+            .iter()
+            .map(|(x, _)| vec![canvas(*x, 0.0), canvas(*x, -8.0)]),
+    );
+    strips.extend(
+        y_ticks
+            .iter()
+            .map(|(y, _)| vec![canvas(0.0, *y), canvas(-8.0, *y)]),
+    );
+    rec.log_static(
+        format!("{base}/axes"),
+        &rerun::LineStrips2D::new(strips)
+            .with_colors([rerun::Color::from_rgb(60, 60, 60)])
+            .with_radii([0.8]),
+    )?;
+    let ticks: Vec<([f32; 2], String)> = x_ticks
+        .iter()
+        .map(|(x, t)| (canvas(*x, -24.0), t.clone()))
+        .chain(y_ticks.iter().map(|(y, t)| (canvas(-50.0, *y), t.clone())))
+        .collect();
+    labels(rec, &format!("{base}/ticks"), &ticks)?;
+    label(
+        rec,
+        &format!("{base}/x_name"),
+        canvas(0.5 * WIDTH, -55.0),
+        &crate::plot::axis_label(names.0, ""),
+    )?;
+    label(
+        rec,
+        &format!("{base}/y_name"),
+        canvas(-100.0, HEIGHT + 25.0),
+        &crate::plot::axis_label(names.1, ""),
+    )
+}
+
+fn numeric_ticks((lo, hi): (f64, f64), len: f32) -> Vec<(f32, String)> {
+    crate::plot::contour::nice_levels(lo, hi, 6)
+        .into_iter()
+        .map(|v| (scale(v, (lo, hi), len), crate::plot::tick_label(v)))
+        .collect()
+}
+
+fn draw_curve(rec: &RecordingStream, base: &str, c: &Curve) -> rerun::RecordingStreamResult<()> {
+    let xr = range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
+    let yr = range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    let to_canvas = |(x, y): (f64, f64)| canvas(scale(x, xr, WIDTH), scale(y, yr, HEIGHT));
+    axes(
+        rec,
+        base,
+        &numeric_ticks(xr, WIDTH),
+        &numeric_ticks(yr, HEIGHT),
+        (&c.x_name, &c.y_name),
+    )?;
+    for (k, s) in c.series.iter().enumerate() {
+        let [r, g, b] = PALETTE[k % PALETTE.len()];
+        let color = rerun::Color::from_rgb(r, g, b);
+        let pts: Vec<[f32; 2]> = s.points.iter().copied().map(to_canvas).collect();
+        rec.log_static(
+            format!("{base}/series/{k}"),
+            &rerun::LineStrips2D::new([pts.clone()])
+                .with_colors([color])
+                .with_radii([1.5])
+                .with_labels([s.name.clone()]),
+        )?;
+        rec.log_static(
+            format!("{base}/series/{k}/points"),
+            &rerun::Points2D::new(pts)
+                .with_colors([color])
+                .with_radii([3.0]),
+        )?;
+    }
+    if let Some(m) = &c.marker {
+        mark(rec, base, to_canvas(m.at), &m.label)?;
+    }
+    Ok(())
+}
+
+/// The optimum: a big red point with its label.
+fn mark(
+    rec: &RecordingStream,
+    base: &str,
+    at: [f32; 2],
+    text: &str,
+) -> rerun::RecordingStreamResult<()> {
+    let red = rerun::Color::from_rgb(230, 30, 30);
+    labelled_point(rec, &format!("{base}/optimum"), at, text, 9.0, red)
+}
+
+/// Tick labels of a categorical axis: at cell centres, every k-th value.
+fn cell_ticks(values: &[f64], len: f32) -> Vec<(f32, String)> {
+    let n = values.len().max(1);
+    let every = n.div_ceil(MAX_TICKS).max(1);
+    values
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| i % every == 0)
+        .map(|(i, v)| {
+            (
+                (i as f32 + 0.5) * len / n as f32,
+                crate::plot::tick_label(*v),
+            )
+        })
+        .collect()
+}
+
+fn rgb(v: Option<f64>, (lo, hi): (f64, f64)) -> [u8; 3] {
+    match v {
+        Some(v) => {
+            let c = ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-12)).to_rgba();
+            [c.0, c.1, c.2]
+        }
+        None => [200, 200, 200],
+    }
+}
+
+fn draw_map(rec: &RecordingStream, base: &str, m: &Map) -> rerun::RecordingStreamResult<()> {
+    let g = &m.grid;
+    let (nx, ny) = (g.x.len().max(1), g.y.len().max(1));
+    let zr =
+        g.z.iter()
+            .flatten()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+    let zr = if zr.0 <= zr.1 { zr } else { (0.0, 1.0) };
+    // One pixel per cell, top row = largest y; scaled onto the plot area.
+    let mut bytes = Vec::with_capacity(nx * ny * 3);
+    for j in (0..ny).rev() {
+        for i in 0..nx {
+            bytes.extend(rgb(g.z.get(j * nx + i).copied().flatten(), zr));
+        }
+    }
+    rec.log_static(
+        format!("{base}/map"),
+        &rerun::Transform3D::from_translation_scale(
+            [LEFT, TOP, 0.0],
+            rerun::Scale3D::from([WIDTH / nx as f32, HEIGHT / ny as f32, 1.0]),
+        ),
+    )?;
+    rec.log_static(
+        format!("{base}/map"),
+        &rerun::Image::from_rgb24(bytes, [nx as u32, ny as u32]).with_draw_order(-10.0),
+    )?;
+    axes(
+        rec,
+        base,
+        &cell_ticks(&g.x, WIDTH),
+        &cell_ticks(&g.y, HEIGHT),
+        (&m.x_name, &m.y_name),
+    )?;
+    colour_bar(rec, base, zr, &m.z_name)?;
+    if let Some(mk) = &m.marker {
+        let cell = |v: f64, axis: &[f64], len: f32| {
+            axis.iter()
+                .position(|a| *a == v)
+                .map_or(0.5 * len, |i| (i as f32 + 0.5) * len / axis.len() as f32)
+        };
+        mark(
+            rec,
+            base,
+            canvas(cell(mk.at.0, &g.x, WIDTH), cell(mk.at.1, &g.y, HEIGHT)),
+            &mk.label,
+        )?;
+    }
+    Ok(())
+}
+
+fn colour_bar(
+    rec: &RecordingStream,
+    base: &str,
+    zr: (f64, f64),
+    name: &str,
+) -> rerun::RecordingStreamResult<()> {
+    const STEPS: usize = 64;
+    let bytes: Vec<u8> = (0..STEPS)
+        .rev()
+        .flat_map(|k| {
+            rgb(
+                Some(zr.0 + (zr.1 - zr.0) * (k as f64 + 0.5) / STEPS as f64),
+                zr,
+            )
+        })
+        .collect();
+    let x0 = LEFT + WIDTH + 30.0;
+    rec.log_static(
+        format!("{base}/colour_bar"),
+        &rerun::Transform3D::from_translation_scale(
+            [x0, TOP, 0.0],
+            rerun::Scale3D::from([24.0, HEIGHT / STEPS as f32, 1.0]),
+        ),
+    )?;
+    rec.log_static(
+        format!("{base}/colour_bar"),
+        &rerun::Image::from_rgb24(bytes, [1, STEPS as u32]).with_draw_order(-10.0),
+    )?;
+    let ticks = numeric_ticks(zr, HEIGHT);
+    let ticks: Vec<([f32; 2], String)> = ticks
+        .into_iter()
+        .map(|(y, t)| ([x0 + 44.0, TOP + HEIGHT - y], t))
+        .collect();
+    labels(rec, &format!("{base}/colour_bar_ticks"), &ticks)?;
+    label(
+        rec,
+        &format!("{base}/colour_bar_name"),
+        [x0 + 12.0, TOP - 20.0],
+        &crate::plot::axis_label(name, ""),
+    )
+}
+
+/// Log every figure and the table, with a layout: the figures as tabs, the table below.
+pub fn log_figures(
+    rec: &RecordingStream,
+    figures: &[Figure],
+    table: &str,
+) -> rerun::RecordingStreamResult<()> {
+    let mut views = Vec::new();
+    for (k, f) in figures.iter().enumerate() {
+        let base = format!("/figures/{k}");
+        match f {
+            Figure::Curve(c) => draw_curve(rec, &base, c)?,
+            Figure::Map(m) => draw_map(rec, &base, m)?,
+            Figure::Empty(_) => {}
+        }
+        views.push(Node::view("2D", f.title(), base));
+    }
+    rec.log_static(
+        "/summary",
+        &rerun::TextDocument::new(table).with_media_type(rerun::MediaType::plain_text()),
+    )?;
+    send(
+        rec,
+        Node::vertical(
+            vec![
+                Node::tabs("Peak Kv", views),
+                Node::view("TextDocument", "summary.parquet", "/summary"),
+            ],
+            Some(vec![3.0, 1.0]),
+        ),
+    )
+}
+
+/// Write the overview recording to `path` (and stream it live, if asked).
+pub fn write(
+    path: &Path,
+    recording_id: &str,
+    name: &str,
+    figures: &[Figure],
+    table: &str,
+    live: Option<&Live>,
+) -> Result<(), OutputError> {
+    let target = AtomicPath::reserve(path);
+    let rec = open_stream(target.tmp(), path, recording_id, live)?;
+    let err =
+        |e: rerun::RecordingStreamError| OutputError::chain(path, "cannot write the recording", &e);
+    rec.send_recording_name(name).map_err(err)?;
+    log_figures(&rec, figures, table).map_err(err)?;
+    finish_stream(rec, target)
+}
