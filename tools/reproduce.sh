@@ -4,7 +4,7 @@
 #   tools/reproduce.sh            # quick start: the smoke campaign (3 x 3 rho grid) -> out/smoke,
 #                                 # its summary, the optimum per stage and figures in out/smoke/figures
 #   tools/reproduce.sh --paper    # Figs. 4-6 of Dong et al. (2016): campaigns fig4, fig5, fig6 -> out/,
-#                                 # figures -> docs/figures (the reproduction report, runs/dong2016/README.md)
+#                                 # figures -> runs/dong2016/figures (the reproduction report, runs/dong2016/README.md)
 #
 # CARGO_TARGET_DIR is honoured; the first build compiles the dependencies (10-15 min on 2 cores).
 set -euo pipefail
@@ -20,11 +20,12 @@ if [ "${1:-}" != "--paper" ]; then
     --title "Smoke campaign: peak Kv of stage 1"
   "$bin" plot series "$out/runs/run_id=r00000" --from 0.0475 --to 0.0525 --out "$out/figures/kv_rho0.png" \
     --title "Kv of all meshes, rho = 0 (smoke run r00000)"
-  echo "archive: $out (summary.parquet, runs/run_id=*/{trajectory.parquet,run.mcap,run.rrd,summary.json}); figures: $out/figures"
+  echo "archive: $out (summary.parquet, campaign.rrd, runs/run_id=*/{trajectory.parquet,run.mcap,run.rrd,summary.json}); figures: $out/figures"
+  echo "browse it in Rerun: $bin view $out   (needs rerun-sdk==0.36.3: pip install rerun-sdk==0.36.3)"
   exit 0
 fi
 
-figs=docs/figures
+figs=runs/dong2016/figures
 mkdir -p "$figs"
 "$bin" campaign run runs/dong2016/fig4.toml --out out/fig4
 "$bin" campaign run runs/dong2016/fig5.toml --out out/fig5
