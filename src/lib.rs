@@ -10,6 +10,7 @@ pub mod analysis;
 pub mod archive;
 pub mod campaign;
 pub mod error;
+pub mod gear;
 pub mod metrics;
 pub mod model;
 pub mod names;
