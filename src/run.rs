@@ -136,6 +136,7 @@ pub fn facts(model: &Model) -> RunFacts {
                 static_force_n: m.static_force_n,
             })
             .collect(),
+        warnings: model.warnings.clone(),
     }
 }
 

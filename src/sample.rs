@@ -16,6 +16,8 @@ pub struct MeshSample {
     pub force_n: f64,
     pub kv: f64,
     pub contact: i8,
+    /// Tooth pairs in contact.
+    pub pairs: i8,
 }
 
 /// One recorded step.
@@ -101,16 +103,18 @@ pub enum MeshQuantity {
     Force,
     Kv,
     Contact,
+    Pairs,
 }
 
 impl MeshQuantity {
-    pub const ALL: [MeshQuantity; 6] = [
+    pub const ALL: [MeshQuantity; 7] = [
         MeshQuantity::Lambda,
         MeshQuantity::K,
         MeshQuantity::G,
         MeshQuantity::Force,
         MeshQuantity::Kv,
         MeshQuantity::Contact,
+        MeshQuantity::Pairs,
     ];
 
     pub fn name(self) -> &'static str {
@@ -121,6 +125,17 @@ impl MeshQuantity {
             MeshQuantity::Force => "force",
             MeshQuantity::Kv => "kv",
             MeshQuantity::Contact => "contact",
+            MeshQuantity::Pairs => "pairs",
+        }
+    }
+
+    /// The plot (Rerun entity) this quantity is drawn in: its own, except the tooth-pair count,
+    /// which shares the contact plot (both are small integers, and a separate entity would pay a
+    /// row id and a time per row for a channel that changes twice per mesh period).
+    pub fn plot(self) -> &'static str {
+        match self {
+            MeshQuantity::Pairs => MeshQuantity::Contact.name(),
+            q => q.name(),
         }
     }
 
@@ -129,24 +144,29 @@ impl MeshQuantity {
             MeshQuantity::Lambda | MeshQuantity::G => "m",
             MeshQuantity::K => "N/m",
             MeshQuantity::Force => "N",
-            MeshQuantity::Kv | MeshQuantity::Contact => "1",
+            MeshQuantity::Kv | MeshQuantity::Contact | MeshQuantity::Pairs => "1",
         }
     }
 
     pub fn meaning(self) -> &'static str {
         match self {
             MeshQuantity::Lambda => "mesh deflection along the line of action, eq. (2)",
-            MeshQuantity::K => "mesh stiffness (rectangular wave)",
-            MeshQuantity::G => "profile-modification gap, eq. (5)",
+            MeshQuantity::K => {
+                "mesh stiffness: the rectangular wave, or the sum over the tooth pairs in the zone"
+            }
+            MeshQuantity::G => {
+                "profile-modification gap, eq. (5); per pair: its whole-mesh equivalent sum k_j delta_j / K"
+            }
             MeshQuantity::Force => "dynamic mesh force, damping included, eqs. (1) and (6)",
             MeshQuantity::Kv => "dynamic load factor: force / nominal static force",
             MeshQuantity::Contact => "1 drive side, 0 separated, -1 back side",
+            MeshQuantity::Pairs => "tooth pairs in contact (0 separated)",
         }
     }
 
     pub fn channel_type(self) -> ChannelType {
         match self {
-            MeshQuantity::Contact => ChannelType::Int8,
+            MeshQuantity::Contact | MeshQuantity::Pairs => ChannelType::Int8,
             _ => ChannelType::Float64,
         }
     }
@@ -162,6 +182,7 @@ impl MeshQuantity {
             force_n,
             kv,
             contact,
+            pairs,
         } = *m;
         match self {
             MeshQuantity::Lambda => lambda_m,
@@ -170,6 +191,7 @@ impl MeshQuantity {
             MeshQuantity::Force => force_n,
             MeshQuantity::Kv => kv,
             MeshQuantity::Contact => contact as f64,
+            MeshQuantity::Pairs => pairs as f64,
         }
     }
 }

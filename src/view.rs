@@ -47,12 +47,17 @@ pub struct SeriesGroup {
 pub fn series_groups(layout: &ChannelLayout, how: SeriesLayout) -> Vec<SeriesGroup> {
     use crate::sample::Channel;
     let key = |c: &Channel| -> (String, String) {
-        let (kind, quantity) = match c.source {
-            Source::Gear { quantity, .. } => ("gears", quantity.name()),
-            Source::Mesh { quantity, .. } => ("meshes", quantity.name()),
-            Source::Time => ("", ""),
+        let (kind, quantity, plot) = match c.source {
+            Source::Gear { quantity, .. } => ("gears", quantity.name(), quantity.name()),
+            Source::Mesh { quantity, .. } => ("meshes", quantity.name(), quantity.plot()),
+            Source::Time => ("", "", ""),
         };
         match how {
+            // A quantity drawn in another's plot says which it is: `m1 pairs [1]`.
+            SeriesLayout::PerQuantity if plot != quantity => (
+                format!("/{kind}/{plot}"),
+                format!("{} {quantity} [{}]", c.owner, c.unit),
+            ),
             SeriesLayout::PerQuantity => (
                 format!("/{kind}/{quantity}"),
                 format!("{} [{}]", c.owner, c.unit),

@@ -191,6 +191,21 @@ fn failed_runs_are_recorded_and_the_campaign_goes_on() {
         rows[2]
     );
     assert!(!dir.join("runs/run_id=r00001/trajectory.parquet").exists());
+    // runs/ holds run folders only (locks live in .locks/), so a script may list it.
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "run_id=r00000",
+            "run_id=r00001",
+            "run_id=r00002",
+            "run_id=r00003"
+        ]
+    );
     let st = geardyn(&["campaign", "status", dir.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&st.stdout);
     assert!(

@@ -39,7 +39,8 @@ fn run_writes_trajectory_and_summary() {
     let schema =
         parquet::arrow::parquet_to_arrow_schema(meta.schema_descr(), meta.key_value_metadata())
             .unwrap();
-    assert_eq!(schema.fields().len(), 1 + 6 * 8 + 4 * 6);
+    // t, 8 channels per gear, 7 per mesh (lambda k g force kv contact pairs).
+    assert_eq!(schema.fields().len(), 1 + 6 * 8 + 4 * 7);
     let unit = |name: &str| {
         schema
             .field_with_name(name)

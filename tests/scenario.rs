@@ -10,7 +10,12 @@ use serde_json::Value;
 
 const REL: f64 = 1e-12;
 
-fn close(what: &str, ours: f64, theirs: &Value) {
+/// `ours` may be an optional scenario field (derived from geometry when absent): the reference
+/// sets give every one of them, so absence is a failure here.
+fn close(what: &str, ours: impl Into<Option<f64>>, theirs: &Value) {
+    let ours = ours
+        .into()
+        .unwrap_or_else(|| panic!("{what}: not given in the scenario"));
     let theirs = theirs
         .as_f64()
         .unwrap_or_else(|| panic!("{what}: JSON value {theirs} is not a number"));
@@ -307,11 +312,12 @@ fn missing_field() {
     let (bad, _) = replace_in(&text, "[gears.g4]", "polar_inertia_kgm2", "");
     let e = errors(&bad, &[]);
     let table_line = line_of(&text, "[gears.g4]", "teeth") - 1;
+    // Optional in the file (derivable from geometry), so the derivation names what to give.
     assert_error(
         &e,
-        "gears.g4",
+        "gears.g4.polar_inertia_kgm2",
         Some(table_line),
-        "missing field `polar_inertia_kgm2`",
+        "give polar_inertia_kgm2, or bore_radius_m",
     );
 }
 
@@ -345,14 +351,14 @@ fn non_physical_values_in_the_file() {
             "contact_ratio",
             "contact_ratio = 2.3",
             "meshes.m1.contact_ratio",
-            "must be in (1, 2)",
+            "outside (1, 2)",
         ),
         (
             "[meshes.m1]",
             "contact_ratio",
             "contact_ratio = 1.0",
             "meshes.m1.contact_ratio",
-            "must be in (1, 2)",
+            "must be in (1, 4)",
         ),
         (
             "[meshes.m4.modification]",

@@ -3,8 +3,9 @@
 //!
 //! - A lock is an advisory `flock` on a small file that names its holder (pid, host), so a
 //!   refusal can say who holds it. A campaign directory is locked inside (`DIR/.geardyn.lock`);
-//!   a run folder beside itself (`runs/.run_id=r00003.lock`), because the folder itself is
-//!   replaced when a new generation is swapped in.
+//!   a campaign's run folder in `DIR/.locks/run_id=r00003.lock` and a single run's folder beside
+//!   itself (`.NAME.lock`), never inside, because the folder itself is replaced when a new
+//!   generation is swapped in.
 //! - A run is written into a hidden sibling `.NAME.gen-HOST-PID-NANOS` and renamed into place
 //!   when complete, so a folder never mixes the files of two runs.
 //! - Temporary names carry host and pid: a temporary of a dead process on this host is stale,

@@ -20,6 +20,9 @@ pub const RECORDINGS_DIR: &str = "recordings";
 pub const SLURM_DIR: &str = "slurm";
 /// Advisory lock of a campaign directory (inside it) or of a run folder (beside it).
 pub const LOCK_FILE: &str = ".geardyn.lock";
+/// Hidden folder of a campaign's run locks, so `runs/` holds run folders only and a script
+/// that lists it sees nothing else.
+pub const RUN_LOCKS_DIR: &str = ".locks";
 
 /// Folder of a run below the campaign directory: `run_id=r00042` (hive style, so DuckDB and
 /// pyarrow read `run_id` as a column).

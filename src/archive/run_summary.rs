@@ -127,6 +127,9 @@ pub struct RunFacts {
     /// Stored as a table: column names once, a row per mesh.
     #[serde(with = "crate::archive::rows")]
     pub meshes: Vec<MeshFacts>,
+    /// Where the inputs leave a stiffness method's validity (ISO 6336, fillet polynomials).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 impl crate::archive::rows::Row for MeshFacts {

@@ -18,7 +18,8 @@ use crate::archive::manifest::{
     AxisInfo, Manifest, RERUN_SDK_VERSION, StatusCounts, now_rfc3339, read_manifest,
 };
 use crate::archive::names::{
-    BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RECORDINGS_DIR, RRD_FILE, RUNS_DIR,
+    BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RECORDINGS_DIR, RRD_FILE, RUN_LOCKS_DIR,
+    RUNS_DIR,
 };
 use crate::archive::run_summary::{RunIdentity, RunSummary};
 use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
@@ -255,8 +256,10 @@ fn prepare_dir(
         )
         .into());
     }
-    std::fs::create_dir_all(dir.join(RUNS_DIR))
-        .map_err(|e| OutputError::io(dir, "cannot create", e))?;
+    for sub in [RUNS_DIR, RUN_LOCKS_DIR] {
+        std::fs::create_dir_all(dir.join(sub))
+            .map_err(|e| OutputError::io(dir, "cannot create", e))?;
+    }
     let lock = DirLock::acquire(
         &dir.join(LOCK_FILE),
         mode,
@@ -268,8 +271,10 @@ fn prepare_dir(
 
 /// campaign.toml, base.toml and a fresh manifest (also what `campaign slurm` prepares).
 pub fn write_definition(c: &Campaign, dir: &Path) -> Result<Manifest, OutputError> {
-    std::fs::create_dir_all(dir.join(RUNS_DIR))
-        .map_err(|e| OutputError::io(dir, "cannot create", e))?;
+    for sub in [RUNS_DIR, RUN_LOCKS_DIR] {
+        std::fs::create_dir_all(dir.join(sub))
+            .map_err(|e| OutputError::io(dir, "cannot create", e))?;
+    }
     crate::sinks::atomic::write(&dir.join(CAMPAIGN_FILE), c.text.as_bytes())?;
     crate::sinks::atomic::write(&dir.join(BASE_FILE), c.base_text.as_bytes())?;
     let m = new_manifest(c);
@@ -368,12 +373,19 @@ fn clean_top_level(dir: &Path, mode: LockMode) {
     dirs::remove_stale(&dir.join(RECORDINGS_DIR), "", all);
 }
 
+/// The lock of a run folder: `DIR/.locks/run_id=r00003.lock`, outside `runs/`, because the
+/// folder itself is replaced when a new generation is swapped in.
+fn run_lock_path(dir: &Path, run_dir: &Path) -> PathBuf {
+    let name = run_dir.file_name().unwrap_or_default().to_string_lossy();
+    dir.join(RUN_LOCKS_DIR).join(format!("{name}.lock"))
+}
+
 /// One run: claim it, build its scenario, simulate, write it as a new generation and swap it
 /// in. A physics or input failure is recorded in the run's summary; a fault is returned.
 fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
     let run_dir = c.run_dir(dir, p);
     let lock = match DirLock::acquire(
-        &dirs::sibling_lock_path(&run_dir),
+        &run_lock_path(dir, &run_dir),
         LockMode::Exclusive,
         &format!("run {}", p.id),
     ) {

@@ -8,6 +8,7 @@ mod modes;
 mod plot;
 mod query;
 mod run;
+mod ste;
 mod view;
 
 use clap::{Parser, Subcommand};
@@ -54,6 +55,9 @@ enum Command {
     Plot(plot::Command),
     /// Browse a campaign (every run one segment of a Rerun dataset) or a run in the Rerun viewer.
     View(view::Args),
+    /// Static transmission error of a mesh under its design load, and the relief that
+    /// minimises it.
+    Ste(ste::Args),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -65,6 +69,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Query(c) => query::main(c),
         Command::Plot(c) => plot::main(c),
         Command::View(a) => view::main(a),
+        Command::Ste(a) => ste::main(a),
     }
 }
 
@@ -204,5 +209,14 @@ impl LiveArgs {
         self.connect
             .as_ref()
             .map(|u| Live::Connect((!u.is_empty()).then(|| u.clone())))
+    }
+}
+
+/// Model warnings (a stiffness method used outside its validity) on stderr, before a run.
+pub fn print_warnings(warnings: &[String]) {
+    use std::io::Write as _;
+    let mut err = std::io::stderr().lock();
+    for w in warnings {
+        let _ = writeln!(err, "warning: {w}");
     }
 }

@@ -32,6 +32,7 @@ pub struct Args {
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let formats = super::parse_formats(&a.formats)?;
     let compiled = load_model(&a.scenario, &a.set.set)?;
+    super::print_warnings(&compiled.model.warnings);
     a.work.check(&Work::of_run(
         &compiled.model,
         &formats,

@@ -7,3 +7,4 @@ pub mod contact;
 pub mod geometry;
 pub mod iso6336;
 pub mod pe;
+pub mod ste;

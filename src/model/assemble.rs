@@ -2,9 +2,11 @@
 //! sections 1-3). Compilation consumes a [`ValidScenario`] and cannot fail: everything that can
 //! be wrong was found by validation, and the topology was analysed there, once.
 
-use super::mesh::{MeshModel, RunoutTerm};
+use super::mesh::{MeshModel, PairModel, RunoutTerm};
 use super::{Dof, GearInfo, Model, Structure, dof_index};
+use crate::gear::contact::{PairMesh, PairStiffness};
 use crate::sample::ChannelLayout;
+use crate::scenario::{Derived, MeshStiffness};
 use crate::scenario::{Provenance, Scenario, ValidScenario};
 use crate::topology::Topology;
 
@@ -17,12 +19,12 @@ pub struct Compiled {
 
 /// Build the immutable model.
 pub fn compile(valid: ValidScenario) -> Compiled {
-    let (sc, topo, provenance) = valid.into_parts();
+    let (sc, topo, derived, provenance) = valid.into_parts();
     let n_gears = sc.gears.len();
     let n_dof = n_gears * Dof::PER_GEAR;
 
     let mut mass = vec![0.0; n_dof];
-    for (g, gear) in sc.gears.values().enumerate() {
+    for (g, gear) in derived.gears.iter().enumerate() {
         for d in [Dof::X, Dof::Y, Dof::Z] {
             mass[dof_index(g, d)] = gear.mass_kg;
         }
@@ -32,9 +34,14 @@ pub fn compile(valid: ValidScenario) -> Compiled {
 
     let omega_in = sc.operating.input_speed_rpm * std::f64::consts::TAU / 60.0;
     let speeds = topo.speeds_rad_s(omega_in);
-    let gears = gear_infos(&sc, &speeds);
+    let gears = gear_infos(&sc, &derived, &speeds);
     let structure = structure(&sc, n_dof);
-    let meshes = mesh_models(&sc, &topo, &gears);
+    let meshes = mesh_models(&sc, &topo, &derived, &gears);
+    let warnings = derived
+        .meshes
+        .iter()
+        .flat_map(|m| m.warnings.clone())
+        .collect();
 
     let output_torque = sc
         .operating
@@ -74,18 +81,20 @@ pub fn compile(valid: ValidScenario) -> Compiled {
         excitation_period_cycles,
         settings: sc.solver.clone(),
         layout,
+        warnings,
     };
     Compiled { model, provenance }
 }
 
-fn gear_infos(sc: &Scenario, speeds: &[f64]) -> Vec<GearInfo> {
+fn gear_infos(sc: &Scenario, derived: &Derived, speeds: &[f64]) -> Vec<GearInfo> {
     sc.gears
         .iter()
+        .zip(&derived.gears)
         .zip(speeds)
-        .map(|((id, gear), &speed_rad_s)| GearInfo {
+        .map(|(((id, gear), d), &speed_rad_s)| GearInfo {
             id: id.clone(),
             pitch_radius_m: gear.teeth as f64 * gear.module_m / 2.0,
-            base_radius_m: gear.base_radius_m,
+            base_radius_m: d.base_radius_m,
             center_m: gear.center_m,
             teeth: gear.teeth,
             speed_rad_s,
@@ -145,12 +154,18 @@ fn structure(sc: &Scenario, n_dof: usize) -> Structure {
     st
 }
 
-fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshModel> {
+fn mesh_models(
+    sc: &Scenario,
+    topo: &Topology,
+    derived: &Derived,
+    gears: &[GearInfo],
+) -> Vec<MeshModel> {
     let static_force = topo.static_forces_n(sc.operating.input_torque_Nm);
     sc.meshes
         .iter()
+        .zip(&derived.meshes)
         .enumerate()
-        .map(|(s, (id, m))| {
+        .map(|(s, ((id, m), dm))| {
             let (i, j) = topo.mesh_gears[s];
             let psi = m.line_of_action_rad;
             let (sin, cos) = psi.sin_cos();
@@ -171,13 +186,38 @@ fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshMo
                 -sin,
                 -gears[j].base_radius_m,
             ];
-            let xi = m.modification.xi.unwrap_or(m.contact_ratio - 1.0);
-            let start = 2.0 - m.contact_ratio;
-            let mut breakpoints = vec![0.0, start];
+            let eps = dm.contact_ratio;
+            let xi = m.modification.xi.unwrap_or(eps - 1.0);
+            let start = 2.0 - eps;
+            let period_s = std::f64::consts::TAU / (gears[i].teeth as f64 * gears[i].speed_rad_s);
+            let (k_single_n_m, k_double_n_m, pairs) = match &dm.stiffness {
+                MeshStiffness::Wave {
+                    k_single_n_m,
+                    k_double_n_m,
+                } => (*k_single_n_m, *k_double_n_m, None),
+                MeshStiffness::Pairs {
+                    stiffness,
+                    reliefs,
+                    per_pair,
+                } => (
+                    f64::NAN,
+                    f64::NAN,
+                    Some(pair_model(stiffness, reliefs, *per_pair, eps, period_s)),
+                ),
+            };
+            let mut breakpoints = match &pairs {
+                None => vec![0.0, start],
+                Some(p) => p.mesh.breakpoints(),
+            };
             // The end of the ramp is a kink of g, a breakpoint only where there is a ramp.
-            if m.modification.rho_um > 0.0 && start + xi < 1.0 {
-                breakpoints.push(start + xi);
+            if m.modification.rho_um > 0.0 {
+                breakpoints.push(start);
+                if start + xi < 1.0 {
+                    breakpoints.push(start + xi);
+                }
             }
+            breakpoints.sort_by(f64::total_cmp);
+            breakpoints.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
             let runout_term = |g: usize, sign: f64| {
                 let gear = &sc.gears[g];
                 RunoutTerm {
@@ -193,11 +233,11 @@ fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshMo
                 driven: j,
                 dofs,
                 coef,
-                period_s: std::f64::consts::TAU / (gears[i].teeth as f64 * gears[i].speed_rad_s),
+                period_s,
                 phase: m.phase,
-                contact_ratio: m.contact_ratio,
-                k_single_n_m: m.k_single_N_m,
-                k_double_n_m: m.k_double_N_m,
+                contact_ratio: eps,
+                k_single_n_m,
+                k_double_n_m,
                 damping_ns_m: m.damping_Ns_m,
                 half_backlash_m: m.half_backlash_m,
                 te_amplitude_m: m.te_amplitude_m,
@@ -208,7 +248,33 @@ fn mesh_models(sc: &Scenario, topo: &Topology, gears: &[GearInfo]) -> Vec<MeshMo
                 static_force_n: static_force[s],
                 runout: [runout_term(i, 1.0), runout_term(j, -1.0)],
                 breakpoints,
+                pairs,
             }
         })
         .collect()
+}
+
+fn pair_model(
+    stiffness: &PairStiffness,
+    reliefs: &[crate::gear::contact::Relief],
+    per_pair: bool,
+    eps: f64,
+    period_s: f64,
+) -> PairModel {
+    let mesh = PairMesh {
+        eps,
+        stiffness: stiffness.clone(),
+        reliefs: reliefs.to_vec(),
+        period_s,
+    };
+    let table = match stiffness {
+        PairStiffness::Chebyshev(t) => Some(**t),
+        _ => None,
+    };
+    PairModel {
+        k_mean_n_m: mesh.k_mean_n_m(),
+        mesh,
+        per_pair,
+        table,
+    }
 }

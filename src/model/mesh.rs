@@ -2,6 +2,9 @@
 //! as a time-varying backlash (eq. 5) and the piecewise force law (eqs. 1 and 6), with the sign
 //! corrections of MODEL.md section 3 (all terms follow from d lambda / d q).
 
+use crate::gear::contact::{PairMesh, PairSet, drive_force};
+use crate::gear::geometry::MAX_PAIRS;
+use crate::gear::pe::ChebyshevTable;
 use crate::scenario::ModificationShape;
 
 /// Contact state of a mesh: the `_contact` column.
@@ -47,6 +50,20 @@ pub struct MeshModel {
     pub runout: [RunoutTerm; 2],
     /// Breakpoints of k and g within one period, as fractions tt in [0, 1), ascending.
     pub breakpoints: Vec<f64>,
+    /// Per tooth pair along the path (CONTACT.md section 4); None: the rectangular wave.
+    pub pairs: Option<PairModel>,
+}
+
+/// A mesh whose stiffness is a sum over the tooth pairs in the zone.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairModel {
+    pub mesh: PairMesh,
+    /// Every pair its own spring (C3); false: one spring K(t) on the eq. (5) gap.
+    pub per_pair: bool,
+    /// The smooth table, when there is one (evaluated at every right-hand side).
+    pub table: Option<ChebyshevTable>,
+    /// Time mean of K(t) over a cycle [N/m].
+    pub k_mean_n_m: f64,
 }
 
 /// The stiffness and modification gap held fixed over one sub-step (between breakpoints):
@@ -57,6 +74,10 @@ pub struct Segment {
     pub g_m: f64,
     pub g_slope_m_s: f64,
     pub t0_s: f64,
+    /// Tooth pairs in the zone.
+    pub n_zone: u8,
+    /// The pairs of a per-pair mesh (unused for the rectangular wave).
+    pub pairs: PairSet,
 }
 
 impl Segment {
@@ -75,11 +96,19 @@ pub struct MeshState {
     pub g_m: f64,
     pub force_n: f64,
     pub contact: i8,
+    /// Tooth pairs in contact (0 when separated).
+    pub pairs: u8,
+    /// Where drive-side contact begins, lambda = b + this: g for the wave, the smallest pair
+    /// separation for a per-pair mesh (event location's contact distance).
+    pub drive_gap_m: f64,
 }
 
 impl MeshModel {
-    /// Time mean of the rectangular wave.
+    /// Time mean of the mesh stiffness (of the rectangular wave, or of K(t) over the pairs).
     pub fn k_mean_n_m(&self) -> f64 {
+        if let Some(p) = &self.pairs {
+            return p.k_mean_n_m;
+        }
         let single = 2.0 - self.contact_ratio;
         self.k_single_n_m * single + self.k_double_n_m * (1.0 - single)
     }
@@ -94,20 +123,30 @@ impl MeshModel {
     /// The segment containing time `t` (a time strictly inside a sub-step, never a breakpoint).
     pub fn segment_at(&self, t: f64) -> Segment {
         let tt = self.cycle_position(t);
+        let mut seg = self.wave_segment_at(tt, t);
+        if let Some(p) = &self.pairs {
+            seg.pairs = p.mesh.pairs(tt, t);
+            seg.n_zone = seg.pairs.n as u8;
+        }
+        seg
+    }
+
+    /// The rectangular wave and the eq. (5) gap at cycle position tt.
+    fn wave_segment_at(&self, tt: f64, t: f64) -> Segment {
         let start = 2.0 - self.contact_ratio;
         if tt < start {
             return Segment {
                 k_n_m: self.k_single_n_m,
-                g_m: 0.0,
-                g_slope_m_s: 0.0,
                 t0_s: t,
+                n_zone: 1,
+                ..Default::default()
             };
         }
         let mut seg = Segment {
             k_n_m: self.k_double_n_m,
-            g_m: 0.0,
-            g_slope_m_s: 0.0,
             t0_s: t,
+            n_zone: 2,
+            ..Default::default()
         };
         if tt <= start + self.xi {
             match self.shape {
@@ -148,6 +187,15 @@ impl MeshModel {
             lambda += self.coef[a] * q[self.dofs[a]];
             lambda_dot += self.coef[a] * v[self.dofs[a]];
         }
+        match &self.pairs {
+            None => self.wave_state(seg, t, lambda, lambda_dot),
+            Some(p) => self.pair_state(p, seg, t, lambda, lambda_dot),
+        }
+    }
+
+    /// The rectangular wave's force law.
+    #[inline(always)]
+    fn wave_state(&self, seg: &Segment, t: f64, lambda: f64, lambda_dot: f64) -> MeshState {
         let g = seg.gap_m(t);
         let b = self.half_backlash_m;
         let k = seg.k_n_m;
@@ -169,6 +217,63 @@ impl MeshModel {
             g_m: g,
             force_n: force,
             contact,
+            pairs: if contact == SEPARATED { 0 } else { seg.n_zone },
+            drive_gap_m: g,
+        }
+    }
+
+    /// C3: the per-pair force law (or, for a whole-mesh pair table, one spring K(t) on the eq.
+    /// (5) gap). The reported gap of a per-pair mesh is the whole-mesh equivalent sum k_j
+    /// delta_j / K (R2).
+    #[inline(always)]
+    fn pair_state(
+        &self,
+        p: &PairModel,
+        seg: &Segment,
+        t: f64,
+        lambda: f64,
+        lambda_dot: f64,
+    ) -> MeshState {
+        let n = seg.pairs.n;
+        let mut kd = [(0.0, 0.0); MAX_PAIRS];
+        for (j, x) in kd.iter_mut().enumerate().take(n) {
+            *x = seg.pairs.pair_at(j, t, p.table.as_ref(), self.period_s);
+        }
+        let b = self.half_backlash_m;
+        let c = self.damping_ns_m;
+        let drive_gap;
+        let (force, contact, pairs, k, g) = if p.per_pair {
+            drive_gap = kd[..n].iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+            let (f, touching, k) = drive_force(lambda - b, &kd[..n]);
+            let g = kd[..n].iter().map(|(k, d)| k * d).sum::<f64>() / k;
+            if touching > 0 {
+                (f + c * lambda_dot, DRIVE_SIDE, touching, k, g)
+            } else if lambda < -b {
+                (k * (lambda + b) + c * lambda_dot, BACK_SIDE, n, k, g)
+            } else {
+                (0.0, SEPARATED, 0, k, g)
+            }
+        } else {
+            let k: f64 = kd[..n].iter().map(|x| x.0).sum();
+            let g = seg.gap_m(t);
+            drive_gap = g;
+            if lambda > b + g {
+                (k * (lambda - b - g) + c * lambda_dot, DRIVE_SIDE, n, k, g)
+            } else if lambda < -b {
+                (k * (lambda + b) + c * lambda_dot, BACK_SIDE, n, k, g)
+            } else {
+                (0.0, SEPARATED, 0, k, g)
+            }
+        };
+        MeshState {
+            lambda_m: lambda,
+            lambda_dot_m_s: lambda_dot,
+            k_n_m: k,
+            g_m: g,
+            force_n: force,
+            contact,
+            pairs: pairs as u8,
+            drive_gap_m: drive_gap,
         }
     }
 

@@ -103,6 +103,8 @@ pub enum ModelError {
     StaticSolve,
     #[error("the static solution is not finite (stiffness or load values out of range)")]
     StaticNotFinite,
+    #[error("the static solution did not settle which tooth pairs touch in {0} iterations")]
+    StaticActiveSet(usize),
     #[error("the eigenvalue solver did not converge in {0} iterations")]
     Eigen(usize),
     #[error("modes: {n_dof} DOF exceed the {max} that a dense eigen-analysis handles")]
@@ -135,7 +137,13 @@ pub struct Model {
     pub settings: SolverSettings,
     /// Every recorded channel: name, unit, meaning, where its value comes from.
     pub layout: ChannelLayout,
+    /// Where the inputs leave a stiffness method's validity (warned, stored in the summary).
+    pub warnings: Vec<String>,
 }
+
+/// Active-set iterations of the per-pair static solve: each changes at least one pair of at
+/// most 4 per mesh, and in practice it settles in 2-3; the cap stops a cycling set.
+const STATIC_ACTIVE_SET_ITERATIONS: usize = 64;
 
 impl Model {
     pub fn dof(gear: usize, dof: Dof) -> usize {
@@ -145,7 +153,7 @@ impl Model {
     /// Dense K_struct + sum_s k_s G_s^T G_s, and the matching damping (mesh damping included).
     pub fn dense_linearised(
         &self,
-        mesh_k: impl Fn(&MeshModel) -> f64,
+        mut mesh_k: impl FnMut(&MeshModel) -> f64,
     ) -> (DMatrix<f64>, DMatrix<f64>) {
         let n = self.n_dof;
         let mut k = DMatrix::zeros(n, n);
@@ -174,16 +182,84 @@ impl Model {
         (k, c)
     }
 
-    /// Mean-stiffness static solution with no rigid component (MODEL.md section 3): solves
-    /// (K + sum k G^T G + alpha r r^T) q = f_ext + sum k b G^T. The r r^T term pins the free rigid
-    /// rotation; since K r = 0 and r . f = 0 the solution is the minimum-norm one.
+    /// Static solution with no rigid component (MODEL.md section 3). Meshes with the
+    /// rectangular wave enter with their mean stiffness: (K + sum k G^T G + alpha r r^T) q =
+    /// f_ext + sum k b G^T; the r r^T term pins the free rigid rotation (K r = 0, r . f = 0, so
+    /// the solution is the minimum-norm one). Per-pair meshes enter with their force law at
+    /// t = 0 (CONTACT.md section 4): the pairs that touch are found by iterating the active set
+    /// from all pairs touching, each solve exact for its set (the force is piecewise linear).
     pub fn static_solution(&self) -> Result<Vec<f64>, ModelError> {
-        let (mut k, _) = self.dense_linearised(MeshModel::k_mean_n_m);
+        let segs: Vec<Segment> = self.meshes.iter().map(|m| m.segment_at(0.0)).collect();
+        let exc: Vec<(f64, f64)> = self.meshes.iter().map(|m| m.excitation(0.0)).collect();
+        // Which pairs of each per-pair mesh touch: all, to begin with.
+        let mut active: Vec<[bool; crate::gear::geometry::MAX_PAIRS]> =
+            vec![[true; crate::gear::geometry::MAX_PAIRS]; self.meshes.len()];
+        let mut q = self.static_solve(&segs, &exc, &active)?;
+        if self
+            .meshes
+            .iter()
+            .all(|m| m.pairs.as_ref().is_none_or(|p| !p.per_pair))
+        {
+            return Ok(q);
+        }
+        for _ in 0..STATIC_ACTIVE_SET_ITERATIONS {
+            let next = self.touching_pairs(&segs, &exc, &q);
+            if next == active {
+                return Ok(q);
+            }
+            active = next;
+            q = self.static_solve(&segs, &exc, &active)?;
+        }
+        Err(ModelError::StaticActiveSet(STATIC_ACTIVE_SET_ITERATIONS))
+    }
+
+    /// Per mesh: stiffness and force offset of the linearised law. A wave mesh: k_mean and
+    /// k_mean b; a per-pair mesh: the active pairs' sum of k_j, and sum k_j (b + delta_j) minus
+    /// K_a e(0) (the excitation shifts lambda off G q).
+    fn static_terms(
+        &self,
+        m: &MeshModel,
+        seg: &Segment,
+        exc: (f64, f64),
+        active: &[bool],
+    ) -> (f64, f64) {
+        match &m.pairs {
+            Some(p) if p.per_pair => {
+                let (mut k_a, mut offset) = (0.0, 0.0);
+                for (j, _) in active
+                    .iter()
+                    .enumerate()
+                    .take(seg.pairs.n)
+                    .filter(|(_, a)| **a)
+                {
+                    let (k, d) = seg.pairs.pair_at(j, 0.0, p.table.as_ref(), m.period_s);
+                    k_a += k;
+                    offset += k * (m.half_backlash_m + d);
+                }
+                (k_a, offset - k_a * exc.0)
+            }
+            _ => (m.k_mean_n_m(), m.k_mean_n_m() * m.half_backlash_m),
+        }
+    }
+
+    fn static_solve(
+        &self,
+        segs: &[Segment],
+        exc: &[(f64, f64)],
+        active: &[[bool; crate::gear::geometry::MAX_PAIRS]],
+    ) -> Result<Vec<f64>, ModelError> {
+        let terms: Vec<(f64, f64)> = (0..self.meshes.len())
+            .map(|s| self.static_terms(&self.meshes[s], &segs[s], exc[s], &active[s]))
+            .collect();
+        let mut index = 0;
+        let (mut k, _) = self.dense_linearised(|_| {
+            index += 1;
+            terms[index - 1].0
+        });
         let mut f = DVector::from_column_slice(&self.f_ext);
-        for m in &self.meshes {
-            let kb = m.k_mean_n_m() * m.half_backlash_m;
+        for (m, (_, offset)) in self.meshes.iter().zip(&terms) {
             for a in 0..6 {
-                f[m.dofs[a]] += kb * m.coef[a];
+                f[m.dofs[a]] += offset * m.coef[a];
             }
         }
         let alpha = k.diagonal().max();
@@ -194,6 +270,35 @@ impl Model {
             return Err(ModelError::StaticNotFinite);
         }
         Ok(q.as_slice().to_vec())
+    }
+
+    /// The pairs that touch at q (t = 0); a mesh none of whose pairs would touch keeps them
+    /// all (its static load has to go somewhere: the next solve moves it into contact).
+    fn touching_pairs(
+        &self,
+        segs: &[Segment],
+        exc: &[(f64, f64)],
+        q: &[f64],
+    ) -> Vec<[bool; crate::gear::geometry::MAX_PAIRS]> {
+        let zero = vec![0.0; q.len()];
+        self.meshes
+            .iter()
+            .enumerate()
+            .map(|(s, m)| {
+                let mut on = [true; crate::gear::geometry::MAX_PAIRS];
+                if let Some(p) = m.pairs.as_ref().filter(|p| p.per_pair) {
+                    let lambda = m.state(&segs[s], 0.0, exc[s], q, &zero).lambda_m;
+                    for (j, flag) in on.iter_mut().enumerate().take(segs[s].pairs.n) {
+                        let (_, d) = segs[s].pairs.pair_at(j, 0.0, p.table.as_ref(), m.period_s);
+                        *flag = lambda - m.half_backlash_m > d;
+                    }
+                    if !on[..segs[s].pairs.n].iter().any(|x| *x) {
+                        on = [true; crate::gear::geometry::MAX_PAIRS];
+                    }
+                }
+                on
+            })
+            .collect()
     }
 
     /// Euclidean component of q along the rigid rotation (0 for the static solution).

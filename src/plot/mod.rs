@@ -6,6 +6,7 @@
 pub mod contour;
 pub mod series;
 pub mod spectrum;
+pub mod ste;
 
 use crate::error::OutputError;
 use plotters::coord::Shift;
@@ -142,13 +143,33 @@ pub fn draw_line<'a, DB: DrawingBackend + 'a>(
 where
     DB::ErrorType: 'static,
 {
-    let color = Palette99::pick(i).to_rgba();
+    let color = line_colour(i);
     chart
         .draw_series(LineSeries::new(points, color.stroke_width(2)))
         .map_err(draw_err)?
         .label(label)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
     Ok(())
+}
+
+/// Line colours with contrast on white (matplotlib's tab10 order): no pale yellow.
+const LINE_COLOURS: [(u8, u8, u8); 10] = [
+    (31, 119, 180),
+    (214, 39, 40),
+    (44, 160, 44),
+    (255, 127, 14),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+];
+
+/// The colour of line `i`.
+pub fn line_colour(i: usize) -> RGBAColor {
+    let (r, g, b) = LINE_COLOURS[i % LINE_COLOURS.len()];
+    RGBColor(r, g, b).to_rgba()
 }
 
 /// The legend box, upper right.
@@ -158,12 +179,23 @@ pub fn draw_legend<'a, DB: DrawingBackend + 'a>(
 where
     DB::ErrorType: 'static,
 {
+    draw_legend_at(chart, SeriesLabelPosition::UpperRight)
+}
+
+/// The legend box at `position` (where it hides no data).
+pub fn draw_legend_at<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    position: SeriesLabelPosition,
+) -> Result<(), OutputError>
+where
+    DB::ErrorType: 'static,
+{
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 16))
-        .position(SeriesLabelPosition::UpperRight)
+        .position(position)
         .draw()
         .map_err(draw_err)?;
     Ok(())

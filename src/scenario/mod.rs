@@ -5,11 +5,13 @@
 //! `model::compile` consumes it. It carries the topology analysed once during validation and
 //! the provenance (name, resolved TOML, fingerprint) that travels beside the compiled model.
 
+mod derive;
 mod overrides;
 mod position;
 mod schema;
 mod validate;
 
+pub use derive::{Derived, DerivedGear, DerivedMesh, MeshStiffness};
 pub use overrides::{Override, apply_overrides, touches_topology};
 pub use position::SourceMap;
 pub use schema::*;
@@ -120,6 +122,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 pub struct ValidScenario {
     scenario: Scenario,
     topology: Topology,
+    derived: Derived,
     provenance: Provenance,
 }
 
@@ -136,9 +139,14 @@ impl ValidScenario {
         &self.provenance
     }
 
+    /// What validation derived from the geometry (radii, masses, contact ratios, stiffness).
+    pub fn derived(&self) -> &Derived {
+        &self.derived
+    }
+
     /// The parts, for the compiler.
-    pub(crate) fn into_parts(self) -> (Scenario, Topology, Provenance) {
-        (self.scenario, self.topology, self.provenance)
+    pub(crate) fn into_parts(self) -> (Scenario, Topology, Derived, Provenance) {
+        (self.scenario, self.topology, self.derived, self.provenance)
     }
 }
 
@@ -158,7 +166,7 @@ impl Base {
         check_size(text.len() as u64, origin)?;
         let map = SourceMap::new(text, origin)?;
         let scenario: Scenario = map.parse_as()?;
-        let topology = validate::validate(&scenario, &map, &[], None)?;
+        let (topology, derived) = validate::validate(&scenario, &map, &[], None)?;
         let provenance = Provenance::new(&scenario.meta.name, text.to_string());
         Ok(Self {
             doc: map.document_mut(),
@@ -166,6 +174,7 @@ impl Base {
             valid: ValidScenario {
                 scenario,
                 topology,
+                derived,
                 provenance,
             },
         })
@@ -216,11 +225,12 @@ impl Base {
         let scenario: Scenario = toml_edit::de::from_document(doc)
             .map_err(|e| blame_overrides(e.message(), overrides))?;
         let known = (!touched.iter().any(|t| touches_topology(t))).then_some(&self.valid.topology);
-        let topology = validate::validate(&scenario, &self.map, &touched, known)?;
+        let (topology, derived) = validate::validate(&scenario, &self.map, &touched, known)?;
         let provenance = Provenance::new(&scenario.meta.name, resolved_toml);
         Ok(ValidScenario {
             scenario,
             topology,
+            derived,
             provenance,
         })
     }

@@ -60,10 +60,15 @@ pub struct Gear {
     pub teeth: u32,
     pub module_m: f64,
     pub face_width_m: f64,
-    /// Base radius: the lever arm of the mesh force (MODEL.md section 1).
-    pub base_radius_m: f64,
-    pub mass_kg: f64,
-    pub polar_inertia_kgm2: f64,
+    /// Base radius: the lever arm of the mesh force (MODEL.md section 1). Optional when the
+    /// gear is given by geometry (derived, G1); a given value must agree to 1e-9.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_radius_m: Option<f64>,
+    /// Optional with `bore_radius_m` (derived as a disc with a bore, G12); a given value wins.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polar_inertia_kgm2: Option<f64>,
     /// Centre in the global x-y frame (layout and 3D view; the meshes carry their own angle).
     pub center_m: [f64; 2],
     pub rotation: RotationSense,
@@ -72,6 +77,56 @@ pub struct Gear {
     #[serde(default)]
     pub runout_phase_rad: f64,
     pub support: Support,
+    /// Tooth geometry (CONTACT.md section 6); defaults: 20 deg, x = 0, ha* = 1, hf* = 1.25.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure_angle_deg: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile_shift: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub addendum_coeff: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dedendum_coeff: Option<f64>,
+    /// Rack tip radius / module; omitted = (hf* - ha*) / (1 - sin alpha).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rack_tip_radius_coeff: Option<f64>,
+    /// Inner (bore or rim) radius of the body: needed by the potential-energy stiffness and to
+    /// derive mass and inertia.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bore_radius_m: Option<f64>,
+    /// Omitted = steel (E 2.06e11 Pa, nu 0.3, 7850 kg/m^3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<Material>,
+}
+
+impl Gear {
+    /// Whether any tooth-geometry field is given (then the given radii are checked against it).
+    pub fn has_geometry(&self) -> bool {
+        let Self {
+            pressure_angle_deg,
+            profile_shift,
+            addendum_coeff,
+            dedendum_coeff,
+            rack_tip_radius_coeff,
+            bore_radius_m,
+            material,
+            ..
+        } = self;
+        pressure_angle_deg.is_some()
+            || profile_shift.is_some()
+            || addendum_coeff.is_some()
+            || dedendum_coeff.is_some()
+            || rack_tip_radius_coeff.is_some()
+            || bore_radius_m.is_some()
+            || material.is_some()
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    pub E_Pa: f64,
+    pub nu: f64,
+    pub density_kg_m3: f64,
 }
 
 /// Bearing of one gear node: translational springs and dampers to ground (no torsional support).
@@ -106,9 +161,28 @@ pub struct Mesh {
     pub driven: String,
     /// psi_s: direction of the contact force on the driven gear (MODEL.md section 1).
     pub line_of_action_rad: f64,
-    pub contact_ratio: f64,
-    pub k_single_N_m: f64,
-    pub k_double_N_m: f64,
+    /// Optional when both gears are given by geometry (derived, G8); a given value must agree
+    /// to 1e-6.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_ratio: Option<f64>,
+    /// The rectangular wave (`stiffness.model = "rectangular"`, the default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_single_N_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_double_N_m: Option<f64>,
+    /// Working centre distance; omitted = from the profile shifts (G2, G3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_distance_m: Option<f64>,
+    /// Tip shortening for shifted pairs (G4).
+    #[serde(default = "defaults::yes")]
+    pub tip_shortening: bool,
+    #[serde(default)]
+    pub stiffness: Stiffness,
+    #[serde(default)]
+    pub contact: Contact,
+    /// Tip and root relief of a per-pair mesh (CONTACT.md section 4).
+    #[serde(default)]
+    pub relief: ReliefSet,
     /// Meshing phase p_s as a fraction of the mesh period.
     #[serde(default)]
     pub phase: f64,
@@ -120,6 +194,108 @@ pub struct Mesh {
     pub te_phase_rad: f64,
     #[serde(default)]
     pub modification: Modification,
+}
+
+/// How a mesh's stiffness is obtained (CONTACT.md section 6).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stiffness {
+    #[serde(default)]
+    pub model: StiffnessModel,
+    /// Potential-energy conventions (CONTACT.md section 3).
+    #[serde(default)]
+    pub root_segment: Option<bool>,
+    #[serde(default)]
+    pub foundation: Option<bool>,
+    #[serde(default)]
+    pub theta_f: Option<crate::gear::pe::ThetaF>,
+    #[serde(default)]
+    pub load_distance: Option<crate::gear::pe::LoadDistance>,
+    /// `table`: pair stiffness k_N_m at normalised path positions sigma in [0, eps], ascending.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_N_m: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StiffnessModel {
+    /// MODEL.md's wave from k_single_N_m and k_double_N_m.
+    #[default]
+    Rectangular,
+    /// ISO 6336-1 method B as a wave with the right mean (I6).
+    Iso6336,
+    /// Per tooth pair along the path, from the teeth's energies (section 3).
+    PotentialEnergy,
+    /// A per-pair table k(sigma), piecewise linear.
+    Table,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    #[serde(default)]
+    pub model: ContactModel,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactModel {
+    /// One spring K(t) on lambda - b - g (MODEL.md, eq. 5 modification).
+    #[default]
+    WholeMesh,
+    /// Every tooth pair its own spring on lambda - b - delta_j, separating on its own.
+    PerPair,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReliefSet {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driver_tip: Option<ReliefSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driven_tip: Option<ReliefSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driver_root: Option<ReliefSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driven_root: Option<ReliefSpec>,
+}
+
+impl ReliefSet {
+    /// (name, relief) of every relief given, in a fixed order.
+    pub fn given(&self) -> Vec<(&'static str, &ReliefSpec)> {
+        let Self {
+            driver_tip,
+            driven_tip,
+            driver_root,
+            driven_root,
+        } = self;
+        [
+            ("driver_tip", driver_tip),
+            ("driven_tip", driven_tip),
+            ("driver_root", driver_root),
+            ("driven_root", driven_root),
+        ]
+        .into_iter()
+        .filter_map(|(n, r)| r.as_ref().map(|r| (n, r)))
+        .collect()
+    }
+}
+
+/// One relief: amount along the line of action over a length of the path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReliefSpec {
+    pub amount_um: f64,
+    /// Length along the line of action [mm]; or `length_fraction` of the double-contact length
+    /// (eps - 1) p_b; omitted both = 1 ("long" relief).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_mm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_fraction: Option<f64>,
+    #[serde(default)]
+    pub shape: crate::gear::contact::ReliefShape,
 }
 
 /// Tooth profile modification entered as a time-varying backlash (eq. 5).
@@ -212,6 +388,9 @@ impl Default for SolverSettings {
 }
 
 mod defaults {
+    pub fn yes() -> bool {
+        true
+    }
     pub fn steps_per_mesh_period() -> u64 {
         100
     }

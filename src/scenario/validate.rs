@@ -1,6 +1,7 @@
 //! Physical plausibility of a scenario, checked field by field before anything runs, then its
 //! topology. Every error names the field and where it is.
 
+use super::derive::{Derived, DerivedGear};
 use super::{InputError, InputErrors, Scenario, SourceMap};
 use crate::topology::{self, Edge, GearNode, Graph, Topology};
 
@@ -60,14 +61,14 @@ pub const TORQUE_BALANCE: f64 = 1e-6;
 const MAX_DEFLECTION_M: (f64, f64) = (1e-12, 1.0);
 
 /// Collects every problem of one scenario.
-struct Checker<'a> {
+pub(super) struct Checker<'a> {
     map: &'a SourceMap,
     touched: &'a [String],
     errors: Vec<InputError>,
 }
 
 impl Checker<'_> {
-    fn fail(&mut self, path: &str, message: String) {
+    pub(super) fn fail(&mut self, path: &str, message: String) {
         let mut e = self.map.error_at(path, message);
         if self.touched.iter().any(|t| t == path) {
             // The bad value came from the command line, not from the file.
@@ -77,7 +78,7 @@ impl Checker<'_> {
         self.errors.push(e);
     }
 
-    fn finite(&mut self, path: &str, v: f64) -> bool {
+    pub(super) fn finite(&mut self, path: &str, v: f64) -> bool {
         if !v.is_finite() {
             self.fail(path, format!("must be a finite number, got {v}"));
             return false;
@@ -87,7 +88,7 @@ impl Checker<'_> {
 
     /// lo <= v <= hi. Zero and negative values get the plain "must be > 0" / ">= 0"; values
     /// beyond the plausible range name the range.
-    fn range(&mut self, path: &str, v: f64, (lo, hi): (f64, f64), unit: &str) {
+    pub(super) fn range(&mut self, path: &str, v: f64, (lo, hi): (f64, f64), unit: &str) {
         if !self.finite(path, v) {
             return;
         }
@@ -122,13 +123,13 @@ impl Checker<'_> {
 }
 
 /// Check `sc`; returns its topology (`known` is reused when the caller knows the overrides did
-/// not touch it). `touched` are the paths set by `--set`.
+/// not touch it) and what the geometry determines. `touched` are the paths set by `--set`.
 pub fn validate(
     sc: &Scenario,
     map: &SourceMap,
     touched: &[String],
     known: Option<&Topology>,
-) -> Result<Topology, InputErrors> {
+) -> Result<(Topology, Derived), InputErrors> {
     let mut c = Checker {
         map,
         touched,
@@ -140,35 +141,38 @@ pub fn validate(
     check_shafts(&mut c, sc);
     check_meshes(&mut c, sc);
     check_solver(&mut c, sc);
+    let gears = super::derive::gears(&mut c, sc);
     if !c.errors.is_empty() {
         return Err(InputErrors(c.errors));
     }
-    // Topology last: it divides by the values checked above.
+    // Topology after the fields: it divides by the values checked above.
     let topology = match known {
         Some(t) => t.clone(),
-        None => topology::analyze(&graph(sc)).map_err(|e| {
+        None => topology::analyze(&graph(sc, &gears)).map_err(|e| {
             c.fail(&e.path, e.message);
             InputErrors(std::mem::take(&mut c.errors))
         })?,
     };
     check_output_torque(&mut c, sc, &topology);
+    let meshes = super::derive::meshes(&mut c, sc, &gears, &topology);
     if c.errors.is_empty() {
-        Ok(topology)
+        Ok((topology, Derived { gears, meshes }))
     } else {
         Err(InputErrors(c.errors))
     }
 }
 
 /// The scenario as the topology sees it.
-pub fn graph(sc: &Scenario) -> Graph<'_> {
+fn graph<'a>(sc: &'a Scenario, gears: &[DerivedGear]) -> Graph<'a> {
     Graph {
         gears: sc
             .gears
             .iter()
-            .map(|(id, g)| GearNode {
+            .zip(gears)
+            .map(|((id, g), d)| GearNode {
                 id,
                 teeth: g.teeth,
-                base_radius_m: g.base_radius_m,
+                base_radius_m: d.base_radius_m,
                 sense: g.rotation,
             })
             .collect(),
@@ -260,14 +264,15 @@ fn check_gears(c: &mut Checker, sc: &Scenario) {
         }
         c.range(&at("module_m"), g.module_m, p.size_m, "m");
         c.range(&at("face_width_m"), g.face_width_m, p.size_m, "m");
-        c.range(&at("base_radius_m"), g.base_radius_m, p.size_m, "m");
-        c.range(&at("mass_kg"), g.mass_kg, p.mass_kg, "kg");
-        c.range(
-            &at("polar_inertia_kgm2"),
-            g.polar_inertia_kgm2,
-            p.inertia_kgm2,
-            "kg m^2",
-        );
+        if let Some(r) = g.base_radius_m {
+            c.range(&at("base_radius_m"), r, p.size_m, "m");
+        }
+        if let Some(m) = g.mass_kg {
+            c.range(&at("mass_kg"), m, p.mass_kg, "kg");
+        }
+        if let Some(j) = g.polar_inertia_kgm2 {
+            c.range(&at("polar_inertia_kgm2"), j, p.inertia_kgm2, "kg m^2");
+        }
         for (k, v) in g.center_m.iter().enumerate() {
             c.range(
                 &at("center_m"),
@@ -319,19 +324,26 @@ fn check_meshes(c: &mut Checker, sc: &Scenario) {
     for (id, m) in &sc.meshes {
         let at = |f: &str| format!("meshes.{id}.{f}");
         c.finite(&at("line_of_action_rad"), m.line_of_action_rad);
-        if c.finite(&at("contact_ratio"), m.contact_ratio)
-            && !(m.contact_ratio > 1.0 && m.contact_ratio < 2.0)
+        if let Some(eps) = m.contact_ratio
+            && c.finite(&at("contact_ratio"), eps)
+            && !(eps > 1.0 && eps < crate::gear::geometry::MAX_PAIRS as f64)
         {
             c.fail(
                 &at("contact_ratio"),
                 format!(
-                    "contact ratio must be in (1, 2) for the two-zone stiffness wave, got {}",
-                    m.contact_ratio
+                    "contact ratio must be in (1, {}), got {eps}",
+                    crate::gear::geometry::MAX_PAIRS
                 ),
             );
         }
-        c.range(&at("k_single_N_m"), m.k_single_N_m, p.stiffness_n_m, "N/m");
-        c.range(&at("k_double_N_m"), m.k_double_N_m, p.stiffness_n_m, "N/m");
+        for (f, v) in [
+            ("k_single_N_m", m.k_single_N_m),
+            ("k_double_N_m", m.k_double_N_m),
+        ] {
+            if let Some(v) = v {
+                c.range(&at(f), v, p.stiffness_n_m, "N/m");
+            }
+        }
         if c.finite(&at("phase"), m.phase) && !(0.0..1.0).contains(&m.phase) {
             c.fail(
                 &at("phase"),

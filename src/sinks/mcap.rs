@@ -248,6 +248,7 @@ impl Sink for McapSink {
                 force,
                 kv,
                 contact,
+                pairs,
             } = msg;
             *lambda = MeshQuantity::Lambda.of(st);
             *k = MeshQuantity::K.of(st);
@@ -255,6 +256,7 @@ impl Sink for McapSink {
             *force = MeshQuantity::Force.of(st);
             *kv = MeshQuantity::Kv.of(st);
             *contact = st.contact as i32;
+            *pairs = st.pairs.max(0) as u32;
         }
         self.put(self.gear_channel, time, true)?;
         self.put(self.mesh_channel, time, false)

@@ -22,7 +22,8 @@ pub fn contact_changed(a: &[MeshState], b: &[MeshState]) -> bool {
 }
 
 /// Signed distance of mesh `s` from the boundary it crosses between `start` and `end`: the
-/// drive-side boundary lambda = b + g if either end is in drive contact, else lambda = -b.
+/// drive-side boundary lambda = b + gap (g, or the smallest pair separation) if either end is
+/// in drive contact, else lambda = -b.
 fn contact_distance(
     model: &Model,
     s: usize,
@@ -32,7 +33,7 @@ fn contact_distance(
 ) -> f64 {
     let b = model.meshes[s].half_backlash_m;
     if start[s].contact == DRIVE_SIDE || end[s].contact == DRIVE_SIDE {
-        at[s].lambda_m - b - at[s].g_m
+        at[s].lambda_m - b - at[s].drive_gap_m
     } else {
         at[s].lambda_m + b
     }

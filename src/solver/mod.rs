@@ -375,6 +375,7 @@ impl<'m> Simulation<'m> {
                 force_n: st.force_n,
                 kv: st.force_n / m.static_force_n,
                 contact: st.contact,
+                pairs: st.pairs as i8,
             };
         }
         let n = self.model.n_dof;

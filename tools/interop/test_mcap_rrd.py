@@ -14,7 +14,7 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 GEAR_Q = ["x", "y", "z", "theta", "vx", "vy", "vz", "omega"]
-MESH_Q = ["lambda", "k", "g", "force", "kv", "contact"]
+MESH_Q = ["lambda", "k", "g", "force", "kv", "contact", "pairs"]
 GEARS = [f"g{i}" for i in range(1, 7)]
 MESHES = [f"m{i}" for i in range(1, 5)]
 
@@ -98,7 +98,16 @@ def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
     sim_ns = df["sim_time"].astype("int64").to_numpy()
     assert np.array_equal(sim_ns, np.round(parquet["t"].to_numpy() * 1e9).astype("int64")), "sim_time timeline"
     for q in MESH_Q:
+        if q == "pairs":
+            continue  # drawn in the contact plot, checked below
         cells = np.stack(df[f"/meshes/{q}:Scalars:scalars"].to_numpy())
+        if q == "contact":
+            # The contact plot holds each mesh's side and its tooth-pair count, named so.
+            names = list(df["/meshes/contact:SeriesLines:names"].dropna().iloc[0])
+            assert names == [f"{m} [1]" if q2 == "contact" else f"{m} pairs [1]" for m in MESHES for q2 in ("contact", "pairs")], names
+            for k, (m, q2) in enumerate((m, q2) for m in MESHES for q2 in ("contact", "pairs")):
+                assert np.array_equal(cells[:, k], parquet[f"{m}_{q2}"].to_numpy().astype(float)), f"{m}_{q2}"
+            continue
         assert cells.shape == (len(parquet), len(MESHES)), q
         for k, m in enumerate(MESHES):
             assert np.array_equal(cells[:, k], parquet[f"{m}_{q}"].to_numpy().astype(float)), f"{m}_{q}"

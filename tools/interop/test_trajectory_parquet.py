@@ -9,7 +9,7 @@ import pyarrow.parquet as pq
 GEARS = [f"g{i}" for i in range(1, 7)]
 MESHES = [f"m{i}" for i in range(1, 5)]
 GEAR_Q = {"x": "m", "y": "m", "z": "m", "theta": "rad", "vx": "m/s", "vy": "m/s", "vz": "m/s", "omega": "rad/s"}
-MESH_Q = {"lambda": "m", "k": "N/m", "g": "m", "force": "N", "kv": "1", "contact": "1"}
+MESH_Q = {"lambda": "m", "k": "N/m", "g": "m", "force": "N", "kv": "1", "contact": "1", "pairs": "1"}
 
 
 def expected_columns():

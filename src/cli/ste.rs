@@ -1,0 +1,161 @@
+//! `geardyn ste`: the static transmission error of a mesh under its design load over one mesh
+//! cycle (CONTACT.md section 5), and the relief amount that minimises its peak-to-peak value.
+
+use super::{SetArgs, load_model};
+use crate::outln;
+use geardyn::gear::contact::{PairMesh, PairStiffness, Ste};
+use geardyn::gear::ste::{ReliefFamily, sweep};
+use geardyn::model::MeshModel;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    #[command(flatten)]
+    set: SetArgs,
+    /// Mesh id [default: the first mesh].
+    #[arg(long)]
+    mesh: Option<String>,
+    /// Sweep the relief amount FROM:TO:STEP in um [default: 0 to 2 F / k_mean by 0.1 um]. The
+    /// family is the mesh's own reliefs scaled together, or equal linear long relief on both
+    /// tips if it has none.
+    #[arg(long, value_name = "FROM:TO:STEP")]
+    relief_sweep: Option<String>,
+    /// Draw STE over the cycle and p2p against relief (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+}
+
+/// The mesh as tooth pairs: its own, or the stepped table of its rectangular wave (R1).
+fn pair_mesh(m: &MeshModel) -> anyhow::Result<PairMesh> {
+    if let Some(p) = &m.pairs {
+        return Ok(p.mesh.clone());
+    }
+    anyhow::ensure!(
+        m.contact_ratio > 1.0 && m.contact_ratio < 2.0,
+        "mesh {}: the rectangular wave needs 1 < contact ratio < 2",
+        m.id
+    );
+    Ok(PairMesh {
+        eps: m.contact_ratio,
+        stiffness: PairStiffness::Stepped {
+            k_single_n_m: m.k_single_n_m,
+            k_double_n_m: m.k_double_n_m,
+        },
+        reliefs: Vec::new(),
+        period_s: m.period_s,
+    })
+}
+
+fn parse_sweep(s: &str) -> anyhow::Result<(f64, f64, f64)> {
+    let v: Vec<f64> = s
+        .split(':')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| anyhow::anyhow!("--relief-sweep `{s}`: {e} (expected FROM:TO:STEP in um)"))?;
+    match v.as_slice() {
+        [a, b, c] => Ok((a * 1e-6, b * 1e-6, c * 1e-6)),
+        _ => anyhow::bail!("--relief-sweep `{s}`: expected FROM:TO:STEP in um"),
+    }
+}
+
+fn um(x: f64) -> String {
+    format!("{:.4}", x * 1e6)
+}
+
+fn describe(s: &Ste) -> String {
+    let min = s.u_m.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = s.u_m.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let h: Vec<String> = s.harmonics_m.iter().map(|h| um(*h)).collect();
+    format!(
+        "{} to {} um, p2p {} um; mesh harmonics 1-{} [um]: {}",
+        um(min),
+        um(max),
+        um(s.peak_to_peak_m),
+        h.len(),
+        h.join(" ")
+    )
+}
+
+pub fn main(a: Args) -> anyhow::Result<ExitCode> {
+    let compiled = load_model(&a.scenario, &a.set.set)?;
+    super::print_warnings(&compiled.model.warnings);
+    let model = &compiled.model;
+    let m = match &a.mesh {
+        Some(id) => model.meshes.iter().find(|m| &m.id == id).ok_or_else(|| {
+            let known: Vec<&str> = model.meshes.iter().map(|m| m.id.as_str()).collect();
+            anyhow::anyhow!("--mesh {id}: no such mesh (known: {})", known.join(", "))
+        })?,
+        None => &model.meshes[0],
+    };
+    let mesh = pair_mesh(m)?;
+    let f = m.static_force_n;
+    let k_mean = mesh.k_mean_n_m();
+    outln!(
+        "mesh {}: contact ratio {:.6}, design load {:.1} N (nominal static force), mean stiffness {:.4e} N/m",
+        m.id,
+        mesh.eps,
+        f,
+        k_mean
+    )?;
+    if m.pairs.is_none() && m.rho_m > 0.0 {
+        outln!("(the eq. (5) whole-mesh modification is not a tooth relief and is left out here)")?;
+    }
+    let own = mesh.ste(f);
+    let bare = PairMesh {
+        reliefs: Vec::new(),
+        ..mesh.clone()
+    };
+    let none = bare.ste(f);
+    outln!("STE without relief:      {}", describe(&none))?;
+    if !mesh.reliefs.is_empty() {
+        outln!("STE with the scenario's: {}", describe(&own))?;
+    }
+    let family = ReliefFamily::of_mesh(&mesh).unwrap_or_else(|| ReliefFamily::long_tips(mesh.eps));
+    let range = match &a.relief_sweep {
+        Some(s) => parse_sweep(s)?,
+        None => (0.0, 2.0 * f / k_mean, 0.1e-6),
+    };
+    let s = sweep(&bare, &family, f, range)?;
+    outln!(
+        "relief sweep: {}, {} to {} um by {} um ({} points)",
+        family.description,
+        um(range.0),
+        um(range.1),
+        um(range.2),
+        s.amounts_m.len()
+    )?;
+    outln!(
+        "optimum: amount {} um: STE {}",
+        um(s.optimum_amount_m),
+        describe(&s.optimum)
+    )?;
+    if let Some(out) = &a.plot {
+        let mut curves = vec![("no relief".to_string(), none.tt.clone(), none.u_m.clone())];
+        if !mesh.reliefs.is_empty() {
+            curves.push(("scenario's relief".into(), own.tt.clone(), own.u_m.clone()));
+        }
+        curves.push((
+            format!("optimum, {} um", um(s.optimum_amount_m)),
+            s.optimum.tt.clone(),
+            s.optimum.u_m.clone(),
+        ));
+        let plot = geardyn::plot::ste::StePlot {
+            title: format!(
+                "{}: static transmission error at {:.0} N, and its p2p over the relief",
+                m.id, f
+            ),
+            curves,
+            sweep: Some(geardyn::plot::ste::ReliefSweep {
+                amounts_m: s.amounts_m.clone(),
+                peak_to_peak_m: s.peak_to_peak_m.clone(),
+                optimum_m: (s.optimum_amount_m, s.optimum.peak_to_peak_m),
+            }),
+        };
+        geardyn::plot::render(out, (1400, 600), &plot)?;
+        outln!("wrote {}", out.display())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,147 @@
+//! Static transmission error: STE over one mesh cycle for several reliefs (left), and its
+//! peak-to-peak value over the relief amount with the optimum marked (right).
+
+use super::{Figure, draw_err, draw_legend, draw_legend_at, draw_line, padded_range};
+use crate::error::OutputError;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+pub struct StePlot {
+    pub title: String,
+    /// (label, tt in [0, 1), STE [m]) per curve.
+    pub curves: Vec<(String, Vec<f64>, Vec<f64>)>,
+    pub sweep: Option<ReliefSweep>,
+}
+
+/// A relief sweep as plotted: amounts [m] and p2p STE [m], and the optimum (amount, p2p) [m].
+pub struct ReliefSweep {
+    pub amounts_m: Vec<f64>,
+    pub peak_to_peak_m: Vec<f64>,
+    pub optimum_m: (f64, f64),
+}
+
+/// Points of a line in micrometres, and one marked point.
+type LineUm = (Vec<(f64, f64)>, (f64, f64));
+
+impl StePlot {
+    /// The STE curves as drawn: (label, (tt, STE in um)).
+    pub fn curve_lines(&self) -> Vec<(String, Vec<(f64, f64)>)> {
+        self.curves
+            .iter()
+            .map(|(l, tt, u)| {
+                (
+                    l.clone(),
+                    tt.iter().zip(u).map(|(t, u)| (*t, u * 1e6)).collect(),
+                )
+            })
+            .collect()
+    }
+
+    /// The sweep as drawn: (amount um, p2p um), and the optimum's marker.
+    pub fn sweep_line(&self) -> Option<LineUm> {
+        self.sweep.as_ref().map(|s| {
+            let (oa, op) = s.optimum_m;
+            (
+                s.amounts_m
+                    .iter()
+                    .zip(&s.peak_to_peak_m)
+                    .map(|(a, p)| (a * 1e6, p * 1e6))
+                    .collect(),
+                (oa * 1e6, op * 1e6),
+            )
+        })
+    }
+}
+
+impl Figure for StePlot {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root
+            .titled(&self.title, ("sans-serif", 26))
+            .map_err(draw_err)?;
+        let (left, right) = if self.sweep.is_some() {
+            let (w, _) = root.dim_in_pixel();
+            root.split_horizontally(w * 55 / 100)
+        } else {
+            let (w, _) = root.dim_in_pixel();
+            root.split_horizontally(w)
+        };
+        let lines = self.curve_lines();
+        let y = padded_range(lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)));
+        let mut chart = ChartBuilder::on(&left)
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..1.0, y.0..y.1)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("position in the mesh cycle tt [-]")
+            .y_desc("static transmission error [um]")
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .draw()
+            .map_err(draw_err)?;
+        for (i, (label, points)) in lines.into_iter().enumerate() {
+            draw_line(&mut chart, i, label, points)?;
+        }
+        // Relieved curves lie high, the unrelieved one dips low in double contact: the band
+        // between them is free.
+        draw_legend_at(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        if let Some((points, (oa, op))) = self.sweep_line() {
+            let x = padded_range(points.iter().map(|p| p.0));
+            let y = padded_range(points.iter().map(|p| p.1).chain([0.0]));
+            let mut chart = ChartBuilder::on(&right)
+                .margin(16)
+                .x_label_area_size(50)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x.0..x.1, y.0..y.1)
+                .map_err(draw_err)?;
+            chart
+                .configure_mesh()
+                .x_desc("relief amount [um]")
+                .y_desc("peak-to-peak STE [um]")
+                .label_style(("sans-serif", 16))
+                .axis_desc_style(("sans-serif", 18))
+                .draw()
+                .map_err(draw_err)?;
+            draw_line(&mut chart, 0, "p2p STE".into(), points)?;
+            chart
+                .draw_series([Circle::new((oa, op), 7, RED.filled())])
+                .map_err(draw_err)?
+                .label(format!("optimum {oa:.2} um: {op:.3} um"))
+                .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+            draw_legend(&mut chart)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn curves_and_sweep_are_drawn_in_micrometres() {
+        let plot = StePlot {
+            title: "t".into(),
+            curves: vec![("none".into(), vec![0.0, 0.5], vec![2e-5, 1e-5])],
+            sweep: Some(ReliefSweep {
+                amounts_m: vec![0.0, 1e-5, 2e-5],
+                peak_to_peak_m: vec![9e-6, 4e-6, 1e-6],
+                optimum_m: (2e-5, 1e-6),
+            }),
+        };
+        let near =
+            |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-9 && (a.1 - b.1).abs() < 1e-9;
+        let c = plot.curve_lines();
+        assert!(
+            near(c[0].1[0], (0.0, 20.0)) && near(c[0].1[1], (0.5, 10.0)),
+            "{c:?}"
+        );
+        let (s, opt) = plot.sweep_line().unwrap();
+        assert!(near(s[1], (10.0, 4.0)) && near(opt, (20.0, 1.0)));
+    }
+}
