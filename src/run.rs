@@ -3,10 +3,11 @@
 //! whole folder is built as a new generation beside the old one and swapped in when complete,
 //! so a folder never mixes the files of two runs.
 
+use crate::archive::chain_state::ChainState;
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::names::{
     MCAP_FILE, META_PRECISION, META_RUN_FACTS, META_SCENARIO_NAME, META_SCENARIO_TOML,
-    META_VERSION, RRD_FILE, SUMMARY_FILE, TRAJECTORY_FILE,
+    META_VERSION, RRD_FILE, STATE_FILE, SUMMARY_FILE, TRAJECTORY_FILE,
 };
 use crate::archive::run_summary::{
     MeshFacts, OutputInfo, RunFacts, RunIdentity, RunStatus, RunSummary, ScenarioRef,
@@ -20,7 +21,7 @@ use crate::sinks::mcap::McapSink;
 use crate::sinks::parquet::{DEFAULT_ROW_GROUP_ROWS, ParquetSink};
 use crate::sinks::rerun::{RecordingInfo, RerunSink};
 use crate::sinks::{RunEnd, Sink, SinkContext};
-use crate::solver::{RunError, Simulation};
+use crate::solver::{RunError, SimError, Simulation};
 use crate::view::{SpectraAccumulator, View};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -100,6 +101,17 @@ pub struct RunOptions {
     /// Store the scenario (name, fingerprint, resolved text) in the summary: standalone runs; a
     /// campaign run stores its overrides and the base's fingerprint instead.
     pub embed_scenario: bool,
+    /// Along a continuation chain: the state to start from (`q` then `v`; None for a cold
+    /// start) and whether to store the final state (`state.json`) for the next point.
+    pub chain: Option<ChainStart>,
+}
+
+/// How a point of a continuation chain starts.
+#[derive(Debug, Clone, Default)]
+pub struct ChainStart {
+    /// The previous point's final state, or None: a cold start (the first point of a chain,
+    /// or the one after a failed point).
+    pub from: Option<ChainState>,
 }
 
 impl Default for RunOptions {
@@ -113,6 +125,7 @@ impl Default for RunOptions {
             live: None,
             rrd_layout: crate::view::SeriesLayout::PerQuantity,
             embed_scenario: true,
+            chain: None,
         }
     }
 }
@@ -203,9 +216,20 @@ pub fn write_run(
             }
         });
     }
-    let sim = Simulation::new(model)?;
+    let start =
+        match opts.chain.as_ref().and_then(|c| c.from.as_ref()) {
+            Some(state) => Some(state.start_vector(&dof_labels(model)).map_err(|m| {
+                SimError::StartState(format!("state of run {}: {m}", state.run_id))
+            })?),
+            None => None,
+        };
+    let sim = Simulation::start_at(model, start.as_deref())?;
     let spectra = (opts.formats.contains(&Format::Rrd)).then(|| SpectraAccumulator::new(&view));
-    let (metrics, rows) = simulate_into(sim, sinks, spectra, model, opts.every.max(1) as u64)?;
+    let (metrics, rows, end_state) =
+        simulate_into(sim, sinks, spectra, model, opts.every.max(1) as u64)?;
+    if opts.chain.is_some() {
+        chain_state(model, identity.as_ref(), &metrics, end_state).write(dir)?;
+    }
     let summary = RunSummary {
         geardyn_version: crate::VERSION.into(),
         status: RunStatus::Ok,
@@ -235,6 +259,30 @@ pub fn write_run(
     Ok(summary)
 }
 
+fn dof_labels(model: &Model) -> Vec<String> {
+    (0..model.n_dof).map(|i| model.dof_label(i)).collect()
+}
+
+/// The final state of a chain point, as the next point reads it.
+fn chain_state(
+    model: &Model,
+    identity: Option<&RunIdentity>,
+    metrics: &RunMetrics,
+    y: Vec<f64>,
+) -> ChainState {
+    let n = model.n_dof;
+    let s = &model.settings;
+    ChainState {
+        geardyn_version: crate::VERSION.into(),
+        run_id: identity.map(|i| i.run_id.clone()).unwrap_or_default(),
+        t_end_s: metrics.record_end_s,
+        cycles: s.discard_cycles + s.record_cycles,
+        dofs: dof_labels(model),
+        q: y[..n].to_vec(),
+        v: y[n..].to_vec(),
+    }
+}
+
 /// Is `dir` something a run may replace: absent, an empty folder, or a geardyn run folder?
 fn check_replaceable(dir: &Path) -> Result<(), ArchiveError> {
     let Ok(meta) = std::fs::symlink_metadata(dir) else {
@@ -258,7 +306,13 @@ fn check_replaceable(dir: &Path) -> Result<(), ArchiveError> {
         .map_err(|e| ArchiveError::io(dir, &e))?
         .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
         .collect();
-    let ours = [TRAJECTORY_FILE, MCAP_FILE, RRD_FILE, SUMMARY_FILE];
+    let ours = [
+        TRAJECTORY_FILE,
+        MCAP_FILE,
+        RRD_FILE,
+        SUMMARY_FILE,
+        STATE_FILE,
+    ];
     if entries.is_empty()
         || entries.iter().any(|e| e == SUMMARY_FILE)
         || entries.iter().all(|e| ours.contains(&e.as_str()))
@@ -432,21 +486,22 @@ impl Feeder {
 }
 
 /// Run the simulation while a writer thread feeds the sinks, so encoding and compression
-/// overlap with integration. Returns the metrics and the number of rows written.
+/// overlap with integration. Returns the metrics, the number of rows written and the final
+/// state (`q` then `v`).
 fn simulate_into(
-    sim: Simulation,
+    mut sim: Simulation,
     sinks: Vec<Box<dyn Sink>>,
     spectra: Option<SpectraAccumulator>,
     model: &Model,
     every: u64,
-) -> Result<(RunMetrics, u64), Error> {
+) -> Result<(RunMetrics, u64, Vec<f64>), Error> {
     if sinks.is_empty() {
         // Summaries only: no rows to hand over, no writer thread.
         let metrics = sim.run(&mut crate::solver::Discard).map_err(|e| match e {
             RunError::Sim(e) => e,
             RunError::Observer { error, .. } => match error {},
         })?;
-        return Ok((metrics, 0));
+        return Ok((metrics, 0, sim.state().to_vec()));
     }
     let shape = (model.n_dof, model.meshes.len());
     std::thread::scope(|scope| {
@@ -492,7 +547,7 @@ fn simulate_into(
             spectra: spectra.map(|s| s.finish()),
         };
         finish_sinks(sinks, &end)?;
-        Ok((metrics, rows))
+        Ok((metrics, rows, sim.state().to_vec()))
     })
 }
 

@@ -22,17 +22,18 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-fn allocations(cycles: u32, integrator: &str) -> usize {
-    let m = common::model(
-        "reference",
-        &[
-            format!("solver.record_cycles={cycles}"),
-            format!("solver.integrator=\"{integrator}\""),
-            "meshes.*.modification.rho_um=6".into(),
-        ],
-    );
+/// Allocations of one run of `model` (built from these `--set`s) for `cycles` recorded cycles.
+fn allocations_of(
+    model: &dyn Fn(&[String]) -> geardyn::model::Model,
+    cycles: u32,
+    integrator: &str,
+) -> usize {
+    let m = model(&[
+        format!("solver.record_cycles={cycles}"),
+        format!("solver.integrator=\"{integrator}\""),
+    ]);
     let before = ALLOCS.load(Ordering::Relaxed);
-    let sim = geardyn::solver::Simulation::new(&m).unwrap();
+    let mut sim = geardyn::solver::Simulation::new(&m).unwrap();
     let mut rows = 0u64;
     sim.run(&mut |_: &geardyn::sample::Sample| {
         rows += 1;
@@ -44,12 +45,25 @@ fn allocations(cycles: u32, integrator: &str) -> usize {
 
 #[test]
 fn stepping_loop_does_not_allocate() {
-    for integrator in ["rk4", "dopri5"] {
-        let short = allocations(2, integrator);
-        let long = allocations(40, integrator);
-        assert_eq!(
-            short, long,
-            "{integrator}: allocations grow with run length ({short} vs {long})"
-        );
+    // The rectangular wave with eq. (5) modification, and the per-pair potential-energy mesh
+    // with tip relief (its Chebyshev table and pair sums).
+    let wave = |sets: &[String]| {
+        let mut sets = sets.to_vec();
+        sets.push("meshes.*.modification.rho_um=6".into());
+        common::model("reference", &sets)
+    };
+    let pairs = |sets: &[String]| common::example_model("spur_pair", sets);
+    for (name, model) in [
+        ("wave", &wave as &dyn Fn(&[String]) -> geardyn::model::Model),
+        ("per-pair", &pairs),
+    ] {
+        for integrator in ["rk4", "dopri5"] {
+            let short = allocations_of(model, 2, integrator);
+            let long = allocations_of(model, 40, integrator);
+            assert_eq!(
+                short, long,
+                "{name} {integrator}: allocations grow with run length ({short} vs {long})"
+            );
+        }
     }
 }

@@ -180,31 +180,8 @@ fn peak_kv_converges_under_step_halving() {
     }
 }
 
-/// Largest |Kv_rk4 - Kv_dp5| over the recorded samples of `mesh`, leaving out samples next to
-/// a contact change in either run: there the force jumps by the damping term (about 0.08 in Kv)
-/// and a sample a few ns either side of the change differs by that much in any two solutions.
 fn max_kv_difference(name: &str, sets: &[&str], mesh: &str) -> f64 {
-    let rk = s(sets);
-    let mut dp = rk.clone();
-    dp.extend(s(&[
-        "solver.integrator=\"dopri5\"",
-        "solver.rtol=1e-9",
-        "solver.atol=1e-13",
-    ]));
-    let kv = |sets: &[String]| series(&model(name, sets), &format!("{mesh}_kv"));
-    let contact = |sets: &[String]| series(&model(name, sets), &format!("{mesh}_contact"));
-    let (a, b) = (kv(&rk), kv(&dp));
-    let (ca, cb) = (contact(&rk), contact(&dp));
-    assert_eq!(a.len(), b.len());
-    let steady = |i: usize| {
-        let lo = i.saturating_sub(1);
-        let hi = (i + 1).min(a.len() - 1);
-        (lo..=hi).all(|j| ca[j] == ca[i] && cb[j] == ca[i])
-    };
-    (0..a.len())
-        .filter(|&i| steady(i))
-        .map(|i| (a[i] - b[i]).abs())
-        .fold(0.0, f64::max)
+    common::max_kv_difference(&|sets| model(name, sets), sets, mesh)
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! typed records of a run ([`run_summary`]) and a campaign ([`manifest`]) with their one reader
 //! each, directory ownership ([`dirs`]), and the Parquet readers ([`table`]).
 
+pub mod chain_state;
 pub mod dirs;
 pub mod manifest;
 pub mod names;
@@ -17,6 +18,25 @@ pub use table::{
 
 use crate::error::ArchiveError;
 use std::path::{Path, PathBuf};
+
+/// A JSON record of `len` bytes (from its metadata) at `path`, refused above `max` bytes (a
+/// file that size is not one of ours, and reading it whole would be the attack).
+fn read_bounded_json<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    len: u64,
+    max: u64,
+    what: &str,
+) -> Result<T, ArchiveError> {
+    if len > max {
+        return Err(ArchiveError::invalid(
+            path,
+            format!("{len} bytes: not a geardyn {what}"),
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| ArchiveError::io(path, &e))?;
+    serde_json::from_slice(&bytes)
+        .map_err(|e| ArchiveError::invalid(path, format!("not a geardyn {what}: {e}")))
+}
 
 /// What a path on the command line points at.
 #[derive(Debug, Clone, PartialEq)]

@@ -266,15 +266,8 @@ pub fn read_run_summary(dir: &Path) -> Result<Option<RunSummary>, ArchiveError> 
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(ArchiveError::io(&path, &e)),
     };
-    if meta.len() > MAX_SUMMARY_BYTES {
-        return Err(ArchiveError::invalid(
-            &path,
-            format!("{} bytes: not a geardyn summary", meta.len()),
-        ));
-    }
-    let bytes = std::fs::read(&path).map_err(|e| ArchiveError::io(&path, &e))?;
-    let summary: RunSummary = serde_json::from_slice(&bytes)
-        .map_err(|e| ArchiveError::invalid(&path, format!("not a geardyn run summary: {e}")))?;
+    let summary: RunSummary =
+        super::read_bounded_json(&path, meta.len(), MAX_SUMMARY_BYTES, "run summary")?;
     summary
         .check()
         .map_err(|m| ArchiveError::invalid(&path, format!("not a geardyn run summary: {m}")))?;

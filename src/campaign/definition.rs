@@ -170,6 +170,20 @@ pub struct RunPoint {
     pub chain: Option<(usize, usize)>,
 }
 
+/// Discard counts along a continuation chain, rounded up so that every point runs a whole
+/// number of excitation periods: each then ends at the excitation phase it began with, and the
+/// next point (at another speed) starts from that state at t = 0 with the same phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChainDiscard {
+    /// Reference-mesh cycles after which every excitation repeats.
+    pub period_cycles: u64,
+    pub record_cycles: u64,
+    /// The first point of a chain (a cold start).
+    pub cold: u64,
+    /// Every later point (it starts from its predecessor's final state).
+    pub continued: u64,
+}
+
 /// A campaign ready to run: the base parsed once, overrides and the expanded points.
 #[derive(Debug, Clone)]
 pub struct Campaign {
@@ -188,6 +202,8 @@ pub struct Campaign {
     pub meshes: Vec<MeshInfo>,
     pub mesh_ids: Vec<String>,
     pub continued_discard_cycles: Option<u64>,
+    /// Along continuation chains: the discard counts every point actually uses.
+    pub chain_discard: Option<ChainDiscard>,
     /// SHA-256 over everything that decides the runs' results and ids.
     pub fingerprint: String,
 }
@@ -247,6 +263,23 @@ impl Campaign {
             return Err(InputErrors(errors));
         }
         check_keys(&base, &constant, &axes, &map)?;
+        let chain_discard = if axes.iter().any(|a| a.continuation.is_some()) {
+            Some(chain_discard(
+                &base,
+                &constant,
+                &axes,
+                file.campaign.continued_discard_cycles,
+                &map,
+            )?)
+        } else {
+            if file.campaign.continued_discard_cycles.is_some() {
+                return Err(InputErrors(vec![map.error_at(
+                    "campaign.continued_discard_cycles",
+                    "applies to continuation chains only, and no axis has `continuation`",
+                )]));
+            }
+            None
+        };
         let points = expand(&axes, file.campaign.combine);
         let fingerprint = fingerprint(
             &base_text,
@@ -269,6 +302,7 @@ impl Campaign {
             meshes,
             mesh_ids,
             continued_discard_cycles: file.campaign.continued_discard_cycles,
+            chain_discard,
             fingerprint,
         })
     }
@@ -278,6 +312,13 @@ impl Campaign {
         let mut o = self.constant.clone();
         for (axis, v) in self.axes.iter().zip(&point.values) {
             o.extend(axis.keys.iter().map(|k| Override::new(k, v.to_toml_edit())));
+        }
+        if let (Some(d), Some((_, pos))) = (self.chain_discard, point.chain) {
+            let cycles = if pos == 0 { d.cold } else { d.continued };
+            o.push(Override::new(
+                DISCARD_KEY,
+                toml_edit::Value::from(i64::try_from(cycles).unwrap_or(i64::MAX)),
+            ));
         }
         o
     }
@@ -315,6 +356,61 @@ impl Campaign {
     pub fn has_directions(&self) -> bool {
         self.axes.iter().any(|a| a.continuation.is_some())
     }
+}
+
+const DISCARD_KEY: &str = "solver.discard_cycles";
+const RECORD_KEY: &str = "solver.record_cycles";
+
+/// The chain discard counts, from the base with the constant overrides (an axis may not change
+/// the run length or the excitation period, or the chain could not keep its phase).
+fn chain_discard(
+    base: &Base,
+    constant: &[Override],
+    axes: &[Axis],
+    continued: Option<u64>,
+    map: &SourceMap,
+) -> Result<ChainDiscard, InputErrors> {
+    let changes_period = |k: &str| {
+        k == DISCARD_KEY
+            || k == RECORD_KEY
+            || k.ends_with(".teeth")
+            || k.ends_with(".runout_m")
+            || k.starts_with("operating.input_gear")
+    };
+    for (i, a) in axes.iter().enumerate() {
+        if let Some(k) = a.keys.iter().find(|k| changes_period(k)) {
+            return Err(InputErrors(vec![map.error_at(
+                &format!("axis.{i}.keys"),
+                format!(
+                    "`{k}` changes the run length or the excitation period between points; a campaign with a continuation axis keeps them fixed (set it in [set] instead)"
+                ),
+            )]));
+        }
+    }
+    let valid = base.with_overrides(constant)?;
+    let model = crate::model::compile(valid).model;
+    let Some(period_cycles) = model.excitation_period_cycles else {
+        return Err(InputErrors(vec![map.error_at(
+            "axis",
+            "continuation needs excitations that repeat together (mesh and shaft frequencies with a common period); this train's do not, so a point cannot end at the phase it began with",
+        )]));
+    };
+    let s = &model.settings;
+    let round = |d: u64, field: &str| {
+        crate::archive::chain_state::whole_period_discard(d, s.record_cycles, period_cycles)
+            .ok_or_else(|| InputErrors(vec![map.error_at(field, "too many cycles")]))
+    };
+    let cold = round(s.discard_cycles, "campaign")?;
+    let continued = round(
+        continued.unwrap_or(s.discard_cycles),
+        "campaign.continued_discard_cycles",
+    )?;
+    Ok(ChainDiscard {
+        period_cycles,
+        record_cycles: s.record_cycles,
+        cold,
+        continued,
+    })
 }
 
 fn mesh_infos(valid: &ValidScenario) -> Vec<MeshInfo> {
@@ -511,6 +607,15 @@ fn build_axes(
             errors.push(map.error_at(&at("name"), format!("axis name `{}` is used twice", a.name)));
         }
         match axis_values(a) {
+            Ok(values) if a.continuation.is_some() && !ascending(&values) => {
+                errors.push(map.error_at(
+                    &format!("axis.{i}.values"),
+                    format!(
+                        "continuation axis `{}` needs numbers in increasing order (up runs along them, down against them)",
+                        a.name
+                    ),
+                ))
+            }
             Ok(values) => axes.push(Axis {
                 name: a.name.clone(),
                 keys: a.keys.clone(),
@@ -528,6 +633,19 @@ fn build_axes(
         }
     }
     axes
+}
+
+/// Strictly increasing numbers?
+fn ascending(values: &[AxisValue]) -> bool {
+    let numbers: Option<Vec<f64>> = values
+        .iter()
+        .map(|v| match v {
+            AxisValue::Int(i) => Some(*i as f64),
+            AxisValue::Float(f) => Some(*f),
+            _ => None,
+        })
+        .collect();
+    numbers.is_some_and(|n| n.windows(2).all(|w| w[1] > w[0]))
 }
 
 /// The values of one axis: a list, or `steps` values from `from` to `to`.

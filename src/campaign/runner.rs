@@ -13,6 +13,7 @@ use super::progress::Progress;
 use super::shard::Shard;
 use super::summary::{counts, write_summary_table};
 use crate::archive::RunState;
+use crate::archive::chain_state::{ChainState, read_chain_state};
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::manifest::{
     AxisInfo, Manifest, RERUN_SDK_VERSION, StatusCounts, now_rfc3339, read_manifest,
@@ -21,9 +22,10 @@ use crate::archive::names::{
     BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RECORDINGS_DIR, RRD_FILE, RUN_LOCKS_DIR,
     RUNS_DIR,
 };
+use crate::archive::run_summary::RunStatus;
 use crate::archive::run_summary::{RunIdentity, RunSummary};
 use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
-use crate::run::{Format, RunOptions, write_run};
+use crate::run::{ChainStart, Format, RunOptions, write_run};
 use crate::sinks::rerun::RecordingInfo;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -150,6 +152,10 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
                     };
                     if matches!(outcome, Outcome::Busy) {
                         busy.fetch_add(1, Ordering::Relaxed);
+                        // The rest of a chain starts from this point: leave it to its owner.
+                        if p.chain.is_some() {
+                            return Ok(());
+                        }
                     }
                     progress.run_done(f, is_failed);
                     if let Some(lv) = &live {
@@ -380,6 +386,24 @@ fn run_lock_path(dir: &Path, run_dir: &Path) -> PathBuf {
     dir.join(RUN_LOCKS_DIR).join(format!("{name}.lock"))
 }
 
+/// The start of a continued point: Some(Some(state)) after a complete predecessor, Some(None)
+/// (a cold start) after a failed one, None while the predecessor is not done.
+fn previous_state(
+    c: &Campaign,
+    dir: &Path,
+    p: &RunPoint,
+) -> Result<Option<Option<ChainState>>, Error> {
+    // A chain's points are consecutive in expansion order.
+    let Some(prev) = p.index.checked_sub(1).and_then(|i| c.points.get(i)) else {
+        return Ok(Some(None));
+    };
+    match state(c, dir, prev) {
+        RunState::NotDone { .. } => Ok(None),
+        RunState::Done(s) if s.status != RunStatus::Ok => Ok(Some(None)),
+        RunState::Done(_) => Ok(Some(read_chain_state(&c.run_dir(dir, prev))?)),
+    }
+}
+
 /// One run: claim it, build its scenario, simulate, write it as a new generation and swap it
 /// in. A physics or input failure is recorded in the run's summary; a fault is returned.
 fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
@@ -397,6 +421,15 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
     if state(c, dir, p).is_done() {
         return Ok(Outcome::Done);
     }
+    let chain = match p.chain {
+        None => None,
+        Some((_, 0)) => Some(ChainStart { from: None }),
+        Some(_) => match previous_state(c, dir, p)? {
+            Some(from) => Some(ChainStart { from }),
+            // Its predecessor is still being written (by another process): wait for it.
+            None => return Ok(Outcome::Busy),
+        },
+    };
     let ident = identity(c, p);
     let opts = RunOptions {
         every: c.output.every,
@@ -404,6 +437,7 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
         precision: c.output.precision,
         recording: Some(RecordingInfo::campaign_run(&c.name, &p.id, c.params(p))),
         embed_scenario: false,
+        chain,
         ..Default::default()
     };
     let generation = Generation::create(&run_dir)?;

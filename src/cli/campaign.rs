@@ -144,7 +144,6 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
     if let Some(p) = a.precision {
         c.output.precision = p;
     }
-    check_work(&c, &a.work)?;
     // The name was validated: the default folder stays below geardyn-out/.
     let out = a
         .out
@@ -156,14 +155,25 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         Some(s) => s.parse().map_err(anyhow::Error::msg)?,
     };
     let opts = CampaignOptions {
-        out: out.clone(),
+        out,
         jobs: a.jobs,
         resume: a.resume,
         quiet: a.quiet,
         shard,
         live: a.live.live(),
     };
-    let r = campaign::run_campaign(&c, &opts)?;
+    run_loaded(&c, &opts, &a.work)
+}
+
+/// Run a campaign already loaded (`campaign run`, `sweep`), after the work check, and report.
+pub(super) fn run_loaded(
+    c: &Campaign,
+    opts: &CampaignOptions,
+    work: &WorkArgs,
+) -> anyhow::Result<ExitCode> {
+    check_work(c, work)?;
+    let (out, shard) = (&opts.out, opts.shard);
+    let r = campaign::run_campaign(c, opts)?;
     for note in &r.redone {
         eprintln!("redone: {note}");
     }

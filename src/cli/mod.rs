@@ -9,6 +9,7 @@ mod plot;
 mod query;
 mod run;
 mod ste;
+mod sweep;
 mod view;
 
 use clap::{Parser, Subcommand};
@@ -58,6 +59,8 @@ enum Command {
     /// Static transmission error of a mesh under its design load, and the relief that
     /// minimises it.
     Ste(ste::Args),
+    /// Speed sweep with continuation (up, down or both) into a campaign directory.
+    Sweep(sweep::Args),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -70,6 +73,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Plot(c) => plot::main(c),
         Command::View(a) => view::main(a),
         Command::Ste(a) => ste::main(a),
+        Command::Sweep(a) => sweep::main(a),
     }
 }
 

@@ -22,7 +22,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     outln!(
-        "{:>4} {:>10}  {:<10} {:>5} {:>5} {:>5}  {:<12} {:>7}",
+        "{:>4} {:>10}  {:<10} {:>5} {:>5} {:>5}  {:<12} {:>7} {:>5}  {:<12}",
         "mode",
         "f [Hz]",
         "family",
@@ -30,14 +30,16 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         "lat",
         "ax",
         "gears",
-        "zeta"
+        "zeta",
+        "mesh",
+        "meshes"
     )?;
     for m in &modes {
         let zeta = m
             .damping_ratio
             .map_or("-".to_string(), |z| format!("{z:.4}"));
         outln!(
-            "{:>4} {:>10.2}  {:<10} {:>5.2} {:>5.2} {:>5.2}  {:<12} {:>7}",
+            "{:>4} {:>10.2}  {:<10} {:>5.2} {:>5.2} {:>5.2}  {:<12} {:>7} {:>5.2}  {:<12}",
             m.index,
             m.frequency_hz,
             m.family,
@@ -45,7 +47,9 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             m.lateral_fraction,
             m.axial_fraction,
             m.gears.join(","),
-            zeta
+            zeta,
+            m.mesh_strain_fraction,
+            m.meshes.join(",")
         )?;
     }
     Ok(ExitCode::SUCCESS)

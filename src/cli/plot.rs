@@ -18,6 +18,30 @@ pub enum Command {
     Contour(ContourArgs),
     /// Amplitude spectra of trajectory columns with the mesh harmonics marked.
     Spectrum(SpectrumArgs),
+    /// Dynamic factor over speed of a continuation sweep: up and down curves, resonances
+    /// marked where a mesh harmonic meets a natural frequency.
+    Sweep(SweepArgs),
+}
+
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// Campaign directory (of `geardyn sweep` or a campaign with a continuation axis).
+    campaign: PathBuf,
+    /// Axis on the x axis.
+    #[arg(long, default_value = "input_speed_rpm")]
+    x: String,
+    /// Columns to draw (summary.parquet or peak-kv names), e.g. stage1_peak_kv; repeatable
+    /// [default: every stage's peak Kv].
+    #[arg(long)]
+    y: Vec<String>,
+    /// Also draw the minimum Kv of the meshes behind each y column.
+    #[arg(long)]
+    min: bool,
+    /// Leave out the resonance marks.
+    #[arg(long)]
+    no_modes: bool,
+    #[command(flatten)]
+    common: Common,
 }
 
 #[derive(clap::Args)]
@@ -99,6 +123,7 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
         Command::Series(a) => series(a)?,
         Command::Contour(a) => contour(a)?,
         Command::Spectrum(a) => spectrum(a)?,
+        Command::Sweep(a) => sweep(a)?,
     };
     outln!("wrote {}", out.display())?;
     Ok(ExitCode::SUCCESS)
@@ -139,7 +164,7 @@ fn series(a: SeriesArgs) -> anyhow::Result<PathBuf> {
 }
 
 /// A column of the peak-Kv table (which has the stage columns) or of summary.parquet.
-fn lookup<'a>(
+pub(super) fn lookup<'a>(
     tables: [&'a Table; 2],
     dir: &std::path::Path,
     name: &str,
@@ -161,12 +186,10 @@ fn lookup<'a>(
     })
 }
 
-fn contour(a: ContourArgs) -> anyhow::Result<PathBuf> {
-    let Target::Campaign(dir) = archive::classify(&a.campaign)? else {
-        anyhow::bail!(
-            "{} is a run, not a campaign directory",
-            a.campaign.display()
-        );
+/// A campaign directory's peak-Kv table and summary.parquet, the columns a figure draws.
+fn campaign_tables(path: &std::path::Path) -> anyhow::Result<(PathBuf, Table, Table)> {
+    let Target::Campaign(dir) = archive::classify(path)? else {
+        anyhow::bail!("{} is a run, not a campaign directory", path.display());
     };
     let opts = peak_kv::Options {
         by: vec![],
@@ -175,6 +198,11 @@ fn contour(a: ContourArgs) -> anyhow::Result<PathBuf> {
     };
     let (table, _) = peak_kv::peak_kv(std::slice::from_ref(&dir), &opts)?;
     let summary = archive::read_table(&dir.join(geardyn::archive::names::SUMMARY_PARQUET))?;
+    Ok((dir, table, summary))
+}
+
+fn contour(a: ContourArgs) -> anyhow::Result<PathBuf> {
+    let (dir, table, summary) = campaign_tables(&a.campaign)?;
     let col = |n: &str| lookup([&table, &summary], &dir, n);
     let (x, y, z) = (col(&a.x)?, col(&a.y)?, col(&a.z)?);
     let pts: Vec<(f64, f64, f64)> = (0..table.rows())
@@ -215,6 +243,176 @@ fn spectrum(a: SpectrumArgs) -> anyhow::Result<PathBuf> {
         spectra,
         excitation,
         max_hz,
+    };
+    render(&a.common.out, a.common.size, &plot)?;
+    Ok(a.common.out)
+}
+
+/// A mode is marked on a sweep when at least this share of its strain energy is in mesh
+/// springs: the mesh stiffness variation excites a mode through its mesh deflection, and on
+/// the calibrated set modes with 2-4 % (lightly damped, zeta ~ 0.01) still give the main peaks;
+/// modes the meshes do not deform at all (axial, and lateral ones across the line of action)
+/// are left out, or the marks would bury the curves.
+const MESH_STRAIN_MARK: f64 = 0.01;
+
+fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
+    use geardyn::plot::sweep::{Curve, SweepPlot, crossings};
+    let (dir, table, summary) = campaign_tables(&a.campaign)?;
+    let c = geardyn::campaign::Campaign::load_archived(&dir)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    let col = |n: &str| lookup([&table, &summary], &dir, n);
+    let x = col(&a.x)?;
+    let direction = summary.column(geardyn::campaign::summary::DIRECTION);
+    let stages: Vec<u32> = {
+        let mut s: Vec<u32> = c.meshes.iter().map(|m| m.stage).collect();
+        s.sort();
+        s.dedup();
+        s
+    };
+    let ys: Vec<String> = if a.y.is_empty() {
+        stages.iter().map(|s| format!("stage{s}_peak_kv")).collect()
+    } else {
+        a.y.clone()
+    };
+    // (label, colour, values per row)
+    let mut columns: Vec<(String, usize, Vec<Option<f64>>)> = Vec::new();
+    let rows = table.rows();
+    for (i, y) in ys.iter().enumerate() {
+        let yc = col(y)?;
+        columns.push((y.clone(), i, (0..rows).map(|r| yc.f64(r)).collect()));
+        if a.min {
+            // The meshes behind the column: one mesh (m1_peak_kv) or a stage's.
+            let meshes: Vec<&str> = match y.strip_suffix("_peak_kv") {
+                Some(stem) => c
+                    .meshes
+                    .iter()
+                    .filter(|m| m.id == stem || format!("stage{}", m.stage) == stem)
+                    .map(|m| m.id.as_str())
+                    .collect(),
+                None => vec![],
+            };
+            if meshes.is_empty() {
+                anyhow::bail!("--min: `{y}` is not a mesh's or a stage's peak Kv");
+            }
+            let mins: Vec<&geardyn::archive::Column> = meshes
+                .iter()
+                .map(|m| col(&format!("{m}_min_kv")))
+                .collect::<anyhow::Result<_>>()?;
+            let label = y.replace("_peak_kv", "_min_kv");
+            let values = (0..rows)
+                .map(|r| {
+                    mins.iter()
+                        .map(|m| m.f64(r))
+                        .try_fold(f64::INFINITY, |acc, v| v.map(|v| acc.min(v)))
+                })
+                .collect();
+            columns.push((label, i + ys.len(), values));
+        }
+    }
+    let dir_of = |r: usize| direction.map(|d| d.text(r));
+    let mut curves = Vec::new();
+    for (label, colour, values) in &columns {
+        for d in ["up", "down", ""] {
+            let mut points: Vec<(f64, f64)> = (0..rows)
+                .filter(|&r| dir_of(r).as_deref().unwrap_or("") == d)
+                .filter_map(|r| Some((x.f64(r)?, values[r]?)))
+                .collect();
+            if points.is_empty() {
+                continue;
+            }
+            points.sort_by(|p, q| p.0.total_cmp(&q.0));
+            curves.push(Curve {
+                label: if d.is_empty() {
+                    label.clone()
+                } else {
+                    format!("{label} {d}")
+                },
+                colour: *colour,
+                down: d == "down",
+                points,
+            });
+        }
+    }
+    if curves.is_empty() {
+        anyhow::bail!(
+            "{}: no completed runs with `{}` to draw",
+            dir.display(),
+            a.x
+        );
+    }
+    // Resonances: only when x is the input speed, from the modes of the base with the
+    // campaign's constant settings.
+    let is_speed = c
+        .axes
+        .iter()
+        .any(|ax| ax.name == a.x && ax.keys.iter().any(|k| k == "operating.input_speed_rpm"));
+    let model = geardyn::model::compile(
+        c.base
+            .with_overrides(&c.constant)
+            .map_err(|e| anyhow::anyhow!("{e}"))?,
+    )
+    .model;
+    let per_rpm = |stage: u32| {
+        model
+            .meshes
+            .iter()
+            .find(|m| m.stage == stage)
+            .map(|m| (stage, 1.0 / m.period_s / model.input_speed_rpm))
+    };
+    let mesh_hz_per_x: Vec<(u32, f64)> = stages.iter().filter_map(|&s| per_rpm(s)).collect();
+    let plot_x = {
+        let xs: Vec<f64> = curves
+            .iter()
+            .flat_map(|c| c.points.iter().map(|p| p.0))
+            .collect();
+        (
+            xs.iter().copied().fold(f64::INFINITY, f64::min),
+            xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    let marks = if is_speed && !a.no_modes {
+        let stage_of = |id: &str| model.meshes.iter().find(|m| m.id == id).map(|m| m.stage);
+        let modes: Vec<(usize, f64, Vec<u32>)> = geardyn::model::modes::modes(&model)?
+            .into_iter()
+            .filter(|m| m.damping_ratio.is_some() && m.mesh_strain_fraction >= MESH_STRAIN_MARK)
+            .map(|m| {
+                let stages = m.meshes.iter().filter_map(|id| stage_of(id)).collect();
+                (m.index, m.frequency_hz, stages)
+            })
+            .collect();
+        crossings(&modes, &mesh_hz_per_x, plot_x)
+    } else {
+        vec![]
+    };
+    for m in &marks {
+        eprintln!("{:>9.1} {}: {}", m.speed, a.x, m.label());
+    }
+    let y_label = if ys.iter().all(|y| y.ends_with("_kv")) {
+        "dynamic factor Kv [-]".to_string()
+    } else {
+        ys.join(", ")
+    };
+    let plot = SweepPlot {
+        title: a
+            .common
+            .title
+            .clone()
+            .unwrap_or_else(|| format!("{} over {} ({})", ys.join(", "), a.x, c.name)),
+        x_label: format!(
+            "{}{}",
+            geardyn::plot::axis_label(&a.x, ""),
+            if is_speed && !a.no_modes {
+                "     marks Mn hxs: mode n meets harmonic h of the stage-s mesh frequency"
+            } else {
+                ""
+            }
+        ),
+        y_label,
+        curves,
+        crossings: marks,
+        mesh_hz_per_x: is_speed
+            .then(|| mesh_hz_per_x.first().map(|p| p.1))
+            .flatten(),
     };
     render(&a.common.out, a.common.size, &plot)?;
     Ok(a.common.out)

@@ -17,6 +17,8 @@ const EIGEN_EPS: f64 = 1e-14;
 /// this fraction of the largest |s| an eigenvalue is the rigid mode (the lowest elastic mode of
 /// a gear train is far above 1e-6 of its highest).
 const RIGID_EIGENVALUE: f64 = 1e-6;
+/// Meshes are listed with a mode only if they hold at least this share of its strain energy.
+const MESH_LISTED: f64 = 1e-3;
 /// A gear is listed with a mode when it holds this share of the mode's kinetic energy.
 const GEAR_SHARE: f64 = 0.1;
 
@@ -33,6 +35,11 @@ pub struct Mode {
     pub gears: Vec<String>,
     /// From the complex eigenvalues of the damped linear system; None for the rigid mode.
     pub damping_ratio: Option<f64>,
+    /// Share of the mode's strain energy stored in the mesh springs (the rest is in supports
+    /// and shafts): the mesh stiffness variation excites a mode in proportion to it.
+    pub mesh_strain_fraction: f64,
+    /// Meshes holding at least 10 % of the mode's mesh strain energy, largest first.
+    pub meshes: Vec<String>,
 }
 
 pub fn modes(model: &Model) -> Result<Vec<Mode>, ModelError> {
@@ -93,7 +100,33 @@ pub fn modes(model: &Model) -> Result<Vec<Mode>, ModelError> {
                 .filter(|(_, s)| *s >= GEAR_SHARE)
                 .map(|(g, _)| model.gears[*g].id.clone())
                 .collect();
+            // Physical shape x = M^-1/2 phi; strain energy x^T K x = omega^2 (phi normalised).
+            let x: Vec<f64> = (0..n).map(|i| phi[i] * m_inv_sqrt[i]).collect();
+            let mesh_energy: Vec<f64> = model
+                .meshes
+                .iter()
+                .map(|m| {
+                    let delta: f64 = m.dofs.iter().zip(&m.coef).map(|(&d, c)| c * x[d]).sum();
+                    m.k_mean_n_m() * delta * delta
+                })
+                .collect();
+            let strain = eig.eigenvalues[e].max(0.0);
+            let fraction = |e: f64| if strain > 0.0 { e / strain } else { 0.0 };
+            let in_meshes: f64 = mesh_energy.iter().sum();
+            let mut per_mesh: Vec<(usize, f64)> = mesh_energy
+                .iter()
+                .map(|&e| if in_meshes > 0.0 { e / in_meshes } else { 0.0 })
+                .enumerate()
+                .collect();
+            per_mesh.sort_by(|a, b| b.1.total_cmp(&a.1));
             Mode {
+                mesh_strain_fraction: fraction(in_meshes),
+                // A mode the meshes barely deform lists none (its split would be round-off).
+                meshes: per_mesh
+                    .iter()
+                    .filter(|(_, s)| *s >= GEAR_SHARE && fraction(in_meshes) >= MESH_LISTED)
+                    .map(|(m, _)| model.meshes[*m].id.clone())
+                    .collect(),
                 index: rank + 1,
                 frequency_hz: omega / std::f64::consts::TAU,
                 family: family.into(),

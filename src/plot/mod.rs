@@ -7,6 +7,7 @@ pub mod contour;
 pub mod series;
 pub mod spectrum;
 pub mod ste;
+pub mod sweep;
 
 use crate::error::OutputError;
 use plotters::coord::Shift;

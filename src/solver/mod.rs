@@ -41,6 +41,9 @@ pub enum SimError {
     Model(#[from] ModelError),
     #[error("the run is too long: {0}")]
     TooLong(String),
+    /// A given start state that does not fit the model (a continuation chain's stored state).
+    #[error("start state: {0}")]
+    StartState(String),
 }
 
 /// What sees every recorded grid step, with an error type of its own (ripgrep's `Sink`
@@ -107,6 +110,13 @@ pub struct Simulation<'m> {
 
 impl<'m> Simulation<'m> {
     pub fn new(model: &'m Model) -> Result<Self, SimError> {
+        Self::start_at(model, None)
+    }
+
+    /// A run from a given state, `q` then `v` (2 n_dof values, vibratory coordinates), at
+    /// t = 0: the final state of the previous point of a continuation chain. `None` starts as
+    /// the settings say.
+    pub fn start_at(model: &'m Model, start: Option<&[f64]>) -> Result<Self, SimError> {
         let s = &model.settings;
         let n = model.n_dof;
         let n_mesh = model.meshes.len();
@@ -125,8 +135,22 @@ impl<'m> Simulation<'m> {
             }
         };
         let mut y = vec![0.0; 2 * n];
-        if s.start == StartState::Static {
-            y[..n].copy_from_slice(&model.static_solution()?);
+        match start {
+            Some(given) if given.len() != 2 * n => {
+                return Err(SimError::StartState(format!(
+                    "{} values for a model of {} (2 x {n} degrees of freedom)",
+                    given.len(),
+                    2 * n
+                )));
+            }
+            Some(given) if given.iter().any(|x| !x.is_finite()) => {
+                return Err(SimError::StartState("a value is not finite".into()));
+            }
+            Some(given) => y.copy_from_slice(given),
+            None if s.start == StartState::Static => {
+                y[..n].copy_from_slice(&model.static_solution()?);
+            }
+            None => {}
         }
         let mut sim = Self {
             model,
@@ -159,13 +183,18 @@ impl<'m> Simulation<'m> {
         Ok(sim)
     }
 
+    /// The current state, `q` then `v` (after [`run`](Self::run): the final one).
+    pub fn state(&self) -> &[f64] {
+        &self.y
+    }
+
     /// Grid step [s]: reference mesh period / steps_per_mesh_period.
     pub fn grid_step_s(&self) -> f64 {
         self.h
     }
 
     /// Run to the end of the recorded window. `observer` sees every recorded grid step.
-    pub fn run<O: Observer>(mut self, observer: &mut O) -> Result<RunMetrics, RunError<O::Error>> {
+    pub fn run<O: Observer>(&mut self, observer: &mut O) -> Result<RunMetrics, RunError<O::Error>> {
         let started = Instant::now();
         let tol = BREAKPOINT_TOLERANCE * self.h;
         let mut fresh_segments = true;

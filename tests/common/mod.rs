@@ -35,6 +35,17 @@ pub fn scenario_path(name: &str) -> PathBuf {
     dong_dir().join(format!("{name}.toml"))
 }
 
+/// A scenario of `runs/examples/`.
+pub fn example_path(name: &str) -> PathBuf {
+    repo().join("runs/examples").join(format!("{name}.toml"))
+}
+
+pub fn example_model(name: &str, sets: &[String]) -> Model {
+    let valid =
+        scenario::load(&example_path(name), &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
+    geardyn::model::compile(valid).model
+}
+
 /// A temporary folder, unique per test and process, removed when dropped.
 pub struct TempDir(PathBuf);
 
@@ -206,4 +217,32 @@ pub fn summary_text(dir: &Path) -> Vec<String> {
                 .join(",")
         })
         .collect()
+}
+
+/// Largest |Kv_rk4 - Kv_dp5| over the recorded samples of `mesh` (of the model `make` builds
+/// from `--set`s), leaving out samples next to
+/// a contact change in either run: there the force jumps by the damping term (about 0.08 in Kv)
+/// and a sample a few ns either side of the change differs by that much in any two solutions.
+pub fn max_kv_difference(make: &dyn Fn(&[String]) -> Model, sets: &[&str], mesh: &str) -> f64 {
+    let rk = s(sets);
+    let mut dp = rk.clone();
+    dp.extend(s(&[
+        "solver.integrator=\"dopri5\"",
+        "solver.rtol=1e-9",
+        "solver.atol=1e-13",
+    ]));
+    let kv = |sets: &[String]| series(&make(sets), &format!("{mesh}_kv"));
+    let contact = |sets: &[String]| series(&make(sets), &format!("{mesh}_contact"));
+    let (a, b) = (kv(&rk), kv(&dp));
+    let (ca, cb) = (contact(&rk), contact(&dp));
+    assert_eq!(a.len(), b.len());
+    let steady = |i: usize| {
+        let lo = i.saturating_sub(1);
+        let hi = (i + 1).min(a.len() - 1);
+        (lo..=hi).all(|j| ca[j] == ca[i] && cb[j] == ca[i])
+    };
+    (0..a.len())
+        .filter(|&i| steady(i))
+        .map(|i| (a[i] - b[i]).abs())
+        .fold(0.0, f64::max)
 }

@@ -1,0 +1,299 @@
+//! The dynamic factor over speed (`geardyn plot sweep`): up and down curves of a continuation
+//! sweep, where each mesh frequency or its 2nd or 3rd harmonic meets a natural frequency, and
+//! the stage-1 mesh frequency as a secondary axis.
+
+use super::{Figure, draw_err, line_colour, padded_range, tick_label};
+use crate::error::OutputError;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// One curve: its label, whether it is a down sweep (drawn dashed), and (x, y) points.
+#[derive(Debug, Clone)]
+pub struct Curve {
+    pub label: String,
+    /// Colour index: the same quantity keeps its colour up and down.
+    pub colour: usize,
+    pub down: bool,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A resonance: harmonic `harmonic` of stage `stage`'s mesh frequency equals mode `mode`'s
+/// natural frequency at input speed `speed`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crossing {
+    pub speed: f64,
+    pub mode: usize,
+    pub frequency_hz: f64,
+    pub stage: u32,
+    pub harmonic: u32,
+}
+
+impl Crossing {
+    pub fn label(&self) -> String {
+        format!(
+            "mode {} ({:.0} Hz) = {}x stage {} mesh",
+            self.mode, self.frequency_hz, self.harmonic, self.stage
+        )
+    }
+}
+
+/// The speeds in `range` at which harmonic h (1..=3) of a stage's mesh frequency (in Hz per
+/// unit of x: `mesh_hz_per_x`, by stage) equals a natural frequency. `modes`: (index, Hz,
+/// stages whose meshes hold the mode's strain energy).
+pub fn crossings(
+    modes: &[(usize, f64, Vec<u32>)],
+    mesh_hz_per_x: &[(u32, f64)],
+    range: (f64, f64),
+) -> Vec<Crossing> {
+    let mut out = Vec::new();
+    for (mode, f, stages) in modes {
+        for &(stage, per_x) in mesh_hz_per_x {
+            if !stages.contains(&stage) || per_x.is_nan() || per_x <= 0.0 {
+                continue;
+            }
+            for harmonic in 1..=3u32 {
+                let speed = f / (harmonic as f64 * per_x);
+                if speed >= range.0 && speed <= range.1 {
+                    out.push(Crossing {
+                        speed,
+                        mode: *mode,
+                        frequency_hz: *f,
+                        stage,
+                        harmonic,
+                    });
+                }
+            }
+        }
+    }
+    out.sort_by(|a, b| a.speed.total_cmp(&b.speed));
+    out
+}
+
+pub struct SweepPlot {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub curves: Vec<Curve>,
+    pub crossings: Vec<Crossing>,
+    /// Stage-1 mesh frequency per unit of x, for the secondary axis [Hz].
+    pub mesh_hz_per_x: Option<f64>,
+}
+
+impl SweepPlot {
+    /// One entry per quantity (its colour), then what solid and dashed mean.
+    fn draw_legend<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let mut seen: Vec<usize> = Vec::new();
+        let mut entries: Vec<(String, usize)> = Vec::new();
+        for c in &self.curves {
+            if !seen.contains(&c.colour) {
+                seen.push(c.colour);
+                let name = c.label.trim_end_matches(" up").trim_end_matches(" down");
+                entries.push((name.to_string(), c.colour));
+            }
+        }
+        let font = ("sans-serif", 16).into_font();
+        let row = |k: usize| 40 + 26 * k as i32;
+        for (k, (name, colour)) in entries.iter().enumerate() {
+            let c = line_colour(*colour);
+            area.draw(&PathElement::new(
+                vec![(10, row(k)), (40, row(k))],
+                c.stroke_width(3),
+            ))
+            .map_err(draw_err)?;
+            area.draw(&Text::new(name.clone(), (48, row(k) - 8), font.clone()))
+                .map_err(draw_err)?;
+        }
+        let k = entries.len() + 1;
+        area.draw(&PathElement::new(
+            vec![(10, row(k)), (40, row(k))],
+            BLACK.stroke_width(2),
+        ))
+        .map_err(draw_err)?;
+        area.draw(&Text::new("up", (48, row(k) - 8), font.clone()))
+            .map_err(draw_err)?;
+        for seg in 0..3 {
+            let x0 = 10 + 11 * seg;
+            area.draw(&PathElement::new(
+                vec![(x0, row(k + 1)), (x0 + 7, row(k + 1))],
+                BLACK.stroke_width(2),
+            ))
+            .map_err(draw_err)?;
+        }
+        area.draw(&Text::new("down", (48, row(k + 1) - 8), font))
+            .map_err(draw_err)?;
+        Ok(())
+    }
+
+    /// The x range drawn: the data's, unpadded (a sweep's ends are its limits).
+    pub fn x_range(&self) -> (f64, f64) {
+        let (lo, hi) = self
+            .curves
+            .iter()
+            .flat_map(|c| c.points.iter().map(|p| p.0))
+            .filter(|x| x.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+        if lo < hi {
+            (lo, hi)
+        } else {
+            (lo - 1.0, lo + 1.0)
+        }
+    }
+}
+
+/// Label rows at the top of the plot, so neighbouring marks do not overlap.
+const LABEL_ROWS: usize = 4;
+/// Width of the legend column.
+const LEGEND_PX: u32 = 250;
+/// Height of the secondary (mesh frequency) axis strip.
+const TOP_AXIS_PX: u32 = 70;
+
+/// The stage-1 mesh frequency axis: the same margins and left label area as the plot below,
+/// so its ticks line up with the speeds.
+fn top_axis<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    hz: (f64, f64),
+) -> Result<(), OutputError>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(16)
+        .margin_right(16)
+        .margin_top(4)
+        .y_label_area_size(70)
+        .top_x_label_area_size(60)
+        .build_cartesian_2d(hz.0..hz.1, 0.0..1.0)
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_y_axis()
+        .x_desc("stage-1 mesh frequency [Hz]")
+        .x_label_formatter(&|v| tick_label(*v))
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .draw()
+        .map_err(draw_err)?;
+    Ok(())
+}
+
+impl Figure for SweepPlot {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root
+            .titled(&self.title, ("sans-serif", 26))
+            .map_err(draw_err)?;
+        let x = self.x_range();
+        // The legend in a column of its own: inside the plot it would hide curves or marks.
+        let (w, _) = root.dim_in_pixel();
+        let (root, legend) = root.split_horizontally(w.saturating_sub(LEGEND_PX));
+        self.draw_legend(&legend)?;
+        // The secondary axis is its own strip above the plot, aligned with it (a secondary
+        // coordinate system would repeat the primary labels on the top edge).
+        let (top, root) = match self.mesh_hz_per_x {
+            Some(per_x) => {
+                let (top, rest) = root.split_vertically(TOP_AXIS_PX);
+                top_axis(&top, (x.0 * per_x, x.1 * per_x))?;
+                (Some(()), rest)
+            }
+            None => (None, root),
+        };
+        let _ = top;
+        let y = padded_range(
+            self.curves
+                .iter()
+                .flat_map(|c| c.points.iter().map(|p| p.1))
+                .chain([1.0]),
+        );
+        // Room above the data for the resonance labels.
+        let y = (y.0, y.1 + (y.1 - y.0) * 0.25);
+        let mut chart = ChartBuilder::on(&root)
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x.0..x.1, y.0..y.1)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .x_label_formatter(&|v| tick_label(*v))
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .draw()
+            .map_err(draw_err)?;
+        // Resonance marks: a dotted vertical line and a numbered label in rows at the top.
+        let label_y = |row: usize| y.1 - (y.1 - y.0) * (0.03 + 0.05 * row as f64);
+        for (k, c) in self.crossings.iter().enumerate() {
+            let grey = RGBColor(110, 110, 110);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(c.speed, y.0), (c.speed, label_y(LABEL_ROWS))],
+                    4,
+                    4,
+                    grey.stroke_width(1),
+                ))
+                .map_err(draw_err)?;
+            chart
+                .draw_series([Text::new(
+                    format!("M{} {}x{}", c.mode, c.harmonic, c.stage),
+                    (c.speed, label_y(k % LABEL_ROWS)),
+                    ("sans-serif", 14).into_font().color(&grey),
+                )])
+                .map_err(draw_err)?;
+        }
+        for c in &self.curves {
+            let style = line_colour(c.colour).stroke_width(2);
+            if c.down {
+                chart.draw_series(DashedLineSeries::new(c.points.iter().copied(), 8, 5, style))
+            } else {
+                chart.draw_series(LineSeries::new(c.points.iter().copied(), style))
+            }
+            .map_err(draw_err)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossings_lie_where_a_harmonic_meets_a_mode() {
+        // Stage 1 meshes at 0.5 Hz per rpm, stage 2 at 0.2: the 1000 Hz mode (stage 1) is met
+        // by 1x at 2000 rpm and 2x at 1000 (3x at 666.7 is out of range); the 600 Hz mode
+        // (stage 2) by 1x at 3000, 2x at 1500 and 3x at 1000. Stage 1 never meets mode 5.
+        let modes = vec![(3, 1000.0, vec![1]), (5, 600.0, vec![2])];
+        let c = crossings(&modes, &[(1, 0.5), (2, 0.2)], (900.0, 3500.0));
+        let mut at: Vec<(i64, usize, u32)> = c
+            .iter()
+            .map(|c| ((c.speed * 1e6).round() as i64, c.mode, c.harmonic))
+            .collect();
+        at.sort();
+        let k = 1_000_000;
+        assert_eq!(
+            at,
+            vec![
+                (1000 * k, 3, 2),
+                (1000 * k, 5, 3),
+                (1500 * k, 5, 2),
+                (2000 * k, 3, 1),
+                (3000 * k, 5, 1)
+            ]
+        );
+        assert!(c.iter().all(|x| x.speed >= 900.0 && x.speed <= 3500.0));
+        let m3 = c.iter().find(|x| x.mode == 3 && x.harmonic == 2).unwrap();
+        assert!(m3.label().contains("mode 3 (1000 Hz) = 2x stage 1"));
+    }
+}

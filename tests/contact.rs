@@ -1,0 +1,263 @@
+//! The per-pair contact model and the geometry-derived stiffness in full runs (CONTACT.md
+//! section 7, tests T11, T15, T16 and the reductions R1 and I6): each reduces to a model that
+//! is already verified, or to a closed form.
+
+mod common;
+
+use common::{TempDir, example_model, geardyn, model, model_from_str, ok, refused, s, series};
+use common::{simulate, trains};
+use geardyn::metrics::RunMetrics;
+
+/// R1 is exact (CONTACT.md section 4): the stepped per-pair mesh and the wave give the same
+/// force for every state, so two full runs differ only by the order of floating-point sums.
+/// 1e-10 relative in Kv is the contract's bound for a full reference run.
+const R1_KV_REL: f64 = 1e-10;
+
+fn assert_same_kv(a: &RunMetrics, b: &RunMetrics, rel: f64, what: &str) {
+    for (ma, mb) in a.meshes.iter().zip(&b.meshes) {
+        for (x, y, q) in [
+            (ma.peak_kv, mb.peak_kv, "peak"),
+            (ma.min_kv, mb.min_kv, "min"),
+            (ma.mean_kv, mb.mean_kv, "mean"),
+        ] {
+            assert!(
+                (x - y).abs() <= rel * y.abs().max(1.0),
+                "{what} {} {q} Kv: {x} vs {y}",
+                ma.id
+            );
+        }
+    }
+}
+
+#[test]
+fn stepped_per_pair_mesh_reproduces_the_rectangular_wave() {
+    // From rest, so both runs start from the same state (the static start of a per-pair mesh
+    // solves its own force law, which for R1 is the wave's, but by another iteration).
+    let cases: [&[&str]; 2] = [
+        // Reference at rho = 0: separation and impacts.
+        &["solver.start=\"rest\""],
+        // Light load and small backlash: impacts on both flanks (5 % back side). The motion is
+        // chaotic there, so round-off differences of the two force sums grow to O(1) over
+        // hundreds of cycles: compared over the first 30 cycles from rest.
+        &[
+            "solver.start=\"rest\"",
+            "operating.input_torque_Nm=20",
+            "meshes.*.half_backlash_m=3e-6",
+            "solver.discard_cycles=0",
+            "solver.record_cycles=30",
+        ],
+    ];
+    for sets in cases {
+        let wave = s(sets);
+        let mut pairs = wave.clone();
+        pairs.push("meshes.*.contact.model=\"per_pair\"".into());
+        let a = simulate(&model("reference", &wave));
+        let b = simulate(&model("reference", &pairs));
+        assert_same_kv(&b, &a, R1_KV_REL, &format!("{sets:?}"));
+        let back: f64 = a.meshes.iter().map(|m| m.back_contact_fraction).sum();
+        if sets.len() > 1 {
+            assert!(back > 0.01, "the light-load case reaches the back side");
+        }
+        // The tooth-pair count is the zone's, step by step.
+        let count = |sets: &[String]| series(&model("reference", sets), "m1_pairs");
+        assert_eq!(count(&wave), count(&pairs), "{sets:?}");
+    }
+}
+
+#[test]
+fn iso6336_on_the_reference_geometry_gives_its_stiffness() {
+    // The reference set's k_single and k_double are ISO 6336-1 values for its geometry
+    // (PARAMETERS.md): deriving them from the gears must give the same wave. The reference
+    // rounds them to 4 significant digits, so 5e-4 relative.
+    const ROUNDING_REL: f64 = 5e-4;
+    let given = model("reference", &[]);
+    let derived = model(
+        "reference",
+        &s(&[
+            "meshes.*.stiffness.model=\"iso6336\"",
+            "gears.*.pressure_angle_deg=20",
+        ]),
+    );
+    assert!(
+        derived
+            .warnings
+            .iter()
+            .any(|w| w.contains("k_single_N_m") && w.contains("iso6336")),
+        "the ignored given stiffness is named: {:?}",
+        derived.warnings
+    );
+    for (g, d) in given.meshes.iter().zip(&derived.meshes) {
+        for (a, b, q) in [
+            (g.k_single_n_m, d.k_single_n_m, "k_single"),
+            (g.k_double_n_m, d.k_double_n_m, "k_double"),
+        ] {
+            let rel = (a - b).abs() / a;
+            assert!(rel < ROUNDING_REL, "{} {q}: given {a:e}, ISO {b:e}", g.id);
+        }
+    }
+}
+
+/// The single pair of the catalogue with k_s != k_d, no transmission error, and equal linear
+/// long relief on both tips of `relief_um`.
+fn single_pair_with_relief(relief_um: f64) -> String {
+    let text = trains::SINGLE_PAIR
+        .replace("k_single_N_m = 6.0e8", "k_single_N_m = 4.0e8")
+        .replace("k_double_N_m = 6.0e8", "k_double_N_m = 7.0e8")
+        .replace("te_amplitude_m = 3.0e-6", "te_amplitude_m = 0.0");
+    format!(
+        "{text}contact = {{ model = \"per_pair\" }}\n\n[meshes.m1.relief]\n\
+         driver_tip = {{ amount_um = {relief_um:?}, length_fraction = 1.0, shape = \"linear\" }}\n\
+         driven_tip = {{ amount_um = {relief_um:?}, length_fraction = 1.0, shape = \"linear\" }}\n"
+    )
+}
+
+#[test]
+fn flat_static_transmission_error_gives_a_dynamic_factor_of_one() {
+    // T15: a stepped table (k_s, k_d) with Delta = 2 F (1/k_s - 1/k_d) on both tips has a flat
+    // STE (T14), and lambda = b + STE at rest is then an exact solution: from the static start
+    // Kv = 1 at every recorded step. RK4 meets a constant solution exactly up to round-off in
+    // the sums over pairs: 1e-9.
+    const FLAT_KV: f64 = 1e-9;
+    let (k_s, k_d) = (4.0e8, 7.0e8);
+    let force_n = 600.0 / 0.038_057_551_141_829_29;
+    let flat_um = 2.0 * force_n * (1.0 / k_s - 1.0 / k_d) * 1e6;
+    let sets = s(&["solver.discard_cycles=0"]);
+    let kv = series(
+        &model_from_str(&single_pair_with_relief(flat_um), &sets),
+        "m1_kv",
+    );
+    let worst = kv.iter().map(|k| (k - 1.0).abs()).fold(0.0, f64::max);
+    assert!(worst < FLAT_KV, "flat STE: max |Kv - 1| = {worst:e}");
+    // Both zones are visited, so the relief, not a single-contact run, made it flat.
+    let pairs = series(
+        &model_from_str(&single_pair_with_relief(flat_um), &sets),
+        "m1_pairs",
+    );
+    assert!(pairs.contains(&1.0) && pairs.contains(&2.0));
+    // Any other relief is not flat: Kv swings by tens of percent.
+    let off = simulate(&model_from_str(&single_pair_with_relief(20.0), &[]));
+    assert!(off.meshes[0].peak_kv > 1.2, "{}", off.meshes[0].peak_kv);
+}
+
+#[test]
+fn geometry_derived_pair_converges_and_integrators_agree() {
+    // T16 on the worked example (PE table, per-pair, long tip relief): peak Kv between N and
+    // 2N steps per mesh period within MODEL.md's 0.1 %, and RK4 against Dormand-Prince within
+    // MODEL.md's 1e-3 on every sample away from a contact change.
+    const STEP_HALVING_REL: f64 = 1e-3;
+    const INTEGRATORS_KV: f64 = 1e-3;
+    let short = ["solver.discard_cycles=150", "solver.record_cycles=20"];
+    let a = simulate(&example_model("spur_pair", &s(&short)));
+    let mut fine = s(&short);
+    fine.push("solver.steps_per_mesh_period=200".into());
+    let b = simulate(&example_model("spur_pair", &fine));
+    let rel = (a.meshes[0].peak_kv - b.meshes[0].peak_kv).abs() / b.meshes[0].peak_kv;
+    assert!(rel < STEP_HALVING_REL, "N vs 2N: {rel:e}");
+    let d = common::max_kv_difference(&|sets| example_model("spur_pair", sets), &short, "m1");
+    assert!(d < INTEGRATORS_KV, "max |Kv_rk4 - Kv_dp5| = {d}");
+}
+
+#[test]
+fn potential_energy_mean_stiffness_of_the_worked_example() {
+    // CONTACT.md section 7: the PE table's mean over a mesh cycle for z 20/40, m 4, b 20 mm
+    // with the default conventions is 3.4734e8 N/m. Regression value, 1e-4 (the contract's
+    // quadrature agrees to that).
+    const PE_MEAN_REL: f64 = 1e-4;
+    let m = example_model("spur_pair", &[]);
+    let k = m.meshes[0].k_mean_n_m();
+    assert!(
+        (k - 3.473403e8).abs() / 3.473403e8 < PE_MEAN_REL,
+        "k_mean {k:e}"
+    );
+    // The derived contact ratio is the involute's: (sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2)
+    // - a sin(alpha)) / (pi m cos(alpha)) with standard addenda, to round-off.
+    let (alpha, module) = (20f64.to_radians(), 0.004);
+    let (r1, r2) = (0.04, 0.08);
+    let path = |r: f64| ((r + module).powi(2) - (r * alpha.cos()).powi(2)).sqrt();
+    let expected = (path(r1) + path(r2) - (r1 + r2) * alpha.sin())
+        / (std::f64::consts::PI * module * alpha.cos());
+    let eps = m.meshes[0].contact_ratio;
+    assert!(
+        (eps - expected).abs() < 1e-12,
+        "contact ratio {eps} vs {expected}"
+    );
+}
+
+#[test]
+fn contact_and_geometry_inputs_are_refused_with_their_field() {
+    let reference = common::scenario_path("reference");
+    let r = reference.to_str().unwrap();
+    let cases: [(&[&str], &str, &str); 5] = [
+        (
+            &[
+                "meshes.m1.contact.model=\"per_pair\"",
+                "meshes.m1.modification.rho_um=9",
+            ],
+            "meshes.m1.modification.rho_um",
+            "relief",
+        ),
+        (
+            &[
+                "meshes.*.modification.rho_um=0",
+                "meshes.m1.relief.driver_tip.amount_um=10",
+                "meshes.m1.relief.driver_tip.length_fraction=1.0",
+            ],
+            "meshes.m1.relief",
+            "per_pair",
+        ),
+        (
+            &[
+                "meshes.*.modification.rho_um=0",
+                "meshes.m1.stiffness.model=\"potential_energy\"",
+                "gears.g1.bore_radius_m=0.5",
+            ],
+            "meshes.m1",
+            "bore radius",
+        ),
+        (
+            &["gears.g1.base_radius_m=0.03"],
+            "base_radius_m",
+            "differs from the teeth ratio",
+        ),
+        (
+            &[
+                "meshes.m1.stiffness.model=\"iso6336\"",
+                "gears.*.pressure_angle_deg=20",
+                "meshes.m1.contact_ratio=1.3",
+            ],
+            "meshes.m1.contact_ratio",
+            "the geometry of g1 and g2 gives",
+        ),
+    ];
+    for (sets, field, what) in cases {
+        let mut args = vec!["modes", r];
+        for x in sets {
+            args.extend(["--set", x]);
+        }
+        let out = geardyn(&args);
+        let err = refused(&out, field);
+        assert!(err.contains(what), "{sets:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn ste_command_finds_the_relief_optimum_and_draws_it() {
+    let t = TempDir::new("ste");
+    let png = t.join("ste.png");
+    let example = common::example_path("spur_pair");
+    let out = geardyn(&[
+        "ste",
+        example.to_str().unwrap(),
+        "--relief-sweep",
+        "0:40:0.5",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    let text = ok(&out);
+    // T14's PE regression values: no relief p2p 10.3673 um, optimum 20.728 um at 1.1111 um.
+    assert!(text.contains("10.367"), "{text}");
+    assert!(text.contains("20.72") || text.contains("20.73"), "{text}");
+    assert!(text.contains("1.111"), "{text}");
+    assert!(png.is_file());
+}

@@ -1,0 +1,335 @@
+//! Speed sweeps with continuation (`geardyn sweep`, continuation axes): a linear system has one
+//! branch, a backlash oscillator two; a killed chain resumes to the same archive, and shards
+//! take whole chains.
+
+mod common;
+
+use common::{TempDir, geardyn, ok, summary_rows, summary_text, trains};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The single pair of the catalogue, as a scenario file in `dir`.
+fn single_pair(dir: &Path, extra: &str) -> PathBuf {
+    let p = dir.join("pair.toml");
+    std::fs::write(&p, format!("{}{extra}", trains::SINGLE_PAIR)).unwrap();
+    p
+}
+
+/// Run `geardyn sweep` into `dir/name` and return the directory.
+fn sweep(dir: &Path, name: &str, scenario: &Path, speed: &str, sets: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    let mut args = vec![
+        "sweep".to_string(),
+        scenario.display().to_string(),
+        "--speed".into(),
+        speed.into(),
+        "--both".into(),
+        "--continued-discard-cycles".into(),
+        "100".into(),
+        "--quiet".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    for s in sets {
+        args.extend(["--set".to_string(), s.to_string()]);
+    }
+    ok(&geardyn(&args));
+    out
+}
+
+/// (speed, m1 peak Kv) of the up and of the down chain, by ascending speed.
+type Branches = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+
+fn branches(dir: &Path) -> Branches {
+    let t = summary_rows(dir);
+    let col = |n: &str| t.column(n).unwrap_or_else(|| panic!("no column {n}"));
+    let (speed, kv, dir_col) = (col("input_speed_rpm"), col("m1_peak_kv"), col("direction"));
+    let pick = |d: &str| {
+        let mut v: Vec<(f64, f64)> = (0..t.rows())
+            .filter(|&i| dir_col.text(i) == d)
+            .map(|i| (speed.f64(i).unwrap(), kv.f64(i).unwrap()))
+            .collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        v
+    };
+    (pick("up"), pick("down"))
+}
+
+/// Speeds where up and down differ by more than `by`, and the largest difference elsewhere.
+fn band(b: &Branches, by: f64) -> (Vec<f64>, f64) {
+    let (up, down) = b;
+    assert_eq!(up.len(), down.len());
+    let mut inside = Vec::new();
+    let mut outside: f64 = 0.0;
+    for (u, d) in up.iter().zip(down) {
+        assert_eq!(u.0, d.0);
+        let diff = (u.1 - d.1).abs();
+        if diff > by {
+            inside.push(u.0);
+        } else {
+            outside = outside.max(diff);
+        }
+    }
+    (inside, outside)
+}
+
+/// The linear torsional natural frequency of the pair, as input speed: mesh frequency
+/// 27/60 Hz per rpm, so n = 60 f / 27.
+fn resonance_rpm(scenario: &Path, sets: &[&str]) -> f64 {
+    let mut args = vec![
+        "modes".to_string(),
+        scenario.display().to_string(),
+        "--json".into(),
+    ];
+    for s in sets {
+        args.extend(["--set".to_string(), s.to_string()]);
+    }
+    let modes: serde_json::Value = serde_json::from_str(&ok(&geardyn(&args))).unwrap();
+    let f = modes
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["mesh_strain_fraction"].as_f64().unwrap() > 0.5)
+        .expect("a mesh mode")["frequency_hz"]
+        .as_f64()
+        .unwrap();
+    60.0 * f / 27.0
+}
+
+#[test]
+fn linear_system_has_one_branch_with_its_peak_at_the_natural_frequency() {
+    // Constant stiffness, no backlash (so the back side is the same spring) and harmonic TE:
+    // a linear system with one steady state. After 100 continued cycles the transient has
+    // decayed below 1e-9 (zeta = 0.05: exp(-2 pi 0.05 100)); the contract's bound is 1e-6.
+    const BRANCHES_AGREE: f64 = 1e-6;
+    const GRID_RPM: f64 = 100.0;
+    let t = TempDir::new("sweep-linear");
+    let sets = ["meshes.m1.half_backlash_m=0.0"];
+    let file = single_pair(t.path(), "");
+    let dir = sweep(t.path(), "lin", &file, "11000:12800:100", &sets);
+    let b = branches(&dir);
+    let (inside, outside) = band(&b, BRANCHES_AGREE);
+    assert!(inside.is_empty(), "up and down differ at {inside:?}");
+    assert!(outside < BRANCHES_AGREE);
+    // The mesh force of a TE-excited mass peaks at omega_n (1 + O(zeta^2)): 0.25 % (30 rpm)
+    // high at zeta = 0.05, and the grid point nearest that peak is within half a step more.
+    let peak =
+        b.0.iter()
+            .copied()
+            .fold((0.0, 0.0), |a, p| if p.1 > a.1 { p } else { a });
+    let n = resonance_rpm(&file, &sets);
+    assert!(
+        (peak.0 - n).abs() <= GRID_RPM,
+        "peak Kv {} at {} rpm, natural frequency at {n:.1} rpm",
+        peak.1,
+        peak.0
+    );
+    // Every point of a chain after the first started from its predecessor's state.
+    let state = dir.join("runs/run_id=r00001/state.json");
+    assert!(state.is_file(), "continued points store their final state");
+}
+
+/// TE six times the single pair's: at resonance the dynamic deflection exceeds the static one
+/// and the teeth separate, a softening nonlinearity.
+const LOOSE_TE: &str = "meshes.m1.te_amplitude_m=6e-6";
+/// Up and down count as two branches where their peak Kv differ by more than this (the
+/// measured gap inside the band is 0.1 to 0.45, outside 1e-9).
+const HYSTERESIS: f64 = 0.05;
+
+#[test]
+fn backlash_oscillator_has_a_hysteresis_band_below_its_resonance() {
+    let t = TempDir::new("sweep-backlash");
+    let file = single_pair(t.path(), "");
+    let speeds = "8000:12500:100";
+    let base = sweep(t.path(), "base", &file, speeds, &[LOOSE_TE]);
+    let b = branches(&base);
+    let (inside, outside) = band(&b, HYSTERESIS);
+    // Two branches inside a band, one (to 1e-6) outside it.
+    assert!(inside.len() >= 5, "band {inside:?}");
+    assert!(
+        outside < 1e-6,
+        "outside the band up and down differ by {outside}"
+    );
+    // Softening: the band lies below the linear resonance, and the down sweep, riding the
+    // upper branch, peaks higher and at a lower speed than the up sweep.
+    let n = resonance_rpm(&file, &[LOOSE_TE]);
+    assert!(
+        *inside.last().unwrap() < n,
+        "band {inside:?}, resonance {n}"
+    );
+    let max = |v: &[(f64, f64)]| {
+        v.iter()
+            .copied()
+            .fold((0.0, 0.0), |a, p| if p.1 > a.1 { p } else { a })
+    };
+    let (up, down) = (max(&b.0), max(&b.1));
+    assert!(
+        down.1 > up.1 + 0.2 && down.0 < up.0,
+        "up {up:?}, down {down:?}"
+    );
+
+    // The expectations for the band edges, each exact for this piecewise-linear oscillator:
+    // - Backlash: the back flank is never reached (checked), and the drive-side force depends
+    //   on lambda - b only, so a larger backlash shifts the solution and leaves Kv unchanged.
+    // - Load, TE and backlash scaled together scale lambda: Kv, hence the band, is unchanged.
+    // - More load at the same TE lowers the relative excitation e / delta_static: the band
+    //   narrows, and its lower edge moves up towards the resonance.
+    let rows = summary_rows(&base);
+    let back = rows.column("m1_back_contact_fraction").unwrap();
+    assert!((0..rows.rows()).all(|i| back.f64(i) == Some(0.0)));
+    let wide_b = sweep(
+        t.path(),
+        "backlash",
+        &file,
+        speeds,
+        &[LOOSE_TE, "meshes.m1.half_backlash_m=14.05e-5"],
+    );
+    let scaled = sweep(
+        t.path(),
+        "scaled",
+        &file,
+        speeds,
+        &[
+            "meshes.m1.te_amplitude_m=12e-6",
+            "operating.input_torque_Nm=1200",
+            "meshes.m1.half_backlash_m=14.05e-5",
+        ],
+    );
+    for other in [&wide_b, &scaled] {
+        let o = branches(other);
+        for (x, y) in b.0.iter().chain(&b.1).zip(o.0.iter().chain(&o.1)) {
+            // Round-off of b + lambda is amplified near the jumps: 1e-6.
+            assert!(
+                (x.1 - y.1).abs() < 1e-6,
+                "{}: {x:?} vs {y:?}",
+                other.display()
+            );
+        }
+    }
+    let loaded = sweep(
+        t.path(),
+        "loaded",
+        &file,
+        speeds,
+        &[LOOSE_TE, "operating.input_torque_Nm=800"],
+    );
+    let (inside_loaded, _) = band(&branches(&loaded), HYSTERESIS);
+    assert!(!inside_loaded.is_empty() && inside_loaded.len() < inside.len());
+    assert!(
+        inside_loaded[0] > inside[0],
+        "{inside_loaded:?} vs {inside:?}"
+    );
+}
+
+#[test]
+fn killed_chain_resumes_to_the_uninterrupted_archive() {
+    let t = TempDir::new("sweep-resume");
+    let file = single_pair(t.path(), "");
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "sweep",
+            file.to_str().unwrap(),
+            "--speed",
+            "8000:12500:100",
+            "--both",
+            "--continued-discard-cycles",
+            "100",
+            "--set",
+            LOOSE_TE,
+            "--set",
+            "solver.record_cycles=60",
+            "--jobs",
+            "1",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let clean = t.join("clean");
+    ok(&geardyn(&args(&clean)));
+    let killed = t.join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_geardyn"))
+        .args(args(&killed))
+        .spawn()
+        .unwrap();
+    let runs = 92;
+    let done = |d: &Path| {
+        (0..runs)
+            .filter(|i| d.join(format!("runs/run_id=r{i:05}/summary.json")).exists())
+            .count()
+    };
+    let t0 = std::time::Instant::now();
+    while done(&killed) < 10 && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    child.kill().unwrap(); // SIGKILL, mid-chain
+    child.wait().unwrap();
+    let at_kill = done(&killed);
+    assert!(at_kill < runs, "the sweep finished before the kill");
+    ok(&geardyn(&args(&killed)));
+    assert_eq!(summary_text(&clean), summary_text(&killed));
+    for i in 0..runs {
+        let state = format!("runs/run_id=r{i:05}/state.json");
+        assert_eq!(
+            std::fs::read(clean.join(&state)).unwrap(),
+            std::fs::read(killed.join(&state)).unwrap(),
+            "{state}"
+        );
+    }
+}
+
+#[test]
+fn shards_take_whole_chains_and_give_the_single_process_archive() {
+    let t = TempDir::new("sweep-shards");
+    let file = single_pair(t.path(), "");
+    let single = sweep(t.path(), "single", &file, "9000:11000:250", &[LOOSE_TE]);
+    // The campaign the sweep wrote, run again as three shards into one directory.
+    let campaign = single.join("campaign.toml");
+    let sharded = t.join("sharded");
+    for k in 0..3 {
+        ok(&geardyn(&[
+            "campaign",
+            "run",
+            campaign.to_str().unwrap(),
+            "--out",
+            sharded.to_str().unwrap(),
+            "--quiet",
+            "--shard",
+            &format!("{k}/3"),
+        ]));
+    }
+    ok(&geardyn(&["campaign", "merge", sharded.to_str().unwrap()]));
+    assert_eq!(summary_text(&single), summary_text(&sharded));
+}
+
+#[test]
+fn sweep_input_is_checked_before_anything_runs() {
+    let t = TempDir::new("sweep-bad");
+    let file = single_pair(t.path(), "");
+    let f = file.to_str().unwrap();
+    let o = t.join("o");
+    let o = o.to_str().unwrap();
+    for (speed, what) in [
+        ("9000:8000:100", "0 < FROM < TO"),
+        ("9000:10000", "FROM:TO:STEP"),
+        ("a:10000:10", "not a finite number"),
+    ] {
+        let out = geardyn(&["sweep", f, "--speed", speed, "--out", o]);
+        common::refused(&out, what);
+    }
+    assert!(!Path::new(o).exists());
+    // A continuation axis cannot change the run length between points.
+    let camp = t.join("c.toml");
+    std::fs::write(
+        &camp,
+        format!(
+            "[campaign]\nname = \"c\"\nbase = \"{f}\"\n[[axis]]\nname = \"rec\"\nkeys = [\"solver.record_cycles\"]\nvalues = [10, 20]\ncontinuation = \"up\"\n"
+        ),
+    )
+    .unwrap();
+    let out = geardyn(&["campaign", "run", camp.to_str().unwrap(), "--out", o]);
+    common::refused(&out, "axis.0.keys");
+}
