@@ -469,3 +469,36 @@ fn run_summaries_stay_small_and_the_scenario_is_recoverable() {
         "no run r99",
     );
 }
+
+#[test]
+fn every_shipped_campaign_and_scenario_loads() {
+    // What the READMEs tell users to run must parse and validate as shipped.
+    let mut campaigns = 0;
+    for dir in ["runs/dong2016", "runs/examples"] {
+        for e in std::fs::read_dir(common::repo().join(dir)).unwrap() {
+            let path = e.unwrap().path();
+            if path.extension().is_none_or(|x| x != "toml") {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            if text.contains("[campaign]") {
+                Campaign::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                campaigns += 1;
+            } else {
+                geardyn::scenario::load(&path, &[])
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            }
+        }
+    }
+    assert!(campaigns >= 6, "{campaigns} campaigns");
+    // The reference sweep: chains of whole excitation periods (54 cycles of the calibrated
+    // set): 400 discarded cycles rounded up to 432 cold, 108 continued, 108 recorded.
+    let c = Campaign::load(&dong_dir().join("speed.toml")).unwrap();
+    let d = c.chain_discard.unwrap();
+    assert_eq!(
+        (d.period_cycles, d.cold, d.continued, d.record_cycles),
+        (54, 432, 108, 108)
+    );
+    assert_eq!(c.points.len(), 2204);
+    assert!(c.has_directions());
+}

@@ -124,6 +124,25 @@ fn linear_system_has_one_branch_with_its_peak_at_the_natural_frequency() {
         peak.1,
         peak.0
     );
+    // The sweep figure marks the resonance where the mesh frequency meets that mode.
+    let png = t.join("sweep.png");
+    let out = geardyn(&[
+        "plot",
+        "sweep",
+        dir.to_str().unwrap(),
+        "--min",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    ok(&out);
+    let marks = String::from_utf8_lossy(&out.stderr).into_owned();
+    let mark = marks
+        .lines()
+        .find(|l| l.contains("1x stage 1 mesh"))
+        .unwrap_or_else(|| panic!("no 1x mark: {marks}"));
+    let at: f64 = mark.split_whitespace().next().unwrap().parse().unwrap();
+    assert!((at - n).abs() < 0.1, "mark at {at}, resonance {n}");
+    assert!(png.is_file());
     // Every point of a chain after the first started from its predecessor's state.
     let state = dir.join("runs/run_id=r00001/state.json");
     assert!(state.is_file(), "continued points store their final state");

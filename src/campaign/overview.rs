@@ -42,12 +42,16 @@ pub fn figures(c: &Campaign, t: &Table) -> Vec<Figure> {
         ));
     }
     let run_ids = text_column(t, "run_id");
+    // A sweep is drawn over its continuation axis, one series per direction and per value of
+    // the other axes (a map would put the up and the down point in one cell).
+    let continuation = c.axes.iter().position(|a| a.continuation.is_some());
     metrics
         .into_iter()
-        .map(|(name, values)| match numeric.as_slice() {
-            [] => Figure::Empty(name),
-            [x] => Figure::Curve(curve(c, t, &name, &values, *x, &run_ids)),
-            [x, y, ..] => Figure::Map(map(c, t, &name, &values, (*x, *y), &run_ids)),
+        .map(|(name, values)| match (continuation, numeric.as_slice()) {
+            (Some(x), _) => Figure::Curve(curve(c, t, &name, &values, x, &run_ids)),
+            (None, []) => Figure::Empty(name),
+            (None, [x]) => Figure::Curve(curve(c, t, &name, &values, *x, &run_ids)),
+            (None, [x, y, ..]) => Figure::Map(map(c, t, &name, &values, (*x, *y), &run_ids)),
         })
         .collect()
 }
@@ -129,28 +133,49 @@ fn curve(
     let xname = &c.axes[x].name;
     let xs = axis_values(t, xname);
     let dirs = text_column(t, super::summary::DIRECTION);
-    let mut series: Vec<Series> = Vec::new();
+    // The other axes' values of a row, as a series name part: `rho_um=8`.
+    let others: Vec<Vec<String>> = c
+        .axes
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| *k != x)
+        .map(|(_, a)| {
+            text_column(t, &a.name)
+                .into_iter()
+                .map(|v| format!("{}={v}", a.name))
+                .collect()
+        })
+        .collect();
+    let group = |i: usize| -> String {
+        others
+            .iter()
+            .map(|o| o[i].as_str())
+            .chain((!dirs[i].is_empty()).then_some(dirs[i].as_str()))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     let mut points: Vec<(f64, f64, String)> = (0..t.rows())
-        .filter_map(|i| Some((xs[i]?, values[i]?, dirs[i].clone())))
+        .filter_map(|i| Some((xs[i]?, values[i]?, group(i))))
         .collect();
     points.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for d in ["", "up", "down"] {
-        let pts: Vec<(f64, f64)> = points
-            .iter()
-            .filter(|p| p.2 == d)
-            .map(|p| (p.0, p.1))
-            .collect();
-        if !pts.is_empty() {
-            series.push(Series {
-                name: if d.is_empty() {
-                    name.to_string()
-                } else {
-                    format!("{name} ({d})")
-                },
-                points: pts,
-            });
-        }
-    }
+    let mut groups: Vec<String> = points.iter().map(|p| p.2.clone()).collect();
+    groups.sort();
+    groups.dedup();
+    let series: Vec<Series> = groups
+        .iter()
+        .map(|g| Series {
+            name: if g.is_empty() {
+                name.to_string()
+            } else {
+                format!("{name} ({g})")
+            },
+            points: points
+                .iter()
+                .filter(|p| &p.2 == g)
+                .map(|p| (p.0, p.1))
+                .collect(),
+        })
+        .collect();
     Curve {
         title: format!("{name} over {xname}"),
         x_name: xname.clone(),
@@ -407,6 +432,36 @@ mod tests {
         assert!(
             header.contains("rho_stage2_um") && header.contains("m4_peak_kv"),
             "{header}"
+        );
+    }
+
+    #[test]
+    fn sweep_draws_curves_over_its_continuation_axis_one_series_per_branch() {
+        // The second axis made a continuation axis: curves over it (not a map), one series
+        // per value of the first axis and direction.
+        let mut c = campaign();
+        c.axes[1].continuation = Some(super::super::definition::Continuation::Both);
+        let mut t = table(|x, y| x + y);
+        t.names.push("direction".into());
+        t.columns.push(Column::Str(
+            ["up", "up", "down", "up"]
+                .map(|d| Some(d.to_string()))
+                .into(),
+        ));
+        let figs = figures(&c, &t);
+        let Figure::Curve(k) = &figs[0] else {
+            panic!("a sweep draws curves: {:?}", figs[0])
+        };
+        assert_eq!(k.x_name, "rho_stage2_um");
+        let names: Vec<&str> = k.series.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "stage1_peak_kv (rho_stage1_um=0 up)",
+                "stage1_peak_kv (rho_stage1_um=6 down)",
+                "stage1_peak_kv (rho_stage1_um=6 up)",
+                "stage1_peak_kv (rho_stage1_um=9 up)"
+            ]
         );
     }
 }

@@ -274,12 +274,12 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
     } else {
         a.y.clone()
     };
-    // (label, colour, values per row)
-    let mut columns: Vec<(String, usize, Vec<Option<f64>>)> = Vec::new();
+    // (label, values per row)
+    let mut columns: Vec<(String, Vec<Option<f64>>)> = Vec::new();
     let rows = table.rows();
-    for (i, y) in ys.iter().enumerate() {
+    for y in &ys {
         let yc = col(y)?;
-        columns.push((y.clone(), i, (0..rows).map(|r| yc.f64(r)).collect()));
+        columns.push((y.clone(), (0..rows).map(|r| yc.f64(r)).collect()));
         if a.min {
             // The meshes behind the column: one mesh (m1_peak_kv) or a stage's.
             let meshes: Vec<&str> = match y.strip_suffix("_peak_kv") {
@@ -306,31 +306,70 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
                         .try_fold(f64::INFINITY, |acc, v| v.map(|v| acc.min(v)))
                 })
                 .collect();
-            columns.push((label, i + ys.len(), values));
+            columns.push((label, values));
         }
     }
     let dir_of = |r: usize| direction.map(|d| d.text(r));
+    // One curve per value of the other axes (e.g. each relief of a sweep over two), per
+    // direction.
+    let others: Vec<&geardyn::archive::Column> = c
+        .axes
+        .iter()
+        .filter(|ax| ax.name != a.x)
+        .map(|ax| col(&ax.name))
+        .collect::<anyhow::Result<_>>()?;
+    let other_names: Vec<&str> = c
+        .axes
+        .iter()
+        .filter(|ax| ax.name != a.x)
+        .map(|ax| ax.name.as_str())
+        .collect();
+    let group_of = |r: usize| -> String {
+        others
+            .iter()
+            .zip(&other_names)
+            .map(|(o, n)| format!("{n}={}", o.text(r)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let mut groups: Vec<String> = (0..rows).map(group_of).collect();
+    groups.dedup();
+    groups.sort();
+    groups.dedup();
     let mut curves = Vec::new();
-    for (label, colour, values) in &columns {
-        for d in ["up", "down", ""] {
-            let mut points: Vec<(f64, f64)> = (0..rows)
-                .filter(|&r| dir_of(r).as_deref().unwrap_or("") == d)
-                .filter_map(|r| Some((x.f64(r)?, values[r]?)))
-                .collect();
-            if points.is_empty() {
-                continue;
-            }
-            points.sort_by(|p, q| p.0.total_cmp(&q.0));
-            curves.push(Curve {
-                label: if d.is_empty() {
+    let mut colour = 0;
+    for (label, values) in &columns {
+        for g in &groups {
+            let mut drawn = false;
+            for d in ["up", "down", ""] {
+                let mut points: Vec<(f64, f64)> = (0..rows)
+                    .filter(|&r| dir_of(r).as_deref().unwrap_or("") == d && &group_of(r) == g)
+                    .filter_map(|r| Some((x.f64(r)?, values[r]?)))
+                    .collect();
+                if points.is_empty() {
+                    continue;
+                }
+                points.sort_by(|p, q| p.0.total_cmp(&q.0));
+                let name = if g.is_empty() {
                     label.clone()
                 } else {
-                    format!("{label} {d}")
-                },
-                colour: *colour,
-                down: d == "down",
-                points,
-            });
+                    format!("{label} {g}")
+                };
+                curves.push(Curve {
+                    label: if d.is_empty() {
+                        name
+                    } else {
+                        format!("{name} {d}")
+                    },
+                    colour,
+                    down: d == "down",
+                    points,
+                });
+                drawn = true;
+            }
+            if drawn {
+                colour += 1;
+            }
         }
     }
     if curves.is_empty() {

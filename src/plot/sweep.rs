@@ -109,6 +109,9 @@ impl SweepPlot {
             area.draw(&Text::new(name.clone(), (48, row(k) - 8), font.clone()))
                 .map_err(draw_err)?;
         }
+        if !self.curves.iter().any(|c| c.down) {
+            return Ok(());
+        }
         let k = entries.len() + 1;
         area.draw(&PathElement::new(
             vec![(10, row(k)), (40, row(k))],
@@ -216,7 +219,8 @@ impl Figure for SweepPlot {
                 .chain([1.0]),
         );
         // Room above the data for the resonance labels.
-        let y = (y.0, y.1 + (y.1 - y.0) * 0.25);
+        let headroom = if self.crossings.is_empty() { 0.0 } else { 0.25 };
+        let y = (y.0, y.1 + (y.1 - y.0) * headroom);
         let mut chart = ChartBuilder::on(&root)
             .margin(16)
             .x_label_area_size(50)

@@ -14,6 +14,9 @@ use std::path::Path;
 
 /// Plot area of every figure, in canvas units (the 2D view scales it to fit).
 const WIDTH: f32 = 800.0;
+/// Legend entries: right of the plot area, one row each, from the top.
+const LEGEND_GAP: f32 = 120.0;
+const LEGEND_ROW: f32 = 28.0;
 const HEIGHT: f32 = 500.0;
 /// Room for tick labels and axis names around the plot area.
 const LEFT: f32 = 110.0;
@@ -239,8 +242,17 @@ fn draw_curve(rec: &RecordingStream, base: &str, c: &Curve) -> rerun::RecordingS
             format!("{base}/series/{k}"),
             &rerun::LineStrips2D::new([pts.clone()])
                 .with_colors([color])
-                .with_radii([1.5])
-                .with_labels([s.name.clone()]),
+                .with_radii([1.5]),
+        )?;
+        // A legend right of the plot: labels on the strips themselves sit at their middles
+        // and overlap when series run close (the up and down branches of a sweep).
+        labelled_point(
+            rec,
+            &format!("{base}/series/{k}/legend"),
+            canvas(WIDTH + LEGEND_GAP, HEIGHT - LEGEND_ROW * (k as f32 + 1.0)),
+            &s.name,
+            5.0,
+            color,
         )?;
         rec.log_static(
             format!("{base}/series/{k}/points"),
