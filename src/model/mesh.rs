@@ -23,6 +23,35 @@ pub struct RunoutTerm {
     pub phase_rad: f64,
 }
 
+/// One harmonic term of a mesh's excitation: e = a sin(theta) + b cos(theta), theta = w t +
+/// phase, and its rate w (a cos(theta) - b sin(theta)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Harmonic {
+    pub sin_coef_m: f64,
+    pub cos_coef_m: f64,
+    pub omega_rad_s: f64,
+    pub phase_rad: f64,
+}
+
+impl Harmonic {
+    pub fn is_active(&self) -> bool {
+        self.sin_coef_m != 0.0 || self.cos_coef_m != 0.0
+    }
+
+    /// (sin theta, cos theta) at t.
+    #[inline]
+    pub fn phase_at(&self, t: f64) -> (f64, f64) {
+        (self.omega_rad_s * t + self.phase_rad).sin_cos()
+    }
+
+    /// Adds this term's (e, e_dot) at phase (sin, cos) to `sum`.
+    #[inline]
+    pub fn add_to(&self, (s, c): (f64, f64), sum: &mut (f64, f64)) {
+        sum.0 += self.sin_coef_m * s + self.cos_coef_m * c;
+        sum.1 += self.omega_rad_s * (self.sin_coef_m * c - self.cos_coef_m * s);
+    }
+}
+
 /// Everything the right-hand side needs of a mesh, fixed at compile time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshModel {
@@ -33,6 +62,11 @@ pub struct MeshModel {
     /// The six non-zero entries of G_s (x, y, theta of driver and driven; z does not couple).
     pub dofs: [usize; 6],
     pub coef: [f64; 6],
+    /// The same G_s as two gears' blocks of 4 DOF (x, y, z, theta; z has 0): first DOF index
+    /// of each block and its coefficients. The right-hand side reads these, one bounds check
+    /// per block instead of one per entry.
+    pub gear_dofs: [usize; 2],
+    pub gear_coef: [[f64; 4]; 2],
     pub period_s: f64,
     pub phase: f64,
     pub contact_ratio: f64,
@@ -164,18 +198,30 @@ impl MeshModel {
     /// Excitation part of lambda and its rate: run-out projections minus the transmission error.
     #[inline]
     pub fn excitation(&self, t: f64) -> (f64, f64) {
-        let w = std::f64::consts::TAU / self.period_s;
-        let (s, c) = (w * t + std::f64::consts::TAU * self.phase + self.te_phase_rad).sin_cos();
-        let mut e = -self.te_amplitude_m * s;
-        let mut e_dot = -self.te_amplitude_m * w * c;
-        for r in &self.runout {
-            if r.signed_amplitude_m != 0.0 {
-                let (s, c) = (r.omega_rad_s * t + r.phase_rad).sin_cos();
-                e += r.signed_amplitude_m * c;
-                e_dot -= r.signed_amplitude_m * r.omega_rad_s * s;
-            }
+        let mut sum = (0.0, 0.0);
+        for h in self.harmonics().iter().filter(|h| h.is_active()) {
+            h.add_to(h.phase_at(t), &mut sum);
         }
-        (e, e_dot)
+        sum
+    }
+
+    /// The excitation as harmonic terms: the transmission error at the mesh frequency and each
+    /// gear's run-out at its rotation rate (inactive terms have zero amplitudes).
+    pub fn harmonics(&self) -> [Harmonic; 3] {
+        let w = std::f64::consts::TAU / self.period_s;
+        let te = Harmonic {
+            sin_coef_m: -self.te_amplitude_m,
+            cos_coef_m: 0.0,
+            omega_rad_s: w,
+            phase_rad: std::f64::consts::TAU * self.phase + self.te_phase_rad,
+        };
+        let runout = |r: &RunoutTerm| Harmonic {
+            sin_coef_m: 0.0,
+            cos_coef_m: r.signed_amplitude_m,
+            omega_rad_s: r.omega_rad_s,
+            phase_rad: r.phase_rad,
+        };
+        [te, runout(&self.runout[0]), runout(&self.runout[1])]
     }
 
     /// eq. (2) and eq. (1)/(6): the mesh state for displacements q, velocities v.
@@ -183,9 +229,12 @@ impl MeshModel {
     pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
         let mut lambda = exc.0;
         let mut lambda_dot = exc.1;
-        for a in 0..6 {
-            lambda += self.coef[a] * q[self.dofs[a]];
-            lambda_dot += self.coef[a] * v[self.dofs[a]];
+        for (&base, c) in self.gear_dofs.iter().zip(&self.gear_coef) {
+            let (qg, vg) = (&q[base..base + 4], &v[base..base + 4]);
+            for k in 0..4 {
+                lambda += c[k] * qg[k];
+                lambda_dot += c[k] * vg[k];
+            }
         }
         match &self.pairs {
             None => self.wave_state(seg, t, lambda, lambda_dot),
@@ -280,8 +329,10 @@ impl MeshModel {
     /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).
     #[inline(always)]
     pub fn scatter_force(&self, force: f64, acc: &mut [f64]) {
-        for a in 0..6 {
-            acc[self.dofs[a]] -= force * self.coef[a];
+        for (&base, c) in self.gear_dofs.iter().zip(&self.gear_coef) {
+            for (a, c) in acc[base..base + 4].iter_mut().zip(c) {
+                *a -= force * c;
+            }
         }
     }
 }

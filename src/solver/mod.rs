@@ -128,7 +128,7 @@ impl<'m> Simulation<'m> {
             ))
         })?;
         let stepper = match s.integrator {
-            IntegratorKind::Rk4 => Stepper::Rk4(Rk4::new(2 * n, n_mesh)),
+            IntegratorKind::Rk4 => Stepper::Rk4(Rk4::for_grid(model, h)),
             IntegratorKind::Dopri5 => {
                 let w = std::f64::consts::TAU / model.reference_period_s;
                 Stepper::Dopri5(Dopri5::new(n, n_mesh, s.rtol, s.atol, s.atol * w, h))
@@ -362,7 +362,13 @@ impl<'m> Simulation<'m> {
     }
 
     fn check_divergence(&self) -> Result<(), SimError> {
-        if let Some(i) = self.y.iter().position(|x| !x.is_finite()) {
+        // x * 0 is 0 for a finite x and NaN otherwise: one branch-free sum per step (it
+        // vectorises), the search for the culprit only when there is one.
+        let all_finite = self.y.iter().map(|x| x * 0.0).sum::<f64>() == 0.0;
+        if let Some(i) = (!all_finite)
+            .then(|| self.y.iter().position(|x| !x.is_finite()))
+            .flatten()
+        {
             let n = self.model.n_dof;
             let what = if i < n {
                 format!("non-finite displacement {}", self.model.dof_label(i))

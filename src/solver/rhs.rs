@@ -19,8 +19,15 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
     let (dq, acc) = dy.split_at_mut(n);
     dq.copy_from_slice(v);
     let st = &model.structure;
-    for r in 0..n {
-        acc[r] = model.f_ext[r] - st.diag_k[r] * q[r] - st.diag_c[r] * v[r];
+    // Zipped, so the compiler sees equal lengths and drops the bounds checks.
+    for ((((a, f), (k, c)), q), v) in acc
+        .iter_mut()
+        .zip(&model.f_ext)
+        .zip(st.diag_k.iter().zip(&st.diag_c))
+        .zip(q)
+        .zip(v)
+    {
+        *a = f - k * q - c * v;
     }
     for &(i, j, k, c) in &st.pairs {
         acc[i] -= k * q[j] + c * v[j];
