@@ -4,8 +4,9 @@
 //! base circle when the root lies below), plus the fillet-foundation deflection of the gear
 //! body (Sainsot, Velex & Duverger 2004, in Chaari et al.'s form). All in series (P0).
 //!
-//! The pair stiffness is tabulated at assembly at 33 Chebyshev nodes of sigma in [0, eps] and
-//! evaluated by Clenshaw's recurrence: smooth in time, no table breakpoints.
+//! The pair stiffness is tabulated at assembly at 33 Chebyshev nodes of sigma in [0, eps]; the
+//! stepping loop evaluates a 128-interval piecewise cubic through that series (1e-9 of it):
+//! smooth in time, no table breakpoints.
 //!
 //! Decisions on the contract's open questions:
 //! - O1 (fillet definitions): the defaults are P9's (the rack's root land for theta_f, the arc

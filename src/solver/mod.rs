@@ -304,7 +304,15 @@ impl<'m> Simulation<'m> {
         match &mut self.stepper {
             Stepper::Rk4(rk) => {
                 self.events.save(&self.y, &self.exc);
-                self.rhs_evals += rk.step(model, segs, t0, target, &mut self.y, &mut self.exc);
+                // The states at t0 are those the contact check of the last step computed.
+                self.rhs_evals += rk.step_from(
+                    model,
+                    segs,
+                    (t0, target),
+                    &mut self.y,
+                    &mut self.exc,
+                    Some(&self.start_states),
+                );
                 self.steps += 1;
                 rhs::mesh_states(
                     model,

@@ -14,6 +14,31 @@ pub fn excitations(meshes: &[MeshModel], t: f64, out: &mut [(f64, f64)]) {
 /// dy = f(t, y) with the segments `segs` held fixed. Returns nothing; counts nothing.
 #[inline]
 pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64], dy: &mut [f64]) {
+    let (q, v) = y.split_at(model.n_dof);
+    let acc = structure(model, y, dy);
+    for (s, m) in model.meshes.iter().enumerate() {
+        let st = m.state(&segs[s], t, exc[s], q, v);
+        m.scatter_force(st.force_n, acc);
+    }
+    scale_by_inverse_mass(model, acc);
+}
+
+/// dy at a state whose mesh states are known already: the start of a step, where the solver has
+/// them from the contact check of the step before. The same forces as [`rhs`] would compute,
+/// bit for bit, one mesh-state evaluation per step fewer.
+#[inline]
+pub fn rhs_at_states(model: &Model, states: &[MeshState], y: &[f64], dy: &mut [f64]) {
+    let acc = structure(model, y, dy);
+    for (m, st) in model.meshes.iter().zip(states) {
+        m.scatter_force(st.force_n, acc);
+    }
+    scale_by_inverse_mass(model, acc);
+}
+
+/// dq = v, and the supports' and shafts' forces plus the external ones into the accelerations
+/// (returned, still to be divided by the masses).
+#[inline(always)]
+fn structure<'a>(model: &Model, y: &[f64], dy: &'a mut [f64]) -> &'a mut [f64] {
     let n = model.n_dof;
     let (q, v) = y.split_at(n);
     let (dq, acc) = dy.split_at_mut(n);
@@ -33,10 +58,11 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
         acc[i] -= k * q[j] + c * v[j];
         acc[j] -= k * q[i] + c * v[i];
     }
-    for (s, m) in model.meshes.iter().enumerate() {
-        let st = m.state(&segs[s], t, exc[s], q, v);
-        m.scatter_force(st.force_n, acc);
-    }
+    acc
+}
+
+#[inline(always)]
+fn scale_by_inverse_mass(model: &Model, acc: &mut [f64]) {
     for (a, im) in acc.iter_mut().zip(&model.inv_mass) {
         *a *= im;
     }

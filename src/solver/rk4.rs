@@ -1,6 +1,7 @@
 //! Classic fixed-step RK4 on one smooth interval (no breakpoint inside, segments fixed).
 
-use super::rhs::{excitations, rhs};
+use super::rhs::{excitations, rhs, rhs_at_states};
+use crate::model::MeshState;
 use crate::model::mesh::Harmonic;
 use crate::model::{Model, Segment};
 
@@ -122,10 +123,26 @@ impl Rk4 {
         y: &mut [f64],
         exc0: &mut [(f64, f64)],
     ) -> u64 {
+        self.step_from(model, segs, (t0, t1), y, exc0, None)
+    }
+
+    /// [`step`](Self::step), given the mesh states at (t0, y) when the caller has them.
+    pub fn step_from(
+        &mut self,
+        model: &Model,
+        segs: &[Segment],
+        (t0, t1): (f64, f64),
+        y: &mut [f64],
+        exc0: &mut [(f64, f64)],
+        start: Option<&[MeshState]>,
+    ) -> u64 {
         let h = t1 - t0;
         let tm = t0 + 0.5 * h;
         let [k1, k2, k3, k4] = &mut self.k;
-        rhs(model, segs, t0, exc0, y, k1);
+        match start {
+            Some(states) => rhs_at_states(model, states, y, k1),
+            None => rhs(model, segs, t0, exc0, y, k1),
+        }
         // exc0 is read by the first evaluation only; from here on it holds the excitation at t1.
         if self.clock.h_grid_s.is_nan() {
             excitations(&model.meshes, tm, &mut self.exc_mid);
