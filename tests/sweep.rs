@@ -322,6 +322,18 @@ fn shards_take_whole_chains_and_give_the_single_process_archive() {
     }
     ok(&geardyn(&["campaign", "merge", sharded.to_str().unwrap()]));
     assert_eq!(summary_text(&single), summary_text(&sharded));
+    // The archive, not only the table: every point's stored final state, byte for byte (a
+    // chain split across shards would start a point cold and differ here).
+    let runs = summary_rows(&single).rows();
+    assert_eq!(runs, 18, "9 speeds, up and down");
+    for i in 0..runs {
+        let state = format!("runs/run_id=r{i:05}/state.json");
+        assert_eq!(
+            std::fs::read(single.join(&state)).unwrap(),
+            std::fs::read(sharded.join(&state)).unwrap(),
+            "{state}"
+        );
+    }
 }
 
 #[test]
