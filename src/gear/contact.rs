@@ -433,6 +433,14 @@ mod tests {
         if tt < 2.0 - EPS { k_s } else { k_d }
     }
 
+    /// (k_j, delta_j) of every pair in the zone at cycle position tt (a stepped table).
+    fn pairs_at(m: &PairMesh, tt: f64) -> Vec<(f64, f64)> {
+        let set = m.pairs(tt, 0.0);
+        (0..set.n)
+            .map(|j| set.pair_at(j, 0.0, None, m.period_s))
+            .collect()
+    }
+
     fn random() -> impl FnMut() -> f64 {
         let mut seed = 0x9E3779B97F4A7C15u64;
         move || {
@@ -450,10 +458,7 @@ mod tests {
         let mut rnd = random();
         for _ in 0..10_000 {
             let tt = rnd();
-            let set = m.pairs(tt, 0.0);
-            let pairs: Vec<(f64, f64)> = (0..set.n)
-                .map(|j| set.pair_at(j, 0.0, None, m.period_s))
-                .collect();
+            let pairs = pairs_at(&m, tt);
             let b = 7e-5;
             let lambda = b + (rnd() - 0.5) * 4e-5;
             let (f, _, k) = drive_force(lambda - b, &pairs);
@@ -524,10 +529,7 @@ mod tests {
         let mut rnd = random();
         for _ in 0..5000 {
             let tt = rnd();
-            let set = m.pairs(tt, 0.0);
-            let pairs: Vec<(f64, f64)> = (0..set.n)
-                .map(|j| set.pair_at(j, 0.0, None, m.period_s))
-                .collect();
+            let pairs = pairs_at(&m, tt);
             let delta_new = pairs.iter().map(|p| p.1).fold(0.0, f64::max);
             // Inside R2a's range: the relieved pair touches.
             let u = delta_new + 2e-5 * rnd();
@@ -552,10 +554,7 @@ mod tests {
         let mut rnd = random();
         for _ in 0..5000 {
             let tt = rnd();
-            let set = m.pairs(tt, 0.0);
-            let pairs: Vec<(f64, f64)> = (0..set.n)
-                .map(|j| set.pair_at(j, 0.0, None, m.period_s))
-                .collect();
+            let pairs = pairs_at(&m, tt);
             let u = delta + 2e-5 * rnd(); // both pairs touch
             let (f, _, _) = drive_force(u, &pairs);
             let g = if tt >= 2.0 - EPS { 0.5 * delta } else { 0.0 };

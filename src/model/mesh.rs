@@ -246,19 +246,8 @@ impl MeshModel {
     #[inline(always)]
     fn wave_state(&self, seg: &Segment, t: f64, lambda: f64, lambda_dot: f64) -> MeshState {
         let g = seg.gap_m(t);
-        let b = self.half_backlash_m;
         let k = seg.k_n_m;
-        // Mesh damping acts only while the teeth touch (MODEL.md section 2).
-        let (force, contact) = if lambda > b + g {
-            (
-                k * (lambda - b - g) + self.damping_ns_m * lambda_dot,
-                DRIVE_SIDE,
-            )
-        } else if lambda < -b {
-            (k * (lambda + b) + self.damping_ns_m * lambda_dot, BACK_SIDE)
-        } else {
-            (0.0, SEPARATED)
-        };
+        let (force, contact) = self.whole_mesh_force(k, g, lambda, lambda_dot);
         MeshState {
             lambda_m: lambda,
             lambda_dot_m_s: lambda_dot,
@@ -268,6 +257,22 @@ impl MeshModel {
             contact,
             pairs: if contact == SEPARATED { 0 } else { seg.n_zone },
             drive_gap_m: g,
+        }
+    }
+
+    /// One spring k on the eq. (5) gap g with backlash (the wave, and a whole-mesh pair table):
+    /// the force and the contact side. Mesh damping acts only while the teeth touch (MODEL.md
+    /// section 2).
+    #[inline(always)]
+    fn whole_mesh_force(&self, k: f64, g: f64, lambda: f64, lambda_dot: f64) -> (f64, i8) {
+        let b = self.half_backlash_m;
+        let c = self.damping_ns_m;
+        if lambda > b + g {
+            (k * (lambda - b - g) + c * lambda_dot, DRIVE_SIDE)
+        } else if lambda < -b {
+            (k * (lambda + b) + c * lambda_dot, BACK_SIDE)
+        } else {
+            (0.0, SEPARATED)
         }
     }
 
@@ -306,13 +311,9 @@ impl MeshModel {
             let k: f64 = kd[..n].iter().map(|x| x.0).sum();
             let g = seg.gap_m(t);
             drive_gap = g;
-            if lambda > b + g {
-                (k * (lambda - b - g) + c * lambda_dot, DRIVE_SIDE, n, k, g)
-            } else if lambda < -b {
-                (k * (lambda + b) + c * lambda_dot, BACK_SIDE, n, k, g)
-            } else {
-                (0.0, SEPARATED, 0, k, g)
-            }
+            let (force, contact) = self.whole_mesh_force(k, g, lambda, lambda_dot);
+            let pairs = if contact == SEPARATED { 0 } else { n };
+            (force, contact, pairs, k, g)
         };
         MeshState {
             lambda_m: lambda,
