@@ -103,7 +103,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         100.0 * bare * m.rhs_evals as f64 / sim_s
     )?;
     if a.formats {
-        bench_formats(&compiled, sim_s, sim_cpu_s, a.repeat.clamp(3, 15))?;
+        bench_formats(&compiled, a.repeat.clamp(3, 15))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -138,13 +138,25 @@ fn rhs_time_s(model: &Model) -> anyhow::Result<f64> {
     Ok(bare)
 }
 
+/// Wall and CPU time of one call of `f`.
+fn once(f: impl FnOnce() -> anyhow::Result<()>) -> anyhow::Result<(f64, f64)> {
+    let (t0, c0) = (Instant::now(), cpu_time_s());
+    f()?;
+    Ok((t0.elapsed().as_secs_f64(), cpu_time_s() - c0))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
 /// Wall and CPU time of `geardyn run` per format against the simulation alone, and file sizes.
-fn bench_formats(
-    compiled: &Compiled,
-    sim_s: f64,
-    sim_cpu_s: f64,
-    repeat: usize,
-) -> anyhow::Result<()> {
+///
+/// Paired: every repetition times the simulation alone and then each format, and the write
+/// CPU is the median of the per-repetition differences. This machine's neighbours change its
+/// speed by 2x within a minute; timing the simulation in one block and the formats in another
+/// put that drift into the ratio.
+fn bench_formats(compiled: &Compiled, repeat: usize) -> anyhow::Result<()> {
     let dir = std::env::temp_dir().join(format!("geardyn-bench-{}", std::process::id()));
     let opts = |formats: &[Format], precision, rrd_layout| RunOptions {
         formats: formats.to_vec(),
@@ -161,6 +173,31 @@ fn bench_formats(
         ("rrd by owner", opts(&[Format::Rrd], Precision::F64, o)),
         ("all three", opts(&Format::ALL, Precision::F64, q)),
     ];
+    let mut sim_cpu = Vec::with_capacity(repeat);
+    let mut write_cpu = vec![Vec::with_capacity(repeat); cases.len()];
+    let mut wall = vec![Vec::with_capacity(repeat); cases.len()];
+    let mut sizes = vec![0u64; cases.len()];
+    for _ in 0..repeat {
+        let (_, sim) = once(|| {
+            geardyn::run::simulate(&compiled.model)?;
+            Ok(())
+        })?;
+        sim_cpu.push(sim);
+        for (i, (_, o)) in cases.iter().enumerate() {
+            let (w, cpu) = once(|| {
+                run_in_folder(compiled, &dir, o)?;
+                Ok(())
+            })?;
+            write_cpu[i].push(cpu - sim);
+            wall[i].push(w);
+            sizes[i] = o
+                .formats
+                .iter()
+                .map(|f| std::fs::metadata(dir.join(f.file_name())).map_or(0, |m| m.len()))
+                .sum();
+        }
+    }
+    let sim = median(sim_cpu);
     outln!(
         "{:<13} {:>9} {:>10} {:>9} {:>10} {:>10}",
         "format",
@@ -170,32 +207,23 @@ fn bench_formats(
         "size [MB]",
         "x parquet"
     )?;
-    let mut parquet_size = None;
-    for (name, o) in cases {
-        let (run_s, cpu_s) = timed(repeat, || {
-            run_in_folder(compiled, &dir, &o)?;
-            Ok(())
-        })?;
-        let size: u64 = o
-            .formats
-            .iter()
-            .map(|f| std::fs::metadata(dir.join(f.file_name())).map_or(0, |m| m.len()))
-            .sum();
-        let p = *parquet_size.get_or_insert(size as f64);
+    let parquet_size = sizes[0] as f64;
+    for (i, (name, _)) in cases.iter().enumerate() {
+        let write = median(std::mem::take(&mut write_cpu[i]));
         outln!(
             "{:<13} {:>9.1} {:>8.1}ms {:>9.2} {:>10.2} {:>10.2}",
             name,
-            1e3 * run_s,
-            1e3 * (cpu_s - sim_cpu_s),
-            (cpu_s - sim_cpu_s) / sim_cpu_s,
-            size as f64 / 1e6,
-            size as f64 / p
+            1e3 * median(std::mem::take(&mut wall[i])),
+            1e3 * write,
+            write / sim,
+            sizes[i] as f64 / 1e6,
+            sizes[i] as f64 / parquet_size
         )?;
     }
     outln!(
-        "(write CPU: CPU time of the run with the file(s) minus the simulation's {:.1} ms; wall {:.1} ms)",
-        1e3 * sim_cpu_s,
-        1e3 * sim_s
+        "(write CPU: median over {repeat} repetitions of the run's CPU time with the file(s) minus \
+         the simulation's alone in the same repetition; the simulation's median {:.1} ms)",
+        1e3 * sim
     )?;
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())

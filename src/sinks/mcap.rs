@@ -44,6 +44,21 @@ pub struct McapSink {
     buf: Vec<u8>,
 }
 
+/// LZ4's "fast acceleration": the compressor probes one position in every `acceleration`
+/// after a run of misses instead of every one. On a standard Dong run 4 writes the same file
+/// size as 1 (5.62 MB) for 24 % fewer instructions in the MCAP sink (callgrind: 312M -> 238M);
+/// 8 is 3 % larger, 16 is 16 % larger. Any LZ4 frame decoder reads every acceleration.
+pub const LZ4_ACCELERATION: u32 = 4;
+
+/// The `compression_level` that selects LZ4's fast mode with `acceleration`.
+///
+/// lz4frame.h's `compressionLevel` is a C `int` whose negative values select fast mode with
+/// acceleration `1 - level`; the mcap and lz4 crates carry it as a `u32` that lz4-sys hands to C
+/// unchanged, so the level is the two's-complement bit pattern of `1 - acceleration`.
+pub fn lz4_level(acceleration: u32) -> u32 {
+    1u32.wrapping_sub(acceleration.max(1))
+}
+
 /// Simulation time in integer nanoseconds (MCAP's clock).
 pub fn time_ns(t_s: f64) -> u64 {
     (t_s * 1e9).round() as u64
@@ -63,9 +78,11 @@ impl McapSink {
         // needs them). LZ4, not zstd: on a standard Dong run zstd at the maintainers' level 3
         // gives 1.48x the Parquet size for 110 % of the simulation's CPU time, level 1 the same
         // size for 100 %, LZ4 1.68x for 60 % (instructions counted with callgrind); writing all
-        // three formats must cost at most twice the simulation, so LZ4.
+        // three formats must cost at most twice the simulation, so LZ4, in its fast mode
+        // (LZ4_ACCELERATION).
         let opts = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Lz4))
+            .compression_level(lz4_level(LZ4_ACCELERATION))
             .profile("")
             .library(format!("geardyn {}", crate::VERSION));
         let mut writer = opts.create(BufWriter::new(file)).map_err(&err)?;
@@ -275,5 +292,24 @@ impl Sink for McapSink {
             .into_inner()
             .map_err(|e| OutputError::new(&dest, e.into_error()))?;
         guard.commit(file)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::lz4_level;
+
+    #[test]
+    fn lz4_level_is_the_c_int_of_fast_mode() {
+        // lz4frame.c: acceleration = (level < 0) ? -level + 1 : 1.
+        let acceleration = |level: u32| {
+            let c = level as i32;
+            if c < 0 { 1 - c } else { 1 }
+        };
+        assert_eq!(lz4_level(1), 0, "acceleration 1 is LZ4's default level");
+        assert_eq!(lz4_level(0), 0, "0 means the default, not a wrap to +1");
+        for a in [2, 4, 8, 64] {
+            assert_eq!(acceleration(lz4_level(a)), a as i32);
+        }
     }
 }
