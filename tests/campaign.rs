@@ -502,3 +502,63 @@ fn every_shipped_campaign_and_scenario_loads() {
     assert_eq!(c.points.len(), 2204);
     assert!(c.has_directions());
 }
+
+#[test]
+fn a_base_with_a_table_file_is_archived_with_the_table_inline() {
+    // The example pair whose stiffness is a CSV beside it: the campaign's base.toml holds the
+    // numbers, so the archive needs no CSV to resume, report or recover a run's scenario, and
+    // a changed CSV is a changed campaign (its fingerprint).
+    let tmp = TempDir::new("table-campaign");
+    let examples = common::repo().join("runs/examples");
+    for f in ["spur_pair_table.toml", "spur_pair_stiffness.csv"] {
+        std::fs::copy(examples.join(f), tmp.join(f)).unwrap();
+    }
+    let text = "[campaign]\nname = \"tbl\"\nbase = \"spur_pair_table.toml\"\n[output]\nformats = []\n\
+                [set]\nsolver.discard_cycles = 50\nsolver.record_cycles = 10\n\
+                [[axis]]\nname = \"torque\"\nkeys = [\"operating.input_torque_Nm\"]\nvalues = [100.0, 200.0]\n";
+    let file = tmp.join("tbl.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = tmp.join("out");
+    let run = || {
+        geardyn(&[
+            "campaign".as_ref(),
+            "run".as_ref(),
+            file.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--quiet".as_ref(),
+        ])
+    };
+    common::ok(&run());
+    let base = std::fs::read_to_string(out.join("base.toml")).unwrap();
+    assert!(
+        base.contains("sigma = [") && !base.contains("file ="),
+        "{base}"
+    );
+    std::fs::remove_file(tmp.join("spur_pair_stiffness.csv")).unwrap();
+    let status = common::ok(&geardyn(&[
+        "campaign".as_ref(),
+        "status".as_ref(),
+        out.as_os_str(),
+    ]));
+    let done = status.lines().find(|l| l.starts_with("done"));
+    assert_eq!(
+        done.map(|l| l.split_whitespace().last()),
+        Some(Some("2")),
+        "{status}"
+    );
+    let scenario = common::ok(&geardyn(&[
+        "campaign".as_ref(),
+        "scenario".as_ref(),
+        out.as_os_str(),
+        "r00001".as_ref(),
+    ]));
+    assert!(scenario.contains("k_N_m = [") && scenario.contains("input_torque_Nm = 200.0"));
+    // A different table is a different campaign: refused against the existing archive.
+    std::fs::write(
+        tmp.join("spur_pair_stiffness.csv"),
+        "sigma,k_N_m\n0,3e8\n1.7,3e8\n",
+    )
+    .unwrap();
+    common::refused(&run(), "fingerprint");
+}

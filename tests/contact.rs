@@ -261,3 +261,212 @@ fn ste_command_finds_the_relief_optimum_and_draws_it() {
     assert!(text.contains("1.111"), "{text}");
     assert!(png.is_file());
 }
+
+/// The single pair of the catalogue as a per-pair mesh whose stiffness is `stiffness` (a TOML
+/// inline table), written to `dir` as `pair.toml`.
+fn table_pair(dir: &std::path::Path, stiffness: &str) -> std::path::PathBuf {
+    let text = format!(
+        "{}contact = {{ model = \"per_pair\" }}\nstiffness = {stiffness}\n",
+        trains::SINGLE_PAIR
+    );
+    let path = dir.join("pair.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The single pair's contact ratio (tests/data/trains/single_pair.toml).
+const SINGLE_PAIR_EPS: &str = "1.6987041567932457";
+
+fn load(path: &std::path::Path, sets: &[String]) -> geardyn::scenario::ValidScenario {
+    geardyn::scenario::load(path, &common::overrides(sets)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(v: geardyn::scenario::ValidScenario) -> RunMetrics {
+    simulate(&geardyn::model::compile(v).model)
+}
+
+#[test]
+fn constant_pair_table_reproduces_the_rectangular_wave() {
+    // R1 with a table: k_p = k0 at every position is the stepped table with k_s = k0 and
+    // k_d = 2 k0, so the per-pair table and the wave give the same force for every state and
+    // two runs from rest differ by the order of sums only (R1's 1e-10). Two nodes, at the ends
+    // of the path: an inner node is a breakpoint the wave does not have, and splitting a step
+    // there moves the RK4 solution by its truncation error (1e-8 here), not by round-off.
+    let t = TempDir::new("table-r1");
+    let path = table_pair(
+        t.path(),
+        &format!("{{ model = \"table\", sigma = [0.0, {SINGLE_PAIR_EPS}], k_N_m = [4e8, 4e8] }}"),
+    );
+    let start = s(&["solver.start=\"rest\""]);
+    let table = run(load(&path, &start));
+    let wave = simulate(&model_from_str(
+        trains::SINGLE_PAIR,
+        &s(&[
+            "solver.start=\"rest\"",
+            "meshes.m1.k_single_N_m=4e8",
+            "meshes.m1.k_double_N_m=8e8",
+        ]),
+    ));
+    assert_same_kv(&table, &wave, R1_KV_REL, "constant table");
+    assert!(wave.meshes[0].peak_kv > 1.05, "the run is dynamic");
+}
+
+#[test]
+fn csv_table_runs_as_its_inline_copy_and_travels_inline() {
+    let t = TempDir::new("table-csv");
+    let csv = format!(
+        "# a made-up pair stiffness\nsigma, k_N_m\n0, 3.0e8\n0.4, 4.2e8\n0.85, 4.6e8\n1.3, 4.1e8\n{SINGLE_PAIR_EPS}, 2.9e8\n"
+    );
+    std::fs::write(t.join("k.csv"), &csv).unwrap();
+    let inline = format!(
+        "{{ model = \"table\", sigma = [0.0, 0.4, 0.85, 1.3, {SINGLE_PAIR_EPS}], k_N_m = [3.0e8, 4.2e8, 4.6e8, 4.1e8, 2.9e8] }}"
+    );
+    let from_file = load(
+        &table_pair(t.path(), "{ model = \"table\", file = \"k.csv\" }"),
+        &[],
+    );
+    let resolved = from_file.provenance().resolved_toml.clone();
+    let a = run(from_file);
+    let b = run(load(&table_pair(t.path(), &inline), &[]));
+    // The same numbers in the same model: bit-identical.
+    assert_same_kv(&a, &b, 0.0, "CSV against inline");
+    // The resolved scenario holds the table, not the file name, and reproduces the run
+    // without the CSV.
+    assert!(
+        resolved.contains("sigma = [") && !resolved.contains("k.csv\""),
+        "{resolved}"
+    );
+    std::fs::remove_file(t.join("k.csv")).unwrap();
+    let archived = geardyn::scenario::from_str(&resolved, "archived", &[]).unwrap();
+    assert_same_kv(&run(archived), &a, 0.0, "resolved scenario");
+}
+
+#[test]
+fn table_positions_in_mm_are_sigma_times_the_base_pitch() {
+    // spur_pair_table.toml reads the PE table in sigma; the same nodes in mm along the line of
+    // action (p_b = pi m cos(alpha) = 11.8085 mm) must give the same run to the round-off of the
+    // conversion (1e-9 in Kv: a relative 1e-16 per node, not chaotic at design load).
+    const MM_KV_REL: f64 = 1e-9;
+    let example = common::example_path("spur_pair_table");
+    let table = geardyn::scenario::pair_table::read(
+        &example.parent().unwrap().join("spur_pair_stiffness.csv"),
+    )
+    .unwrap();
+    let p_b_mm = std::f64::consts::PI * 4.0 * 20f64.to_radians().cos();
+    let in_mm = geardyn::scenario::pair_table::PairTable {
+        unit: geardyn::scenario::pair_table::PositionUnit::Millimetre,
+        position: table.position.iter().map(|x| x * p_b_mm).collect(),
+        k_n_m: table.k_n_m.clone(),
+    };
+    let t = TempDir::new("table-mm");
+    std::fs::write(
+        t.join("spur_pair_stiffness.csv"),
+        geardyn::scenario::pair_table::to_csv(&in_mm, &[]),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(&example).unwrap();
+    std::fs::write(t.join("s.toml"), text).unwrap();
+    let short = s(&["solver.discard_cycles=100", "solver.record_cycles=20"]);
+    let a = run(load(&t.join("s.toml"), &short));
+    let b = run(load(&example, &short));
+    assert_same_kv(&a, &b, MM_KV_REL, "s_mm against sigma");
+}
+
+#[test]
+fn shipped_pair_table_is_the_potential_energy_stiffness() {
+    // runs/examples/spur_pair_stiffness.csv is what `geardyn ste --pair-table` writes for
+    // spur_pair.toml today (its numbers, not its comment lines), and the table run follows the
+    // PE run: 64 linear intervals of a smooth k_p(sigma) are within h^2/8 max|k''| of it
+    // (2e-4 of the mean here), and Kv at design load within 1e-3.
+    const TABLE_MEAN_REL: f64 = 2e-4;
+    const TABLE_KV_REL: f64 = 1e-3;
+    let t = TempDir::new("table-ste");
+    let out = t.join("k.csv");
+    let example = common::example_path("spur_pair");
+    ok(&geardyn(&[
+        "ste",
+        example.to_str().unwrap(),
+        "--pair-table",
+        out.to_str().unwrap(),
+    ]));
+    let data = |p: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(String::from)
+            .collect()
+    };
+    let shipped = example.parent().unwrap().join("spur_pair_stiffness.csv");
+    assert_eq!(data(&out), data(&shipped), "regenerate the shipped table");
+    let short = s(&["solver.discard_cycles=100", "solver.record_cycles=20"]);
+    let pe = example_model("spur_pair", &short);
+    let table = example_model("spur_pair_table", &short);
+    let (k_pe, k_table) = (pe.meshes[0].k_mean_n_m(), table.meshes[0].k_mean_n_m());
+    assert!(
+        (k_table - k_pe).abs() / k_pe < TABLE_MEAN_REL,
+        "{k_table:e} vs {k_pe:e}"
+    );
+    assert_same_kv(
+        &simulate(&table),
+        &simulate(&pe),
+        TABLE_KV_REL,
+        "table vs PE",
+    );
+}
+
+#[test]
+fn pair_table_inputs_are_refused_where_they_are_wrong() {
+    let t = TempDir::new("table-bad");
+    let file = "{ model = \"table\", file = \"k.csv\" }";
+    let modes = |path: &std::path::Path, sets: &[&str]| {
+        let mut args = vec!["modes".to_string(), path.display().to_string()];
+        for x in sets {
+            args.extend(["--set".to_string(), x.to_string()]);
+        }
+        geardyn(&args)
+    };
+    // A bad number: at its line and column in the CSV, naming the field that read it.
+    std::fs::write(t.join("k.csv"), "sigma,k_N_m\n0,3e8\n0.9,3e8x\n1.7,3e8\n").unwrap();
+    let err = refused(&modes(&table_pair(t.path(), file), &[]), "k.csv:3:5");
+    assert!(
+        err.contains("meshes.m1.stiffness.file") && err.contains("not a number"),
+        "{err}"
+    );
+    // No such file: at the `file` field of the scenario.
+    std::fs::remove_file(t.join("k.csv")).unwrap();
+    let err = refused(&modes(&table_pair(t.path(), file), &[]), "pair.toml:");
+    assert!(
+        err.contains("k.csv") && err.contains("cannot read"),
+        "{err}"
+    );
+    // A table short of the path, in its own unit.
+    std::fs::write(t.join("k.csv"), "sigma,k_N_m\n0,3e8\n1.5,3e8\n").unwrap();
+    refused(
+        &modes(&table_pair(t.path(), file), &[]),
+        "must cover the path",
+    );
+    // A file and inline numbers at once.
+    let both = "{ model = \"table\", file = \"k.csv\", k_N_m = [1e8, 1e8] }";
+    refused(&modes(&table_pair(t.path(), both), &[]), "not both");
+    // A file cannot come from --set (it would not be inlined into the resolved scenario).
+    let inline =
+        format!("{{ model = \"table\", sigma = [0.0, {SINGLE_PAIR_EPS}], k_N_m = [4e8, 4e8] }}");
+    refused(
+        &modes(
+            &table_pair(t.path(), &inline),
+            &["meshes.m1.stiffness.file=\"k.csv\""],
+        ),
+        "cannot be set by --set",
+    );
+    // Positions in mm short of the path: told in mm (the path is eps p_b = 16.0 mm here).
+    let mm = "{ model = \"table\", s_mm = [0.0, 10.0], k_N_m = [4e8, 4e8] }";
+    let err = refused(
+        &modes(&table_pair(t.path(), mm), &[]),
+        "meshes.m1.stiffness.s_mm",
+    );
+    assert!(
+        err.contains("mm") && err.contains("covers 0 to 10"),
+        "{err}"
+    );
+}

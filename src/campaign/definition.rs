@@ -242,9 +242,13 @@ impl Campaign {
     ) -> Result<Self, InputErrors> {
         let map = SourceMap::new(text, origin)?;
         let file: CampaignFile = map.parse_as()?;
-        let (base_text, base_origin) = resolve_base(&file, &map, origin, dir, stored_base)?;
+        let (base_text, base_origin, base_dir) =
+            resolve_base(&file, &map, origin, dir, stored_base)?;
         // The base must be a valid scenario on its own; it is parsed here once for all runs.
-        let base = Base::parse(&base_text, &base_origin)?;
+        // What is stored as base.toml, and fingerprinted, is its resolved text: the tables it
+        // names are inline there, so the campaign directory needs nothing beside it.
+        let base = Base::parse_in(&base_text, &base_origin, base_dir.as_deref())?;
+        let base_text = base.valid().provenance().resolved_toml.clone();
         let meshes = mesh_infos(base.valid());
         let mesh_ids: Vec<String> = meshes.iter().map(|m| m.id.clone()).collect();
         let stages = meshes.iter().map(|m| m.stage).max().unwrap_or(1);
@@ -433,9 +437,10 @@ fn resolve_base(
     origin: &str,
     dir: &Path,
     stored: Option<(String, String)>,
-) -> Result<(String, String), InputErrors> {
+) -> Result<(String, String, Option<PathBuf>), InputErrors> {
     match (&file.campaign.base, &file.base, stored) {
-        (_, _, Some(stored)) => Ok(stored),
+        // A stored base.toml has its tables inline already: it may name no file.
+        (_, _, Some((text, origin))) => Ok((text, origin, None)),
         (Some(_), Some(_), None) | (None, None, None) => Err(map
             .error_at(
                 "campaign",
@@ -450,11 +455,13 @@ fn resolve_base(
                     e.0.first().map_or(String::new(), |x| x.message.clone()),
                 ))
             })?;
-            Ok((t, full.display().to_string()))
+            let folder = full.parent().map(Path::to_path_buf);
+            Ok((t, full.display().to_string(), folder))
         }
         (None, Some(t), None) => Ok((
             toml::to_string(t).map_err(|e| InputErrors::from(map.error_at("base", e.to_string())))?,
             format!("{origin} [base]"),
+            Some(dir.to_path_buf()),
         )),
     }
 }

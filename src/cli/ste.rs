@@ -6,6 +6,7 @@ use crate::outln;
 use geardyn::gear::contact::{PairMesh, PairStiffness, Ste};
 use geardyn::gear::ste::{ReliefFamily, sweep};
 use geardyn::model::MeshModel;
+use geardyn::scenario::pair_table::{self, PairTable, PositionUnit};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -26,6 +27,26 @@ pub struct Args {
     /// Draw STE over the cycle and p2p against relief (.png or .svg).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Write the mesh's pair stiffness k(sigma) as CSV, the format `stiffness.file` reads
+    /// (edit it, or hand it to `stiffness.model = "table"`).
+    #[arg(long, value_name = "FILE.csv")]
+    pair_table: Option<PathBuf>,
+    /// Intervals of the written pair table, equal in sigma.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=9999))]
+    pair_table_intervals: u32,
+}
+
+/// The mesh's pair stiffness at `n` equal intervals of [0, eps] (the ends included).
+fn pair_table(mesh: &PairMesh, n: u32) -> PairTable {
+    let position: Vec<f64> = (0..=n)
+        .map(|i| mesh.eps * f64::from(i) / f64::from(n))
+        .collect();
+    let k_n_m = position.iter().map(|&s| mesh.k_at(s)).collect();
+    PairTable {
+        unit: PositionUnit::Sigma,
+        position,
+        k_n_m,
+    }
 }
 
 /// The mesh as tooth pairs: its own, or the stepped table of its rectangular wave (R1).
@@ -132,6 +153,19 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         um(s.optimum_amount_m),
         describe(&s.optimum)
     )?;
+    if let Some(out) = &a.pair_table {
+        let t = pair_table(&bare, a.pair_table_intervals);
+        let comment = [
+            format!(
+                "pair stiffness of mesh {} of {} at {} equal intervals of the path (contact ratio {})",
+                m.id, compiled.provenance.name, a.pair_table_intervals, mesh.eps
+            ),
+            "sigma: base pitches from the start of contact A; k_N_m: one tooth pair [N/m]".into(),
+            format!("written by geardyn {}", geardyn::VERSION),
+        ];
+        geardyn::sinks::atomic::write(out, pair_table::to_csv(&t, &comment).as_bytes())?;
+        outln!("wrote {} ({} rows)", out.display(), t.position.len())?;
+    }
     if let Some(out) = &a.plot {
         let mut curves = vec![("no relief".to_string(), none.tt.clone(), none.u_m.clone())];
         if !mesh.reliefs.is_empty() {

@@ -336,6 +336,21 @@ fn mesh(
             }
         }
     }
+    if model != StiffnessModel::Table {
+        let st = &m.stiffness;
+        for (f, given) in [
+            ("sigma", st.sigma.is_some()),
+            ("s_mm", st.s_mm.is_some()),
+            ("k_N_m", st.k_N_m.is_some()),
+        ] {
+            if given {
+                out.warnings.push(format!(
+                    "meshes.{id}.stiffness.{f} is not used: stiffness.model = \"{}\", not \"table\"",
+                    model_name(model)
+                ));
+            }
+        }
+    }
     if !per_pair && m.modification.rho_um > 0.0 && (eps.is_nan() || eps >= 2.0) {
         c.fail(
             &format!("meshes.{id}.modification.rho_um"),
@@ -420,7 +435,7 @@ fn mesh(
                 per_pair,
             }
         }
-        StiffnessModel::Table => match table(c, id, m, eps) {
+        StiffnessModel::Table => match table(c, id, m, eps, out.geometry.as_ref()) {
             Some(t) => MeshStiffness::Pairs {
                 stiffness: t,
                 reliefs: Vec::new(),
@@ -551,11 +566,56 @@ fn relief(
     })
 }
 
-/// A user table k(sigma): nodes ascending, covering the path, values plausible.
-fn table(c: &mut Checker, id: &str, m: &Mesh, eps: f64) -> Option<PairStiffness> {
+/// A user table k(sigma): nodes ascending, covering the path, values plausible. Positions in
+/// mm along the line of action (`s_mm`) become sigma through the base pitch.
+fn table(
+    c: &mut Checker,
+    id: &str,
+    m: &Mesh,
+    eps: f64,
+    pair: Option<&PairGeometry>,
+) -> Option<PairStiffness> {
     let at = |f: &str| format!("meshes.{id}.stiffness.{f}");
-    let (Some(sigma), Some(k)) = (&m.stiffness.sigma, &m.stiffness.k_N_m) else {
-        c.fail(&at("sigma"), "stiffness.model = \"table\" needs sigma = [...] (path positions in base pitches from the start of contact, 0 to eps) and k_N_m = [...]".into());
+    let st = &m.stiffness;
+    if st.file.is_some() {
+        // Files are read (and inlined) when a scenario file is loaded, not by --set or an axis.
+        c.fail(
+            &at("file"),
+            "a table file is read when the scenario file is loaded; it cannot be set by --set or a campaign axis".into(),
+        );
+        return None;
+    }
+    let from_mm;
+    let sigma = match (&st.sigma, &st.s_mm) {
+        (Some(_), Some(_)) => {
+            c.fail(&at("s_mm"), "give sigma or s_mm, not both".into());
+            return None;
+        }
+        (Some(s), None) => s,
+        (None, Some(mm)) => {
+            let Some(p) = pair else {
+                c.fail(
+                    &at("s_mm"),
+                    "positions in mm need the gears' geometry (for the base pitch): give sigma in base pitches instead".into(),
+                );
+                return None;
+            };
+            from_mm = mm
+                .iter()
+                .map(|x| x * 1e-3 / p.base_pitch_m)
+                .collect::<Vec<_>>();
+            &from_mm
+        }
+        (None, None) => {
+            c.fail(&at("sigma"), "stiffness.model = \"table\" needs sigma = [...] (path positions in base pitches from the start of contact, 0 to eps) or s_mm = [...] (mm along the line of action), and k_N_m = [...]; or file = \"table.csv\"".into());
+            return None;
+        }
+    };
+    let Some(k) = &st.k_N_m else {
+        c.fail(
+            &at("k_N_m"),
+            "missing: the pair stiffness at each position [N/m]".into(),
+        );
         return None;
     };
     if sigma.len() != k.len() || sigma.len() < 2 {
@@ -583,19 +643,22 @@ fn table(c: &mut Checker, id: &str, m: &Mesh, eps: f64) -> Option<PairStiffness>
         );
         return None;
     }
-    // The table must cover the path to round-off of the contact ratio.
+    // The table must cover the path [0, eps] (nodes beyond it are allowed and never reached);
+    // 1e-9 of eps forgives the round-off of a table written from this path.
     let cover = 1e-9 * eps;
-    if sigma[0] > cover
-        || *sigma.last()? < eps - cover
-        || sigma[0] < -cover
-        || *sigma.last()? > eps + cover
-    {
+    let (first, last) = (sigma[0], *sigma.last()?);
+    if first > cover || last < eps - cover {
+        let (field, unit, scale) = match pair {
+            Some(p) if st.s_mm.is_some() => ("s_mm", "mm", p.base_pitch_m * 1e3),
+            _ => ("sigma", "base pitches", 1.0),
+        };
         c.fail(
-            &at("sigma"),
+            &at(field),
             format!(
-                "must run from 0 to the contact ratio {eps:.9}, got {} to {}",
-                sigma[0],
-                sigma.last()?
+                "must cover the path of contact, 0 to {:.9} {unit} (contact ratio {eps:.9}); the table covers {} to {}",
+                eps * scale,
+                first * scale,
+                last * scale
             ),
         );
         return None;

@@ -6,7 +6,9 @@
 //! the provenance (name, resolved TOML, fingerprint) that travels beside the compiled model.
 
 mod derive;
+mod inline_tables;
 mod overrides;
+pub mod pair_table;
 mod position;
 mod schema;
 mod validate;
@@ -161,15 +163,32 @@ pub struct Base {
 }
 
 impl Base {
-    /// Parse and validate scenario text. `origin` names it in error messages.
+    /// Parse and validate scenario text. `origin` names it in error messages. The text cannot
+    /// name files (a `stiffness.file` is refused): see [`Base::parse_in`].
     pub fn parse(text: &str, origin: &str) -> Result<Self, InputErrors> {
+        Self::parse_in(text, origin, None)
+    }
+
+    /// Parse and validate scenario text read from a file in folder `dir`, against which the
+    /// files it names (`stiffness.file`) are read. Their contents are written inline into the
+    /// resolved scenario, so it reproduces the run without them; errors still point at the
+    /// text as written (or at the named file's line and column).
+    pub fn parse_in(text: &str, origin: &str, dir: Option<&Path>) -> Result<Self, InputErrors> {
         check_size(text.len() as u64, origin)?;
         let map = SourceMap::new(text, origin)?;
-        let scenario: Scenario = map.parse_as()?;
+        let mut scenario: Scenario = map.parse_as()?;
+        let mut doc = map.document_mut();
+        let resolved = if inline_tables::inline(&mut scenario, &mut doc, &map, dir)? {
+            let t = doc.to_string();
+            check_size(t.len() as u64, &format!("{origin} with its tables inline"))?;
+            t
+        } else {
+            text.to_string()
+        };
         let (topology, derived) = validate::validate(&scenario, &map, &[], None)?;
-        let provenance = Provenance::new(&scenario.meta.name, text.to_string());
+        let provenance = Provenance::new(&scenario.meta.name, resolved);
         Ok(Self {
-            doc: map.document_mut(),
+            doc,
             map,
             valid: ValidScenario {
                 scenario,
@@ -262,10 +281,10 @@ pub fn read_input(path: &Path, what: &str) -> Result<String, InputErrors> {
     std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read {what}: {e}")))
 }
 
-/// Read, override and validate a scenario file.
+/// Read, override and validate a scenario file (the files it names are read beside it).
 pub fn load(path: &Path, overrides: &[Override]) -> Result<ValidScenario, InputErrors> {
     let text = read_input(path, "scenario")?;
-    from_str(&text, &path.display().to_string(), overrides)
+    Base::parse_in(&text, &path.display().to_string(), path.parent())?.with_overrides(overrides)
 }
 
 /// Parse, override and validate scenario text. `origin` names it in error messages.

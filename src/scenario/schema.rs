@@ -214,8 +214,16 @@ pub struct Stiffness {
     /// `table`: pair stiffness k_N_m at normalised path positions sigma in [0, eps], ascending.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma: Option<Vec<f64>>,
+    /// `table`: the positions as mm along the line of action from the start of contact
+    /// (instead of sigma; needs the gears' geometry for the base pitch).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub s_mm: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k_N_m: Option<Vec<f64>>,
+    /// `table`: a CSV file (see [`super::pair_table`]) relative to the scenario file's folder,
+    /// read when the scenario is loaded and written inline into the resolved scenario.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,0 +1,108 @@
+//! `stiffness.file`: each mesh's pair-stiffness CSV is read once, when the scenario is loaded,
+//! and written inline (`sigma` or `s_mm`, and `k_N_m`) into the parsed scenario and into the
+//! document that becomes the resolved scenario. Every output then holds the numbers it ran
+//! with, a campaign's base.toml needs no file beside it, and a changed CSV changes the
+//! fingerprint.
+
+use super::pair_table::{self, PairTable, PositionUnit};
+use super::{InputError, InputErrors, Scenario, SourceMap, sha256_hex};
+use std::path::Path;
+
+/// Inline every mesh's table file. Returns whether any was inlined.
+pub(super) fn inline(
+    scenario: &mut Scenario,
+    doc: &mut toml_edit::DocumentMut,
+    map: &SourceMap,
+    dir: Option<&Path>,
+) -> Result<bool, InputErrors> {
+    let mut errors = Vec::new();
+    let mut any = false;
+    for (id, mesh) in scenario.meshes.iter_mut() {
+        let Some(file) = mesh.stiffness.file.take() else {
+            continue;
+        };
+        let field = format!("meshes.{id}.stiffness.file");
+        let s = &mut mesh.stiffness;
+        if s.sigma.is_some() || s.s_mm.is_some() || s.k_N_m.is_some() {
+            errors.push(map.error_at(
+                &field,
+                "give the table as a file or inline (sigma or s_mm, and k_N_m), not both",
+            ));
+            continue;
+        }
+        let Some(dir) = dir else {
+            errors.push(map.error_at(
+                &field,
+                "a table file is read from the scenario file's folder, and this scenario was not read from a file: give sigma (or s_mm) and k_N_m inline",
+            ));
+            continue;
+        };
+        let path = dir.join(&file);
+        let table = match pair_table::read(&path) {
+            Ok(t) => t,
+            Err(e) => {
+                errors.push(table_error(map, &field, &file, &path, e));
+                continue;
+            }
+        };
+        let digest = std::fs::read(&path).map_or_else(|_| String::new(), |b| sha256_hex(&b));
+        write_inline(doc, id, &table, &format!("{file} (sha256 {digest})"));
+        match table.unit {
+            PositionUnit::Sigma => s.sigma = Some(table.position),
+            PositionUnit::Millimetre => s.s_mm = Some(table.position),
+        }
+        s.k_N_m = Some(table.k_n_m);
+        any = true;
+    }
+    if errors.is_empty() {
+        Ok(any)
+    } else {
+        Err(InputErrors(errors))
+    }
+}
+
+/// A problem inside the CSV is reported at its own line and column; one reading it at the
+/// `file` field of the scenario.
+fn table_error(
+    map: &SourceMap,
+    field: &str,
+    file: &str,
+    path: &Path,
+    e: pair_table::TableError,
+) -> InputError {
+    match e.line_col {
+        Some(line_col) => InputError {
+            origin: path.display().to_string(),
+            line_col: Some(line_col),
+            field: Some(field.to_string()),
+            message: e.message,
+        },
+        None => map.error_at(field, format!("{file}: {}", e.message)),
+    }
+}
+
+/// Replace `file` by the table's arrays in the document, with a comment naming the source where
+/// the stiffness is a standard table (an inline table cannot hold comments).
+fn write_inline(doc: &mut toml_edit::DocumentMut, id: &str, t: &PairTable, source: &str) {
+    let Some(item) = doc
+        .get_mut("meshes")
+        .and_then(|m| m.get_mut(id))
+        .and_then(|m| m.get_mut("stiffness"))
+    else {
+        return;
+    };
+    // A dotted `stiffness.file = ...` inside [meshes.<id>] takes no comment between its keys.
+    let standard = item.as_table().is_some_and(|t| !t.is_dotted());
+    let Some(table) = item.as_table_like_mut() else {
+        return;
+    };
+    table.remove("file");
+    let array = |v: &[f64]| toml_edit::value(v.iter().copied().collect::<toml_edit::Array>());
+    let position = t.unit.header();
+    table.insert(position, array(&t.position));
+    table.insert(pair_table::K_N_M, array(&t.k_n_m));
+    if standard && let Some(mut key) = table.key_mut(position) {
+        key.leaf_decor_mut()
+            .set_prefix(format!("# pair stiffness from {source}\n"));
+    }
+}
