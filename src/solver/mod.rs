@@ -14,6 +14,7 @@ use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
 use dopri::Dopri5;
 use rk4::Rk4;
+use std::ops::Not as _;
 use std::time::Instant;
 
 /// Breakpoints (and grid times) closer than this fraction of the grid step are one instant:
@@ -370,9 +371,15 @@ impl<'m> Simulation<'m> {
     }
 
     fn check_divergence(&self) -> Result<(), SimError> {
-        // x * 0 is 0 for a finite x and NaN otherwise: one branch-free sum per step (it
-        // vectorises), the search for the culprit only when there is one.
-        let all_finite = self.y.iter().map(|x| x * 0.0).sum::<f64>() == 0.0;
+        // A value is non-finite iff its exponent bits are all ones: an integer OR over the
+        // state (associative, so it vectorises, unlike a float sum), branch-free every step; the
+        // search for the culprit only when there is one.
+        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+        let all_finite = self
+            .y
+            .iter()
+            .fold(false, |bad, x| bad | (x.to_bits() & EXPONENT == EXPONENT))
+            .not();
         if let Some(i) = (!all_finite)
             .then(|| self.y.iter().position(|x| !x.is_finite()))
             .flatten()

@@ -54,9 +54,13 @@ fn structure<'a>(model: &Model, y: &[f64], dy: &'a mut [f64]) -> &'a mut [f64] {
     {
         *a = f - k * q - c * v;
     }
+    // All three cut to n, so once q[i] and q[j] are in bounds the compiler drops the checks
+    // on v and acc (two checks per pair instead of six).
+    let (v, acc) = (&v[..n], &mut acc[..n]);
     for &(i, j, k, c) in &st.pairs {
-        acc[i] -= k * q[j] + c * v[j];
-        acc[j] -= k * q[i] + c * v[i];
+        let (qi, qj) = (q[i], q[j]);
+        acc[i] -= k * qj + c * v[j];
+        acc[j] -= k * qi + c * v[i];
     }
     acc
 }
