@@ -85,6 +85,22 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     })
 }
 
+/// A scenario file and the `--set`s on it: what `run`, `modes` and `ste` take.
+#[derive(clap::Args, Clone)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    #[command(flatten)]
+    pub set: SetArgs,
+}
+
+impl ScenarioArgs {
+    /// Load, override, validate and compile it.
+    pub fn load(&self) -> anyhow::Result<geardyn::model::Compiled> {
+        load_model(&self.scenario, &self.set.set)
+    }
+}
+
 /// `--set KEY=VALUE`, repeatable.
 #[derive(clap::Args, Clone)]
 pub struct SetArgs {

@@ -1,21 +1,18 @@
-use super::{SetArgs, load_model};
+use super::ScenarioArgs;
 use crate::outln;
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scenario file (TOML).
-    scenario: PathBuf,
     #[command(flatten)]
-    set: SetArgs,
+    scenario: ScenarioArgs,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
 }
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
-    let compiled = load_model(&a.scenario, &a.set.set)?;
+    let compiled = a.scenario.load()?;
     let modes = geardyn::model::modes::modes(&compiled.model)?;
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&modes)?)?;

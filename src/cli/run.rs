@@ -1,4 +1,4 @@
-use super::{LiveArgs, SetArgs, WorkArgs, load_model};
+use super::{LiveArgs, ScenarioArgs, WorkArgs};
 use crate::outln;
 use geardyn::run::{Precision, RunOptions, default_out_dir, run_in_folder};
 use geardyn::work::Work;
@@ -7,10 +7,8 @@ use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scenario file (TOML).
-    scenario: PathBuf,
     #[command(flatten)]
-    set: SetArgs,
+    scenario: ScenarioArgs,
     /// Output folder [default: geardyn-out/<scenario name>].
     #[arg(long)]
     out: Option<PathBuf>,
@@ -31,7 +29,7 @@ pub struct Args {
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let formats = super::parse_formats(&a.formats)?;
-    let compiled = load_model(&a.scenario, &a.set.set)?;
+    let compiled = a.scenario.load()?;
     super::print_warnings(&compiled.model.warnings);
     a.work.check(&Work::of_run(
         &compiled.model,
@@ -39,7 +37,9 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         a.every,
         a.precision,
     ))?;
-    let out = a.out.unwrap_or_else(|| default_out_dir(&a.scenario));
+    let out = a
+        .out
+        .unwrap_or_else(|| default_out_dir(&a.scenario.scenario));
     let opts = RunOptions {
         every: a.every,
         formats: formats.clone(),

@@ -1,7 +1,7 @@
 //! `geardyn ste`: the static transmission error of a mesh under its design load over one mesh
 //! cycle (CONTACT.md section 5), and the relief amount that minimises its peak-to-peak value.
 
-use super::{SetArgs, load_model};
+use super::ScenarioArgs;
 use crate::outln;
 use geardyn::gear::contact::{PairMesh, PairStiffness, Ste};
 use geardyn::gear::ste::{ReliefFamily, sweep};
@@ -12,10 +12,8 @@ use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scenario file (TOML).
-    scenario: PathBuf,
     #[command(flatten)]
-    set: SetArgs,
+    scenario: ScenarioArgs,
     /// Mesh id [default: the first mesh].
     #[arg(long)]
     mesh: Option<String>,
@@ -101,7 +99,7 @@ fn describe(s: &Ste) -> String {
 }
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
-    let compiled = load_model(&a.scenario, &a.set.set)?;
+    let compiled = a.scenario.load()?;
     super::print_warnings(&compiled.model.warnings);
     let model = &compiled.model;
     let m = match &a.mesh {

@@ -529,7 +529,15 @@ fn relief(
             return None;
         }
         (Some(mm), None) => {
-            let p_b = pair.map(|p| p.base_pitch_m)?;
+            let Some(p_b) = pair.map(|p| p.base_pitch_m) else {
+                // Relief needs per_pair, which derives the geometry; kept as an error, not a
+                // silently dropped relief, should that ever change.
+                c.fail(
+                    &at("length_mm"),
+                    "a length in mm needs the gears' geometry (for the base pitch): give length_fraction instead".into(),
+                );
+                return None;
+            };
             if !c.finite(&at("length_mm"), mm) {
                 return None;
             }
