@@ -26,7 +26,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
     /// Write the mesh's pair stiffness k(sigma) as CSV, the format `stiffness.file` reads
-    /// (edit it, or hand it to `stiffness.model = "table"`).
+    /// (edit it, or hand it to `stiffness.model = "table"`). Sampled at equal intervals: the
+    /// jumps of a stepped (rectangular) table become ramps one interval wide.
     #[arg(long, value_name = "FILE.csv")]
     pair_table: Option<PathBuf>,
     /// Intervals of the written pair table, equal in sigma.
