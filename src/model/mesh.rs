@@ -2,6 +2,7 @@
 //! as a time-varying backlash (eq. 5) and the piecewise force law (eqs. 1 and 6), with the sign
 //! corrections of MODEL.md section 3 (all terms follow from d lambda / d q).
 
+use super::Dof;
 use crate::gear::contact::{PairMesh, PairSet, drive_force};
 use crate::gear::geometry::MAX_PAIRS;
 use crate::gear::pe::ChebyshevTable;
@@ -52,6 +53,9 @@ impl Harmonic {
     }
 }
 
+/// The DOFs of a gear that a spur mesh couples (eq. 2): the axial z has no term in G_s.
+pub const COUPLED: [Dof; 3] = [Dof::X, Dof::Y, Dof::Theta];
+
 /// Everything the right-hand side needs of a mesh, fixed at compile time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshModel {
@@ -62,11 +66,11 @@ pub struct MeshModel {
     /// The six non-zero entries of G_s (x, y, theta of driver and driven; z does not couple).
     pub dofs: [usize; 6],
     pub coef: [f64; 6],
-    /// The same G_s as two gears' blocks of 4 DOF (x, y, z, theta; z has 0): first DOF index
-    /// of each block and its coefficients. The right-hand side reads these, one bounds check
-    /// per block instead of one per entry.
+    /// The same G_s by gear: the first DOF index of each gear's block of 4 (x, y, z, theta)
+    /// and the coefficients of its [`COUPLED`] DOFs. The right-hand side reads these, one
+    /// bounds check per block instead of one per entry, and no term for z.
     pub gear_dofs: [usize; 2],
-    pub gear_coef: [[f64; 4]; 2],
+    pub gear_coef: [[f64; 3]; 2],
     pub period_s: f64,
     pub phase: f64,
     pub contact_ratio: f64,
@@ -231,9 +235,9 @@ impl MeshModel {
         let mut lambda_dot = exc.1;
         for (&base, c) in self.gear_dofs.iter().zip(&self.gear_coef) {
             let (qg, vg) = (&q[base..base + 4], &v[base..base + 4]);
-            for k in 0..4 {
-                lambda += c[k] * qg[k];
-                lambda_dot += c[k] * vg[k];
+            for (c, d) in c.iter().zip(COUPLED) {
+                lambda += c * qg[d.offset()];
+                lambda_dot += c * vg[d.offset()];
             }
         }
         match &self.pairs {
@@ -331,8 +335,9 @@ impl MeshModel {
     #[inline(always)]
     pub fn scatter_force(&self, force: f64, acc: &mut [f64]) {
         for (&base, c) in self.gear_dofs.iter().zip(&self.gear_coef) {
-            for (a, c) in acc[base..base + 4].iter_mut().zip(c) {
-                *a -= force * c;
+            let a = &mut acc[base..base + 4];
+            for (c, d) in c.iter().zip(COUPLED) {
+                a[d.offset()] -= force * c;
             }
         }
     }

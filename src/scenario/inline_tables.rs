@@ -106,3 +106,55 @@ fn write_inline(doc: &mut toml_edit::DocumentMut, id: &str, t: &PairTable, sourc
             .set_prefix(format!("# pair stiffness from {source}\n"));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The three ways TOML can spell the stiffness table all come out valid, with the arrays
+    /// in place of `file` (and a comment where TOML allows one).
+    #[test]
+    fn inlines_into_standard_dotted_and_inline_tables() {
+        let t = PairTable {
+            unit: PositionUnit::Sigma,
+            position: vec![0.0, 1.5],
+            k_n_m: vec![3e8, 2.5e8],
+        };
+        let cases = [
+            (
+                "[meshes.m1.stiffness]\nmodel = \"table\"\nfile = \"k.csv\"\n",
+                true,
+            ),
+            (
+                "[meshes.m1]\nstiffness.model = \"table\"\nstiffness.file = \"k.csv\"\n",
+                false,
+            ),
+            (
+                "[meshes.m1]\nstiffness = { model = \"table\", file = \"k.csv\" }\n",
+                false,
+            ),
+        ];
+        for (text, comment) in cases {
+            let mut doc: toml_edit::DocumentMut = text.parse().unwrap();
+            write_inline(&mut doc, "m1", &t, "k.csv (sha256 x)");
+            let out = doc.to_string();
+            let back: toml::Value = toml::from_str(&out).unwrap_or_else(|e| panic!("{out}\n{e}"));
+            let s = &back["meshes"]["m1"]["stiffness"];
+            assert_eq!(s.get("file"), None, "{out}");
+            assert_eq!(s["model"].as_str(), Some("table"), "{out}");
+            let sigma: Vec<f64> = s["sigma"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_float().unwrap())
+                .collect();
+            assert_eq!(sigma, t.position, "{out}");
+            assert_eq!(s["k_N_m"].as_array().unwrap().len(), 2, "{out}");
+            assert_eq!(
+                out.contains("# pair stiffness from k.csv"),
+                comment,
+                "{out}"
+            );
+        }
+    }
+}
