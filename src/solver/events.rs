@@ -62,13 +62,33 @@ fn first_change(model: &Model, start: &[MeshState], end: &[MeshState]) -> usize 
         .map_or(0, |(s, _)| s)
 }
 
-/// The step's start state and scratch for probes, allocated once per run.
-pub struct EventLocator {
-    y0: Vec<f64>,
-    exc0: Vec<(f64, f64)>,
+/// A state reached by a trial step: y, the excitation and the mesh states at its end.
+#[derive(Default)]
+struct Probe {
     y: Vec<f64>,
     exc: Vec<(f64, f64)>,
     states: Vec<MeshState>,
+}
+
+impl Probe {
+    fn new(n_state: usize, n_mesh: usize) -> Self {
+        Self {
+            y: vec![0.0; n_state],
+            exc: vec![(0.0, 0.0); n_mesh],
+            states: vec![MeshState::default(); n_mesh],
+        }
+    }
+}
+
+/// The step's start state, scratch for probes and the probe at the upper end of the bracket,
+/// allocated once per run.
+pub struct EventLocator {
+    y0: Vec<f64>,
+    exc0: Vec<(f64, f64)>,
+    probe: Probe,
+    /// The last probe on the new side of the change: the state at the time `locate` returns,
+    /// so the step need not be integrated to it once more.
+    after: Probe,
 }
 
 impl EventLocator {
@@ -76,10 +96,18 @@ impl EventLocator {
         Self {
             y0: vec![0.0; n_state],
             exc0: vec![(0.0, 0.0); n_mesh],
-            y: vec![0.0; n_state],
-            exc: vec![(0.0, 0.0); n_mesh],
-            states: vec![MeshState::default(); n_mesh],
+            probe: Probe::new(n_state, n_mesh),
+            after: Probe::new(n_state, n_mesh),
         }
+    }
+
+    /// The state at the time the last [`locate`](Self::locate) returned, when that time is a
+    /// probe's (earlier than the step's end): what [`restep`](Self::restep) to it would give,
+    /// bit for bit, without the trial step.
+    pub fn state_after(&self, y: &mut [f64], exc: &mut [(f64, f64)], states: &mut [MeshState]) {
+        y.copy_from_slice(&self.after.y);
+        exc.copy_from_slice(&self.after.exc);
+        states.copy_from_slice(&self.after.states);
     }
 
     /// Remember the state at the start of a step.
@@ -136,18 +164,27 @@ impl EventLocator {
             };
             // Keep away from the ends, so the bracket shrinks every time.
             let mid = estimate.clamp(lo + 0.25 * tol, hi - 0.25 * tol);
-            let mut y = std::mem::take(&mut self.y);
-            let mut exc = std::mem::take(&mut self.exc);
-            let mut states = std::mem::take(&mut self.states);
-            evals += self.restep(rk, model, segs, t0, mid, &mut y, &mut exc, &mut states);
-            let f_mid = contact_distance(model, track, start, end, &states);
+            let mut p = std::mem::take(&mut self.probe);
+            evals += self.restep(
+                rk,
+                model,
+                segs,
+                t0,
+                mid,
+                &mut p.y,
+                &mut p.exc,
+                &mut p.states,
+            );
+            let f_mid = contact_distance(model, track, start, end, &p.states);
             // Illinois: halve the kept end's distance when the same end is kept twice.
-            if contact_changed(start, &states) {
+            if contact_changed(start, &p.states) {
                 (hi, f_hi) = (mid, f_mid);
                 if last == 1 {
                     f_lo *= 0.5;
                 }
                 last = 1;
+                // Keep this probe as the state at hi; the old one becomes scratch.
+                std::mem::swap(&mut p, &mut self.after);
             } else {
                 (lo, f_lo) = (mid, f_mid);
                 if last == -1 {
@@ -155,7 +192,7 @@ impl EventLocator {
                 }
                 last = -1;
             }
-            (self.y, self.exc, self.states) = (y, exc, states);
+            self.probe = p;
         }
         (hi, evals)
     }

@@ -14,7 +14,6 @@ use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
 use dopri::Dopri5;
 use rk4::Rk4;
-use std::ops::Not as _;
 use std::time::Instant;
 
 /// Breakpoints (and grid times) closer than this fraction of the grid step are one instant:
@@ -338,16 +337,9 @@ impl<'m> Simulation<'m> {
                     );
                     self.rhs_evals += evals;
                     if after < target {
-                        self.rhs_evals += self.events.restep(
-                            rk,
-                            model,
-                            segs,
-                            t0,
-                            after,
-                            &mut self.y,
-                            &mut self.exc,
-                            &mut self.end_states,
-                        );
+                        // A probe ended there: its state is the step to `after`.
+                        self.events
+                            .state_after(&mut self.y, &mut self.exc, &mut self.end_states);
                         reached = after;
                     }
                 }
@@ -371,15 +363,20 @@ impl<'m> Simulation<'m> {
     }
 
     fn check_divergence(&self) -> Result<(), SimError> {
-        // A value is non-finite iff its exponent bits are all ones: an integer OR over the
-        // state (associative, so it vectorises, unlike a float sum), branch-free every step; the
-        // search for the culprit only when there is one.
-        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-        let all_finite = self
-            .y
-            .iter()
-            .fold(false, |bad, x| bad | (x.to_bits() & EXPONENT == EXPONENT))
-            .not();
+        // x * 0 is 0 for a finite x and NaN otherwise. Summed in four independent lanes (a
+        // single float sum cannot be reordered, so it would not vectorise), branch-free every
+        // step; the search for the culprit only when there is one.
+        let mut lanes = [0.0f64; 4];
+        let chunks = self.y.chunks_exact(4);
+        for x in chunks.remainder() {
+            lanes[0] += x * 0.0;
+        }
+        for c in chunks {
+            for (l, x) in lanes.iter_mut().zip(c) {
+                *l += x * 0.0;
+            }
+        }
+        let all_finite = lanes.iter().sum::<f64>() == 0.0;
         if let Some(i) = (!all_finite)
             .then(|| self.y.iter().position(|x| !x.is_finite()))
             .flatten()
@@ -439,5 +436,34 @@ impl<'m> Simulation<'m> {
         observer
             .sample(&sample)
             .map_err(|error| RunError::Observer { t_s, error })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{SINGLE_PAIR, model};
+
+    #[test]
+    fn a_non_finite_value_anywhere_in_the_state_stops_the_run_naming_it() {
+        // The check sums in four lanes and a remainder: every position must be seen, as NaN,
+        // +inf and -inf, and a finite state must pass.
+        let m = model(SINGLE_PAIR, &[]);
+        let mut sim = Simulation::new(&m).unwrap();
+        assert!(sim.check_divergence().is_ok());
+        let n = m.n_dof;
+        for i in 0..2 * n {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let keep = sim.y[i];
+                sim.y[i] = bad;
+                let Err(SimError::Diverged { what, .. }) = sim.check_divergence() else {
+                    panic!("{bad} at {i} not caught");
+                };
+                let label = m.dof_label(i % n);
+                assert!(what.contains(&label), "{i}: {what}");
+                sim.y[i] = keep;
+            }
+        }
+        assert!(sim.check_divergence().is_ok());
     }
 }
