@@ -46,16 +46,11 @@ fn cpu_time_s() -> f64 {
 fn timed(n: usize, mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<(f64, f64)> {
     let (mut wall, mut cpu) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for _ in 0..n.max(1) {
-        let (t0, c0) = (Instant::now(), cpu_time_s());
-        f()?;
-        wall.push(t0.elapsed().as_secs_f64());
-        cpu.push(cpu_time_s() - c0);
+        let (w, c) = once(&mut f)?;
+        wall.push(w);
+        cpu.push(c);
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    Ok((median(&mut wall), median(&mut cpu)))
+    Ok((median(wall), median(cpu)))
 }
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {

@@ -38,14 +38,16 @@ pub(super) fn inline(
             continue;
         };
         let path = dir.join(&file);
-        let table = match pair_table::read(&path) {
-            Ok(t) => t,
+        // Read once: the numbers inlined and the digest named beside them are of one text.
+        let read = pair_table::read_text(&path)
+            .and_then(|text| Ok((pair_table::parse(&text)?, sha256_hex(text.as_bytes()))));
+        let (table, digest) = match read {
+            Ok(r) => r,
             Err(e) => {
                 errors.push(table_error(map, &field, &file, &path, e));
                 continue;
             }
         };
-        let digest = std::fs::read(&path).map_or_else(|_| String::new(), |b| sha256_hex(&b));
         write_inline(doc, id, &table, &format!("{file} (sha256 {digest})"));
         match table.unit {
             PositionUnit::Sigma => s.sigma = Some(table.position),

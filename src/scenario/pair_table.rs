@@ -226,15 +226,19 @@ pub fn to_csv(table: &PairTable, comment: &[String]) -> String {
     out
 }
 
-/// Read a table file, refusing one over the scenario size limit before reading it.
-pub fn read(path: &Path) -> Result<PairTable, TableError> {
-    let text = super::read_input(path, "pair-stiffness table").map_err(|e| {
+/// A table file's text, refused over the scenario size limit before it is read.
+pub fn read_text(path: &Path) -> Result<String, TableError> {
+    super::read_input(path, "pair-stiffness table").map_err(|e| {
         TableError::at(
             None,
             e.0.first().map_or(String::new(), |x| x.message.clone()),
         )
-    })?;
-    parse(&text)
+    })
+}
+
+/// Read and parse a table file.
+pub fn read(path: &Path) -> Result<PairTable, TableError> {
+    parse(&read_text(path)?)
 }
 
 #[cfg(test)]
