@@ -5,7 +5,7 @@
 mod common;
 
 use common::{TempDir, example_model, geardyn, model, model_from_str, ok, refused, s, series};
-use common::{simulate, trains};
+use common::{compiled_at, simulate, trains};
 use geardyn::metrics::RunMetrics;
 
 /// R1 is exact (CONTACT.md section 4): the stepped per-pair mesh and the wave give the same
@@ -277,12 +277,9 @@ fn table_pair(dir: &std::path::Path, stiffness: &str) -> std::path::PathBuf {
 /// The single pair's contact ratio (tests/data/trains/single_pair.toml).
 const SINGLE_PAIR_EPS: &str = "1.6987041567932457";
 
-fn load(path: &std::path::Path, sets: &[String]) -> geardyn::scenario::ValidScenario {
-    geardyn::scenario::load(path, &common::overrides(sets)).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn run(v: geardyn::scenario::ValidScenario) -> RunMetrics {
-    simulate(&geardyn::model::compile(v).model)
+/// Simulate a scenario file (the files it names beside it) with `--set` overrides.
+fn run(path: &std::path::Path, sets: &[String]) -> RunMetrics {
+    simulate(&compiled_at(path, sets).model)
 }
 
 #[test]
@@ -298,7 +295,7 @@ fn constant_pair_table_reproduces_the_rectangular_wave() {
         &format!("{{ model = \"table\", sigma = [0.0, {SINGLE_PAIR_EPS}], k_N_m = [4e8, 4e8] }}"),
     );
     let start = s(&["solver.start=\"rest\""]);
-    let table = run(load(&path, &start));
+    let table = run(&path, &start);
     let wave = simulate(&model_from_str(
         trains::SINGLE_PAIR,
         &s(&[
@@ -321,13 +318,13 @@ fn csv_table_runs_as_its_inline_copy_and_travels_inline() {
     let inline = format!(
         "{{ model = \"table\", sigma = [0.0, 0.4, 0.85, 1.3, {SINGLE_PAIR_EPS}], k_N_m = [3.0e8, 4.2e8, 4.6e8, 4.1e8, 2.9e8] }}"
     );
-    let from_file = load(
+    let from_file = compiled_at(
         &table_pair(t.path(), "{ model = \"table\", file = \"k.csv\" }"),
         &[],
     );
-    let resolved = from_file.provenance().resolved_toml.clone();
-    let a = run(from_file);
-    let b = run(load(&table_pair(t.path(), &inline), &[]));
+    let resolved = from_file.provenance.resolved_toml.clone();
+    let a = simulate(&from_file.model);
+    let b = run(&table_pair(t.path(), &inline), &[]);
     // The same numbers in the same model: bit-identical.
     assert_same_kv(&a, &b, 0.0, "CSV against inline");
     // The resolved scenario holds the table, not the file name, and reproduces the run
@@ -337,8 +334,8 @@ fn csv_table_runs_as_its_inline_copy_and_travels_inline() {
         "{resolved}"
     );
     std::fs::remove_file(t.join("k.csv")).unwrap();
-    let archived = geardyn::scenario::from_str(&resolved, "archived", &[]).unwrap();
-    assert_same_kv(&run(archived), &a, 0.0, "resolved scenario");
+    let archived = common::model_from_str(&resolved, &[]);
+    assert_same_kv(&simulate(&archived), &a, 0.0, "resolved scenario");
 }
 
 #[test]
@@ -367,8 +364,8 @@ fn table_positions_in_mm_are_sigma_times_the_base_pitch() {
     let text = std::fs::read_to_string(&example).unwrap();
     std::fs::write(t.join("s.toml"), text).unwrap();
     let short = s(&["solver.discard_cycles=100", "solver.record_cycles=20"]);
-    let a = run(load(&t.join("s.toml"), &short));
-    let b = run(load(&example, &short));
+    let a = run(&t.join("s.toml"), &short);
+    let b = run(&example, &short);
     assert_same_kv(&a, &b, MM_KV_REL, "s_mm against sigma");
 }
 

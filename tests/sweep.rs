@@ -96,6 +96,18 @@ fn resonance_rpm(scenario: &Path, sets: &[&str]) -> f64 {
     60.0 * f / 27.0
 }
 
+/// Every point's stored final state (state.json) is byte for byte the same in both archives.
+fn assert_same_states(a: &std::path::Path, b: &std::path::Path, runs: usize) {
+    for i in 0..runs {
+        let state = format!("runs/run_id=r{i:05}/state.json");
+        assert_eq!(
+            std::fs::read(a.join(&state)).unwrap(),
+            std::fs::read(b.join(&state)).unwrap(),
+            "{state}"
+        );
+    }
+}
+
 #[test]
 fn linear_system_has_one_branch_with_its_peak_at_the_natural_frequency() {
     // Constant stiffness, no backlash (so the back side is the same spring) and harmonic TE:
@@ -290,14 +302,7 @@ fn killed_chain_resumes_to_the_uninterrupted_archive() {
     assert!(at_kill < runs, "the sweep finished before the kill");
     ok(&geardyn(&args(&killed)));
     assert_eq!(summary_text(&clean), summary_text(&killed));
-    for i in 0..runs {
-        let state = format!("runs/run_id=r{i:05}/state.json");
-        assert_eq!(
-            std::fs::read(clean.join(&state)).unwrap(),
-            std::fs::read(killed.join(&state)).unwrap(),
-            "{state}"
-        );
-    }
+    assert_same_states(&clean, &killed, runs);
 }
 
 #[test]
@@ -326,14 +331,7 @@ fn shards_take_whole_chains_and_give_the_single_process_archive() {
     // chain split across shards would start a point cold and differ here).
     let runs = summary_rows(&single).rows();
     assert_eq!(runs, 18, "9 speeds, up and down");
-    for i in 0..runs {
-        let state = format!("runs/run_id=r{i:05}/state.json");
-        assert_eq!(
-            std::fs::read(single.join(&state)).unwrap(),
-            std::fs::read(sharded.join(&state)).unwrap(),
-            "{state}"
-        );
-    }
+    assert_same_states(&single, &sharded, runs);
 }
 
 #[test]

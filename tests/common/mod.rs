@@ -41,9 +41,13 @@ pub fn example_path(name: &str) -> PathBuf {
 }
 
 pub fn example_model(name: &str, sets: &[String]) -> Model {
-    let valid =
-        scenario::load(&example_path(name), &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
-    geardyn::model::compile(valid).model
+    compiled_at(&example_path(name), sets).model
+}
+
+/// Load (the files it names beside it), override and compile a scenario file.
+pub fn compiled_at(path: &Path, sets: &[String]) -> Compiled {
+    let valid = scenario::load(path, &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
+    geardyn::model::compile(valid)
 }
 
 /// A temporary folder, unique per test and process, removed when dropped.
@@ -130,9 +134,7 @@ pub fn s(items: &[&str]) -> Vec<String> {
 
 /// Compile a shipped scenario with `--set` overrides.
 pub fn compiled(name: &str, sets: &[String]) -> Compiled {
-    let valid =
-        scenario::load(&scenario_path(name), &overrides(sets)).unwrap_or_else(|e| panic!("{e}"));
-    geardyn::model::compile(valid)
+    compiled_at(&scenario_path(name), sets)
 }
 
 pub fn model(name: &str, sets: &[String]) -> Model {
