@@ -560,8 +560,16 @@ fn finish_sinks(sinks: Vec<Box<dyn Sink>>, end: &RunEnd) -> Result<(), OutputErr
 
 /// Simulate without writing anything (benchmarks, tests).
 pub fn simulate(model: &Model) -> Result<RunMetrics, crate::solver::SimError> {
+    simulate_on(model, crate::solver::Isa::detect())
+}
+
+/// [`simulate`] on a given instruction set ([`Simulation::run_on`]).
+pub fn simulate_on(
+    model: &Model,
+    isa: crate::solver::Isa,
+) -> Result<RunMetrics, crate::solver::SimError> {
     Simulation::new(model)?
-        .run(&mut crate::solver::Discard)
+        .run_on(isa, &mut crate::solver::Discard)
         .map_err(|e| match e {
             RunError::Sim(e) => e,
             RunError::Observer { error, .. } => match error {},

@@ -27,6 +27,7 @@ fn allocations_of(
     model: &dyn Fn(&[String]) -> geardyn::model::Model,
     cycles: u32,
     integrator: &str,
+    isa: geardyn::solver::Isa,
 ) -> usize {
     let m = model(&[
         format!("solver.record_cycles={cycles}"),
@@ -35,7 +36,7 @@ fn allocations_of(
     let before = ALLOCS.load(Ordering::Relaxed);
     let mut sim = geardyn::solver::Simulation::new(&m).unwrap();
     let mut rows = 0u64;
-    sim.run(&mut |_: &geardyn::sample::Sample| {
+    sim.run_on(isa, &mut |_: &geardyn::sample::Sample| {
         rows += 1;
         Ok::<(), std::convert::Infallible>(())
     })
@@ -57,13 +58,17 @@ fn stepping_loop_does_not_allocate() {
         ("wave", &wave as &dyn Fn(&[String]) -> geardyn::model::Model),
         ("per-pair", &pairs),
     ] {
-        for integrator in ["rk4", "dopri5"] {
-            let short = allocations_of(model, 2, integrator);
-            let long = allocations_of(model, 40, integrator);
-            assert_eq!(
-                short, long,
-                "{name} {integrator}: allocations grow with run length ({short} vs {long})"
-            );
+        // Both compilations of the loop (tests/isa.rs).
+        for isa in [geardyn::solver::Isa::Avx2, geardyn::solver::Isa::Baseline] {
+            for integrator in ["rk4", "dopri5"] {
+                let short = allocations_of(model, 2, integrator, isa);
+                let long = allocations_of(model, 40, integrator, isa);
+                assert_eq!(
+                    short, long,
+                    "{name} {integrator} {isa:?}: allocations grow with run length ({short} vs \
+                     {long})"
+                );
+            }
         }
     }
 }

@@ -6,7 +6,7 @@ use super::{SetArgs, load_model, reference_scenario};
 use crate::outln;
 use geardyn::model::{Compiled, Model, Segment};
 use geardyn::run::{Format, Precision, RunOptions, run_in_folder};
-use geardyn::solver::rhs;
+use geardyn::solver::{Isa, rhs};
 use geardyn::view::SeriesLayout;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -92,15 +92,45 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         a.repeat.max(1),
         1e3 * sim_cpu_s
     )?;
+    let baseline_s = isa_line(model, a.repeat)?.unwrap_or(sim_s);
     let bare = rhs_time_s(model)?;
+    // The evaluation is timed in baseline code, so its share is of the baseline run.
     outln!(
-        "rhs share       {:.0} % of the run",
-        100.0 * bare * m.rhs_evals as f64 / sim_s
+        "rhs share       {:.0} % of the baseline run",
+        100.0 * bare * m.rhs_evals as f64 / baseline_s
     )?;
     if a.formats {
         bench_formats(&compiled, a.repeat.clamp(3, 15))?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Which instruction set the stepping loop ran on and, for AVX2, what the baseline code costs
+/// against it: paired by repetition (one run of each), so the machine's drift cancels.
+/// Returns the baseline run's median [s] when it was timed.
+fn isa_line(model: &Model, repeat: usize) -> anyhow::Result<Option<f64>> {
+    let isa = Isa::detect();
+    if isa == Isa::Baseline {
+        outln!("stepping loop   {} (no AVX2 on this CPU)", isa.name())?;
+        return Ok(None);
+    }
+    let mut ratios = Vec::with_capacity(repeat);
+    let mut base = Vec::with_capacity(repeat);
+    for _ in 0..repeat.max(1) {
+        let (fast, _) = once(|| Ok(geardyn::run::simulate_on(model, isa).map(drop)?))?;
+        let (slow, _) = once(|| Ok(geardyn::run::simulate_on(model, Isa::Baseline).map(drop)?))?;
+        ratios.push(slow / fast);
+        base.push(slow);
+    }
+    let base = median(base);
+    outln!(
+        "stepping loop   {}; the baseline x86-64 code: median {:.2} ms, {:.2}x (the same \
+         trajectory bit for bit)",
+        isa.name(),
+        1e3 * base,
+        median(ratios)
+    )?;
+    Ok(Some(base))
 }
 
 /// One right-hand-side evaluation at the static state, without and with the excitation terms.

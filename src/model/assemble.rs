@@ -231,7 +231,6 @@ fn mesh_models(
                 stage: topo.stage[s],
                 driver: i,
                 driven: j,
-                gear_dofs: [dof_index(i, Dof::X), dof_index(j, Dof::X)],
                 // dofs/coef list x, y, theta of each gear: mesh::COUPLED's order.
                 gear_coef: [[coef[0], coef[1], coef[2]], [coef[3], coef[4], coef[5]]],
                 dofs,

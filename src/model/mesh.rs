@@ -66,10 +66,9 @@ pub struct MeshModel {
     /// The six non-zero entries of G_s (x, y, theta of driver and driven; z does not couple).
     pub dofs: [usize; 6],
     pub coef: [f64; 6],
-    /// The same G_s by gear: the first DOF index of each gear's block of 4 (x, y, z, theta)
-    /// and the coefficients of its [`COUPLED`] DOFs. The right-hand side reads these, one
-    /// bounds check per block instead of one per entry, and no term for z.
-    pub gear_dofs: [usize; 2],
+    /// The same G_s by gear (driver, driven): the coefficients of each gear's [`COUPLED`]
+    /// DOFs. The right-hand side reads q as blocks of 4 per gear (x, y, z, theta) and these,
+    /// one bounds check per block instead of one per entry, and no term for z.
     pub gear_coef: [[f64; 3]; 2],
     pub period_s: f64,
     pub phase: f64,
@@ -233,8 +232,9 @@ impl MeshModel {
     pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
         let mut lambda = exc.0;
         let mut lambda_dot = exc.1;
-        for (&base, c) in self.gear_dofs.iter().zip(&self.gear_coef) {
-            let (qg, vg) = (&q[base..base + 4], &v[base..base + 4]);
+        let (q, v) = (gear_blocks(q), gear_blocks(v));
+        for (&gear, c) in [self.driver, self.driven].iter().zip(&self.gear_coef) {
+            let (qg, vg) = (&q[gear], &v[gear]);
             for (c, d) in c.iter().zip(COUPLED) {
                 lambda += c * qg[d.offset()];
                 lambda_dot += c * vg[d.offset()];
@@ -334,13 +334,20 @@ impl MeshModel {
     /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).
     #[inline(always)]
     pub fn scatter_force(&self, force: f64, acc: &mut [f64]) {
-        for (&base, c) in self.gear_dofs.iter().zip(&self.gear_coef) {
-            let a = &mut acc[base..base + 4];
+        let acc = acc.as_chunks_mut::<{ Dof::PER_GEAR }>().0;
+        for (&gear, c) in [self.driver, self.driven].iter().zip(&self.gear_coef) {
+            let a = &mut acc[gear];
             for (c, d) in c.iter().zip(COUPLED) {
                 a[d.offset()] -= force * c;
             }
         }
     }
+}
+
+/// q (or v, or the accelerations) as one block of [`Dof::PER_GEAR`] values per gear.
+#[inline(always)]
+fn gear_blocks(q: &[f64]) -> &[[f64; Dof::PER_GEAR]] {
+    q.as_chunks().0
 }
 
 /// Walks the breakpoints of one mesh in time order without accumulating rounding: time =

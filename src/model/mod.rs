@@ -27,7 +27,9 @@ impl Dof {
     pub const ALL: [Dof; 4] = [Dof::X, Dof::Y, Dof::Z, Dof::Theta];
     pub const PER_GEAR: usize = Self::ALL.len();
 
-    /// Offset within the gear's block of q.
+    /// Offset within the gear's block of q. (Inline: the right-hand side is also compiled into
+    /// other crates, `geardyn bench`'s evaluation loop among them.)
+    #[inline(always)]
     pub fn offset(self) -> usize {
         self as usize
     }

@@ -118,6 +118,7 @@ impl EventLocator {
 
     /// Integrate from the saved start (at t0) to t1 into y, exc and the mesh states at t1.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub fn restep(
         &self,
         rk: &mut Rk4,
@@ -139,6 +140,7 @@ impl EventLocator {
     /// The time within `tol` after the first contact change in `(t0, t1)`, where `start` and
     /// `end` are the mesh states at the two ends; and the right-hand-side evaluations spent.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub fn locate(
         &mut self,
         rk: &mut Rk4,

@@ -12,7 +12,7 @@ pub fn excitations(meshes: &[MeshModel], t: f64, out: &mut [(f64, f64)]) {
 }
 
 /// dy = f(t, y) with the segments `segs` held fixed. Returns nothing; counts nothing.
-#[inline]
+#[inline(always)]
 pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64], dy: &mut [f64]) {
     let (q, v) = y.split_at(model.n_dof);
     let acc = structure(model, y, dy);
@@ -26,7 +26,7 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
 /// dy at a state whose mesh states are known already: the start of a step, where the solver has
 /// them from the contact check of the step before. The same forces as [`rhs`] would compute,
 /// bit for bit, one mesh-state evaluation per step fewer.
-#[inline]
+#[inline(always)]
 pub fn rhs_at_states(model: &Model, states: &[MeshState], y: &[f64], dy: &mut [f64]) {
     let acc = structure(model, y, dy);
     for (m, st) in model.meshes.iter().zip(states) {
@@ -73,6 +73,7 @@ fn scale_by_inverse_mass(model: &Model, acc: &mut [f64]) {
 }
 
 /// Mesh states at (t, y): for output and metrics.
+#[inline(always)]
 pub fn mesh_states(
     model: &Model,
     segs: &[Segment],

@@ -114,6 +114,7 @@ impl Rk4 {
 
     /// One step from (t0, y) to t1 in place. `exc0` holds the excitation at t0 on entry and at
     /// t1 on return. Returns the number of right-hand-side evaluations (4).
+    #[inline(always)]
     pub fn step(
         &mut self,
         model: &Model,
@@ -127,6 +128,7 @@ impl Rk4 {
     }
 
     /// [`step`](Self::step), given the mesh states at (t0, y) when the caller has them.
+    #[inline(always)]
     pub fn step_from(
         &mut self,
         model: &Model,
@@ -171,7 +173,7 @@ impl Rk4 {
 }
 
 /// out = y + a x, element by element.
-#[inline]
+#[inline(always)]
 fn axpy(out: &mut [f64], y: &[f64], a: f64, x: &[f64]) {
     for ((o, y), x) in out.iter_mut().zip(y).zip(x) {
         *o = y + a * x;
@@ -180,6 +182,7 @@ fn axpy(out: &mut [f64], y: &[f64], a: f64, x: &[f64]) {
 
 /// The excitations at the middle and the end of a step, by rotation on a regular step and from
 /// sin_cos otherwise; the phases at t1 are kept for the next step.
+#[inline(always)]
 fn step_excitations(
     clock: &mut PhaseClock,
     model: &Model,
