@@ -4,6 +4,7 @@
 //! The layout is one typed table, built once per model: every channel says where its value
 //! comes from ([`Source`]), so no sink does index arithmetic and no quantity is named twice.
 
+use crate::gear::geometry::MAX_PAIRS;
 use crate::model::{Dof, GearInfo, MeshModel};
 use serde::Serialize;
 
@@ -18,6 +19,9 @@ pub struct MeshSample {
     pub contact: i8,
     /// Tooth pairs in contact.
     pub pairs: i8,
+    /// Force on each tooth pair by column, when the mesh records them
+    /// ([`MeshModel::pair_forces`](crate::model::MeshModel::pair_forces)); zeros otherwise.
+    pub pair_force_n: [f64; MAX_PAIRS],
 }
 
 /// One recorded step.
@@ -183,6 +187,8 @@ impl MeshQuantity {
             kv,
             contact,
             pairs,
+            // Its own channels: Source::PairForce.
+            pair_force_n: _,
         } = *m;
         match self {
             MeshQuantity::Lambda => lambda_m,
@@ -200,8 +206,19 @@ impl MeshQuantity {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Source {
     Time,
-    Gear { gear: usize, quantity: GearQuantity },
-    Mesh { mesh: usize, quantity: MeshQuantity },
+    Gear {
+        gear: usize,
+        quantity: GearQuantity,
+    },
+    Mesh {
+        mesh: usize,
+        quantity: MeshQuantity,
+    },
+    /// The force on the tooth pairs of one column of a per-pair mesh.
+    PairForce {
+        mesh: usize,
+        slot: usize,
+    },
 }
 
 /// One column of the trajectory.
@@ -217,6 +234,16 @@ pub struct Channel {
     /// Id of the gear or mesh the channel belongs to (empty for `t`).
     #[serde(skip)]
     pub owner: String,
+}
+
+/// What a per-pair force column holds (schemas/trajectory_columns.json says the same).
+pub const PAIR_FORCE_MEANING: &str = "force on the tooth pairs j, j + S, j + 2S, ... of the mesh \
+    as they pass the zone, S = ceil(contact ratio) columns (0 while not touching); the mesh \
+    damping shared by pair stiffness, so the columns sum to the mesh force";
+
+/// Name of a per-pair force column: `<mesh>_pair<slot>_force`.
+pub fn pair_force_name(mesh: &str, slot: usize) -> String {
+    format!("{mesh}_pair{slot}_force")
 }
 
 /// The full channel layout of a model: `t`, then per gear, then per mesh.
@@ -258,6 +285,20 @@ impl ChannelLayout {
                     owner: m.id.clone(),
                 });
             }
+            let slots = m.pairs.as_ref().map_or(0, |p| p.force_slots);
+            for slot in 0..slots {
+                channels.push(Channel {
+                    name: pair_force_name(&m.id, slot),
+                    ty: ChannelType::Float64,
+                    unit: "N",
+                    meaning: format!(
+                        "mesh {}: column {slot} of {slots}: {PAIR_FORCE_MEANING}",
+                        m.id
+                    ),
+                    source: Source::PairForce { mesh, slot },
+                    owner: m.id.clone(),
+                });
+            }
         }
         Self { channels }
     }
@@ -287,6 +328,7 @@ impl Sample<'_> {
             Source::Time => self.t_s,
             Source::Gear { gear, quantity } => self.gear(gear, quantity),
             Source::Mesh { mesh, quantity } => quantity.of(&self.meshes[mesh]),
+            Source::PairForce { mesh, slot } => self.meshes[mesh].pair_force_n[slot],
         }
     }
 

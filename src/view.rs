@@ -47,24 +47,34 @@ pub struct SeriesGroup {
 pub fn series_groups(layout: &ChannelLayout, how: SeriesLayout) -> Vec<SeriesGroup> {
     use crate::sample::Channel;
     let key = |c: &Channel| -> (String, String) {
+        // Entity kind, quantity, the plot it is drawn in; the series' name in that plot and in
+        // its owner's entity.
         let (kind, quantity, plot) = match c.source {
             Source::Gear { quantity, .. } => ("gears", quantity.name(), quantity.name()),
             Source::Mesh { quantity, .. } => ("meshes", quantity.name(), quantity.plot()),
+            Source::PairForce { .. } => ("meshes", "pair_force", "pair_force"),
             Source::Time => ("", "", ""),
+        };
+        let (who, own) = match c.source {
+            // One plot of every pair of every mesh: `m1 pair0 [N]`.
+            Source::PairForce { slot, .. } => (
+                format!("{} pair{slot}", c.owner),
+                format!("pair{slot} force"),
+            ),
+            _ => (c.owner.clone(), quantity.to_string()),
         };
         match how {
             // A quantity drawn in another's plot says which it is: `m1 pairs [1]`.
             SeriesLayout::PerQuantity if plot != quantity => (
                 format!("/{kind}/{plot}"),
-                format!("{} {quantity} [{}]", c.owner, c.unit),
+                format!("{who} {quantity} [{}]", c.unit),
             ),
-            SeriesLayout::PerQuantity => (
-                format!("/{kind}/{quantity}"),
-                format!("{} [{}]", c.owner, c.unit),
-            ),
+            SeriesLayout::PerQuantity => {
+                (format!("/{kind}/{quantity}"), format!("{who} [{}]", c.unit))
+            }
             SeriesLayout::PerOwner => (
                 format!("/{kind}/{}", c.owner),
-                format!("{quantity} [{}]", c.unit),
+                format!("{own} [{}]", c.unit),
             ),
         }
     };

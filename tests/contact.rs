@@ -5,7 +5,7 @@
 mod common;
 
 use common::{TempDir, example_model, geardyn, model, model_from_str, ok, refused, s, series};
-use common::{compiled_at, simulate, trains};
+use common::{columns, compiled_at, simulate, trains};
 use geardyn::metrics::RunMetrics;
 
 /// R1 is exact (CONTACT.md section 4): the stepped per-pair mesh and the wave give the same
@@ -187,7 +187,12 @@ fn potential_energy_mean_stiffness_of_the_worked_example() {
 fn contact_and_geometry_inputs_are_refused_with_their_field() {
     let reference = common::scenario_path("reference");
     let r = reference.to_str().unwrap();
-    let cases: [(&[&str], &str, &str); 5] = [
+    let cases: [(&[&str], &str, &str); 6] = [
+        (
+            &["meshes.m1.contact.pair_forces=true"],
+            "meshes.m1.contact.pair_forces",
+            "per_pair",
+        ),
         (
             &[
                 "meshes.m1.contact.model=\"per_pair\"",
@@ -466,4 +471,73 @@ fn pair_table_inputs_are_refused_where_they_are_wrong() {
         err.contains("mm") && err.contains("covers 0 to 10"),
         "{err}"
     );
+}
+
+/// Per-pair force columns (`contact.pair_forces`), on the example pair with its tip relief and
+/// without relief: at every recorded step they sum to the mesh force and as many are non-zero
+/// as the pairs column counts; each column carries one pair for its whole passage through the
+/// zone (eps mesh periods), then the S-th next one. Off by default.
+#[test]
+fn pair_force_columns_sum_to_the_mesh_force_and_follow_one_pair_each() {
+    // Two or three terms summed in another order, and the damping split k_j / K: round-off.
+    const SUM_REL: f64 = 1e-12;
+    let plain = example_model("spur_pair", &[]);
+    assert!(
+        plain.layout.by_name("m1_pair0_force").is_none(),
+        "off by default"
+    );
+    let relief_off =
+        ["driver_tip", "driven_tip"].map(|r| format!("meshes.m1.relief.{r}.amount_um=0"));
+    for extra in [&[][..], &relief_off[..]] {
+        let mut sets = s(&[
+            "meshes.m1.contact.pair_forces=true",
+            "solver.record_cycles=20",
+        ]);
+        sets.extend(extra.iter().cloned());
+        let m = example_model("spur_pair", &sets);
+        let eps = m.meshes[0].contact_ratio;
+        let slots = m.meshes[0].pairs.as_ref().unwrap().force_slots;
+        assert_eq!(slots, 2, "eps = {eps} needs two columns");
+        let cols = columns(
+            &m,
+            &["m1_force", "m1_pairs", "m1_pair0_force", "m1_pair1_force"],
+        );
+        let (force, pairs, pair) = (&cols[0], &cols[1], &cols[2..]);
+        let scale = force.iter().fold(0.0f64, |a, f| a.max(f.abs()));
+        for i in 0..force.len() {
+            let sum: f64 = pair.iter().map(|c| c[i]).sum();
+            assert!(
+                (sum - force[i]).abs() <= SUM_REL * scale,
+                "{extra:?} row {i}: {sum} vs {}",
+                force[i]
+            );
+            let touching = pair.iter().filter(|c| c[i] != 0.0).count();
+            assert_eq!(touching as f64, pairs[i], "{extra:?} row {i}");
+        }
+        // Runs of non-zero rows of a column: eps periods of N steps each, to one step (the
+        // pair's entry and exit fall between grid times); the first and last are cut by the
+        // record's ends.
+        let n = m.settings.steps_per_mesh_period as f64;
+        for (j, c) in pair.iter().enumerate() {
+            let mut runs = Vec::new();
+            let mut len = 0usize;
+            for x in c {
+                if *x != 0.0 {
+                    len += 1;
+                } else if len > 0 {
+                    runs.push(len);
+                    len = 0;
+                }
+            }
+            let inner = &runs[1..];
+            assert!(inner.len() >= 8, "{extra:?} column {j}: {runs:?}");
+            for r in inner {
+                assert!(
+                    (*r as f64 - eps * n).abs() <= 1.0,
+                    "{extra:?} column {j}: run {r} vs eps N = {}",
+                    eps * n
+                );
+            }
+        }
+    }
 }

@@ -13,11 +13,12 @@ fn columns_json() -> Value {
 }
 
 /// The concrete columns the JSON spec describes for a train, in the spec's own order: `t`,
-/// then for every gear the `<gear>_` patterns as listed, then for every mesh the `<mesh>_` ones.
+/// then for every gear the `<gear>_` patterns as listed, then for every mesh the `<mesh>_` ones;
+/// an owner's `<j>` patterns once per column it records (`(id, columns)`).
 fn spec_columns(
     doc: &Value,
-    gears: &[&str],
-    meshes: &[&str],
+    gears: &[(&str, usize)],
+    meshes: &[(&str, usize)],
 ) -> Vec<(String, String, String, String)> {
     let spec = doc["columns"].as_array().unwrap();
     let field = |c: &Value, k: &str| c[k].as_str().unwrap().to_string();
@@ -34,18 +35,27 @@ fn spec_columns(
         ));
     }
     for (pattern, owners) in [("<gear>", gears), ("<mesh>", meshes)] {
-        for o in owners {
+        for &(o, columns) in owners {
             for c in spec
                 .iter()
                 .filter(|c| c["name"].as_str().unwrap().starts_with(pattern))
             {
                 let name = field(c, "name").replace(pattern, o);
-                out.push((
-                    name,
-                    field(c, "type"),
-                    field(c, "unit"),
-                    field(c, "meaning"),
-                ));
+                let names: Vec<String> = if name.contains("<j>") {
+                    (0..columns)
+                        .map(|j| name.replace("<j>", &j.to_string()))
+                        .collect()
+                } else {
+                    vec![name]
+                };
+                for name in names {
+                    out.push((
+                        name,
+                        field(c, "type"),
+                        field(c, "unit"),
+                        field(c, "meaning"),
+                    ));
+                }
             }
         }
     }
@@ -55,14 +65,21 @@ fn spec_columns(
 #[test]
 fn parquet_columns_match_the_schema_file() {
     // The underscore train too: owners are not found by splitting names at `_`.
+    // And a per-pair mesh that records its pair forces (two columns at eps = 1.6).
+    let spur = common::example_path("spur_pair");
     for compiled in [
         common::compiled("reference", &[]),
         common::compiled_from_str(&common::trains::underscore_ids(), &[]),
+        common::compiled_at(&spur, &common::s(&["meshes.*.contact.pair_forces=true"])),
     ] {
         let model = &compiled.model;
         let doc = columns_json();
-        let gears: Vec<&str> = model.gears.iter().map(|g| g.id.as_str()).collect();
-        let meshes: Vec<&str> = model.meshes.iter().map(|m| m.id.as_str()).collect();
+        let gears: Vec<(&str, usize)> = model.gears.iter().map(|g| (g.id.as_str(), 0)).collect();
+        let meshes: Vec<(&str, usize)> = model
+            .meshes
+            .iter()
+            .map(|m| (m.id.as_str(), m.pairs.as_ref().map_or(0, |p| p.force_slots)))
+            .collect();
         let expected = spec_columns(&doc, &gears, &meshes);
         let channels = model.layout.channels();
         assert_eq!(channels.len(), expected.len());
@@ -120,7 +137,7 @@ fn proto_fields_are_the_trajectory_quantities() {
         .iter()
         .map(|q| q.name())
         .chain(geardyn::sample::MeshQuantity::ALL.iter().map(|q| q.name()));
-    for q in names {
+    for q in names.chain(["pair_forces"]) {
         assert!(
             proto.contains(&format!(" {q} = ")),
             "geardyn.proto lacks field {q}"

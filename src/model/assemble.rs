@@ -202,7 +202,13 @@ fn mesh_models(
                 } => (
                     f64::NAN,
                     f64::NAN,
-                    Some(pair_model(stiffness, reliefs, *per_pair, eps, period_s)),
+                    Some(pair_model(
+                        stiffness,
+                        reliefs,
+                        (*per_pair, m.contact.pair_forces),
+                        eps,
+                        period_s,
+                    )),
                 ),
             };
             let mut breakpoints = match &pairs {
@@ -259,7 +265,7 @@ fn mesh_models(
 fn pair_model(
     stiffness: &PairStiffness,
     reliefs: &[crate::gear::contact::Relief],
-    per_pair: bool,
+    (per_pair, pair_forces): (bool, bool),
     eps: f64,
     period_s: f64,
 ) -> PairModel {
@@ -278,5 +284,10 @@ fn pair_model(
         mesh,
         per_pair,
         table,
+        force_slots: if pair_forces {
+            crate::model::mesh::pair_force_slots(eps)
+        } else {
+            0
+        },
     }
 }

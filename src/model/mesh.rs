@@ -101,6 +101,16 @@ pub struct PairModel {
     pub table: Option<ChebyshevTable>,
     /// Time mean of K(t) over a cycle [N/m].
     pub k_mean_n_m: f64,
+    /// Per-pair force columns recorded: S = [`pair_force_slots`] of them, or 0 for none.
+    pub force_slots: usize,
+}
+
+/// Columns that hold every tooth pair of a mesh of contact ratio eps: S = ceil(eps), the most
+/// pairs in the zone at once. The n-th pair to enter (counted from t = 0) writes column n mod
+/// S; it stays in the zone eps < S mesh periods, so it has left before pair n + S enters, and
+/// each column follows one pair through the whole zone, then the S-th next, and so on.
+pub fn pair_force_slots(eps: f64) -> usize {
+    (eps.ceil() as usize).clamp(1, MAX_PAIRS)
 }
 
 /// The stiffness and modification gap held fixed over one sub-step (between breakpoints):
@@ -329,6 +339,54 @@ impl MeshModel {
             pairs: pairs as u8,
             drive_gap_m: drive_gap,
         }
+    }
+
+    /// The force on every tooth pair of a per-pair mesh in state `st` at t, by column
+    /// ([`pair_force_slots`]; zeros for any other mesh). A pair's spring k_j (lambda - b -
+    /// delta_j)^+ on the drive side, k_j (lambda + b) on the back side, plus the mesh damping c
+    /// lambda' (one term for the mesh, C3) shared in proportion to k_j over the pairs that
+    /// touch: the columns sum to the mesh force. Output only, never in the stepping loop.
+    pub fn pair_forces(&self, seg: &Segment, t: f64, st: &MeshState) -> [f64; MAX_PAIRS] {
+        let mut out = [0.0; MAX_PAIRS];
+        let Some(p) = self
+            .pairs
+            .as_ref()
+            .filter(|p| p.per_pair && p.force_slots > 0)
+        else {
+            return out;
+        };
+        let n = seg.pairs.n;
+        let mut kd = [(0.0, 0.0); MAX_PAIRS];
+        for (j, x) in kd.iter_mut().enumerate().take(n) {
+            *x = seg.pairs.pair_at(j, t, p.table.as_ref(), self.period_s);
+        }
+        let b = self.half_backlash_m;
+        // Each pair's spring force, and whether it carries a share of the damping.
+        let mut spring = [(0.0, false); MAX_PAIRS];
+        for ((k, d), f) in kd[..n].iter().zip(&mut spring) {
+            *f = match st.contact {
+                DRIVE_SIDE if st.lambda_m - b > *d => (k * (st.lambda_m - b - d), true),
+                BACK_SIDE => (k * (st.lambda_m + b), true),
+                _ => (0.0, false),
+            };
+        }
+        let k_touching: f64 = kd[..n]
+            .iter()
+            .zip(&spring)
+            .filter(|(_, f)| f.1)
+            .map(|(x, _)| x.0)
+            .sum();
+        let damping = self.damping_ns_m * st.lambda_dot_m_s;
+        // Pair j of the segment (sigma ascending) is the (m - j)-th to have entered, m the
+        // entries up to the segment's time (its midpoint, never an entry).
+        let entered = (seg.pairs.t0_s / self.period_s + self.phase + self.contact_ratio).floor();
+        for (j, ((k, _), (f, touching))) in kd[..n].iter().zip(&spring).enumerate() {
+            if *touching {
+                let slot = (entered - j as f64).rem_euclid(p.force_slots as f64) as usize;
+                out[slot.min(MAX_PAIRS - 1)] = f + damping * k / k_touching;
+            }
+        }
+        out
     }
 
     /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).

@@ -494,6 +494,12 @@ fn check_modification_and_relief(c: &mut Checker, id: &str, m: &Mesh, per_pair: 
             "the eq. (5) whole-mesh modification cannot be used with contact.model = \"per_pair\"; give the relief as relief.driver_tip / driven_tip / driver_root / driven_root".into(),
         );
     }
+    if !per_pair && m.contact.pair_forces {
+        c.fail(
+            &format!("meshes.{id}.contact.pair_forces"),
+            "per-pair forces need contact.model = \"per_pair\" (the whole-mesh model has one spring for all pairs)".into(),
+        );
+    }
     if !per_pair {
         for (name, _) in m.relief.given() {
             c.fail(

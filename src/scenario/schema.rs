@@ -245,6 +245,10 @@ pub enum StiffnessModel {
 pub struct Contact {
     #[serde(default)]
     pub model: ContactModel,
+    /// Record the force of every tooth pair (`<mesh>_pair<j>_force`; per-pair contact only).
+    /// Off by default: the default trajectory stays as small as without it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub pair_forces: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]

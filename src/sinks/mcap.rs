@@ -163,6 +163,8 @@ impl McapSink {
                 .iter()
                 .map(|m| proto::MeshState {
                     id: m.id.clone(),
+                    // Sized once: the columns this mesh records (none by default).
+                    pair_forces: vec![0.0; m.pairs.as_ref().map_or(0, |p| p.force_slots)],
                     ..Default::default()
                 })
                 .collect(),
@@ -266,7 +268,11 @@ impl Sink for McapSink {
                 kv,
                 contact,
                 pairs,
+                pair_forces,
             } = msg;
+            for (f, x) in pair_forces.iter_mut().zip(&st.pair_force_n) {
+                *f = *x;
+            }
             *lambda = MeshQuantity::Lambda.of(st);
             *k = MeshQuantity::K.of(st);
             *g = MeshQuantity::G.of(st);

@@ -484,7 +484,8 @@ impl<'m> Simulation<'m> {
         } else {
             &self.end_states
         };
-        for ((out, st), m) in self.samples.iter_mut().zip(states).zip(&self.model.meshes) {
+        let meshes = self.model.meshes.iter().zip(&self.segs);
+        for ((out, st), (m, seg)) in self.samples.iter_mut().zip(states).zip(meshes) {
             *out = MeshSample {
                 lambda_m: st.lambda_m,
                 k_n_m: st.k_n_m,
@@ -493,6 +494,7 @@ impl<'m> Simulation<'m> {
                 kv: st.force_n / m.static_force_n,
                 contact: st.contact,
                 pairs: st.pairs as i8,
+                pair_force_n: m.pair_forces(seg, self.t, st),
             };
         }
         let n = self.model.n_dof;

@@ -158,16 +158,28 @@ pub fn simulate(model: &Model) -> RunMetrics {
 
 /// Simulate and keep one channel (by name) of every recorded step.
 pub fn series(model: &Model, channel: &str) -> Vec<f64> {
-    let source = model
-        .layout
-        .by_name(channel)
-        .unwrap_or_else(|| panic!("no channel {channel}"))
-        .source;
-    let mut out = Vec::new();
+    columns(model, &[channel]).swap_remove(0)
+}
+
+/// Simulate and keep these channels (by name) of every recorded step, one vector each.
+pub fn columns(model: &Model, channels: &[&str]) -> Vec<Vec<f64>> {
+    let sources: Vec<_> = channels
+        .iter()
+        .map(|c| {
+            model
+                .layout
+                .by_name(c)
+                .unwrap_or_else(|| panic!("no channel {c}"))
+                .source
+        })
+        .collect();
+    let mut out = vec![Vec::new(); channels.len()];
     geardyn::solver::Simulation::new(model)
         .unwrap()
         .run(&mut |s: &geardyn::sample::Sample| {
-            out.push(s.value(source));
+            for (o, src) in out.iter_mut().zip(&sources) {
+                o.push(s.value(*src));
+            }
             Ok::<(), std::convert::Infallible>(())
         })
         .expect("run succeeds");

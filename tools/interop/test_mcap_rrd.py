@@ -134,3 +134,33 @@ def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
     peak = table["columns"].index("peak_kv")
     for m, values in zip(MESHES, table["rows"]):
         assert values[0] == m and row[f"property:results:{m}_peak_kv"][0] == values[peak], m
+
+
+def test_pair_forces_in_all_three_formats(geardyn, tmp_path):
+    """`contact.pair_forces = true` on the per-pair example: the Parquet columns m1_pair<j>_force
+    sum to m1_force; MCAP carries them as MeshState.pair_forces and the recording as the plot
+    /meshes/pair_force, both equal to Parquet to the bit. Without the flag there is none."""
+    out = tmp_path / "pf"
+    geardyn("run", "runs/examples/spur_pair.toml", "--set", "meshes.m1.contact.pair_forces=true",
+            "--set", "solver.discard_cycles=20", "--set", "solver.record_cycles=6", "--out", out)
+    pq_df = pq.read_table(out / "trajectory.parquet").to_pandas()
+    cols = [c for c in pq_df.columns if c.startswith("m1_pair") and c.endswith("_force")]
+    assert cols == ["m1_pair0_force", "m1_pair1_force"], cols
+    total = pq_df[cols].sum(axis=1).to_numpy()
+    assert np.allclose(total, pq_df["m1_force"], rtol=1e-12, atol=0), "pair forces sum to the mesh force"
+    with open(out / "run.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        got = [list(d.meshes[0].pair_forces) for _, ch, _, d in reader.iter_decoded_messages() if ch.topic == "/meshes"]
+    assert np.array_equal(np.array(got), pq_df[cols].to_numpy()), "MCAP pair_forces"
+    with rr.server.Server(host="127.0.0.1", datasets={"runs": [str(out / "run.rrd")]}) as srv:
+        client = srv.client()
+        ds = client.get_dataset("runs")
+        df = ds.filter_contents(["/meshes/**"]).reader(index="sim_time").to_pandas()
+    names = list(df["/meshes/pair_force:SeriesLines:names"].dropna().iloc[0])
+    assert names == ["m1 pair0 [N]", "m1 pair1 [N]"], names
+    cells = np.stack(df["/meshes/pair_force:Scalars:scalars"].to_numpy())
+    assert np.array_equal(cells, pq_df[cols].to_numpy()), "rrd pair forces"
+    plain = tmp_path / "plain"
+    geardyn("run", "runs/examples/spur_pair.toml", "--set", "solver.discard_cycles=20",
+            "--set", "solver.record_cycles=6", "--formats", "parquet", "--out", plain)
+    assert not any("pair0" in c for c in pq.read_schema(plain / "trajectory.parquet").names)

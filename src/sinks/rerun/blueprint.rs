@@ -5,6 +5,7 @@
 //! Ids are derived from the recording id, so the same run always writes the same blueprint.
 
 use crate::model::Model;
+use crate::sample::Source;
 use crate::view::View;
 use rerun::external::re_log_types::BlueprintActivationCommand;
 use rerun::external::re_sdk_types::blueprint::archetypes as bp;
@@ -259,16 +260,23 @@ pub fn send_run_blueprint(
             )
         })
         .collect();
-    let left = Node::vertical(
-        vec![
-            series(
-                "Kv (last 3 mesh cycles; double-click for all)",
-                "/meshes/kv",
-            ),
-            series("Mesh force [N]", "/meshes/force"),
-        ],
-        None,
-    );
+    let mut plots = vec![
+        series(
+            "Kv (last 3 mesh cycles; double-click for all)",
+            "/meshes/kv",
+        ),
+        series("Mesh force [N]", "/meshes/force"),
+    ];
+    // Recorded only on request (contact.pair_forces): then the load sharing under the total.
+    let pair_forces = model
+        .layout
+        .channels()
+        .iter()
+        .any(|c| matches!(c.source, Source::PairForce { .. }));
+    if pair_forces {
+        plots.push(series("Tooth pair forces [N]", "/meshes/pair_force"));
+    }
+    let left = Node::vertical(plots, None);
     let right = Node::vertical(
         vec![
             Node::view(
