@@ -248,7 +248,7 @@ impl<'m> Simulation<'m> {
     /// one (`#[inline(always)]` down to the mesh force), so its 48-value state vectors move
     /// four doubles at a time instead of two. No fused multiply-add appears (Rust never
     /// contracts `a * b + c`), so the arithmetic, and the trajectory, are those of the
-    /// baseline code bit for bit; it is 17 % fewer instructions on the standard run.
+    /// baseline code bit for bit, for about a fifth fewer instructions on the standard run.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn run_avx2<O: Observer>(
