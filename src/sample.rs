@@ -241,6 +241,9 @@ pub const PAIR_FORCE_MEANING: &str = "force on the tooth pairs j, j + S, j + 2S,
     as they pass the zone, S = ceil(contact ratio) columns (0 while not touching); the mesh \
     damping shared by pair stiffness, so the columns sum to the mesh force";
 
+/// The per-pair forces as a quantity: the recording's plot `/meshes/pair_force`.
+pub const PAIR_FORCE_QUANTITY: &str = "pair_force";
+
 /// Name of a per-pair force column: `<mesh>_pair<slot>_force`.
 pub fn pair_force_name(mesh: &str, slot: usize) -> String {
     format!("{mesh}_pair{slot}_force")

@@ -5,7 +5,7 @@
 
 use crate::analysis::spectrum::{Spectrum, Welch, Window};
 use crate::model::Model;
-use crate::sample::{ChannelLayout, Sample, Source};
+use crate::sample::{ChannelLayout, PAIR_FORCE_QUANTITY, Sample, Source};
 
 /// Axial distance between the planes of successive stages in the 3D view [m], as a multiple of
 /// the largest pitch radius (so a two-stage train reads as two layers at any size).
@@ -52,7 +52,7 @@ pub fn series_groups(layout: &ChannelLayout, how: SeriesLayout) -> Vec<SeriesGro
         let (kind, quantity, plot) = match c.source {
             Source::Gear { quantity, .. } => ("gears", quantity.name(), quantity.name()),
             Source::Mesh { quantity, .. } => ("meshes", quantity.name(), quantity.plot()),
-            Source::PairForce { .. } => ("meshes", "pair_force", "pair_force"),
+            Source::PairForce { .. } => ("meshes", PAIR_FORCE_QUANTITY, PAIR_FORCE_QUANTITY),
             Source::Time => ("", "", ""),
         };
         let (who, own) = match c.source {

@@ -5,7 +5,7 @@
 //! Ids are derived from the recording id, so the same run always writes the same blueprint.
 
 use crate::model::Model;
-use crate::sample::Source;
+use crate::sample::{PAIR_FORCE_QUANTITY, Source};
 use crate::view::View;
 use rerun::external::re_log_types::BlueprintActivationCommand;
 use rerun::external::re_sdk_types::blueprint::archetypes as bp;
@@ -274,7 +274,10 @@ pub fn send_run_blueprint(
         .iter()
         .any(|c| matches!(c.source, Source::PairForce { .. }));
     if pair_forces {
-        plots.push(series("Tooth pair forces [N]", "/meshes/pair_force"));
+        plots.push(series(
+            "Tooth pair forces [N]",
+            &format!("/meshes/{PAIR_FORCE_QUANTITY}"),
+        ));
     }
     let left = Node::vertical(plots, None);
     let right = Node::vertical(
