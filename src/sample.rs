@@ -288,7 +288,7 @@ impl ChannelLayout {
                     owner: m.id.clone(),
                 });
             }
-            let slots = m.pairs.as_ref().map_or(0, |p| p.force_slots);
+            let slots = m.pair_force_columns();
             for slot in 0..slots {
                 channels.push(Channel {
                     name: pair_force_name(&m.id, slot),

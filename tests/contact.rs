@@ -496,7 +496,7 @@ fn pair_force_columns_sum_to_the_mesh_force_and_follow_one_pair_each() {
         sets.extend(extra.iter().cloned());
         let m = example_model("spur_pair", &sets);
         let eps = m.meshes[0].contact_ratio;
-        let slots = m.meshes[0].pairs.as_ref().unwrap().force_slots;
+        let slots = m.meshes[0].pair_force_columns();
         assert_eq!(slots, 2, "eps = {eps} needs two columns");
         let cols = columns(
             &m,

@@ -275,6 +275,13 @@ impl PairSet {
     }
 }
 
+/// C3's (.)^+: a pair of separation delta touches, on the drive side, when u = lambda - b
+/// exceeds it.
+#[inline(always)]
+pub fn touches(u: f64, delta: f64) -> bool {
+    u > delta
+}
+
 /// The drive-side force of the pairs on u = lambda - b (C3, without damping): sum_j k_j (u -
 /// delta_j)^+, the number of pairs in contact, and K = sum_j k_j.
 #[inline(always)]
@@ -282,7 +289,7 @@ pub fn drive_force(u: f64, pairs: &[(f64, f64)]) -> (f64, usize, f64) {
     let (mut f, mut n, mut k_total) = (0.0, 0, 0.0);
     for &(k, d) in pairs {
         k_total += k;
-        if u > d {
+        if touches(u, d) {
             f += k * (u - d);
             n += 1;
         }

@@ -3,7 +3,7 @@
 //! corrections of MODEL.md section 3 (all terms follow from d lambda / d q).
 
 use super::Dof;
-use crate::gear::contact::{PairMesh, PairSet, drive_force};
+use crate::gear::contact::{PairMesh, PairSet, drive_force, touches};
 use crate::gear::geometry::MAX_PAIRS;
 use crate::gear::pe::ChebyshevTable;
 use crate::scenario::ModificationShape;
@@ -304,9 +304,7 @@ impl MeshModel {
     ) -> MeshState {
         let n = seg.pairs.n;
         let mut kd = [(0.0, 0.0); MAX_PAIRS];
-        for (j, x) in kd.iter_mut().enumerate().take(n) {
-            *x = seg.pairs.pair_at(j, t, p.table.as_ref(), self.period_s);
-        }
+        self.pair_springs(p, seg, t, &mut kd);
         let b = self.half_backlash_m;
         let c = self.damping_ns_m;
         let drive_gap;
@@ -357,15 +355,13 @@ impl MeshModel {
         };
         let n = seg.pairs.n;
         let mut kd = [(0.0, 0.0); MAX_PAIRS];
-        for (j, x) in kd.iter_mut().enumerate().take(n) {
-            *x = seg.pairs.pair_at(j, t, p.table.as_ref(), self.period_s);
-        }
+        self.pair_springs(p, seg, t, &mut kd);
         let b = self.half_backlash_m;
         // Each pair's spring force, and whether it carries a share of the damping.
         let mut spring = [(0.0, false); MAX_PAIRS];
         for ((k, d), f) in kd[..n].iter().zip(&mut spring) {
             *f = match st.contact {
-                DRIVE_SIDE if st.lambda_m - b > *d => (k * (st.lambda_m - b - d), true),
+                DRIVE_SIDE if touches(st.lambda_m - b, *d) => (k * (st.lambda_m - b - d), true),
                 BACK_SIDE => (k * (st.lambda_m + b), true),
                 _ => (0.0, false),
             };
@@ -387,6 +383,19 @@ impl MeshModel {
             }
         }
         out
+    }
+
+    /// (k_j, delta_j) of the pairs in the zone at t into the first `seg.pairs.n` slots of kd.
+    #[inline(always)]
+    fn pair_springs(&self, p: &PairModel, seg: &Segment, t: f64, kd: &mut [(f64, f64)]) {
+        for (j, x) in kd.iter_mut().enumerate().take(seg.pairs.n) {
+            *x = seg.pairs.pair_at(j, t, p.table.as_ref(), self.period_s);
+        }
+    }
+
+    /// Per-pair force columns this mesh records ([`pair_force_slots`]; 0: none).
+    pub fn pair_force_columns(&self) -> usize {
+        self.pairs.as_ref().map_or(0, |p| p.force_slots)
     }
 
     /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).

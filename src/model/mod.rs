@@ -292,7 +292,7 @@ impl Model {
                     let lambda = m.state(&segs[s], 0.0, exc[s], q, &zero).lambda_m;
                     for (j, flag) in on.iter_mut().enumerate().take(segs[s].pairs.n) {
                         let (_, d) = segs[s].pairs.pair_at(j, 0.0, p.table.as_ref(), m.period_s);
-                        *flag = lambda - m.half_backlash_m > d;
+                        *flag = crate::gear::contact::touches(lambda - m.half_backlash_m, d);
                     }
                     if !on[..segs[s].pairs.n].iter().any(|x| *x) {
                         on = [true; crate::gear::geometry::MAX_PAIRS];

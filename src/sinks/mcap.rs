@@ -164,7 +164,7 @@ impl McapSink {
                 .map(|m| proto::MeshState {
                     id: m.id.clone(),
                     // Sized once: the columns this mesh records (none by default).
-                    pair_forces: vec![0.0; m.pairs.as_ref().map_or(0, |p| p.force_slots)],
+                    pair_forces: vec![0.0; m.pair_force_columns()],
                     ..Default::default()
                 })
                 .collect(),
