@@ -23,6 +23,7 @@ pub mod sinks;
 pub mod solver;
 pub mod topology;
 pub mod view;
+pub mod vocab;
 pub mod work;
 
 pub use error::{Error, Result};

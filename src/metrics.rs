@@ -156,7 +156,11 @@ impl MetricsAccumulator {
                 };
                 model.meshes.len()
             ],
-            static_force: model.meshes.iter().map(|m| m.static_force_n).collect(),
+            static_force: model
+                .meshes
+                .iter()
+                .map(|m| m.common.static_force_n)
+                .collect(),
             duration: 0.0,
         }
     }
@@ -204,13 +208,13 @@ impl MetricsAccumulator {
             .iter()
             .zip(&self.acc)
             .map(|(m, a)| MeshMetrics {
-                id: m.id.clone(),
+                id: m.common.id.clone(),
                 peak_kv: a.peak,
                 peak_kv_time_s: a.peak_t,
                 min_kv: a.min,
                 min_kv_time_s: a.min_t,
                 mean_force_n: a.force_dt / d,
-                mean_kv: a.force_dt / d / m.static_force_n,
+                mean_kv: a.force_dt / d / m.common.static_force_n,
                 rms_kv: (a.kv2_dt / d).sqrt(),
                 separation_fraction: a.separated_dt / d,
                 back_contact_fraction: a.back_dt / d,

@@ -133,7 +133,7 @@ impl Default for RunOptions {
 /// Derived facts of a model (stored in the summary and the file metadata).
 pub fn facts(model: &Model) -> RunFacts {
     RunFacts {
-        reference_mesh: model.meshes[model.reference_mesh].id.clone(),
+        reference_mesh: model.meshes[model.reference_mesh].common.id.clone(),
         reference_period_s: model.reference_period_s,
         grid_step_s: model.reference_period_s / model.settings.steps_per_mesh_period as f64,
         input_shaft_hz: model.gears[model.input_gear].speed_rad_s / std::f64::consts::TAU,
@@ -143,10 +143,10 @@ pub fn facts(model: &Model) -> RunFacts {
             .meshes
             .iter()
             .map(|m| MeshFacts {
-                id: m.id.clone(),
-                stage: m.stage,
-                mesh_hz: 1.0 / m.period_s,
-                static_force_n: m.static_force_n,
+                id: m.common.id.clone(),
+                stage: m.common.stage,
+                mesh_hz: 1.0 / m.common.period_s,
+                static_force_n: m.common.static_force_n,
             })
             .collect(),
         warnings: model.warnings.clone(),

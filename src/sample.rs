@@ -280,26 +280,26 @@ impl ChannelLayout {
         for (mesh, m) in meshes.iter().enumerate() {
             for quantity in MeshQuantity::ALL {
                 channels.push(Channel {
-                    name: format!("{}_{}", m.id, quantity.name()),
+                    name: format!("{}_{}", m.common.id, quantity.name()),
                     ty: quantity.channel_type(),
                     unit: quantity.unit(),
-                    meaning: format!("mesh {}: {}", m.id, quantity.meaning()),
+                    meaning: format!("mesh {}: {}", m.common.id, quantity.meaning()),
                     source: Source::Mesh { mesh, quantity },
-                    owner: m.id.clone(),
+                    owner: m.common.id.clone(),
                 });
             }
             let slots = m.pair_force_columns();
             for slot in 0..slots {
                 channels.push(Channel {
-                    name: pair_force_name(&m.id, slot),
+                    name: pair_force_name(&m.common.id, slot),
                     ty: ChannelType::Float64,
                     unit: "N",
                     meaning: format!(
                         "mesh {}: column {slot} of {slots}: {PAIR_FORCE_MEANING}",
-                        m.id
+                        m.common.id
                     ),
                     source: Source::PairForce { mesh, slot },
-                    owner: m.id.clone(),
+                    owner: m.common.id.clone(),
                 });
             }
         }

@@ -169,8 +169,8 @@ impl View {
                 let stage = model
                     .meshes
                     .iter()
-                    .filter(|m| m.driver == g || m.driven == g)
-                    .map(|m| m.stage)
+                    .filter(|m| m.common.driver == g || m.common.driven == g)
+                    .map(|m| m.common.stage)
                     .min()
                     .unwrap_or(1);
                 GearView {
@@ -191,17 +191,17 @@ impl View {
             .meshes
             .iter()
             .map(|m| {
-                let (a, b) = (&gears[m.driver], &gears[m.driven]);
+                let (a, b) = (&gears[m.common.driver], &gears[m.common.driven]);
                 let d = [b.center_m[0] - a.center_m[0], b.center_m[1] - a.center_m[1]];
                 // The pitch point divides the centre distance in the ratio of the pitch radii.
                 let f =
                     a.pitch_radius_m / (a.pitch_radius_m + b.pitch_radius_m).max(f64::MIN_POSITIVE);
                 MeshView {
-                    id: m.id.clone(),
-                    driver: m.driver,
-                    driven: m.driven,
+                    id: m.common.id.clone(),
+                    driver: m.common.driver,
+                    driven: m.common.driven,
                     // G_s starts with (cos psi, sin psi) at the driver's x, y (MODEL.md 2).
-                    direction: [m.coef[0], m.coef[1]],
+                    direction: [m.common.coef[0], m.common.coef[1]],
                     origin_m: [
                         a.center_m[0] + f * d[0],
                         a.center_m[1] + f * d[1],

@@ -51,7 +51,9 @@ impl Work {
         let per_ref_cycle: f64 = model
             .meshes
             .iter()
-            .map(|m| m.breakpoints.len() as f64 * model.reference_period_s / m.period_s)
+            .map(|m| {
+                m.common.breakpoints.len() as f64 * model.reference_period_s / m.common.period_s
+            })
             .sum();
         let cycles = s.discard_cycles.saturating_add(s.record_cycles) as f64;
         let steps = (grid as f64 + per_ref_cycle * cycles).min(u64::MAX as f64) as u64;

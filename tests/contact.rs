@@ -88,11 +88,23 @@ fn iso6336_on_the_reference_geometry_gives_its_stiffness() {
     );
     for (g, d) in given.meshes.iter().zip(&derived.meshes) {
         for (a, b, q) in [
-            (g.k_single_n_m, d.k_single_n_m, "k_single"),
-            (g.k_double_n_m, d.k_double_n_m, "k_double"),
+            (
+                common::wave(g).k_single_n_m,
+                common::wave(d).k_single_n_m,
+                "k_single",
+            ),
+            (
+                common::wave(g).k_double_n_m,
+                common::wave(d).k_double_n_m,
+                "k_double",
+            ),
         ] {
             let rel = (a - b).abs() / a;
-            assert!(rel < ROUNDING_REL, "{} {q}: given {a:e}, ISO {b:e}", g.id);
+            assert!(
+                rel < ROUNDING_REL,
+                "{} {q}: given {a:e}, ISO {b:e}",
+                g.common.id
+            );
         }
     }
 }
@@ -176,7 +188,7 @@ fn potential_energy_mean_stiffness_of_the_worked_example() {
     let path = |r: f64| ((r + module).powi(2) - (r * alpha.cos()).powi(2)).sqrt();
     let expected = (path(r1) + path(r2) - (r1 + r2) * alpha.sin())
         / (std::f64::consts::PI * module * alpha.cos());
-    let eps = m.meshes[0].contact_ratio;
+    let eps = m.meshes[0].common.contact_ratio;
     assert!(
         (eps - expected).abs() < 1e-12,
         "contact ratio {eps} vs {expected}"
@@ -495,7 +507,7 @@ fn pair_force_columns_sum_to_the_mesh_force_and_follow_one_pair_each() {
         ]);
         sets.extend(extra.iter().cloned());
         let m = example_model("spur_pair", &sets);
-        let eps = m.meshes[0].contact_ratio;
+        let eps = m.meshes[0].common.contact_ratio;
         let slots = m.meshes[0].pair_force_columns();
         assert_eq!(slots, 2, "eps = {eps} needs two columns");
         let cols = columns(

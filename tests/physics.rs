@@ -88,11 +88,13 @@ fn static_solution_matches_parameters_md() {
     );
     // Mesh deflections lambda - b of section 12 [um].
     for (mesh, d) in m.meshes.iter().zip([13.022, 12.515, 15.462, 14.860]) {
-        let lambda: f64 = (0..6).map(|a| mesh.coef[a] * q[mesh.dofs[a]]).sum();
+        let lambda: f64 = (0..6)
+            .map(|a| mesh.common.coef[a] * q[mesh.common.dofs[a]])
+            .sum();
         assert!(
-            ((lambda - mesh.half_backlash_m) * 1e6 - d).abs() < 1.5e-3,
+            ((lambda - mesh.common.half_backlash_m) * 1e6 - d).abs() < 1.5e-3,
             "{}: {}",
-            mesh.id,
+            mesh.common.id,
             lambda
         );
     }
@@ -224,7 +226,7 @@ fn low_speed_peak_is_the_stiffness_jump() {
         "solver.record_cycles=4",
     ]);
     let m = model("reference", &sets);
-    let ratio = m.meshes[0].k_double_n_m / m.meshes[0].k_single_n_m;
+    let ratio = common::wave(&m.meshes[0]).k_double_n_m / common::wave(&m.meshes[0]).k_single_n_m;
     let r = simulate(&m);
     for mesh in &r.meshes {
         assert!(
@@ -257,8 +259,12 @@ fn linear_single_pair_matches_closed_form() {
     let (i1, i2) = (m.mass[3], m.mass[7]);
     let (r1, r2) = (m.gears[0].base_radius_m, m.gears[1].base_radius_m);
     let me = i1 * i2 / (i1 * r2 * r2 + i2 * r1 * r1);
-    let (k, c, a) = (mesh.k_single_n_m, mesh.damping_ns_m, mesh.te_amplitude_m);
-    let w = std::f64::consts::TAU / mesh.period_s;
+    let (k, c, a) = (
+        common::wave(mesh).k_single_n_m,
+        mesh.common.damping_ns_m,
+        mesh.common.te_amplitude_m,
+    );
+    let w = std::f64::consts::TAU / mesh.common.period_s;
     let num = me * a * w * w * (k * k + (c * w).powi(2)).sqrt();
     let den = ((k - me * w * w).powi(2) + (c * w).powi(2)).sqrt();
     let expected = num / den;
@@ -272,7 +278,7 @@ fn linear_single_pair_matches_closed_form() {
     );
     // Contact is never lost, so the mean force is the static one, T / rb1.
     let mean = force.iter().sum::<f64>() / force.len() as f64;
-    assert!((mean / mesh.static_force_n - 1.0).abs() < 1e-6);
+    assert!((mean / mesh.common.static_force_n - 1.0).abs() < 1e-6);
 }
 
 #[test]
@@ -281,7 +287,7 @@ fn constant_gap_makes_static_transmission_error_flat() {
     // makes the static deflection the same in both zones, so Kv -> 1 at full speed.
     let base = model_from_str(common::trains::SINGLE_PAIR, &[]);
     let (ks, kd) = (4.05e8, 7.09e8);
-    let f = base.meshes[0].static_force_n;
+    let f = base.meshes[0].common.static_force_n;
     let g0_um = f * (1.0 / ks - 1.0 / kd) * 1e6;
     let sets = vec![
         format!("meshes.m1.k_single_N_m={ks:e}"),
@@ -336,7 +342,7 @@ fn energy_error(steps: u32) -> (f64, f64) {
     ]));
     sets.push(format!("solver.steps_per_mesh_period={steps}"));
     let m = model("reference", &sets);
-    let (k, _) = m.dense_linearised(|mesh| mesh.k_single_n_m);
+    let (k, _) = m.dense_linearised(|mesh| common::wave(mesh).k_single_n_m);
     let (mut e0, mut worst, mut scale) = (None, 0.0f64, 0.0f64);
     geardyn::solver::Simulation::new(&m)
         .unwrap()
@@ -378,7 +384,10 @@ fn an_idler_passes_the_load_through() {
     sets.push("meshes.*.te_amplitude_m=0.0".into());
     let m = model_from_str(common::trains::IDLER, &sets);
     assert!((m.output_torque_nm - 100.0 * 40.0 / 20.0).abs() < 1e-9);
-    assert_eq!(m.meshes.iter().map(|x| x.stage).collect::<Vec<_>>(), [1, 2]);
+    assert_eq!(
+        m.meshes.iter().map(|x| x.common.stage).collect::<Vec<_>>(),
+        [1, 2]
+    );
     let r = simulate(&m);
     for mesh in &r.meshes {
         assert!(

@@ -162,7 +162,7 @@ fn check(name: &str, json_file: &str) {
         assert_eq!(ours.driver, format!("g{}", s["driver"]));
         assert_eq!(ours.driven, format!("g{}", s["driven"]));
         assert_eq!(
-            compiled.stage as u64,
+            compiled.common.stage as u64,
             s["stage"].as_u64().unwrap(),
             "{id} stage"
         );
@@ -212,12 +212,12 @@ fn check(name: &str, json_file: &str) {
         close(&format!("{id}.xi"), ours.modification.xi.unwrap(), &s["xi"]);
         close(
             &format!("{id}.period"),
-            compiled.period_s,
+            compiled.common.period_s,
             &s["mesh_period_nominal_s"],
         );
         close(
             &format!("{id}.static_force"),
-            compiled.static_force_n,
+            compiled.common.static_force_n,
             &s["static_force_N"],
         );
     }

@@ -78,7 +78,7 @@ fn parquet_columns_match_the_schema_file() {
         let meshes: Vec<(&str, usize)> = model
             .meshes
             .iter()
-            .map(|m| (m.id.as_str(), m.pair_force_columns()))
+            .map(|m| (m.common.id.as_str(), m.pair_force_columns()))
             .collect();
         let expected = spec_columns(&doc, &gears, &meshes);
         let channels = model.layout.channels();

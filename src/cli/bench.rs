@@ -76,7 +76,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         "standard run    {} + {} cycles of {} at {} steps/cycle, {:?}",
         s.discard_cycles,
         s.record_cycles,
-        model.meshes[model.reference_mesh].id,
+        model.meshes[model.reference_mesh].common.id,
         s.steps_per_mesh_period,
         s.integrator
     )?;

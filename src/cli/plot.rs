@@ -395,8 +395,8 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
         model
             .meshes
             .iter()
-            .find(|m| m.stage == stage)
-            .map(|m| (stage, 1.0 / m.period_s / model.input_speed_rpm))
+            .find(|m| m.common.stage == stage)
+            .map(|m| (stage, 1.0 / m.common.period_s / model.input_speed_rpm))
     };
     let mesh_hz_per_x: Vec<(u32, f64)> = stages.iter().filter_map(|&s| per_rpm(s)).collect();
     let plot_x = {
@@ -410,7 +410,13 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
         )
     };
     let marks = if is_speed && !a.no_modes {
-        let stage_of = |id: &str| model.meshes.iter().find(|m| m.id == id).map(|m| m.stage);
+        let stage_of = |id: &str| {
+            model
+                .meshes
+                .iter()
+                .find(|m| m.common.id == id)
+                .map(|m| m.common.stage)
+        };
         let modes: Vec<(usize, f64, Vec<u32>)> = geardyn::model::modes::modes(&model)?
             .into_iter()
             .filter(|m| m.damping_ratio.is_some() && m.mesh_strain_fraction >= MESH_STRAIN_MARK)

@@ -3,7 +3,7 @@
 
 use super::ScenarioArgs;
 use crate::outln;
-use geardyn::gear::contact::{PairMesh, PairStiffness, Ste};
+use geardyn::gear::contact::{PairMesh, Ste};
 use geardyn::gear::ste::{ReliefFamily, sweep};
 use geardyn::model::MeshModel;
 use geardyn::scenario::pair_table::{self, PairTable, PositionUnit};
@@ -50,23 +50,15 @@ fn pair_table(mesh: &PairMesh, n: u32) -> PairTable {
 
 /// The mesh as tooth pairs: its own, or the stepped table of its rectangular wave (R1).
 fn pair_mesh(m: &MeshModel) -> anyhow::Result<PairMesh> {
-    if let Some(p) = &m.pairs {
-        return Ok(p.mesh.clone());
-    }
-    anyhow::ensure!(
-        m.contact_ratio > 1.0 && m.contact_ratio < 2.0,
-        "mesh {}: the rectangular wave needs 1 < contact ratio < 2",
-        m.id
-    );
-    Ok(PairMesh {
-        eps: m.contact_ratio,
-        stiffness: PairStiffness::Stepped {
-            k_single_n_m: m.k_single_n_m,
-            k_double_n_m: m.k_double_n_m,
-        },
-        reliefs: Vec::new(),
-        period_s: m.period_s,
-    })
+    let c = &m.common;
+    m.law
+        .tooth_pairs(c.contact_ratio, c.period_s)
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "mesh {}: the rectangular wave needs 1 < contact ratio < 2",
+                c.id
+            )
+        })
 }
 
 fn parse_sweep(s: &str) -> anyhow::Result<(f64, f64, f64)> {
@@ -104,23 +96,27 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     super::print_warnings(&compiled.model.warnings);
     let model = &compiled.model;
     let m = match &a.mesh {
-        Some(id) => model.meshes.iter().find(|m| &m.id == id).ok_or_else(|| {
-            let known: Vec<&str> = model.meshes.iter().map(|m| m.id.as_str()).collect();
-            anyhow::anyhow!("--mesh {id}: no such mesh (known: {})", known.join(", "))
-        })?,
+        Some(id) => model
+            .meshes
+            .iter()
+            .find(|m| &m.common.id == id)
+            .ok_or_else(|| {
+                let known: Vec<&str> = model.meshes.iter().map(|m| m.common.id.as_str()).collect();
+                anyhow::anyhow!("--mesh {id}: no such mesh (known: {})", known.join(", "))
+            })?,
         None => &model.meshes[0],
     };
     let mesh = pair_mesh(m)?;
-    let f = m.static_force_n;
+    let f = m.common.static_force_n;
     let k_mean = mesh.k_mean_n_m();
     outln!(
         "mesh {}: contact ratio {:.6}, design load {:.1} N (nominal static force), mean stiffness {:.4e} N/m",
-        m.id,
+        m.common.id,
         mesh.eps,
         f,
         k_mean
     )?;
-    if m.pairs.is_none() && m.rho_m > 0.0 {
+    if m.law.modification().is_some_and(|md| md.rho_m > 0.0) {
         outln!("(the eq. (5) whole-mesh modification is not a tooth relief and is left out here)")?;
     }
     let own = mesh.ste(f);
@@ -157,7 +153,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         let comment = [
             format!(
                 "pair stiffness of mesh {} of {} at {} equal intervals of the path (contact ratio {})",
-                m.id, compiled.provenance.name, a.pair_table_intervals, mesh.eps
+                m.common.id, compiled.provenance.name, a.pair_table_intervals, mesh.eps
             ),
             "sigma: base pitches from the start of contact A; k_N_m: one tooth pair [N/m]".into(),
             format!("written by geardyn {}", geardyn::VERSION),
@@ -178,7 +174,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         let plot = geardyn::plot::ste::StePlot {
             title: format!(
                 "{}: static transmission error at {:.0} N, and its p2p over the relief",
-                m.id, f
+                m.common.id, f
             ),
             curves,
             sweep: Some(geardyn::plot::ste::ReliefSweep {

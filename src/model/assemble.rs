@@ -2,11 +2,13 @@
 //! sections 1-3). Compilation consumes a [`ValidScenario`] and cannot fail: everything that can
 //! be wrong was found by validation, and the topology was analysed there, once.
 
-use super::mesh::{MeshModel, PairModel, RunoutTerm};
+use super::law::{ForceLaw, Modification, PairModel, PerPairLaw, TableLaw, WaveLaw};
+use super::mesh::{MeshCommon, MeshModel, RunoutTerm, pair_force_slots};
 use super::{Dof, GearInfo, Model, Structure, dof_index};
-use crate::gear::contact::{PairMesh, PairStiffness};
+use crate::gear::contact::{PairMesh, PairStiffness, Relief};
 use crate::sample::ChannelLayout;
-use crate::scenario::{Derived, MeshStiffness};
+use crate::scenario::Mesh;
+use crate::scenario::{Derived, DerivedLaw};
 use crate::scenario::{Provenance, Scenario, ValidScenario};
 use crate::topology::Topology;
 
@@ -61,7 +63,7 @@ pub fn compile(valid: ValidScenario) -> Compiled {
     let rotating = gears.iter().enumerate().filter(|(_, g)| g.runout_m > 0.0);
     let excitation_period_cycles = topo.common_period_cycles(rotating.map(|(k, _)| k));
     let layout = ChannelLayout::new(&gears, &meshes);
-    let reference_period_s = meshes[topo.reference_mesh].period_s;
+    let reference_period_s = meshes[topo.reference_mesh].common.period_s;
     let model = Model {
         gears,
         meshes,
@@ -167,72 +169,19 @@ fn mesh_models(
         .enumerate()
         .map(|(s, ((id, m), dm))| {
             let (i, j) = topo.mesh_gears[s];
-            let psi = m.line_of_action_rad;
-            let (sin, cos) = psi.sin_cos();
-            // G_s from d lambda / d q (eq. 2 with base radii; MODEL.md section 2).
-            let dofs = [
-                dof_index(i, Dof::X),
-                dof_index(i, Dof::Y),
-                dof_index(i, Dof::Theta),
-                dof_index(j, Dof::X),
-                dof_index(j, Dof::Y),
-                dof_index(j, Dof::Theta),
-            ];
-            let coef = [
-                cos,
-                sin,
-                gears[i].base_radius_m,
-                -cos,
-                -sin,
-                -gears[j].base_radius_m,
-            ];
+            let (dofs, coef) = mesh_coupling(m.line_of_action_rad, (i, j), gears);
             let eps = dm.contact_ratio;
-            let xi = m.modification.xi.unwrap_or(eps - 1.0);
-            let start = 2.0 - eps;
             let period_s = std::f64::consts::TAU / (gears[i].teeth as f64 * gears[i].speed_rad_s);
-            let (k_single_n_m, k_double_n_m, pairs) = match &dm.stiffness {
-                MeshStiffness::Wave {
-                    k_single_n_m,
-                    k_double_n_m,
-                } => (*k_single_n_m, *k_double_n_m, None),
-                MeshStiffness::Pairs {
-                    stiffness,
-                    reliefs,
-                    per_pair,
-                } => (
-                    f64::NAN,
-                    f64::NAN,
-                    Some(pair_model(
-                        stiffness,
-                        reliefs,
-                        (*per_pair, m.contact.pair_forces),
-                        eps,
-                        period_s,
-                    )),
-                ),
-            };
-            let mut breakpoints = match &pairs {
-                None => vec![0.0, start],
-                Some(p) => p.mesh.breakpoints(),
-            };
-            // The end of the ramp is a kink of g, a breakpoint only where there is a ramp.
-            if m.modification.rho_um > 0.0 {
-                breakpoints.push(start);
-                if start + xi < 1.0 {
-                    breakpoints.push(start + xi);
-                }
-            }
-            breakpoints.sort_by(f64::total_cmp);
-            breakpoints.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+            let law = force_law(&dm.law, m, eps, period_s);
             let runout_term = |g: usize, sign: f64| {
                 let gear = &sc.gears[g];
                 RunoutTerm {
                     signed_amplitude_m: sign * gear.runout_m,
                     omega_rad_s: gears[g].sense * gears[g].speed_rad_s,
-                    phase_rad: gear.runout_phase_rad - psi,
+                    phase_rad: gear.runout_phase_rad - m.line_of_action_rad,
                 }
             };
-            MeshModel {
+            let common = MeshCommon {
                 id: id.clone(),
                 stage: topo.stage[s],
                 driver: i,
@@ -244,50 +193,82 @@ fn mesh_models(
                 period_s,
                 phase: m.phase,
                 contact_ratio: eps,
-                k_single_n_m,
-                k_double_n_m,
                 damping_ns_m: m.damping_Ns_m,
                 half_backlash_m: m.half_backlash_m,
                 te_amplitude_m: m.te_amplitude_m,
                 te_phase_rad: m.te_phase_rad,
-                rho_m: m.modification.rho_um * 1e-6,
-                xi,
-                shape: m.modification.shape,
                 static_force_n: static_force[s],
                 runout: [runout_term(i, 1.0), runout_term(j, -1.0)],
-                breakpoints,
-                pairs,
-            }
+                breakpoints: law.breakpoints(eps),
+            };
+            MeshModel { common, law }
         })
         .collect()
 }
 
-fn pair_model(
-    stiffness: &PairStiffness,
-    reliefs: &[crate::gear::contact::Relief],
-    (per_pair, pair_forces): (bool, bool),
-    eps: f64,
-    period_s: f64,
-) -> PairModel {
-    let mesh = PairMesh {
-        eps,
-        stiffness: stiffness.clone(),
-        reliefs: reliefs.to_vec(),
-        period_s,
+/// G_s from d lambda / d q (eq. 2 with base radii; MODEL.md section 2): the DOFs and
+/// coefficients of x, y, theta of the driver (i) and the driven gear (j).
+fn mesh_coupling(
+    line_of_action_rad: f64,
+    (i, j): (usize, usize),
+    gears: &[GearInfo],
+) -> ([usize; 6], [f64; 6]) {
+    let (sin, cos) = line_of_action_rad.sin_cos();
+    let dofs = [
+        dof_index(i, Dof::X),
+        dof_index(i, Dof::Y),
+        dof_index(i, Dof::Theta),
+        dof_index(j, Dof::X),
+        dof_index(j, Dof::Y),
+        dof_index(j, Dof::Theta),
+    ];
+    let coef = [
+        cos,
+        sin,
+        gears[i].base_radius_m,
+        -cos,
+        -sin,
+        -gears[j].base_radius_m,
+    ];
+    (dofs, coef)
+}
+
+/// The derived law with its mesh's kinematics: the pair tables get the mesh period, the
+/// whole-mesh laws the eq. (5) modification.
+fn force_law(derived: &DerivedLaw, m: &Mesh, eps: f64, period_s: f64) -> ForceLaw {
+    let modification = Modification {
+        rho_m: m.modification.rho_um * 1e-6,
+        xi: m.modification.xi.unwrap_or(eps - 1.0),
+        shape: m.modification.shape,
     };
-    let table = match stiffness {
-        PairStiffness::Chebyshev(t) => Some(**t),
-        _ => None,
+    let pairs = |stiffness: &PairStiffness, reliefs: &[Relief]| {
+        PairModel::new(PairMesh {
+            eps,
+            stiffness: stiffness.clone(),
+            reliefs: reliefs.to_vec(),
+            period_s,
+        })
     };
-    PairModel {
-        k_mean_n_m: mesh.k_mean_n_m(),
-        mesh,
-        per_pair,
-        table,
-        force_slots: if pair_forces {
-            crate::model::mesh::pair_force_slots(eps)
-        } else {
-            0
-        },
+    match derived {
+        DerivedLaw::Wave {
+            k_single_n_m,
+            k_double_n_m,
+        } => ForceLaw::Wave(WaveLaw {
+            k_single_n_m: *k_single_n_m,
+            k_double_n_m: *k_double_n_m,
+            modification,
+        }),
+        DerivedLaw::WholeMeshTable(stiffness) => ForceLaw::WholeMeshTable(TableLaw {
+            pairs: pairs(stiffness, &[]),
+            modification,
+        }),
+        DerivedLaw::PerPair { stiffness, reliefs } => ForceLaw::PerPair(PerPairLaw {
+            pairs: pairs(stiffness, reliefs),
+            force_slots: if m.contact.pair_forces {
+                pair_force_slots(eps)
+            } else {
+                0
+            },
+        }),
     }
 }

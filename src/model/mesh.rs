@@ -1,12 +1,11 @@
-//! One gear mesh: its deflection (eq. 2), the rectangular stiffness wave, the profile modification
-//! as a time-varying backlash (eq. 5) and the piecewise force law (eqs. 1 and 6), with the sign
-//! corrections of MODEL.md section 3 (all terms follow from d lambda / d q).
+//! One gear mesh: what every mesh has ([`MeshCommon`]: its deflection, eq. 2, the excitation,
+//! the damping and backlash of eqs. 1 and 6) and its force law ([`ForceLaw`], in `law`), with
+//! the sign corrections of MODEL.md section 3 (all terms follow from d lambda / d q).
 
 use super::Dof;
-use crate::gear::contact::{PairMesh, PairSet, drive_force, touches};
+pub use super::law::ForceLaw;
+use crate::gear::contact::PairSet;
 use crate::gear::geometry::MAX_PAIRS;
-use crate::gear::pe::ChebyshevTable;
-use crate::scenario::ModificationShape;
 
 /// Contact state of a mesh: the `_contact` column.
 pub const DRIVE_SIDE: i8 = 1;
@@ -56,9 +55,11 @@ impl Harmonic {
 /// The DOFs of a gear that a spur mesh couples (eq. 2): the axial z has no term in G_s.
 pub const COUPLED: [Dof; 3] = [Dof::X, Dof::Y, Dof::Theta];
 
-/// Everything the right-hand side needs of a mesh, fixed at compile time.
+/// What a mesh is whatever its force law: identity, the kinematics of eq. (2) (G_s, period,
+/// phase), the excitation, the contact's damping and backlash, the static load and the
+/// breakpoints of its cycle.
 #[derive(Debug, Clone, PartialEq)]
-pub struct MeshModel {
+pub struct MeshCommon {
     pub id: String,
     pub stage: u32,
     pub driver: usize,
@@ -73,36 +74,23 @@ pub struct MeshModel {
     pub period_s: f64,
     pub phase: f64,
     pub contact_ratio: f64,
-    pub k_single_n_m: f64,
-    pub k_double_n_m: f64,
     pub damping_ns_m: f64,
     pub half_backlash_m: f64,
     pub te_amplitude_m: f64,
     pub te_phase_rad: f64,
-    pub rho_m: f64,
-    pub xi: f64,
-    pub shape: ModificationShape,
     /// Nominal static force, the Kv denominator (MODEL.md section 5).
     pub static_force_n: f64,
     pub runout: [RunoutTerm; 2],
     /// Breakpoints of k and g within one period, as fractions tt in [0, 1), ascending.
     pub breakpoints: Vec<f64>,
-    /// Per tooth pair along the path (CONTACT.md section 4); None: the rectangular wave.
-    pub pairs: Option<PairModel>,
 }
 
-/// A mesh whose stiffness is a sum over the tooth pairs in the zone.
+/// Everything the right-hand side needs of a mesh, fixed at compile time: what every mesh has,
+/// and its force law.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PairModel {
-    pub mesh: PairMesh,
-    /// Every pair its own spring (C3); false: one spring K(t) on the eq. (5) gap.
-    pub per_pair: bool,
-    /// The smooth table, when there is one (evaluated at every right-hand side).
-    pub table: Option<ChebyshevTable>,
-    /// Time mean of K(t) over a cycle [N/m].
-    pub k_mean_n_m: f64,
-    /// Per-pair force columns recorded: S = [`pair_force_slots`] of them, or 0 for none.
-    pub force_slots: usize,
+pub struct MeshModel {
+    pub common: MeshCommon,
+    pub law: ForceLaw,
 }
 
 /// Columns that hold every tooth pair of a mesh of contact ratio eps: S = ceil(eps), the most
@@ -117,13 +105,16 @@ pub fn pair_force_slots(eps: f64) -> usize {
 /// k is constant there and g is affine in t.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Segment {
+    /// The rectangular wave's stiffness over the sub-step (the pair laws sum their pairs
+    /// instead, and leave it 0).
     pub k_n_m: f64,
+    /// The eq. (5) gap at t0 and its rate (0 for the per-pair law, whose reliefs are per pair).
     pub g_m: f64,
     pub g_slope_m_s: f64,
     pub t0_s: f64,
     /// Tooth pairs in the zone.
     pub n_zone: u8,
-    /// The pairs of a per-pair mesh (unused for the rectangular wave).
+    /// The pairs of a pair-table mesh (empty for the rectangular wave).
     pub pairs: PairSet,
 }
 
@@ -150,62 +141,12 @@ pub struct MeshState {
     pub drive_gap_m: f64,
 }
 
-impl MeshModel {
-    /// Time mean of the mesh stiffness (of the rectangular wave, or of K(t) over the pairs).
-    pub fn k_mean_n_m(&self) -> f64 {
-        if let Some(p) = &self.pairs {
-            return p.k_mean_n_m;
-        }
-        let single = 2.0 - self.contact_ratio;
-        self.k_single_n_m * single + self.k_double_n_m * (1.0 - single)
-    }
-
+impl MeshCommon {
     /// Position in the mesh cycle, tt = frac(t / T + p).
     #[inline]
     pub fn cycle_position(&self, t: f64) -> f64 {
         let x = t / self.period_s + self.phase;
         x - x.floor()
-    }
-
-    /// The segment containing time `t` (a time strictly inside a sub-step, never a breakpoint).
-    pub fn segment_at(&self, t: f64) -> Segment {
-        let tt = self.cycle_position(t);
-        let mut seg = self.wave_segment_at(tt, t);
-        if let Some(p) = &self.pairs {
-            seg.pairs = p.mesh.pairs(tt, t);
-            seg.n_zone = seg.pairs.n as u8;
-        }
-        seg
-    }
-
-    /// The rectangular wave and the eq. (5) gap at cycle position tt.
-    fn wave_segment_at(&self, tt: f64, t: f64) -> Segment {
-        let start = 2.0 - self.contact_ratio;
-        if tt < start {
-            return Segment {
-                k_n_m: self.k_single_n_m,
-                t0_s: t,
-                n_zone: 1,
-                ..Default::default()
-            };
-        }
-        let mut seg = Segment {
-            k_n_m: self.k_double_n_m,
-            t0_s: t,
-            n_zone: 2,
-            ..Default::default()
-        };
-        if tt <= start + self.xi {
-            match self.shape {
-                ModificationShape::Ramp => {
-                    // eq. (5): g = rho (1 - (tt - (2 - c)) / xi), a ramp from rho down to 0
-                    seg.g_m = self.rho_m * (1.0 - (tt - start) / self.xi);
-                    seg.g_slope_m_s = -self.rho_m / (self.xi * self.period_s);
-                }
-                ModificationShape::Step => seg.g_m = self.rho_m,
-            }
-        }
-        seg
     }
 
     /// Excitation part of lambda and its rate: run-out projections minus the transmission error.
@@ -237,9 +178,9 @@ impl MeshModel {
         [te, runout(&self.runout[0]), runout(&self.runout[1])]
     }
 
-    /// eq. (2) and eq. (1)/(6): the mesh state for displacements q, velocities v.
+    /// eq. (2): lambda and its rate for displacements q, velocities v and the excitation.
     #[inline(always)]
-    pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
+    fn deflection(&self, exc: (f64, f64), q: &[f64], v: &[f64]) -> (f64, f64) {
         let mut lambda = exc.0;
         let mut lambda_dot = exc.1;
         let (q, v) = (gear_blocks(q), gear_blocks(v));
@@ -250,17 +191,20 @@ impl MeshModel {
                 lambda_dot += c * vg[d.offset()];
             }
         }
-        match &self.pairs {
-            None => self.wave_state(seg, t, lambda, lambda_dot),
-            Some(p) => self.pair_state(p, seg, t, lambda, lambda_dot),
-        }
+        (lambda, lambda_dot)
     }
 
-    /// The rectangular wave's force law.
+    /// The state of one spring k on the eq. (5) gap g (the whole-mesh laws), `n_zone` pairs in
+    /// the zone.
     #[inline(always)]
-    fn wave_state(&self, seg: &Segment, t: f64, lambda: f64, lambda_dot: f64) -> MeshState {
-        let g = seg.gap_m(t);
-        let k = seg.k_n_m;
+    pub(super) fn whole_mesh_state(
+        &self,
+        k: f64,
+        g: f64,
+        n_zone: u8,
+        lambda: f64,
+        lambda_dot: f64,
+    ) -> MeshState {
         let (force, contact) = self.whole_mesh_force(k, g, lambda, lambda_dot);
         MeshState {
             lambda_m: lambda,
@@ -269,7 +213,7 @@ impl MeshModel {
             g_m: g,
             force_n: force,
             contact,
-            pairs: if contact == SEPARATED { 0 } else { seg.n_zone },
+            pairs: if contact == SEPARATED { 0 } else { n_zone },
             drive_gap_m: g,
         }
     }
@@ -290,114 +234,6 @@ impl MeshModel {
         }
     }
 
-    /// C3: the per-pair force law (or, for a whole-mesh pair table, one spring K(t) on the eq.
-    /// (5) gap). The reported gap of a per-pair mesh is the whole-mesh equivalent sum k_j
-    /// delta_j / K (R2).
-    #[inline(always)]
-    fn pair_state(
-        &self,
-        p: &PairModel,
-        seg: &Segment,
-        t: f64,
-        lambda: f64,
-        lambda_dot: f64,
-    ) -> MeshState {
-        let n = seg.pairs.n;
-        let mut kd = [(0.0, 0.0); MAX_PAIRS];
-        self.pair_springs(p, seg, t, &mut kd);
-        let b = self.half_backlash_m;
-        let c = self.damping_ns_m;
-        let drive_gap;
-        let (force, contact, pairs, k, g) = if p.per_pair {
-            drive_gap = kd[..n].iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
-            let (f, touching, k) = drive_force(lambda - b, &kd[..n]);
-            let g = kd[..n].iter().map(|(k, d)| k * d).sum::<f64>() / k;
-            if touching > 0 {
-                (f + c * lambda_dot, DRIVE_SIDE, touching, k, g)
-            } else if lambda < -b {
-                (k * (lambda + b) + c * lambda_dot, BACK_SIDE, n, k, g)
-            } else {
-                (0.0, SEPARATED, 0, k, g)
-            }
-        } else {
-            let k: f64 = kd[..n].iter().map(|x| x.0).sum();
-            let g = seg.gap_m(t);
-            drive_gap = g;
-            let (force, contact) = self.whole_mesh_force(k, g, lambda, lambda_dot);
-            let pairs = if contact == SEPARATED { 0 } else { n };
-            (force, contact, pairs, k, g)
-        };
-        MeshState {
-            lambda_m: lambda,
-            lambda_dot_m_s: lambda_dot,
-            k_n_m: k,
-            g_m: g,
-            force_n: force,
-            contact,
-            pairs: pairs as u8,
-            drive_gap_m: drive_gap,
-        }
-    }
-
-    /// The force on every tooth pair of a per-pair mesh in state `st` at t, by column
-    /// ([`pair_force_slots`]; zeros for any other mesh). A pair's spring k_j (lambda - b -
-    /// delta_j)^+ on the drive side, k_j (lambda + b) on the back side, plus the mesh damping c
-    /// lambda' (one term for the mesh, C3) shared in proportion to k_j over the pairs that
-    /// touch: the columns sum to the mesh force. Output only, never in the stepping loop.
-    pub fn pair_forces(&self, seg: &Segment, t: f64, st: &MeshState) -> [f64; MAX_PAIRS] {
-        let mut out = [0.0; MAX_PAIRS];
-        let Some(p) = self
-            .pairs
-            .as_ref()
-            .filter(|p| p.per_pair && p.force_slots > 0)
-        else {
-            return out;
-        };
-        let n = seg.pairs.n;
-        let mut kd = [(0.0, 0.0); MAX_PAIRS];
-        self.pair_springs(p, seg, t, &mut kd);
-        let b = self.half_backlash_m;
-        // Each pair's spring force, and whether it carries a share of the damping.
-        let mut spring = [(0.0, false); MAX_PAIRS];
-        for ((k, d), f) in kd[..n].iter().zip(&mut spring) {
-            *f = match st.contact {
-                DRIVE_SIDE if touches(st.lambda_m - b, *d) => (k * (st.lambda_m - b - d), true),
-                BACK_SIDE => (k * (st.lambda_m + b), true),
-                _ => (0.0, false),
-            };
-        }
-        let k_touching: f64 = kd[..n]
-            .iter()
-            .zip(&spring)
-            .filter(|(_, f)| f.1)
-            .map(|(x, _)| x.0)
-            .sum();
-        let damping = self.damping_ns_m * st.lambda_dot_m_s;
-        // Pair j of the segment (sigma ascending) is the (m - j)-th to have entered, m the
-        // entries up to the segment's time (its midpoint, never an entry).
-        let entered = (seg.pairs.t0_s / self.period_s + self.phase + self.contact_ratio).floor();
-        for (j, ((k, _), (f, touching))) in kd[..n].iter().zip(&spring).enumerate() {
-            if *touching {
-                let slot = (entered - j as f64).rem_euclid(p.force_slots as f64) as usize;
-                out[slot.min(MAX_PAIRS - 1)] = f + damping * k / k_touching;
-            }
-        }
-        out
-    }
-
-    /// (k_j, delta_j) of the pairs in the zone at t into the first `seg.pairs.n` slots of kd.
-    #[inline(always)]
-    fn pair_springs(&self, p: &PairModel, seg: &Segment, t: f64, kd: &mut [(f64, f64)]) {
-        for (j, x) in kd.iter_mut().enumerate().take(seg.pairs.n) {
-            *x = seg.pairs.pair_at(j, t, p.table.as_ref(), self.period_s);
-        }
-    }
-
-    /// Per-pair force columns this mesh records ([`pair_force_slots`]; 0: none).
-    pub fn pair_force_columns(&self) -> usize {
-        self.pairs.as_ref().map_or(0, |p| p.force_slots)
-    }
-
     /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).
     #[inline(always)]
     pub fn scatter_force(&self, force: f64, acc: &mut [f64]) {
@@ -408,6 +244,62 @@ impl MeshModel {
                 a[d.offset()] -= force * c;
             }
         }
+    }
+}
+
+impl MeshModel {
+    /// Time mean of the mesh stiffness.
+    pub fn k_mean_n_m(&self) -> f64 {
+        self.law.k_mean_n_m(self.common.contact_ratio)
+    }
+
+    /// Position in the mesh cycle, tt = frac(t / T + p).
+    #[inline]
+    pub fn cycle_position(&self, t: f64) -> f64 {
+        self.common.cycle_position(t)
+    }
+
+    /// Excitation part of lambda and its rate ([`MeshCommon::excitation`]).
+    #[inline]
+    pub fn excitation(&self, t: f64) -> (f64, f64) {
+        self.common.excitation(t)
+    }
+
+    /// The segment containing time `t` (a time strictly inside a sub-step, never a breakpoint).
+    pub fn segment_at(&self, t: f64) -> Segment {
+        let tt = self.common.cycle_position(t);
+        self.law.segment_at(&self.common, tt, t)
+    }
+
+    /// eq. (2) and the force law: the mesh state for displacements q, velocities v.
+    #[inline(always)]
+    pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
+        let (lambda, lambda_dot) = self.common.deflection(exc, q, v);
+        self.law.state(&self.common, seg, t, lambda, lambda_dot)
+    }
+
+    /// The force on every tooth pair of the mesh in state `st` at t, by column
+    /// ([`pair_force_slots`]; zeros unless the mesh records them). Output only, never in the
+    /// stepping loop.
+    pub fn pair_forces(&self, seg: &Segment, t: f64, st: &MeshState) -> [f64; MAX_PAIRS] {
+        match &self.law {
+            ForceLaw::PerPair(l) => l.pair_forces(&self.common, seg, t, st),
+            ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => [0.0; MAX_PAIRS],
+        }
+    }
+
+    /// Per-pair force columns this mesh records ([`pair_force_slots`]; 0: none).
+    pub fn pair_force_columns(&self) -> usize {
+        match &self.law {
+            ForceLaw::PerPair(l) => l.force_slots,
+            ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => 0,
+        }
+    }
+
+    /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).
+    #[inline(always)]
+    pub fn scatter_force(&self, force: f64, acc: &mut [f64]) {
+        self.common.scatter_force(force, acc);
     }
 }
 
@@ -427,7 +319,7 @@ pub struct BreakpointCursor {
 
 impl BreakpointCursor {
     /// The first breakpoint strictly after `t + tol`.
-    pub fn after(mesh: &MeshModel, t: f64, tol: f64) -> Self {
+    pub fn after(mesh: &MeshCommon, t: f64, tol: f64) -> Self {
         let cycle = (t / mesh.period_s + mesh.phase).floor() as i64 - 1;
         let mut c = Self { cycle, index: 0 };
         while c.time(mesh) <= t + tol {
@@ -437,12 +329,12 @@ impl BreakpointCursor {
     }
 
     #[inline]
-    pub fn time(&self, mesh: &MeshModel) -> f64 {
+    pub fn time(&self, mesh: &MeshCommon) -> f64 {
         (self.cycle as f64 + mesh.breakpoints[self.index] - mesh.phase) * mesh.period_s
     }
 
     #[inline]
-    pub fn advance(&mut self, mesh: &MeshModel) {
+    pub fn advance(&mut self, mesh: &MeshCommon) {
         self.index += 1;
         if self.index == mesh.breakpoints.len() {
             self.index = 0;
@@ -466,7 +358,7 @@ mod tests {
                 "meshes.m1.modification.xi=0.4",
             ],
         );
-        let mesh = &m.meshes[0];
+        let mesh = &m.meshes[0].common;
         assert_eq!(
             mesh.breakpoints.len(),
             3,
@@ -501,8 +393,8 @@ mod tests {
     fn force_law_is_continuous_at_contact_and_zero_in_free_flight() {
         let m = model(SINGLE_PAIR, &[]);
         let mesh = &m.meshes[0];
-        let seg = mesh.segment_at(0.1 * mesh.period_s);
-        let b = mesh.half_backlash_m;
+        let seg = mesh.segment_at(0.1 * mesh.common.period_s);
+        let b = mesh.common.half_backlash_m;
         let q = vec![0.0; m.n_dof];
         let state = |lambda: f64| mesh.state(&seg, 0.0, (lambda, 0.0), &q, &q);
         assert_eq!(state(0.0).force_n, 0.0);

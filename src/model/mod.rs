@@ -4,12 +4,15 @@
 //! provenance (name, resolved TOML, fingerprint) travels beside it in [`Compiled`].
 
 mod assemble;
+pub mod law;
 pub mod mesh;
 pub mod modes;
 
 pub use assemble::{Compiled, compile};
-pub use mesh::{MeshModel, MeshState, Segment};
+pub use law::ForceLaw;
+pub use mesh::{MeshCommon, MeshModel, MeshState, Segment};
 
+use crate::gear::geometry::MAX_PAIRS;
 use crate::sample::ChannelLayout;
 use crate::scenario::SolverSettings;
 use nalgebra::{DMatrix, DVector};
@@ -173,6 +176,7 @@ impl Model {
         }
         for m in &self.meshes {
             let km = mesh_k(m);
+            let m = &m.common;
             for a in 0..6 {
                 for b in 0..6 {
                     let g = m.coef[a] * m.coef[b];
@@ -194,14 +198,13 @@ impl Model {
         let segs: Vec<Segment> = self.meshes.iter().map(|m| m.segment_at(0.0)).collect();
         let exc: Vec<(f64, f64)> = self.meshes.iter().map(|m| m.excitation(0.0)).collect();
         // Which pairs of each per-pair mesh touch: all, to begin with.
-        let mut active: Vec<[bool; crate::gear::geometry::MAX_PAIRS]> =
-            vec![[true; crate::gear::geometry::MAX_PAIRS]; self.meshes.len()];
+        let mut active: Vec<[bool; MAX_PAIRS]> = vec![[true; MAX_PAIRS]; self.meshes.len()];
         let mut q = self.static_solve(&segs, &exc, &active)?;
-        if self
-            .meshes
-            .iter()
-            .all(|m| m.pairs.as_ref().is_none_or(|p| !p.per_pair))
-        {
+        let any_per_pair = self.meshes.iter().any(|m| match m.law {
+            ForceLaw::PerPair(_) => true,
+            ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => false,
+        });
+        if !any_per_pair {
             return Ok(q);
         }
         for _ in 0..STATIC_ACTIVE_SET_ITERATIONS {
@@ -215,9 +218,8 @@ impl Model {
         Err(ModelError::StaticActiveSet(STATIC_ACTIVE_SET_ITERATIONS))
     }
 
-    /// Per mesh: stiffness and force offset of the linearised law. A wave mesh: k_mean and
-    /// k_mean b; a per-pair mesh: the active pairs' sum of k_j, and sum k_j (b + delta_j) minus
-    /// K_a e(0) (the excitation shifts lambda off G q).
+    /// Per mesh: stiffness and force offset of the linearised law. A whole-mesh law: k_mean
+    /// and k_mean b; a per-pair mesh: its active pairs' terms.
     fn static_terms(
         &self,
         m: &MeshModel,
@@ -225,22 +227,11 @@ impl Model {
         exc: (f64, f64),
         active: &[bool],
     ) -> (f64, f64) {
-        match &m.pairs {
-            Some(p) if p.per_pair => {
-                let (mut k_a, mut offset) = (0.0, 0.0);
-                for (j, _) in active
-                    .iter()
-                    .enumerate()
-                    .take(seg.pairs.n)
-                    .filter(|(_, a)| **a)
-                {
-                    let (k, d) = seg.pairs.pair_at(j, 0.0, p.table.as_ref(), m.period_s);
-                    k_a += k;
-                    offset += k * (m.half_backlash_m + d);
-                }
-                (k_a, offset - k_a * exc.0)
+        match &m.law {
+            ForceLaw::PerPair(l) => l.static_terms(&m.common, seg, exc, active),
+            ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => {
+                (m.k_mean_n_m(), m.k_mean_n_m() * m.common.half_backlash_m)
             }
-            _ => (m.k_mean_n_m(), m.k_mean_n_m() * m.half_backlash_m),
         }
     }
 
@@ -248,7 +239,7 @@ impl Model {
         &self,
         segs: &[Segment],
         exc: &[(f64, f64)],
-        active: &[[bool; crate::gear::geometry::MAX_PAIRS]],
+        active: &[[bool; MAX_PAIRS]],
     ) -> Result<Vec<f64>, ModelError> {
         let terms: Vec<(f64, f64)> = (0..self.meshes.len())
             .map(|s| self.static_terms(&self.meshes[s], &segs[s], exc[s], &active[s]))
@@ -261,7 +252,7 @@ impl Model {
         let mut f = DVector::from_column_slice(&self.f_ext);
         for (m, (_, offset)) in self.meshes.iter().zip(&terms) {
             for a in 0..6 {
-                f[m.dofs[a]] += offset * m.coef[a];
+                f[m.common.dofs[a]] += offset * m.common.coef[a];
             }
         }
         let alpha = k.diagonal().max();
@@ -274,31 +265,23 @@ impl Model {
         Ok(q.as_slice().to_vec())
     }
 
-    /// The pairs that touch at q (t = 0); a mesh none of whose pairs would touch keeps them
-    /// all (its static load has to go somewhere: the next solve moves it into contact).
+    /// The pairs that touch at q (t = 0), per mesh (all, for a whole-mesh law).
     fn touching_pairs(
         &self,
         segs: &[Segment],
         exc: &[(f64, f64)],
         q: &[f64],
-    ) -> Vec<[bool; crate::gear::geometry::MAX_PAIRS]> {
+    ) -> Vec<[bool; MAX_PAIRS]> {
         let zero = vec![0.0; q.len()];
         self.meshes
             .iter()
             .enumerate()
-            .map(|(s, m)| {
-                let mut on = [true; crate::gear::geometry::MAX_PAIRS];
-                if let Some(p) = m.pairs.as_ref().filter(|p| p.per_pair) {
+            .map(|(s, m)| match &m.law {
+                ForceLaw::PerPair(l) => {
                     let lambda = m.state(&segs[s], 0.0, exc[s], q, &zero).lambda_m;
-                    for (j, flag) in on.iter_mut().enumerate().take(segs[s].pairs.n) {
-                        let (_, d) = segs[s].pairs.pair_at(j, 0.0, p.table.as_ref(), m.period_s);
-                        *flag = crate::gear::contact::touches(lambda - m.half_backlash_m, d);
-                    }
-                    if !on[..segs[s].pairs.n].iter().any(|x| *x) {
-                        on = [true; crate::gear::geometry::MAX_PAIRS];
-                    }
+                    l.touching_at(&m.common, &segs[s], lambda)
                 }
-                on
+                ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => [true; MAX_PAIRS],
             })
             .collect()
     }
@@ -336,7 +319,7 @@ impl Model {
     /// Mesh frequencies of every stage [Hz], ascending by stage.
     pub fn stage_mesh_hz(&self) -> Vec<(u32, f64)> {
         let mut out: Vec<(u32, f64)> = Vec::new();
-        for m in &self.meshes {
+        for m in self.meshes.iter().map(|m| &m.common) {
             if !out.iter().any(|(s, _)| *s == m.stage) {
                 out.push((m.stage, 1.0 / m.period_s));
             }

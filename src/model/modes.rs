@@ -106,7 +106,13 @@ pub fn modes(model: &Model) -> Result<Vec<Mode>, ModelError> {
                 .meshes
                 .iter()
                 .map(|m| {
-                    let delta: f64 = m.dofs.iter().zip(&m.coef).map(|(&d, c)| c * x[d]).sum();
+                    let delta: f64 = m
+                        .common
+                        .dofs
+                        .iter()
+                        .zip(&m.common.coef)
+                        .map(|(&d, c)| c * x[d])
+                        .sum();
                     m.k_mean_n_m() * delta * delta
                 })
                 .collect();
@@ -125,7 +131,7 @@ pub fn modes(model: &Model) -> Result<Vec<Mode>, ModelError> {
                 meshes: per_mesh
                     .iter()
                     .filter(|(_, s)| *s >= GEAR_SHARE && fraction(in_meshes) >= MESH_LISTED)
-                    .map(|(m, _)| model.meshes[*m].id.clone())
+                    .map(|(m, _)| model.meshes[*m].common.id.clone())
                     .collect(),
                 index: rank + 1,
                 frequency_hz: omega / std::f64::consts::TAU,

@@ -8,8 +8,8 @@
 //! it gives any tooth-geometry field or one of its meshes uses geometry. Everything else is the
 //! scenario as before, value for value (existing scenarios give bit-identical results).
 
+use super::check::{Checker, PLAUSIBLE};
 use super::schema::{ContactModel, Gear, Mesh, ReliefSpec, Scenario, StiffnessModel};
-use super::validate::{Checker, PLAUSIBLE};
 use crate::gear::contact::{PairStiffness, Relief, ReliefEnd};
 use crate::gear::geometry::{
     self, CentreDistance, MAX_PAIRS, Material, PairGeometry, ToothGeometry,
@@ -42,28 +42,26 @@ pub struct DerivedGear {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DerivedMesh {
     pub contact_ratio: f64,
-    /// The pair geometry, when the mesh uses geometry.
-    pub geometry: Option<PairGeometry>,
-    pub stiffness: MeshStiffness,
-    /// ISO 6336 values, for reports.
-    pub iso: Option<iso6336::Iso6336>,
+    pub law: DerivedLaw,
     /// Validity notes (warned at run start and stored in the run summary).
     pub warnings: Vec<String>,
 }
 
-/// A mesh's stiffness as the model consumes it.
+/// A mesh's force law as validation resolved it; the model adds the kinematics
+/// ([`crate::model::ForceLaw`] has the same variants).
 #[derive(Debug, Clone, PartialEq)]
-pub enum MeshStiffness {
+pub enum DerivedLaw {
     /// MODEL.md's rectangular wave (given, or ISO 6336's I6).
     Wave {
         k_single_n_m: f64,
         k_double_n_m: f64,
     },
-    /// Per tooth pair along the path, with reliefs (per-pair contact only).
-    Pairs {
+    /// A pair stiffness along the path summed into one whole-mesh spring (takes eq. 5).
+    WholeMeshTable(PairStiffness),
+    /// Every pair its own spring, with tip and root relief.
+    PerPair {
         stiffness: PairStiffness,
         reliefs: Vec<Relief>,
-        per_pair: bool,
     },
 }
 
@@ -238,100 +236,138 @@ fn unreachable_missing(c: &mut Checker, path: &str) -> f64 {
     f64::NAN
 }
 
-/// Contact ratio, geometry and stiffness of every mesh.
+/// Contact ratio and force law of every mesh, in mesh order; None for a mesh that could not be
+/// derived (the checker holds why).
 pub(super) fn meshes(
     c: &mut Checker,
     sc: &Scenario,
     gears: &[DerivedGear],
     topo: &Topology,
-) -> Vec<DerivedMesh> {
+) -> Vec<Option<DerivedMesh>> {
     let forces = topo.static_forces_n(sc.operating.input_torque_Nm);
     sc.meshes
         .iter()
         .enumerate()
         .map(|(s, (id, m))| {
             let (i, j) = topo.mesh_gears[s];
-            mesh(
-                c,
-                id,
-                m,
-                (&gears[i], &gears[j]),
-                forces[s],
-                (&sc.gears[i], &sc.gears[j]),
-            )
+            let pair = MeshGears {
+                derived: (&gears[i], &gears[j]),
+                given: (&sc.gears[i], &sc.gears[j]),
+            };
+            mesh(c, id, m, &pair, forces[s])
         })
         .collect()
 }
 
+/// The two gears of a mesh, as given and as derived.
+struct MeshGears<'a> {
+    derived: (&'a DerivedGear, &'a DerivedGear),
+    given: (&'a Gear, &'a Gear),
+}
+
+/// One mesh, pass by pass: contact ratio and geometry, the fields it leaves unused, the
+/// modification and relief it may take, the pair or wave stiffness, the force law, the
+/// contact-ratio range of that law, and the law's reliefs.
 fn mesh(
     c: &mut Checker,
     id: &str,
     m: &Mesh,
-    (g1, g2): (&DerivedGear, &DerivedGear),
+    gears: &MeshGears,
     static_force_n: f64,
-    (s1, s2): (&Gear, &Gear),
-) -> DerivedMesh {
-    let at = |f: &str| format!("meshes.{id}.{f}");
-    let mut out = DerivedMesh {
-        contact_ratio: m.contact_ratio.unwrap_or(f64::NAN),
-        geometry: None,
-        stiffness: MeshStiffness::Wave {
-            k_single_n_m: f64::NAN,
-            k_double_n_m: f64::NAN,
-        },
-        iso: None,
-        warnings: Vec::new(),
-    };
-    if needs_geometry(m) {
-        let centre = m
-            .center_distance_m
-            .map_or(CentreDistance::FromShifts, CentreDistance::Given);
-        match geometry::pair(&g1.tooth, &g2.tooth, centre, m.tip_shortening) {
-            Ok(p) => {
-                if let Some(given) = m.contact_ratio
-                    && (given - p.contact_ratio).abs() > CONTACT_RATIO_AGREEMENT * p.contact_ratio
-                {
-                    c.fail(
-                        &at("contact_ratio"),
-                        format!(
-                            "{given} given, but the geometry of {} and {} gives {:.9}; remove contact_ratio or correct the geometry",
-                            m.driver, m.driven, p.contact_ratio
-                        ),
-                    );
-                }
-                out.contact_ratio = p.contact_ratio;
-                out.geometry = Some(p);
-            }
-            Err(e) => {
-                c.fail(
-                    &format!("meshes.{id}"),
-                    format!("gears {} and {}: {e}", m.driver, m.driven),
-                );
-                return out;
-            }
-        }
+) -> Option<DerivedMesh> {
+    let (eps, geometry) = contact_geometry(c, id, m, gears.derived)?;
+    let mut warnings = unused_fields(id, m);
+    check_modification_and_relief(c, id, m, eps);
+    let stiffness = stiffness(c, id, m, eps, geometry.as_ref(), gears, static_force_n);
+    let (stiffness, notes) = stiffness?;
+    warnings.extend(notes);
+    let mut law = force_law(m.contact.model, stiffness);
+    check_contact_ratio(c, id, &law, eps);
+    if let DerivedLaw::PerPair { reliefs, .. } = &mut law {
+        *reliefs = m
+            .relief
+            .given()
+            .into_iter()
+            .filter_map(|(name, r)| relief(c, id, name, r, eps, geometry.as_ref()))
+            .collect();
     }
-    let eps = out.contact_ratio;
-    if !eps.is_finite() {
+    Some(DerivedMesh {
+        contact_ratio: eps,
+        law,
+        warnings,
+    })
+}
+
+/// The contact ratio, and the pair geometry when the mesh uses geometry (a given contact ratio
+/// must then agree with it).
+fn contact_geometry(
+    c: &mut Checker,
+    id: &str,
+    m: &Mesh,
+    (g1, g2): (&DerivedGear, &DerivedGear),
+) -> Option<(f64, Option<PairGeometry>)> {
+    let at = |f: &str| format!("meshes.{id}.{f}");
+    if !needs_geometry(m) {
+        let Some(eps) = m.contact_ratio.filter(|e| e.is_finite()) else {
+            c.fail(
+                &at("contact_ratio"),
+                "missing: give it, or the gears' geometry to derive it".into(),
+            );
+            return None;
+        };
+        return Some((eps, None));
+    }
+    let centre = m
+        .center_distance_m
+        .map_or(CentreDistance::FromShifts, CentreDistance::Given);
+    let p = match geometry::pair(&g1.tooth, &g2.tooth, centre, m.tip_shortening) {
+        Ok(p) => p,
+        Err(e) => {
+            c.fail(
+                &format!("meshes.{id}"),
+                format!("gears {} and {}: {e}", m.driver, m.driven),
+            );
+            return None;
+        }
+    };
+    if let Some(given) = m.contact_ratio
+        && (given - p.contact_ratio).abs() > CONTACT_RATIO_AGREEMENT * p.contact_ratio
+    {
         c.fail(
             &at("contact_ratio"),
-            "missing: give it, or the gears' geometry to derive it".into(),
+            format!(
+                "{given} given, but the geometry of {} and {} gives {:.9}; remove contact_ratio or correct the geometry",
+                m.driver, m.driven, p.contact_ratio
+            ),
         );
-        return out;
     }
-    let per_pair = m.contact.model == ContactModel::PerPair;
-    check_modification_and_relief(c, id, m, per_pair);
+    if !p.contact_ratio.is_finite() {
+        c.fail(
+            &at("contact_ratio"),
+            format!(
+                "the geometry of {} and {} gives no contact ratio",
+                m.driver, m.driven
+            ),
+        );
+        return None;
+    }
+    Some((p.contact_ratio, Some(p)))
+}
+
+/// Stiffness fields the chosen model does not read: warned, not refused, so that one scenario
+/// can be run under every stiffness model (--set).
+fn unused_fields(id: &str, m: &Mesh) -> Vec<String> {
     let model = m.stiffness.model;
+    let mut out = Vec::new();
     if model != StiffnessModel::Rectangular {
-        // Not an error: one scenario can then be run under every stiffness model (--set).
         for (f, v) in [
             ("k_single_N_m", m.k_single_N_m),
             ("k_double_N_m", m.k_double_N_m),
         ] {
             if v.is_some() {
-                out.warnings.push(format!(
+                out.push(format!(
                     "meshes.{id}.{f} is not used: stiffness.model = \"{}\" derives the stiffness",
-                    model_name(model)
+                    model.name()
                 ));
             }
         }
@@ -344,154 +380,193 @@ fn mesh(
             ("k_N_m", st.k_N_m.is_some()),
         ] {
             if given {
-                out.warnings.push(format!(
+                out.push(format!(
                     "meshes.{id}.stiffness.{f} is not used: stiffness.model = \"{}\", not \"table\"",
-                    model_name(model)
+                    model.name()
                 ));
             }
         }
     }
-    if !per_pair && m.modification.rho_um > 0.0 && (eps.is_nan() || eps >= 2.0) {
-        c.fail(
-            &format!("meshes.{id}.modification.rho_um"),
-            format!("eq. (5) places the modification in the double-contact zone of a two-zone wave; the contact ratio {eps:.6} >= 2 has none. Use contact.model = \"per_pair\" with relief"),
-        );
-    }
-    let wave = |k_s: f64, k_d: f64| {
-        if per_pair {
-            MeshStiffness::Pairs {
-                stiffness: PairStiffness::Stepped {
-                    k_single_n_m: k_s,
-                    k_double_n_m: k_d,
-                },
-                reliefs: Vec::new(),
-                per_pair,
-            }
-        } else {
-            MeshStiffness::Wave {
-                k_single_n_m: k_s,
-                k_double_n_m: k_d,
-            }
-        }
-    };
-    out.stiffness = match model {
-        StiffnessModel::Rectangular => {
-            let (Some(k_s), Some(k_d)) = (m.k_single_N_m, m.k_double_N_m) else {
-                for (f, v) in [
-                    ("k_single_N_m", m.k_single_N_m),
-                    ("k_double_N_m", m.k_double_N_m),
-                ] {
-                    if v.is_none() {
-                        c.fail(&at(f), "missing: required by stiffness.model = \"rectangular\" (the default); or choose iso6336 or potential_energy with the gears' geometry".into());
-                    }
-                }
-                return out;
-            };
-            wave(k_s, k_d)
-        }
-        StiffnessModel::Iso6336 => {
-            let p = out.geometry.expect("iso6336 needs geometry");
-            let iso = iso6336::iso6336(&p, &g1.tooth, &g2.tooth, static_force_n);
-            out.warnings.extend(
-                iso.warnings
-                    .iter()
-                    .map(|w| format!("meshes.{id}: ISO 6336: {w}")),
-            );
-            let s = wave(iso.k_single_n_m, iso.k_double_n_m);
-            out.iso = Some(iso);
-            s
-        }
-        StiffnessModel::PotentialEnergy => {
-            let p = out.geometry.expect("potential_energy needs geometry");
-            let defaults = pe::PeOptions::default();
-            let opts = pe::PeOptions {
-                root_segment: m.stiffness.root_segment.unwrap_or(defaults.root_segment),
-                foundation: m.stiffness.foundation.unwrap_or(defaults.foundation),
-                theta_f: m.stiffness.theta_f.unwrap_or(defaults.theta_f),
-                load_distance: m.stiffness.load_distance.unwrap_or(defaults.load_distance),
-            };
-            if opts.foundation {
-                for (gid, g) in [(&m.driver, s1), (&m.driven, s2)] {
-                    if g.bore_radius_m.is_none() {
-                        c.fail(
-                            &format!("gears.{gid}.bore_radius_m"),
-                            format!("missing: required by meshes.{id}.stiffness.model = \"potential_energy\" (the fillet-foundation term); or set meshes.{id}.stiffness.foundation = false"),
-                        );
-                    }
-                }
-                if s1.bore_radius_m.is_none() || s2.bore_radius_m.is_none() {
-                    return out;
-                }
-            }
-            let (table, warnings) = pe::table(&p, &g1.tooth, &g2.tooth, opts);
-            out.warnings.extend(
-                warnings
-                    .into_iter()
-                    .map(|w| format!("meshes.{id}: potential energy: {w}")),
-            );
-            MeshStiffness::Pairs {
-                stiffness: PairStiffness::Chebyshev(Box::new(table)),
-                reliefs: Vec::new(),
-                per_pair,
-            }
-        }
-        StiffnessModel::Table => match table(c, id, m, eps, out.geometry.as_ref()) {
-            Some(t) => MeshStiffness::Pairs {
-                stiffness: t,
-                reliefs: Vec::new(),
-                per_pair,
-            },
-            None => return out,
-        },
-    };
-    // The rectangular wave has two zones: 1 < eps < 2.
-    let two_zone = matches!(
-        out.stiffness,
-        MeshStiffness::Wave { .. }
-            | MeshStiffness::Pairs {
-                stiffness: PairStiffness::Stepped { .. },
-                ..
-            }
-    );
-    if two_zone && !(eps > 1.0 && eps < 2.0) {
-        c.fail(
-            &at("contact_ratio"),
-            format!("contact ratio {eps} outside (1, 2): the rectangular wave has one single- and one double-contact zone; use stiffness.model = \"potential_energy\" or \"table\" for higher contact ratios"),
-        );
-    }
-    if eps.is_nan() || eps >= MAX_PAIRS as f64 {
-        c.fail(
-            &at("contact_ratio"),
-            format!("contact ratio {eps} >= {MAX_PAIRS}: at most {MAX_PAIRS} pairs are modelled"),
-        );
-    }
-    if let MeshStiffness::Pairs { reliefs, .. } = &mut out.stiffness {
-        *reliefs = m
-            .relief
-            .given()
-            .into_iter()
-            .filter_map(|(name, r)| relief(c, id, name, r, eps, out.geometry.as_ref()))
-            .collect();
-    }
     out
 }
 
-fn model_name(m: StiffnessModel) -> &'static str {
-    match m {
-        StiffnessModel::Rectangular => "rectangular",
-        StiffnessModel::Iso6336 => "iso6336",
-        StiffnessModel::PotentialEnergy => "potential_energy",
-        StiffnessModel::Table => "table",
+/// A mesh's stiffness before the contact model is applied: the two levels of a rectangular
+/// wave, or a pair stiffness along the path.
+#[derive(Debug, Clone, PartialEq)]
+enum Stiffness {
+    Wave {
+        k_single_n_m: f64,
+        k_double_n_m: f64,
+    },
+    Pairs(PairStiffness),
+}
+
+/// The stiffness model's pass: the given wave, ISO 6336's, the potential-energy table or a
+/// user table, with the notes each makes about its validity.
+fn stiffness(
+    c: &mut Checker,
+    id: &str,
+    m: &Mesh,
+    eps: f64,
+    geometry: Option<&PairGeometry>,
+    gears: &MeshGears,
+    static_force_n: f64,
+) -> Option<(Stiffness, Vec<String>)> {
+    let (t1, t2) = (&gears.derived.0.tooth, &gears.derived.1.tooth);
+    match m.stiffness.model {
+        StiffnessModel::Rectangular => rectangular(c, id, m).map(|s| (s, Vec::new())),
+        StiffnessModel::Iso6336 => {
+            let iso = iso6336::iso6336(geometry?, t1, t2, static_force_n);
+            let notes = iso
+                .warnings
+                .iter()
+                .map(|w| format!("meshes.{id}: ISO 6336: {w}"));
+            let wave = Stiffness::Wave {
+                k_single_n_m: iso.k_single_n_m,
+                k_double_n_m: iso.k_double_n_m,
+            };
+            Some((wave, notes.collect()))
+        }
+        StiffnessModel::PotentialEnergy => {
+            let opts = pe_options(c, id, m, gears.given)?;
+            let (table, warnings) = pe::table(geometry?, t1, t2, opts);
+            let notes = warnings
+                .into_iter()
+                .map(|w| format!("meshes.{id}: potential energy: {w}"));
+            let pairs = Stiffness::Pairs(PairStiffness::Chebyshev(Box::new(table)));
+            Some((pairs, notes.collect()))
+        }
+        StiffnessModel::Table => {
+            table(c, id, m, eps, geometry).map(|t| (Stiffness::Pairs(t), Vec::new()))
+        }
     }
 }
 
-/// One physical relief must not be entered twice: eq. (5) only with the whole-mesh model,
-/// tip and root relief only per pair.
-fn check_modification_and_relief(c: &mut Checker, id: &str, m: &Mesh, per_pair: bool) {
+/// The given rectangular wave: both levels are required.
+fn rectangular(c: &mut Checker, id: &str, m: &Mesh) -> Option<Stiffness> {
+    if let (Some(k_s), Some(k_d)) = (m.k_single_N_m, m.k_double_N_m) {
+        return Some(Stiffness::Wave {
+            k_single_n_m: k_s,
+            k_double_n_m: k_d,
+        });
+    }
+    for (f, v) in [
+        ("k_single_N_m", m.k_single_N_m),
+        ("k_double_N_m", m.k_double_N_m),
+    ] {
+        if v.is_none() {
+            c.fail(&format!("meshes.{id}.{f}"), "missing: required by stiffness.model = \"rectangular\" (the default); or choose iso6336 or potential_energy with the gears' geometry".into());
+        }
+    }
+    None
+}
+
+/// The potential-energy conventions, defaults filled in; the fillet-foundation term needs
+/// both gears' bores.
+fn pe_options(
+    c: &mut Checker,
+    id: &str,
+    m: &Mesh,
+    (s1, s2): (&Gear, &Gear),
+) -> Option<pe::PeOptions> {
+    let defaults = pe::PeOptions::default();
+    let opts = pe::PeOptions {
+        root_segment: m.stiffness.root_segment.unwrap_or(defaults.root_segment),
+        foundation: m.stiffness.foundation.unwrap_or(defaults.foundation),
+        theta_f: m.stiffness.theta_f.unwrap_or(defaults.theta_f),
+        load_distance: m.stiffness.load_distance.unwrap_or(defaults.load_distance),
+    };
+    if !opts.foundation {
+        return Some(opts);
+    }
+    let mut ok = true;
+    for (gid, g) in [(&m.driver, s1), (&m.driven, s2)] {
+        if g.bore_radius_m.is_none() {
+            ok = false;
+            c.fail(
+                &format!("gears.{gid}.bore_radius_m"),
+                format!("missing: required by meshes.{id}.stiffness.model = \"potential_energy\" (the fillet-foundation term); or set meshes.{id}.stiffness.foundation = false"),
+            );
+        }
+    }
+    ok.then_some(opts)
+}
+
+/// The contact model's pass: a wave stays a wave for the whole mesh and becomes its stepped
+/// pair table (R1) per pair; a pair stiffness is one whole-mesh spring or a spring per pair.
+/// Reliefs are added by their own pass.
+fn force_law(contact: ContactModel, stiffness: Stiffness) -> DerivedLaw {
+    match (contact, stiffness) {
+        (
+            ContactModel::WholeMesh,
+            Stiffness::Wave {
+                k_single_n_m,
+                k_double_n_m,
+            },
+        ) => DerivedLaw::Wave {
+            k_single_n_m,
+            k_double_n_m,
+        },
+        (
+            ContactModel::PerPair,
+            Stiffness::Wave {
+                k_single_n_m,
+                k_double_n_m,
+            },
+        ) => DerivedLaw::PerPair {
+            stiffness: PairStiffness::Stepped {
+                k_single_n_m,
+                k_double_n_m,
+            },
+            reliefs: Vec::new(),
+        },
+        (ContactModel::WholeMesh, Stiffness::Pairs(s)) => DerivedLaw::WholeMeshTable(s),
+        (ContactModel::PerPair, Stiffness::Pairs(stiffness)) => DerivedLaw::PerPair {
+            stiffness,
+            reliefs: Vec::new(),
+        },
+    }
+}
+
+/// The contact ratio a law can model: a two-zone wave (also as a stepped pair table) needs
+/// 1 < eps < 2; every law at most [`MAX_PAIRS`] pairs.
+fn check_contact_ratio(c: &mut Checker, id: &str, law: &DerivedLaw, eps: f64) {
+    let two_zone = match law {
+        DerivedLaw::Wave { .. } => true,
+        DerivedLaw::WholeMeshTable(s) | DerivedLaw::PerPair { stiffness: s, .. } => {
+            matches!(s, PairStiffness::Stepped { .. })
+        }
+    };
+    let at = format!("meshes.{id}.contact_ratio");
+    if two_zone && !(eps > 1.0 && eps < 2.0) {
+        c.fail(
+            &at,
+            format!("contact ratio {eps} outside (1, 2): the rectangular wave has one single- and one double-contact zone; use stiffness.model = \"potential_energy\" or \"table\" for higher contact ratios"),
+        );
+    }
+    if eps >= MAX_PAIRS as f64 {
+        c.fail(
+            &at,
+            format!("contact ratio {eps} >= {MAX_PAIRS}: at most {MAX_PAIRS} pairs are modelled"),
+        );
+    }
+}
+
+/// One physical relief must not be entered twice: eq. (5) only with the whole-mesh model (and
+/// only where there is a double-contact zone to put it in), tip and root relief only per pair.
+fn check_modification_and_relief(c: &mut Checker, id: &str, m: &Mesh, eps: f64) {
+    let per_pair = m.contact.model == ContactModel::PerPair;
+    let rho = format!("meshes.{id}.modification.rho_um");
     if per_pair && m.modification.rho_um > 0.0 {
         c.fail(
-            &format!("meshes.{id}.modification.rho_um"),
+            &rho,
             "the eq. (5) whole-mesh modification cannot be used with contact.model = \"per_pair\"; give the relief as relief.driver_tip / driven_tip / driver_root / driven_root".into(),
+        );
+    }
+    if !per_pair && m.modification.rho_um > 0.0 && eps >= 2.0 {
+        c.fail(
+            &rho,
+            format!("eq. (5) places the modification in the double-contact zone of a two-zone wave; the contact ratio {eps:.6} >= 2 has none. Use contact.model = \"per_pair\" with relief"),
         );
     }
     if !per_pair && m.contact.pair_forces {
@@ -580,8 +655,8 @@ fn relief(
     })
 }
 
-/// A user table k(sigma): nodes ascending, covering the path, values plausible. Positions in
-/// mm along the line of action (`s_mm`) become sigma through the base pitch.
+/// A user table k(sigma), pass by pass: its positions in base pitches, its values, ascending
+/// nodes, a table that covers the path, plausible values.
 fn table(
     c: &mut Checker,
     id: &str,
@@ -591,6 +666,27 @@ fn table(
 ) -> Option<PairStiffness> {
     let at = |f: &str| format!("meshes.{id}.stiffness.{f}");
     let st = &m.stiffness;
+    let sigma = table_positions(c, &at, st, pair)?;
+    let k = table_values(c, &at, st, sigma.len())?;
+    check_ascending(c, &at("sigma"), &sigma)?;
+    check_covers_path(c, &at, st, &sigma, eps, pair)?;
+    for v in k {
+        c.range(&at("k_N_m"), *v, PLAUSIBLE.stiffness_n_m, "N/m");
+    }
+    Some(PairStiffness::Linear {
+        sigma,
+        k_n_m: k.clone(),
+    })
+}
+
+/// The table's positions as sigma (base pitches from the start of contact): given as sigma,
+/// or as mm along the line of action through the base pitch.
+fn table_positions(
+    c: &mut Checker,
+    at: &dyn Fn(&str) -> String,
+    st: &super::schema::Stiffness,
+    pair: Option<&PairGeometry>,
+) -> Option<Vec<f64>> {
     if st.file.is_some() {
         // Files are read (and inlined) when a scenario file is loaded, not by --set or an axis.
         c.fail(
@@ -599,13 +695,12 @@ fn table(
         );
         return None;
     }
-    let from_mm;
-    let sigma = match (&st.sigma, &st.s_mm) {
+    match (&st.sigma, &st.s_mm) {
         (Some(_), Some(_)) => {
             c.fail(&at("s_mm"), "give sigma or s_mm, not both".into());
-            return None;
+            None
         }
-        (Some(s), None) => s,
+        (Some(s), None) => Some(s.clone()),
         (None, Some(mm)) => {
             let Some(p) = pair else {
                 c.fail(
@@ -614,17 +709,22 @@ fn table(
                 );
                 return None;
             };
-            from_mm = mm
-                .iter()
-                .map(|x| x * 1e-3 / p.base_pitch_m)
-                .collect::<Vec<_>>();
-            &from_mm
+            Some(mm.iter().map(|x| x * 1e-3 / p.base_pitch_m).collect())
         }
         (None, None) => {
             c.fail(&at("sigma"), "stiffness.model = \"table\" needs sigma = [...] (path positions in base pitches from the start of contact, 0 to eps) or s_mm = [...] (mm along the line of action), and k_N_m = [...]; or file = \"table.csv\"".into());
-            return None;
+            None
         }
-    };
+    }
+}
+
+/// The table's stiffness values: as many as positions, at least two.
+fn table_values<'a>(
+    c: &mut Checker,
+    at: &dyn Fn(&str) -> String,
+    st: &'a super::schema::Stiffness,
+    positions: usize,
+) -> Option<&'a Vec<f64>> {
     let Some(k) = &st.k_N_m else {
         c.fail(
             &at("k_N_m"),
@@ -632,56 +732,265 @@ fn table(
         );
         return None;
     };
-    if sigma.len() != k.len() || sigma.len() < 2 {
+    if positions != k.len() || positions < 2 {
         c.fail(
             &at("k_N_m"),
             format!(
-                "needs as many values as sigma (at least 2); got {} and {}",
+                "needs as many values as sigma (at least 2); got {} and {positions}",
                 k.len(),
-                sigma.len()
             ),
         );
         return None;
     }
-    if let Some(w) = sigma
+    Some(k)
+}
+
+/// Nodes must ascend strictly (NaN never ascends).
+fn check_ascending(c: &mut Checker, path: &str, sigma: &[f64]) -> Option<()> {
+    let Some(w) = sigma
         .windows(2)
         .position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
-    {
-        c.fail(
-            &at("sigma"),
-            format!(
-                "positions must ascend strictly: {} then {}",
-                sigma[w],
-                sigma[w + 1]
-            ),
-        );
-        return None;
-    }
-    // The table must cover the path [0, eps] (nodes beyond it are allowed and never reached);
+    else {
+        return Some(());
+    };
+    c.fail(
+        path,
+        format!(
+            "positions must ascend strictly: {} then {}",
+            sigma[w],
+            sigma[w + 1]
+        ),
+    );
+    None
+}
+
+/// The table must cover the path [0, eps] (nodes beyond it are allowed and never reached);
+/// the error is told in the unit the table was given in.
+fn check_covers_path(
+    c: &mut Checker,
+    at: &dyn Fn(&str) -> String,
+    st: &super::schema::Stiffness,
+    sigma: &[f64],
+    eps: f64,
+    pair: Option<&PairGeometry>,
+) -> Option<()> {
     // 1e-9 of eps forgives the round-off of a table written from this path.
     let cover = 1e-9 * eps;
-    let (first, last) = (sigma[0], *sigma.last()?);
-    if first > cover || last < eps - cover {
-        let (field, unit, scale) = match pair {
-            Some(p) if st.s_mm.is_some() => ("s_mm", "mm", p.base_pitch_m * 1e3),
-            _ => ("sigma", "base pitches", 1.0),
-        };
-        c.fail(
-            &at(field),
-            format!(
-                "must cover the path of contact, 0 to {:.9} {unit} (contact ratio {eps:.9}); the table covers {} to {}",
-                eps * scale,
-                first * scale,
-                last * scale
-            ),
+    let (first, last) = (*sigma.first()?, *sigma.last()?);
+    if first <= cover && last >= eps - cover {
+        return Some(());
+    }
+    let (field, unit, scale) = match pair {
+        Some(p) if st.s_mm.is_some() => ("s_mm", "mm", p.base_pitch_m * 1e3),
+        _ => ("sigma", "base pitches", 1.0),
+    };
+    c.fail(
+        &at(field),
+        format!(
+            "must cover the path of contact, 0 to {:.9} {unit} (contact ratio {eps:.9}); the table covers {} to {}",
+            eps * scale,
+            first * scale,
+            last * scale
+        ),
+    );
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::SourceMap;
+
+    /// A mesh from TOML: the required fields, then `extra`.
+    fn mesh(extra: &str) -> Mesh {
+        let text = format!(
+            "driver = \"g1\"\ndriven = \"g2\"\nline_of_action_rad = 0.35\ndamping_Ns_m = 1e3\nhalf_backlash_m = 1e-5\n{extra}"
         );
-        return None;
+        toml::from_str(&text).unwrap()
     }
-    for v in k {
-        c.range(&at("k_N_m"), *v, PLAUSIBLE.stiffness_n_m, "N/m");
+
+    /// Runs `pass` with a fresh checker; returns its result and the fields it failed.
+    fn checked<T>(pass: impl FnOnce(&mut Checker) -> T) -> (T, Vec<String>) {
+        let map = SourceMap::new("", "test.toml").unwrap();
+        let mut c = Checker::new(&map, &[]);
+        let out = pass(&mut c);
+        let fields = if c.is_clean() {
+            Vec::new()
+        } else {
+            c.into_errors()
+                .0
+                .into_iter()
+                .map(|e| e.field.unwrap_or_default())
+                .collect()
+        };
+        (out, fields)
     }
-    Some(PairStiffness::Linear {
-        sigma: sigma.clone(),
-        k_n_m: k.clone(),
-    })
+
+    const WAVE: Stiffness = Stiffness::Wave {
+        k_single_n_m: 3e8,
+        k_double_n_m: 5e8,
+    };
+
+    #[test]
+    fn force_law_pass_maps_stiffness_and_contact_to_one_law() {
+        assert_eq!(
+            force_law(ContactModel::WholeMesh, WAVE),
+            DerivedLaw::Wave {
+                k_single_n_m: 3e8,
+                k_double_n_m: 5e8
+            }
+        );
+        // A wave per pair is its stepped pair table (R1).
+        assert_eq!(
+            force_law(ContactModel::PerPair, WAVE),
+            DerivedLaw::PerPair {
+                stiffness: PairStiffness::Stepped {
+                    k_single_n_m: 3e8,
+                    k_double_n_m: 5e8
+                },
+                reliefs: Vec::new()
+            }
+        );
+        let table = PairStiffness::Constant(2e8);
+        assert_eq!(
+            force_law(ContactModel::WholeMesh, Stiffness::Pairs(table.clone())),
+            DerivedLaw::WholeMeshTable(table.clone())
+        );
+        assert!(matches!(
+            force_law(ContactModel::PerPair, Stiffness::Pairs(table)),
+            DerivedLaw::PerPair {
+                stiffness: PairStiffness::Constant(_),
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn contact_ratio_pass_bounds_each_law() {
+        let wave = force_law(ContactModel::WholeMesh, WAVE);
+        let stepped = force_law(ContactModel::PerPair, WAVE);
+        let table = DerivedLaw::WholeMeshTable(PairStiffness::Constant(2e8));
+        let at = ["meshes.m1.contact_ratio".to_string()];
+        for (law, eps, fails) in [
+            (&wave, 1.6, false),
+            (&wave, 2.1, true),
+            (&stepped, 2.1, true),
+            (&table, 2.1, false),
+            (&table, MAX_PAIRS as f64, true),
+        ] {
+            let ((), fields) = checked(|c| check_contact_ratio(c, "m1", law, eps));
+            assert_eq!(!fields.is_empty(), fails, "{law:?} at eps {eps}");
+            if fails {
+                assert_eq!(fields[..1], at[..]);
+            }
+        }
+    }
+
+    #[test]
+    fn unused_fields_are_warned_by_name() {
+        let m = mesh("k_single_N_m = 3e8\nstiffness = { model = \"iso6336\", sigma = [0.0, 1.0] }");
+        let w = unused_fields("m1", &m);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(w[0].contains("meshes.m1.k_single_N_m") && w[0].contains("\"iso6336\""));
+        assert!(w[1].contains("meshes.m1.stiffness.sigma"));
+        assert!(unused_fields("m1", &mesh("k_single_N_m = 3e8")).is_empty());
+    }
+
+    #[test]
+    fn a_given_contact_ratio_is_used_where_no_geometry_is() {
+        let g = gear_of(&toml::from_str(GEAR).unwrap(), false);
+        let given = mesh("contact_ratio = 1.6\nk_single_N_m = 3e8");
+        let (out, fields) = checked(|c| contact_geometry(c, "m1", &given, (&g, &g)));
+        assert_eq!((out, fields), (Some((1.6, None)), Vec::<String>::new()));
+        // Not a number (validation has said so at the field too): no mesh.
+        let nan = mesh("contact_ratio = nan\nk_single_N_m = 3e8");
+        let (out, fields) = checked(|c| contact_geometry(c, "m1", &nan, (&g, &g)));
+        assert_eq!(
+            (out, fields),
+            (None, vec!["meshes.m1.contact_ratio".to_string()])
+        );
+    }
+
+    #[test]
+    fn a_given_contact_ratio_must_agree_with_the_geometry() {
+        let g = gear_of(&toml::from_str(GEAR).unwrap(), true);
+        let m = mesh("contact_ratio = 1.2\nstiffness = { model = \"iso6336\" }");
+        let (out, fields) = checked(|c| contact_geometry(c, "m1", &m, (&g, &g)));
+        let (eps, geometry) = out.expect("the geometry's contact ratio");
+        assert!(eps > 1.5 && eps < 1.8 && geometry.is_some(), "{eps}");
+        assert_eq!(fields, ["meshes.m1.contact_ratio"]);
+    }
+
+    #[test]
+    fn rectangular_needs_both_levels() {
+        let (out, fields) = checked(|c| rectangular(c, "m1", &mesh("k_single_N_m = 3e8")));
+        assert_eq!(out, None);
+        assert_eq!(fields, ["meshes.m1.k_double_N_m"]);
+    }
+
+    #[test]
+    fn the_fillet_foundation_needs_both_bores() {
+        let m = mesh("stiffness = { model = \"potential_energy\" }");
+        let with_bore: Gear = toml::from_str(&format!("{GEAR}bore_radius_m = 0.01\n")).unwrap();
+        let without: Gear = toml::from_str(GEAR).unwrap();
+        let (out, fields) = checked(|c| pe_options(c, "m1", &m, (&with_bore, &without)));
+        assert!(out.is_none());
+        assert_eq!(fields, ["gears.g2.bore_radius_m"]);
+        let off = mesh("stiffness = { model = \"potential_energy\", foundation = false }");
+        let (out, fields) = checked(|c| pe_options(c, "m1", &off, (&without, &without)));
+        assert!(out.is_some() && fields.is_empty());
+    }
+
+    #[test]
+    fn table_passes_name_their_field() {
+        let at = |f: &str| format!("meshes.m1.stiffness.{f}");
+        let st = |extra: &str| mesh(&format!("[stiffness]\nmodel = \"table\"\n{extra}")).stiffness;
+        // Positions: sigma or s_mm, not both, not neither; mm need the geometry.
+        for (extra, field) in [
+            (
+                "sigma = [0.0, 2.0]\ns_mm = [0.0, 1.0]",
+                "meshes.m1.stiffness.s_mm",
+            ),
+            ("k_N_m = [1e8, 1e8]", "meshes.m1.stiffness.sigma"),
+            ("s_mm = [0.0, 1.0]", "meshes.m1.stiffness.s_mm"),
+            ("file = \"k.csv\"", "meshes.m1.stiffness.file"),
+        ] {
+            let (out, fields) = checked(|c| table_positions(c, &at, &st(extra), None));
+            assert_eq!((out, fields), (None, vec![field.to_string()]), "{extra}");
+        }
+        // Values: as many as positions, at least two.
+        let s = st("k_N_m = [1e8, 2e8, 3e8]");
+        let (out, fields) = checked(|c| table_values(c, &at, &s, 2));
+        assert_eq!((out, fields), (None, vec![at("k_N_m")]));
+        assert!(checked(|c| table_values(c, &at, &s, 3)).0.is_some());
+        // Ascending, NaN included.
+        for (sigma, ok) in [
+            (vec![0.0, 1.0, 2.0], true),
+            (vec![0.0, 1.0, 1.0], false),
+            (vec![0.0, f64::NAN], false),
+        ] {
+            let (out, fields) = checked(|c| check_ascending(c, &at("sigma"), &sigma));
+            assert_eq!(out.is_some(), ok, "{sigma:?}");
+            assert_eq!(fields.is_empty(), ok);
+        }
+        // Coverage of [0, eps], to 1e-9 of eps.
+        let s = st("");
+        for (sigma, ok) in [
+            (vec![0.0, 1.7], true),
+            (vec![0.0, 1.7 - 1e-10], true),
+            (vec![0.1, 1.7], false),
+            (vec![0.0, 1.6], false),
+        ] {
+            let (out, fields) = checked(|c| check_covers_path(c, &at, &s, &sigma, 1.7, None));
+            assert_eq!(out.is_some(), ok, "{sigma:?}");
+            assert_eq!(fields, if ok { vec![] } else { vec![at("sigma")] });
+        }
+    }
+
+    /// A gear of 30 teeth, module 3 mm, with its mass and inertia given.
+    const GEAR: &str = "teeth = 30\nmodule_m = 0.003\nface_width_m = 0.02\nmass_kg = 1.0\npolar_inertia_kgm2 = 1e-3\ncenter_m = [0.0, 0.0]\nrotation = \"cw\"\nsupport = { kx_N_m = 1e8, ky_N_m = 1e8, kz_N_m = 1e8, cx_Ns_m = 0.0, cy_Ns_m = 0.0, cz_Ns_m = 0.0 }\nbase_radius_m = 0.0422862\n";
+
+    fn gear_of(g: &Gear, uses_geometry: bool) -> DerivedGear {
+        checked(|c| gear(c, "g1", g, uses_geometry)).0
+    }
 }

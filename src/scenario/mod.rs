@@ -5,6 +5,7 @@
 //! `model::compile` consumes it. It carries the topology analysed once during validation and
 //! the provenance (name, resolved TOML, fingerprint) that travels beside the compiled model.
 
+mod check;
 mod derive;
 mod inline_tables;
 mod overrides;
@@ -13,11 +14,11 @@ mod position;
 mod schema;
 mod validate;
 
-pub use derive::{Derived, DerivedGear, DerivedMesh, MeshStiffness};
+pub use check::{PLAUSIBLE, Plausible};
+pub use derive::{Derived, DerivedGear, DerivedLaw, DerivedMesh};
 pub use overrides::{Override, apply_overrides, touches_topology};
 pub use position::SourceMap;
 pub use schema::*;
-pub use validate::{PLAUSIBLE, Plausible};
 
 use crate::topology::Topology;
 use sha2::{Digest, Sha256};

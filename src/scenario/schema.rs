@@ -240,6 +240,13 @@ pub enum StiffnessModel {
     Table,
 }
 
+impl StiffnessModel {
+    /// The name in a scenario file (its serde name).
+    pub fn name(self) -> String {
+        crate::vocab::serde_name(&self)
+    }
+}
+
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Contact {

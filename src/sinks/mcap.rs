@@ -106,14 +106,14 @@ impl McapSink {
         let mesh_meta = BTreeMap::from([
             (
                 "meshes".to_string(),
-                ids(model.meshes.iter().map(|m| m.id.as_str()).collect()),
+                ids(model.meshes.iter().map(|m| m.common.id.as_str()).collect()),
             ),
             (
                 "static_force_N".into(),
                 model
                     .meshes
                     .iter()
-                    .map(|m| m.static_force_n.to_string())
+                    .map(|m| m.common.static_force_n.to_string())
                     .collect::<Vec<_>>()
                     .join(","),
             ),
@@ -122,7 +122,7 @@ impl McapSink {
                 model
                     .meshes
                     .iter()
-                    .map(|m| m.stage.to_string())
+                    .map(|m| m.common.stage.to_string())
                     .collect::<Vec<_>>()
                     .join(","),
             ),
@@ -162,7 +162,7 @@ impl McapSink {
                 .meshes
                 .iter()
                 .map(|m| proto::MeshState {
-                    id: m.id.clone(),
+                    id: m.common.id.clone(),
                     // Sized once: the columns this mesh records (none by default).
                     pair_forces: vec![0.0; m.pair_force_columns()],
                     ..Default::default()
@@ -226,9 +226,16 @@ fn key_values(model: &Model, metadata: &[(String, String)]) -> BTreeMap<String, 
     );
     kv.insert("discard_cycles".into(), s.discard_cycles.to_string());
     kv.insert("record_cycles".into(), s.record_cycles.to_string());
+    // The eq. (5) modification of the whole-mesh laws (a per-pair mesh has relief instead,
+    // in the scenario TOML).
     for m in &model.meshes {
-        kv.insert(format!("{}.rho_um", m.id), (m.rho_m * 1e6).to_string());
-        kv.insert(format!("{}.xi", m.id), m.xi.to_string());
+        if let Some(md) = m.law.modification() {
+            kv.insert(
+                format!("{}.rho_um", m.common.id),
+                (md.rho_m * 1e6).to_string(),
+            );
+            kv.insert(format!("{}.xi", m.common.id), md.xi.to_string());
+        }
     }
     kv
 }

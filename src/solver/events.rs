@@ -31,7 +31,7 @@ fn contact_distance(
     end: &[MeshState],
     at: &[MeshState],
 ) -> f64 {
-    let b = model.meshes[s].half_backlash_m;
+    let b = model.meshes[s].common.half_backlash_m;
     if start[s].contact == DRIVE_SIDE || end[s].contact == DRIVE_SIDE {
         at[s].lambda_m - b - at[s].drive_gap_m
     } else {

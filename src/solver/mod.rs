@@ -190,7 +190,7 @@ impl<'m> Simulation<'m> {
             cursors: model
                 .meshes
                 .iter()
-                .map(|m| BreakpointCursor::after(m, 0.0, BREAKPOINT_TOLERANCE * h))
+                .map(|m| BreakpointCursor::after(&m.common, 0.0, BREAKPOINT_TOLERANCE * h))
                 .collect(),
             start_states: vec![MeshState::default(); n_mesh],
             end_states: vec![MeshState::default(); n_mesh],
@@ -271,8 +271,8 @@ impl<'m> Simulation<'m> {
             // Retire breakpoints at the current time; equal times of several meshes retire
             // together, so the right-hand limit below sees all their jumps at once.
             for (m, c) in self.model.meshes.iter().zip(self.cursors.iter_mut()) {
-                while c.time(m) <= self.t + tol {
-                    c.advance(m);
+                while c.time(&m.common) <= self.t + tol {
+                    c.advance(&m.common);
                     fresh_segments = true;
                 }
             }
@@ -346,7 +346,7 @@ impl<'m> Simulation<'m> {
             .meshes
             .iter()
             .zip(&self.cursors)
-            .map(|(m, c)| c.time(m))
+            .map(|(m, c)| c.time(&m.common))
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -466,7 +466,7 @@ impl<'m> Simulation<'m> {
                     t_s: self.t,
                     what: format!(
                         "mesh {} deflection {:.3e} m exceeds solver.max_deflection_m = {:.3e} m",
-                        m.id, st.lambda_m, bound
+                        m.common.id, st.lambda_m, bound
                     ),
                 });
             }
@@ -491,7 +491,7 @@ impl<'m> Simulation<'m> {
                 k_n_m: st.k_n_m,
                 g_m: st.g_m,
                 force_n: st.force_n,
-                kv: st.force_n / m.static_force_n,
+                kv: st.force_n / m.common.static_force_n,
                 contact: st.contact,
                 pairs: st.pairs as i8,
                 pair_force_n: m.pair_forces(seg, self.t, st),

@@ -43,7 +43,7 @@ impl PhaseClock {
                 m.meshes
                     .iter()
                     .enumerate()
-                    .flat_map(|(s, mesh)| mesh.harmonics().into_iter().map(move |h| (s, h)))
+                    .flat_map(|(s, mesh)| mesh.common.harmonics().into_iter().map(move |h| (s, h)))
                     .filter(|(_, h)| h.is_active())
                     .collect()
             })

@@ -137,6 +137,14 @@ pub fn compiled(name: &str, sets: &[String]) -> Compiled {
     compiled_at(&scenario_path(name), sets)
 }
 
+/// The rectangular wave of a mesh (a test of wave meshes asks for one).
+pub fn wave(m: &geardyn::model::MeshModel) -> &geardyn::model::law::WaveLaw {
+    match &m.law {
+        geardyn::model::ForceLaw::Wave(w) => w,
+        other => panic!("mesh {}: not a rectangular wave: {other:?}", m.common.id),
+    }
+}
+
 pub fn model(name: &str, sets: &[String]) -> Model {
     compiled(name, sets).model
 }
@@ -194,8 +202,8 @@ pub fn constant_stiffness(
     let mut sets = Vec::new();
     for m in &model.meshes {
         let k = k(m);
-        sets.push(format!("meshes.{}.k_single_N_m={k:e}", m.id));
-        sets.push(format!("meshes.{}.k_double_N_m={k:e}", m.id));
+        sets.push(format!("meshes.{}.k_single_N_m={k:e}", m.common.id));
+        sets.push(format!("meshes.{}.k_double_N_m={k:e}", m.common.id));
     }
     sets
 }

@@ -255,8 +255,8 @@ pub fn send_run_blueprint(
         .map(|m| {
             Node::view(
                 "BarChart",
-                format!("Kv spectrum {} [Hz]", m.id),
-                format!("/spectra/{}", m.id),
+                format!("Kv spectrum {} [Hz]", m.common.id),
+                format!("/spectra/{}", m.common.id),
             )
         })
         .collect();

@@ -1,0 +1,512 @@
+//! The force laws of a mesh, one variant each (MODEL.md section 2, CONTACT.md section 4). A law
+//! owns what only it needs: the wave its two stiffness levels, the pair laws their table of
+//! tooth pairs, the eq. (5) modification only the whole-mesh laws. Every consumer matches the
+//! enum without a wildcard, so a new law (helical slices, error gaps) does not compile until
+//! each one says what it does with it.
+
+use super::mesh::{BACK_SIDE, DRIVE_SIDE, MeshCommon, MeshState, SEPARATED, Segment};
+use crate::gear::contact::{PairMesh, PairStiffness, drive_force, touches};
+use crate::gear::geometry::MAX_PAIRS;
+use crate::gear::pe::ChebyshevTable;
+use crate::scenario::ModificationShape;
+
+/// How a mesh turns its deflection into a force.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ForceLaw {
+    /// MODEL.md's rectangular wave: k_single over the single-contact zone, k_double over the
+    /// double, one spring on the eq. (5) gap.
+    Wave(WaveLaw),
+    /// One spring K(t) = sum_j k_p(sigma_j) over the tooth pairs in the zone, on the eq. (5)
+    /// gap: a pair table (potential energy, a user table) used as a whole-mesh stiffness.
+    WholeMeshTable(TableLaw),
+    /// C3: every tooth pair its own spring on lambda - b - delta_j, with tip and root relief
+    /// as the pairs' unloaded separations.
+    PerPair(PerPairLaw),
+}
+
+/// The eq. (5) whole-mesh profile modification: a gap that ramps (or steps) from rho down to 0
+/// over the first xi of the double-contact zone. rho = 0: none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Modification {
+    pub rho_m: f64,
+    pub xi: f64,
+    pub shape: ModificationShape,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveLaw {
+    pub k_single_n_m: f64,
+    pub k_double_n_m: f64,
+    pub modification: Modification,
+}
+
+/// A pair table used as one whole-mesh spring.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableLaw {
+    pub pairs: PairModel,
+    pub modification: Modification,
+}
+
+/// Every tooth pair its own spring.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerPairLaw {
+    pub pairs: PairModel,
+    /// Per-pair force columns recorded: S = [`pair_force_slots`](super::mesh::pair_force_slots)
+    /// of them, or 0 for none.
+    pub force_slots: usize,
+}
+
+/// The tooth pairs of a mesh along the path: their stiffness, reliefs and mean.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairModel {
+    pub mesh: PairMesh,
+    /// The smooth table, when there is one (evaluated at every right-hand side).
+    pub table: Option<ChebyshevTable>,
+    /// Time mean of K(t) over a cycle [N/m].
+    pub k_mean_n_m: f64,
+}
+
+impl PairModel {
+    pub fn new(mesh: PairMesh) -> Self {
+        let table = match &mesh.stiffness {
+            PairStiffness::Chebyshev(t) => Some(**t),
+            PairStiffness::Stepped { .. }
+            | PairStiffness::Constant(_)
+            | PairStiffness::Linear { .. } => None,
+        };
+        Self {
+            k_mean_n_m: mesh.k_mean_n_m(),
+            mesh,
+            table,
+        }
+    }
+
+    /// (k_j, delta_j) of the pairs in the zone at t into the first `seg.pairs.n` slots of kd.
+    #[inline(always)]
+    fn springs(&self, seg: &Segment, t: f64, period_s: f64, kd: &mut [(f64, f64)]) {
+        for (j, x) in kd.iter_mut().enumerate().take(seg.pairs.n) {
+            *x = seg.pairs.pair_at(j, t, self.table.as_ref(), period_s);
+        }
+    }
+
+    /// The pairs' segment over the sub-step containing t.
+    fn segment(&self, tt: f64, t: f64) -> Segment {
+        let pairs = self.mesh.pairs(tt, t);
+        Segment {
+            t0_s: t,
+            n_zone: pairs.n as u8,
+            pairs,
+            ..Default::default()
+        }
+    }
+}
+
+impl Modification {
+    /// The eq. (5) gap over the sub-step at cycle position tt (in the double-contact zone that
+    /// starts at 2 - eps) into `seg`.
+    fn gap_into(&self, seg: &mut Segment, tt: f64, eps: f64, period_s: f64) {
+        let start = 2.0 - eps;
+        if tt < start || tt > start + self.xi {
+            return;
+        }
+        match self.shape {
+            ModificationShape::Ramp => {
+                // eq. (5): g = rho (1 - (tt - (2 - c)) / xi), a ramp from rho down to 0
+                seg.g_m = self.rho_m * (1.0 - (tt - start) / self.xi);
+                seg.g_slope_m_s = -self.rho_m / (self.xi * period_s);
+            }
+            ModificationShape::Step => seg.g_m = self.rho_m,
+        }
+    }
+
+    /// Where g has a kink within the cycle: the start and end of the ramp (none without one).
+    pub fn breakpoints(&self, eps: f64) -> Vec<f64> {
+        if self.rho_m <= 0.0 {
+            return Vec::new();
+        }
+        let start = 2.0 - eps;
+        let mut out = vec![start];
+        if start + self.xi < 1.0 {
+            out.push(start + self.xi);
+        }
+        out
+    }
+}
+
+impl WaveLaw {
+    /// The wave and the eq. (5) gap at cycle position tt.
+    fn segment(&self, c: &MeshCommon, tt: f64, t: f64) -> Segment {
+        let double = tt >= 2.0 - c.contact_ratio;
+        let mut seg = Segment {
+            k_n_m: if double {
+                self.k_double_n_m
+            } else {
+                self.k_single_n_m
+            },
+            t0_s: t,
+            n_zone: if double { 2 } else { 1 },
+            ..Default::default()
+        };
+        self.modification
+            .gap_into(&mut seg, tt, c.contact_ratio, c.period_s);
+        seg
+    }
+
+    #[inline(always)]
+    fn state(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        t: f64,
+        lambda: f64,
+        lambda_dot: f64,
+    ) -> MeshState {
+        c.whole_mesh_state(seg.k_n_m, seg.gap_m(t), seg.n_zone, lambda, lambda_dot)
+    }
+}
+
+impl TableLaw {
+    fn segment(&self, c: &MeshCommon, tt: f64, t: f64) -> Segment {
+        let mut seg = self.pairs.segment(tt, t);
+        self.modification
+            .gap_into(&mut seg, tt, c.contact_ratio, c.period_s);
+        seg
+    }
+
+    /// One spring K(t) = sum_j k_j on the eq. (5) gap.
+    #[inline(always)]
+    fn state(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        t: f64,
+        lambda: f64,
+        lambda_dot: f64,
+    ) -> MeshState {
+        let n = seg.pairs.n;
+        let mut kd = [(0.0, 0.0); MAX_PAIRS];
+        self.pairs.springs(seg, t, c.period_s, &mut kd);
+        let k: f64 = kd[..n].iter().map(|x| x.0).sum();
+        c.whole_mesh_state(k, seg.gap_m(t), n as u8, lambda, lambda_dot)
+    }
+}
+
+impl PerPairLaw {
+    /// C3. The reported gap is the whole-mesh equivalent sum k_j delta_j / K (R2).
+    #[inline(always)]
+    fn state(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        t: f64,
+        lambda: f64,
+        lambda_dot: f64,
+    ) -> MeshState {
+        let n = seg.pairs.n;
+        let mut kd = [(0.0, 0.0); MAX_PAIRS];
+        self.pairs.springs(seg, t, c.period_s, &mut kd);
+        let b = c.half_backlash_m;
+        let damping = c.damping_ns_m * lambda_dot;
+        let drive_gap = kd[..n].iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+        let (f, touching, k) = drive_force(lambda - b, &kd[..n]);
+        let g = kd[..n].iter().map(|(k, d)| k * d).sum::<f64>() / k;
+        let (force, contact, pairs) = if touching > 0 {
+            (f + damping, DRIVE_SIDE, touching)
+        } else if lambda < -b {
+            (k * (lambda + b) + damping, BACK_SIDE, n)
+        } else {
+            (0.0, SEPARATED, 0)
+        };
+        MeshState {
+            lambda_m: lambda,
+            lambda_dot_m_s: lambda_dot,
+            k_n_m: k,
+            g_m: g,
+            force_n: force,
+            contact,
+            pairs: pairs as u8,
+            drive_gap_m: drive_gap,
+        }
+    }
+
+    /// The force on every tooth pair in state `st` at t, by column. A pair's spring
+    /// k_j (lambda - b - delta_j)^+ on the drive side, k_j (lambda + b) on the back side, plus
+    /// the mesh damping c lambda' (one term for the mesh, C3) shared in proportion to k_j over
+    /// the pairs that touch: the columns sum to the mesh force.
+    pub(super) fn pair_forces(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        t: f64,
+        st: &MeshState,
+    ) -> [f64; MAX_PAIRS] {
+        let mut out = [0.0; MAX_PAIRS];
+        if self.force_slots == 0 {
+            return out;
+        }
+        let n = seg.pairs.n;
+        let mut kd = [(0.0, 0.0); MAX_PAIRS];
+        self.pairs.springs(seg, t, c.period_s, &mut kd);
+        let b = c.half_backlash_m;
+        // Each pair's spring force, and whether it carries a share of the damping.
+        let mut spring = [(0.0, false); MAX_PAIRS];
+        for ((k, d), f) in kd[..n].iter().zip(&mut spring) {
+            *f = match st.contact {
+                DRIVE_SIDE if touches(st.lambda_m - b, *d) => (k * (st.lambda_m - b - d), true),
+                BACK_SIDE => (k * (st.lambda_m + b), true),
+                _ => (0.0, false),
+            };
+        }
+        let k_touching: f64 = kd[..n]
+            .iter()
+            .zip(&spring)
+            .filter(|(_, f)| f.1)
+            .map(|(x, _)| x.0)
+            .sum();
+        let damping = c.damping_ns_m * st.lambda_dot_m_s;
+        // Pair j of the segment (sigma ascending) is the (m - j)-th to have entered, m the
+        // entries up to the segment's time (its midpoint, never an entry).
+        let entered = (seg.pairs.t0_s / c.period_s + c.phase + c.contact_ratio).floor();
+        for (j, ((k, _), (f, touching))) in kd[..n].iter().zip(&spring).enumerate() {
+            if *touching {
+                let slot = (entered - j as f64).rem_euclid(self.force_slots as f64) as usize;
+                out[slot.min(MAX_PAIRS - 1)] = f + damping * k / k_touching;
+            }
+        }
+        out
+    }
+
+    /// The active-set terms of the static solve at t = 0 (CONTACT.md section 4): the active
+    /// pairs' sum of k_j, and sum k_j (b + delta_j) minus K_a e(0) (the excitation shifts
+    /// lambda off G q).
+    pub(super) fn static_terms(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        exc: (f64, f64),
+        active: &[bool],
+    ) -> (f64, f64) {
+        let (mut k_a, mut offset) = (0.0, 0.0);
+        for (j, _) in active
+            .iter()
+            .enumerate()
+            .take(seg.pairs.n)
+            .filter(|(_, a)| **a)
+        {
+            let (k, d) = seg
+                .pairs
+                .pair_at(j, 0.0, self.pairs.table.as_ref(), c.period_s);
+            k_a += k;
+            offset += k * (c.half_backlash_m + d);
+        }
+        (k_a, offset - k_a * exc.0)
+    }
+
+    /// Which pairs touch at deflection lambda (t = 0); all of them if none would (the static
+    /// load has to go somewhere: the next solve moves it into contact).
+    pub(super) fn touching_at(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        lambda: f64,
+    ) -> [bool; MAX_PAIRS] {
+        let mut on = [true; MAX_PAIRS];
+        for (j, flag) in on.iter_mut().enumerate().take(seg.pairs.n) {
+            let (_, d) = seg
+                .pairs
+                .pair_at(j, 0.0, self.pairs.table.as_ref(), c.period_s);
+            *flag = touches(lambda - c.half_backlash_m, d);
+        }
+        if !on[..seg.pairs.n].iter().any(|x| *x) {
+            on = [true; MAX_PAIRS];
+        }
+        on
+    }
+}
+
+impl ForceLaw {
+    /// Time mean of the mesh stiffness over a cycle (of the wave, or of K(t) over the pairs).
+    pub fn k_mean_n_m(&self, eps: f64) -> f64 {
+        match self {
+            ForceLaw::Wave(w) => {
+                let single = 2.0 - eps;
+                w.k_single_n_m * single + w.k_double_n_m * (1.0 - single)
+            }
+            ForceLaw::WholeMeshTable(l) => l.pairs.k_mean_n_m,
+            ForceLaw::PerPair(l) => l.pairs.k_mean_n_m,
+        }
+    }
+
+    /// The segment over the sub-step containing t, at cycle position tt.
+    pub(super) fn segment_at(&self, c: &MeshCommon, tt: f64, t: f64) -> Segment {
+        match self {
+            ForceLaw::Wave(w) => w.segment(c, tt, t),
+            ForceLaw::WholeMeshTable(l) => l.segment(c, tt, t),
+            ForceLaw::PerPair(l) => l.pairs.segment(tt, t),
+        }
+    }
+
+    #[inline(always)]
+    pub(super) fn state(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        t: f64,
+        lambda: f64,
+        lambda_dot: f64,
+    ) -> MeshState {
+        match self {
+            ForceLaw::Wave(w) => w.state(c, seg, t, lambda, lambda_dot),
+            ForceLaw::WholeMeshTable(l) => l.state(c, seg, t, lambda, lambda_dot),
+            ForceLaw::PerPair(l) => l.state(c, seg, t, lambda, lambda_dot),
+        }
+    }
+
+    /// Breakpoints of k and g in a cycle as fractions tt in [0, 1), ascending, equal ones
+    /// merged: the wave's jumps or the pairs' (C4), and the ends of an eq. (5) ramp.
+    pub fn breakpoints(&self, eps: f64) -> Vec<f64> {
+        let mut out = match self {
+            ForceLaw::Wave(w) => {
+                let mut b = vec![0.0, 2.0 - eps];
+                b.extend(w.modification.breakpoints(eps));
+                b
+            }
+            ForceLaw::WholeMeshTable(l) => {
+                let mut b = l.pairs.mesh.breakpoints();
+                b.extend(l.modification.breakpoints(eps));
+                b
+            }
+            ForceLaw::PerPair(l) => l.pairs.mesh.breakpoints(),
+        };
+        out.sort_by(f64::total_cmp);
+        out.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        out
+    }
+
+    /// The mesh as tooth pairs along the path: a pair law's own, or the wave's stepped table
+    /// (R1, which needs 1 < eps < 2; None otherwise). The eq. (5) modification of a whole-mesh
+    /// law is not a tooth relief and is not part of it.
+    pub fn tooth_pairs(&self, eps: f64, period_s: f64) -> Option<PairMesh> {
+        match self {
+            ForceLaw::Wave(w) => (eps > 1.0 && eps < 2.0).then(|| PairMesh {
+                eps,
+                stiffness: PairStiffness::Stepped {
+                    k_single_n_m: w.k_single_n_m,
+                    k_double_n_m: w.k_double_n_m,
+                },
+                reliefs: Vec::new(),
+                period_s,
+            }),
+            ForceLaw::WholeMeshTable(l) => Some(l.pairs.mesh.clone()),
+            ForceLaw::PerPair(l) => Some(l.pairs.mesh.clone()),
+        }
+    }
+
+    /// The eq. (5) modification, for the laws that have one.
+    pub fn modification(&self) -> Option<&Modification> {
+        match self {
+            ForceLaw::Wave(w) => Some(&w.modification),
+            ForceLaw::WholeMeshTable(l) => Some(&l.modification),
+            ForceLaw::PerPair(_) => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const EPS: f64 = 1.6;
+    const PERIOD_S: f64 = 1e-3;
+
+    fn modification(rho_m: f64) -> Modification {
+        Modification {
+            rho_m,
+            xi: 0.3,
+            shape: ModificationShape::Ramp,
+        }
+    }
+
+    fn wave(rho_m: f64) -> ForceLaw {
+        ForceLaw::Wave(WaveLaw {
+            k_single_n_m: 3e8,
+            k_double_n_m: 5e8,
+            modification: modification(rho_m),
+        })
+    }
+
+    /// The wave's stepped pair table (R1) under either pair law.
+    fn stepped() -> PairModel {
+        PairModel::new(wave(0.0).tooth_pairs(EPS, PERIOD_S).unwrap())
+    }
+
+    #[test]
+    fn breakpoints_of_each_law() {
+        let start = 2.0 - EPS;
+        assert_eq!(wave(0.0).breakpoints(EPS), vec![0.0, start]);
+        // The ramp adds its end; its start is the double-contact zone's.
+        let b = wave(1e-6).breakpoints(EPS);
+        assert_eq!(b.len(), 3);
+        assert!((b[2] - (start + 0.3)).abs() < 1e-15, "{b:?}");
+        let table = ForceLaw::WholeMeshTable(TableLaw {
+            pairs: stepped(),
+            modification: modification(1e-6),
+        });
+        let per_pair = ForceLaw::PerPair(PerPairLaw {
+            pairs: stepped(),
+            force_slots: 0,
+        });
+        // R1's pair table jumps where the wave does; the per-pair law has no eq. (5) ramp.
+        let near = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
+        };
+        assert!(
+            near(&table.breakpoints(EPS), &b),
+            "{:?}",
+            table.breakpoints(EPS)
+        );
+        assert!(
+            near(&per_pair.breakpoints(EPS), &[0.0, start]),
+            "{:?}",
+            per_pair.breakpoints(EPS)
+        );
+    }
+
+    #[test]
+    fn the_stepped_table_has_the_waves_mean_and_the_wave_needs_two_zones() {
+        let k_wave = wave(0.0).k_mean_n_m(EPS);
+        let k_pairs = stepped().k_mean_n_m;
+        assert!(
+            (k_wave - k_pairs).abs() < 1e-9 * k_wave,
+            "{k_wave} {k_pairs}"
+        );
+        assert!(wave(0.0).tooth_pairs(2.1, PERIOD_S).is_none());
+        assert!(wave(0.0).modification().is_some());
+        let per_pair = ForceLaw::PerPair(PerPairLaw {
+            pairs: stepped(),
+            force_slots: 2,
+        });
+        assert!(per_pair.modification().is_none());
+    }
+
+    #[test]
+    fn the_ramp_runs_from_rho_to_zero_over_xi() {
+        let w = match wave(2e-6) {
+            ForceLaw::Wave(w) => w,
+            _ => unreachable!(),
+        };
+        let c = crate::testing::model(crate::testing::SINGLE_PAIR, &[]).meshes[0]
+            .common
+            .clone();
+        let start = 2.0 - c.contact_ratio;
+        let at = |tt: f64| w.segment(&c, tt, 0.0);
+        assert_eq!(at(start - 1e-9).g_m, 0.0, "single-contact zone: no gap");
+        assert!((at(start).g_m - 2e-6).abs() < 1e-18, "rho at the start");
+        assert!(at(start + 0.15).g_m > 0.9e-6 && at(start + 0.15).g_m < 1.1e-6);
+        assert_eq!(at(start + 0.3 + 1e-9).g_m, 0.0, "ends at xi");
+        // The slope carries the ramp across a sub-step.
+        let s = at(start + 0.1);
+        let dt = 0.05 * c.period_s;
+        assert!((s.gap_m(dt) - at(start + 0.15).g_m).abs() < 1e-18);
+    }
+}
