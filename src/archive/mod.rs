@@ -6,7 +6,6 @@ pub mod chain_state;
 pub mod dirs;
 pub mod manifest;
 pub mod names;
-pub mod rows;
 pub mod run_summary;
 pub mod table;
 

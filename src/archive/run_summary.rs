@@ -125,14 +125,14 @@ pub struct RunFacts {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub excitation_period_cycles: Option<u64>,
     /// Stored as a table: column names once, a row per mesh.
-    #[serde(with = "crate::archive::rows")]
+    #[serde(with = "crate::rows")]
     pub meshes: Vec<MeshFacts>,
     /// Where the inputs leave a stiffness method's validity (ISO 6336, fillet polynomials).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
 }
 
-impl crate::archive::rows::Row for MeshFacts {
+impl crate::rows::Row for MeshFacts {
     type Values = (String, u32, f64, f64);
 
     fn columns() -> Vec<&'static str> {

@@ -153,6 +153,25 @@ pub fn reference_scenario() -> PathBuf {
     PathBuf::from("runs/dong2016/reference.toml")
 }
 
+/// The spectral window on the command line (the library's `Window` knows no clap).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WindowArg {
+    Hann,
+    Hamming,
+    Rect,
+}
+
+impl From<WindowArg> for geardyn::analysis::spectrum::Window {
+    fn from(w: WindowArg) -> Self {
+        use geardyn::analysis::spectrum::Window;
+        match w {
+            WindowArg::Hann => Window::Hann,
+            WindowArg::Hamming => Window::Hamming,
+            WindowArg::Rect => Window::Rect,
+        }
+    }
+}
+
 /// What a spectrum is taken of: shared by `query spectrum` and `plot spectrum`.
 #[derive(clap::Args)]
 pub struct SpectrumInput {
@@ -161,8 +180,8 @@ pub struct SpectrumInput {
     /// Trajectory columns [default: every <mesh>_kv].
     #[arg(long, num_args = 1..)]
     pub signal: Vec<String>,
-    #[arg(long, value_enum, default_value_t = geardyn::analysis::spectrum::Window::Hann)]
-    pub window: geardyn::analysis::spectrum::Window,
+    #[arg(long, value_enum, default_value_t = WindowArg::Hann)]
+    pub window: WindowArg,
     /// Welch averaging over this many equal segments.
     #[arg(long, default_value_t = 1)]
     pub segments: usize,
@@ -178,7 +197,7 @@ impl SpectrumInput {
     pub fn options(&self, harmonics: usize, peaks: usize) -> geardyn::query::spectrum::Options {
         geardyn::query::spectrum::Options {
             signals: self.signal.clone(),
-            window: self.window,
+            window: self.window.into(),
             segments: self.segments,
             from_s: self.from,
             to_s: self.to,

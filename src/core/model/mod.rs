@@ -64,11 +64,13 @@ pub enum DofFamily {
 }
 
 /// Index of (gear, dof) in q.
+#[inline]
 pub fn dof_index(gear: usize, dof: Dof) -> usize {
     gear * Dof::PER_GEAR + dof.offset()
 }
 
 /// (gear, dof) of index i of q.
+#[inline]
 pub fn dof_at(i: usize) -> (usize, Dof) {
     (i / Dof::PER_GEAR, Dof::ALL[i % Dof::PER_GEAR])
 }
@@ -151,6 +153,7 @@ pub struct Model {
 const STATIC_ACTIVE_SET_ITERATIONS: usize = 64;
 
 impl Model {
+    #[inline]
     pub fn dof(gear: usize, dof: Dof) -> usize {
         dof_index(gear, dof)
     }

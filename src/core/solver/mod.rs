@@ -79,6 +79,14 @@ pub enum RunError<E> {
     Observer { t_s: f64, error: E },
 }
 
+/// The observer as the stepping loop sees it: one call per recorded step, `Stopped` to end the
+/// run (the caller keeps the observer's own error).
+type ErasedObserver<'a> = dyn FnMut(&Sample) -> Result<(), Stopped> + 'a;
+
+/// An observer asked the run to stop.
+#[derive(Debug)]
+struct Stopped;
+
 enum Stepper {
     Rk4(Rk4),
     Dopri5(Dopri5),
@@ -230,11 +238,38 @@ impl<'m> Simulation<'m> {
     /// [`run`](Self::run) on a given instruction set: `Baseline` forces the portable code
     /// (the same results bit for bit; tests and `geardyn bench` compare the two), `Avx2` is
     /// taken only where the CPU has it.
+    ///
+    /// The observer reaches the loop type-erased, one call per recorded step: the loop is then
+    /// compiled once, in this crate, with everything it calls inlined, whichever crate's
+    /// observer it serves (a generic loop would be compiled again in the caller's crate, where
+    /// this crate's functions do not inline: 3 % more instructions on the standard run).
     pub fn run_on<O: Observer>(
         &mut self,
         isa: Isa,
         observer: &mut O,
     ) -> Result<RunMetrics, RunError<O::Error>> {
+        let mut failed = None;
+        let mut erased = |s: &Sample| {
+            observer.sample(s).map_err(|e| {
+                failed = Some(e);
+                Stopped
+            })
+        };
+        self.run_erased(isa, &mut erased)
+            .map_err(|e| match (e, failed.take()) {
+                (RunError::Sim(e), _) => RunError::Sim(e),
+                (RunError::Observer { t_s, .. }, Some(error)) => RunError::Observer { t_s, error },
+                (RunError::Observer { .. }, None) => {
+                    unreachable!("the observer stops the run only with an error, kept in `failed`")
+                }
+            })
+    }
+
+    fn run_erased(
+        &mut self,
+        isa: Isa,
+        observer: &mut ErasedObserver,
+    ) -> Result<RunMetrics, RunError<Stopped>> {
         #[cfg(target_arch = "x86_64")]
         if isa == Isa::Avx2 && Isa::detect() == Isa::Avx2 {
             // SAFETY: the CPU has AVX2 and FMA (detected at run time just above).
@@ -251,18 +286,12 @@ impl<'m> Simulation<'m> {
     /// baseline code bit for bit, for about a fifth fewer instructions on the standard run.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn run_avx2<O: Observer>(
-        &mut self,
-        observer: &mut O,
-    ) -> Result<RunMetrics, RunError<O::Error>> {
+    fn run_avx2(&mut self, observer: &mut ErasedObserver) -> Result<RunMetrics, RunError<Stopped>> {
         self.run_loop(observer)
     }
 
     #[inline(always)]
-    fn run_loop<O: Observer>(
-        &mut self,
-        observer: &mut O,
-    ) -> Result<RunMetrics, RunError<O::Error>> {
+    fn run_loop(&mut self, observer: &mut ErasedObserver) -> Result<RunMetrics, RunError<Stopped>> {
         let started = Instant::now();
         let tol = BREAKPOINT_TOLERANCE * self.h;
         let mut fresh_segments = true;
@@ -474,11 +503,11 @@ impl<'m> Simulation<'m> {
         Ok(())
     }
 
-    fn emit<O: Observer>(
+    fn emit(
         &mut self,
         use_start: bool,
-        observer: &mut O,
-    ) -> Result<(), RunError<O::Error>> {
+        observer: &mut ErasedObserver,
+    ) -> Result<(), RunError<Stopped>> {
         let states = if use_start {
             &self.start_states
         } else {
@@ -505,9 +534,7 @@ impl<'m> Simulation<'m> {
             meshes: &self.samples,
         };
         let t_s = self.t;
-        observer
-            .sample(&sample)
-            .map_err(|error| RunError::Observer { t_s, error })
+        observer(&sample).map_err(|error| RunError::Observer { t_s, error })
     }
 }
 

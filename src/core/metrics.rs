@@ -6,7 +6,7 @@ use crate::model::mesh::{BACK_SIDE, SEPARATED};
 use crate::model::{MeshState, Model};
 use serde::{Deserialize, Serialize};
 
-/// The metrics of one mesh. Stored as a row of a small table ([`crate::archive::rows`]),
+/// The metrics of one mesh. Stored as a row of a small table ([`crate::rows`]),
 /// whose columns come from [`MeshMetrics::fields`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct MeshMetrics {
@@ -92,18 +92,18 @@ impl MeshMetrics {
     }
 }
 
-impl crate::archive::rows::Row for MeshMetrics {
-    type Values = crate::archive::rows::IdAndNumbers<MESH_METRICS>;
+impl crate::rows::Row for MeshMetrics {
+    type Values = crate::rows::IdAndNumbers<MESH_METRICS>;
 
     fn columns() -> Vec<&'static str> {
         Self::column_names()
     }
 
     fn to_values(&self) -> Self::Values {
-        crate::archive::rows::IdAndNumbers(self.id.clone(), self.fields().map(|f| f.2))
+        crate::rows::IdAndNumbers(self.id.clone(), self.fields().map(|f| f.2))
     }
 
-    fn from_values(crate::archive::rows::IdAndNumbers(id, v): Self::Values) -> Self {
+    fn from_values(crate::rows::IdAndNumbers(id, v): Self::Values) -> Self {
         Self::from_values(id, v)
     }
 }
@@ -112,7 +112,7 @@ impl crate::archive::rows::Row for MeshMetrics {
 #[serde(deny_unknown_fields)]
 pub struct RunMetrics {
     /// Stored as a table: column names once, a row per mesh.
-    #[serde(with = "crate::archive::rows")]
+    #[serde(with = "crate::rows")]
     pub meshes: Vec<MeshMetrics>,
     /// Accepted integration steps (sub-steps at breakpoints included).
     pub steps: u64,
