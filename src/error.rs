@@ -10,17 +10,35 @@ use crate::scenario::InputErrors;
 use crate::solver::SimError;
 use std::path::{Path, PathBuf};
 
-/// Writing a file failed.
+/// Producing an output failed: a file, a figure, the run's writer, standard output or a live
+/// view.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: {message}", path.display())]
-pub struct OutputError {
-    pub path: PathBuf,
-    pub message: String,
+pub enum OutputError {
+    /// Writing a file or a folder failed (what the operating system said, or why the content
+    /// could not be written).
+    #[error("{}: {message}", path.display())]
+    File { path: PathBuf, message: String },
+    /// The run's writer thread stopped, stalled or panicked (the sinks' own errors are `File`).
+    #[error("the trajectory writer {0}")]
+    Writer(String),
+    /// What a figure was asked to draw cannot be drawn (too few points, no finite values), or
+    /// the drawing library failed; `render` reports it under the figure's file.
+    #[error("{0}")]
+    Plot(String),
+    /// The result cannot go to standard output as asked.
+    #[error("standard output: {0}")]
+    Stdout(String),
+    /// A viewer or server to stream to could not be started or reached.
+    #[error("live view: {0}")]
+    Live(String),
+    /// The geardyn binary's own path could not be found (for the Slurm scripts that call it).
+    #[error("cannot locate the geardyn binary: {0}")]
+    Binary(String),
 }
 
 impl OutputError {
     pub fn new(path: &Path, message: impl std::fmt::Display) -> Self {
-        Self {
+        Self::File {
             path: path.to_path_buf(),
             message: message.to_string(),
         }
@@ -48,11 +66,25 @@ impl OutputError {
 
     /// The same error about `to` instead of `from` (a file written under a temporary folder
     /// is reported under its final name).
-    pub fn relocated(mut self, from: &Path, to: &Path) -> Self {
-        if let Ok(rest) = self.path.strip_prefix(from) {
-            self.path = to.join(rest);
+    pub fn relocated(self, from: &Path, to: &Path) -> Self {
+        match self {
+            Self::File { path, message } => match path.strip_prefix(from) {
+                Ok(rest) => Self::File {
+                    path: to.join(rest),
+                    message,
+                },
+                Err(_) => Self::File { path, message },
+            },
+            other => other,
         }
-        self
+    }
+
+    /// A figure's error as one about its file `out` (a plot error names no file of its own).
+    pub fn of_figure(self, out: &Path) -> Self {
+        match self {
+            Self::Plot(message) => Self::new(out, message),
+            other => other,
+        }
     }
 }
 

@@ -13,9 +13,10 @@ pub mod campaign;
 pub mod error;
 pub mod plot;
 pub mod query;
+pub mod rerun;
 pub mod run;
+pub mod scale;
 pub mod sinks;
-pub mod view;
 pub mod work;
 
 // The physics layer, re-exported under its own names: `geardyn::model` is `geardyn_core::model`.

@@ -5,6 +5,7 @@
 
 use crate::archive::chain_state::ChainState;
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
+use crate::archive::format::{Format, Precision};
 use crate::archive::names::{
     MCAP_FILE, META_PRECISION, META_RUN_FACTS, META_SCENARIO_NAME, META_SCENARIO_TOML,
     META_VERSION, RRD_FILE, STATE_FILE, SUMMARY_FILE, TRAJECTORY_FILE,
@@ -15,73 +16,17 @@ use crate::archive::run_summary::{
 use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
 use crate::metrics::RunMetrics;
 use crate::model::{Compiled, Model};
-use crate::sample::{MeshSample, Sample};
+use crate::sample::{ChannelLayout, MeshSample, Sample};
 use crate::scenario::Provenance;
 use crate::sinks::mcap::McapSink;
 use crate::sinks::parquet::{DEFAULT_ROW_GROUP_ROWS, ParquetSink};
-use crate::sinks::rerun::{RecordingInfo, RerunSink};
+
+use crate::rerun::{RecordingInfo, RerunSink};
 use crate::sinks::{RunEnd, Sink, SinkContext};
 use crate::solver::{RunError, SimError, Simulation};
-use crate::view::{SpectraAccumulator, View};
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender};
 use std::time::Duration;
-
-/// A trajectory file format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Format {
-    /// trajectory.parquet (pandas, polars, DuckDB)
-    Parquet,
-    /// run.mcap (Foxglove)
-    Mcap,
-    /// run.rrd (the Rerun viewer)
-    Rrd,
-}
-
-impl Format {
-    pub const ALL: [Format; 3] = [Format::Parquet, Format::Mcap, Format::Rrd];
-
-    pub fn file_name(self) -> &'static str {
-        match self {
-            Format::Parquet => TRAJECTORY_FILE,
-            Format::Mcap => MCAP_FILE,
-            Format::Rrd => RRD_FILE,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Format::Parquet => "parquet",
-            Format::Mcap => "mcap",
-            Format::Rrd => "rrd",
-        }
-    }
-
-    /// A list of formats without repeats (a repeat would write a file twice).
-    pub fn check_unique(formats: &[Format]) -> Result<(), String> {
-        for (i, f) in formats.iter().enumerate() {
-            if formats[..i].contains(f) {
-                return Err(format!("`{}` is given twice", f.name()));
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Precision of the floating-point values in the trajectory files.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Precision {
-    /// Full double precision: the files equal the simulation to the bit.
-    #[default]
-    F64,
-    /// Single precision in Parquet and MCAP (half the size): relative error at most 2^-24
-    /// (6e-8) per value, so Kv to 7 significant digits. Time stays f64 (its spacing, not its
-    /// size, matters). Rerun stores doubles either way.
-    F32,
-}
 
 /// Output settings of a run.
 #[derive(Debug, Clone)]
@@ -95,9 +40,9 @@ pub struct RunOptions {
     /// How the .rrd names itself (default: the scenario name).
     pub recording: Option<RecordingInfo>,
     /// Stream the recording to a viewer too (`--connect` / `--spawn`).
-    pub live: Option<crate::sinks::rerun::Live>,
+    pub live: Option<crate::rerun::Live>,
     /// How the .rrd groups channels into entities (the default; the other for comparisons).
-    pub rrd_layout: crate::view::SeriesLayout,
+    pub rrd_layout: crate::rerun::view::SeriesLayout,
     /// Store the scenario (name, fingerprint, resolved text) in the summary: standalone runs; a
     /// campaign run stores its overrides and the base's fingerprint instead.
     pub embed_scenario: bool,
@@ -123,7 +68,7 @@ impl Default for RunOptions {
             row_group_rows: DEFAULT_ROW_GROUP_ROWS,
             recording: None,
             live: None,
-            rrd_layout: crate::view::SeriesLayout::PerQuantity,
+            rrd_layout: crate::rerun::view::SeriesLayout::PerQuantity,
             embed_scenario: true,
             chain: None,
         }
@@ -187,35 +132,15 @@ pub fn write_run(
     identity: Option<RunIdentity>,
 ) -> Result<RunSummary, Error> {
     let Compiled { model, provenance } = compiled;
-    let view = View::new(model, opts.every);
+    let layout = ChannelLayout::of(model);
     let ctx = SinkContext {
         model,
+        layout: &layout,
         provenance,
-        view: &view,
         metadata: file_metadata(model, provenance, opts.precision),
         precision: opts.precision,
     };
-    let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
-    for &format in &opts.formats {
-        let path = dir.join(format.file_name());
-        sinks.push(match format {
-            Format::Parquet => Box::new(ParquetSink::create(&path, &ctx, opts.row_group_rows)?),
-            Format::Mcap => Box::new(McapSink::create(&path, &ctx)?),
-            Format::Rrd => {
-                let info = opts
-                    .recording
-                    .clone()
-                    .unwrap_or_else(|| RecordingInfo::standalone(&provenance.name));
-                Box::new(RerunSink::create(
-                    &path,
-                    &ctx,
-                    &info,
-                    opts.live.as_ref(),
-                    opts.rrd_layout,
-                )?)
-            }
-        });
-    }
+    let sinks = create_sinks(dir, &ctx, opts)?;
     let start =
         match opts.chain.as_ref().and_then(|c| c.from.as_ref()) {
             Some(state) => Some(state.start_vector(&dof_labels(model)).map_err(|m| {
@@ -224,9 +149,7 @@ pub fn write_run(
             None => None,
         };
     let sim = Simulation::start_at(model, start.as_deref())?;
-    let spectra = (opts.formats.contains(&Format::Rrd)).then(|| SpectraAccumulator::new(&view));
-    let (metrics, rows, end_state) =
-        simulate_into(sim, sinks, spectra, model, opts.every.max(1) as u64)?;
+    let (metrics, rows, end_state) = simulate_into(sim, sinks, model, opts.every.max(1) as u64)?;
     if opts.chain.is_some() {
         chain_state(model, identity.as_ref(), &metrics, end_state).write(dir)?;
     }
@@ -257,6 +180,36 @@ pub fn write_run(
     };
     summary.write(dir)?;
     Ok(summary)
+}
+
+/// One sink per format asked for, each creating its file in `dir`.
+fn create_sinks(
+    dir: &Path,
+    ctx: &SinkContext,
+    opts: &RunOptions,
+) -> Result<Vec<Box<dyn Sink>>, OutputError> {
+    let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
+    for &format in &opts.formats {
+        let path = dir.join(format.file_name());
+        sinks.push(match format {
+            Format::Parquet => Box::new(ParquetSink::create(&path, ctx, opts.row_group_rows)?),
+            Format::Mcap => Box::new(McapSink::create(&path, ctx)?),
+            Format::Rrd => {
+                let info = opts
+                    .recording
+                    .clone()
+                    .unwrap_or_else(|| RecordingInfo::standalone(&ctx.provenance.name));
+                let how = crate::rerun::sink::Options {
+                    info: &info,
+                    live: opts.live.as_ref(),
+                    layout: opts.rrd_layout,
+                    every: opts.every,
+                };
+                Box::new(RerunSink::create(&path, ctx, &how)?)
+            }
+        });
+    }
+    Ok(sinks)
 }
 
 fn dof_labels(model: &Model) -> Vec<String> {
@@ -418,33 +371,30 @@ impl Block {
     }
 }
 
-/// The writer thread: feeds every block to every sink (and the spectra), then finishes them.
+/// The writer thread: feeds every block to every sink, then hands them back to be finished.
 /// Its error ends the run; the simulation learns of it when the next hand-over fails.
 fn writer_loop(
     mut sinks: Vec<Box<dyn Sink>>,
-    mut spectra: Option<SpectraAccumulator>,
     full_rx: Receiver<Block>,
     empty_tx: SyncSender<Block>,
     (n_dof, n_mesh): (usize, usize),
-) -> Result<Written, OutputError> {
+) -> Result<Vec<Box<dyn Sink>>, OutputError> {
     for mut block in full_rx {
         for s in block.samples(n_dof, n_mesh) {
             for sink in sinks.iter_mut() {
                 sink.write(&s)?;
-            }
-            if let Some(sp) = spectra.as_mut() {
-                sp.push(&s);
             }
         }
         block.clear();
         // The simulation may have finished and stopped taking blocks.
         let _ = empty_tx.send(block);
     }
-    Ok((sinks, spectra))
+    Ok(sinks)
 }
 
-/// What the writer hands back: the sinks to finish and the spectra it accumulated.
-type Written = (Vec<Box<dyn Sink>>, Option<SpectraAccumulator>);
+fn writer_stopped() -> OutputError {
+    OutputError::Writer("stopped".into())
+}
 
 /// Hand-over of blocks from the simulation to the writer.
 struct Feeder {
@@ -465,19 +415,17 @@ impl Feeder {
                 let next = match self.empty_rx.recv_timeout(WRITER_STALL) {
                     Ok(b) => b,
                     Err(RecvTimeoutError::Timeout) => {
-                        return Err(OutputError::new(
-                            Path::new("writer"),
-                            format!("no progress for {} s", WRITER_STALL.as_secs()),
-                        ));
+                        return Err(OutputError::Writer(format!(
+                            "made no progress for {} s",
+                            WRITER_STALL.as_secs()
+                        )));
                     }
                     Err(RecvTimeoutError::Disconnected) => {
-                        return Err(OutputError::new(Path::new("writer"), "the writer stopped"));
+                        return Err(writer_stopped());
                     }
                 };
                 let full = std::mem::replace(&mut self.block, next);
-                self.full_tx
-                    .send(full)
-                    .map_err(|_| OutputError::new(Path::new("writer"), "the writer stopped"))?;
+                self.full_tx.send(full).map_err(|_| writer_stopped())?;
             }
         }
         self.seen += 1;
@@ -491,7 +439,6 @@ impl Feeder {
 fn simulate_into(
     mut sim: Simulation,
     sinks: Vec<Box<dyn Sink>>,
-    spectra: Option<SpectraAccumulator>,
     model: &Model,
     every: u64,
 ) -> Result<(RunMetrics, u64, Vec<f64>), Error> {
@@ -510,10 +457,8 @@ fn simulate_into(
         for _ in 0..3 {
             let _ = empty_tx.send(Block::new(model));
         }
-        let writer = scope.spawn(move || writer_loop(sinks, spectra, full_rx, empty_tx, shape));
-        let block = empty_rx
-            .recv()
-            .map_err(|_| OutputError::new(Path::new("writer"), "the writer stopped"))?;
+        let writer = scope.spawn(move || writer_loop(sinks, full_rx, empty_tx, shape));
+        let block = empty_rx.recv().map_err(|_| writer_stopped())?;
         let mut feeder = Feeder {
             block,
             full_tx,
@@ -533,7 +478,7 @@ fn simulate_into(
         // A writer error explains an "output failed" of the simulation: report it first.
         let written = writer
             .join()
-            .map_err(|_| OutputError::new(Path::new("writer"), "the writer thread panicked"))?;
+            .map_err(|_| OutputError::Writer("thread panicked".into()))?;
         let metrics = match result {
             Ok(m) => m,
             Err(RunError::Sim(e)) => return Err(e.into()),
@@ -541,11 +486,8 @@ fn simulate_into(
                 return Err(written.err().unwrap_or(error).into());
             }
         };
-        let (sinks, spectra) = written?;
-        let end = RunEnd {
-            metrics: &metrics,
-            spectra: spectra.map(|s| s.finish()),
-        };
+        let sinks = written?;
+        let end = RunEnd { metrics: &metrics };
         finish_sinks(sinks, &end)?;
         Ok((metrics, rows, sim.state().to_vec()))
     })

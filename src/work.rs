@@ -2,8 +2,8 @@
 //! 10^6-run grid, 10^9 steps per period) stops at once with the numbers instead of running for
 //! days or filling a disk.
 
+use crate::archive::format::{Format, Precision};
 use crate::model::Model;
-use crate::run::{Format, Precision};
 
 /// What an estimate is refused beyond, unless the user says `--yes`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,7 +63,7 @@ impl Work {
         } else {
             1.0
         };
-        let raw = rows as f64 * model.layout.len() as f64 * 8.0 * factor;
+        let raw = rows as f64 * crate::sample::ChannelLayout::of(model).len() as f64 * 8.0 * factor;
         let bytes = formats
             .iter()
             .map(|f| raw * bytes_per_raw_byte(*f))

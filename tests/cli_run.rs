@@ -151,7 +151,8 @@ fn ids_with_underscores_keep_their_owners() {
         out.as_os_str(),
     ]));
     let compiled = common::compiled_from_str(&common::trains::underscore_ids(), &[]);
-    let layout = compiled.model.layout.channels();
+    let layout = geardyn::sample::ChannelLayout::of(&compiled.model);
+    let layout = layout.channels();
     let owner_of = |name: &str| {
         layout
             .iter()

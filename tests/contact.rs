@@ -495,7 +495,9 @@ fn pair_force_columns_sum_to_the_mesh_force_and_follow_one_pair_each() {
     const SUM_REL: f64 = 1e-12;
     let plain = example_model("spur_pair", &[]);
     assert!(
-        plain.layout.by_name("m1_pair0_force").is_none(),
+        geardyn::sample::ChannelLayout::of(&plain)
+            .by_name("m1_pair0_force")
+            .is_none(),
         "off by default"
     );
     let relief_off =

@@ -11,7 +11,8 @@ use geardyn::solver::{Isa, Simulation};
 
 /// Every channel of every recorded step (as bits), the final state and the run's metrics.
 fn run_bits(model: &Model, isa: Isa) -> (Vec<u64>, Vec<u64>, String) {
-    let channels = model.layout.channels();
+    let layout = geardyn::sample::ChannelLayout::of(model);
+    let channels = layout.channels();
     let mut rows = Vec::new();
     let mut sim = Simulation::new(model).unwrap();
     let mut metrics = sim

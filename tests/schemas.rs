@@ -81,7 +81,8 @@ fn parquet_columns_match_the_schema_file() {
             .map(|m| (m.common.id.as_str(), m.pair_force_columns()))
             .collect();
         let expected = spec_columns(&doc, &gears, &meshes);
-        let channels = model.layout.channels();
+        let layout = geardyn::sample::ChannelLayout::of(model);
+        let channels = layout.channels();
         assert_eq!(channels.len(), expected.len());
         for (c, (name, ty, unit, meaning)) in channels.iter().zip(&expected) {
             assert_eq!(&c.name, name, "column order of the spec");
@@ -97,11 +98,14 @@ fn parquet_columns_match_the_schema_file() {
                 c.meaning
             );
         }
-        let mut metadata: Vec<String> =
-            geardyn::run::file_metadata(model, &compiled.provenance, geardyn::run::Precision::F64)
-                .into_iter()
-                .map(|(k, _)| k)
-                .collect();
+        let mut metadata: Vec<String> = geardyn::run::file_metadata(
+            model,
+            &compiled.provenance,
+            geardyn::archive::format::Precision::F64,
+        )
+        .into_iter()
+        .map(|(k, _)| k)
+        .collect();
         metadata.sort();
         let mut documented: Vec<String> = doc["file_metadata"]
             .as_object()

@@ -58,7 +58,7 @@ impl ChainState {
     pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
         let path = dir.join(STATE_FILE);
         let json = serde_json::to_vec(self).map_err(|e| OutputError::new(&path, e))?;
-        crate::sinks::atomic::write(&path, &json)
+        crate::archive::atomic::write(&path, &json)
     }
 }
 

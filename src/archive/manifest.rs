@@ -26,9 +26,9 @@ pub struct StatusCounts {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSettings {
-    pub formats: Vec<crate::run::Format>,
+    pub formats: Vec<crate::archive::format::Format>,
     pub every: u32,
-    pub precision: crate::run::Precision,
+    pub precision: crate::archive::format::Precision,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -82,7 +82,7 @@ impl Manifest {
     pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
         let path = dir.join(MANIFEST_FILE);
         let json = serde_json::to_vec_pretty(self).map_err(|e| OutputError::new(&path, e))?;
-        crate::sinks::atomic::write(&path, &json)
+        crate::archive::atomic::write(&path, &json)
     }
 
     /// The first 12 digits of the fingerprint, for messages.

@@ -2,8 +2,10 @@
 //! typed records of a run ([`run_summary`]) and a campaign ([`manifest`]) with their one reader
 //! each, directory ownership ([`dirs`]), and the Parquet readers ([`table`]).
 
+pub mod atomic;
 pub mod chain_state;
 pub mod dirs;
+pub mod format;
 pub mod manifest;
 pub mod names;
 pub mod run_summary;

@@ -188,7 +188,7 @@ pub struct OutputInfo {
     pub files: Vec<String>,
     pub rows_written: u64,
     pub every: u32,
-    pub precision: crate::run::Precision,
+    pub precision: crate::archive::format::Precision,
 }
 
 /// The record.
@@ -246,7 +246,7 @@ impl RunSummary {
     pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
         let path = dir.join(SUMMARY_FILE);
         let json = serde_json::to_vec(self).map_err(|e| OutputError::new(&path, e))?;
-        crate::sinks::atomic::write(&path, &json)
+        crate::archive::atomic::write(&path, &json)
     }
 
     pub fn mesh_ids(&self) -> Vec<&str> {

@@ -429,8 +429,8 @@ pub fn write_table(
     let schema = std::sync::Arc::new(Schema::new(fields));
     let batch = arrow::record_batch::RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| OutputError::new(path, e))?;
-    let props = crate::sinks::parquet::writer_properties(&schema, metadata, 1 << 20);
-    let (guard, file) = crate::sinks::atomic::AtomicFile::create(path)?;
+    let props = crate::archive::format::parquet_writer_properties(&schema, metadata, 1 << 20);
+    let (guard, file) = crate::archive::atomic::AtomicFile::create(path)?;
     let err = |e: parquet::errors::ParquetError| {
         OutputError::new(path, format!("cannot write Parquet: {e}"))
     };

@@ -3,9 +3,9 @@
 //! against the name rules and the summary's own columns, sizes against bounds.
 
 use crate::archive::AxisValue;
+use crate::archive::format::{Format, Precision};
 use crate::archive::manifest::{MeshInfo, OutputSettings};
 use crate::archive::names::{BASE_FILE, CAMPAIGN_FILE, RUNS_DIR, run_dir_name};
-use crate::run::{Format, Precision};
 use crate::scenario::{self, Base, InputError, InputErrors, Override, SourceMap, ValidScenario};
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
@@ -474,7 +474,7 @@ fn check_header(file: &CampaignFile, map: &SourceMap, errors: &mut Vec<InputErro
         errors.push(map.error_at("output.every", "must be >= 1"));
     }
     if let Err(m) = Format::check_unique(&file.output.formats) {
-        errors.push(map.error_at("output.formats", m));
+        errors.push(map.error_at("output.formats", m.to_string()));
     }
 }
 

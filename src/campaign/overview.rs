@@ -8,7 +8,7 @@ use super::definition::Campaign;
 use crate::archive::Table;
 use crate::archive::names::CAMPAIGN_RRD;
 use crate::error::OutputError;
-use crate::sinks::overview::{Curve, Figure, Grid, Map, Marker, Series};
+use crate::rerun::overview::{Curve, Figure, Grid, Map, Marker, Series};
 use std::path::Path;
 
 /// Summary rows shown in the table document at most (a bigger campaign is in summary.parquet).
@@ -287,7 +287,7 @@ pub fn table_text(c: &Campaign, t: &Table) -> String {
 
 /// Write DIR/campaign.rrd.
 pub fn write_overview(c: &Campaign, dir: &Path, t: &Table) -> Result<(), OutputError> {
-    crate::sinks::overview::write(
+    crate::rerun::overview::write(
         &dir.join(CAMPAIGN_RRD),
         &format!("{}_overview", c.name),
         &format!("{} overview ({} runs)", c.name, t.rows()),
@@ -308,8 +308,8 @@ pub struct LiveOverview {
 pub const LIVE_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
 
 impl LiveOverview {
-    pub fn new(c: &Campaign, live: &crate::sinks::rerun::Live) -> Result<Self, OutputError> {
-        let rec = crate::sinks::rerun::open_live(&format!("{}_overview", c.name), live)?;
+    pub fn new(c: &Campaign, live: &crate::rerun::Live) -> Result<Self, OutputError> {
+        let rec = crate::rerun::open_live(&format!("{}_overview", c.name), live)?;
         let _ = rec.send_recording_name(format!("{} overview (live)", c.name));
         Ok(Self {
             rec,
@@ -338,7 +338,7 @@ impl LiveOverview {
             .map(|(p, s)| (*p, s))
             .collect();
         let (table, _) = super::summary::summary_table(c, &done);
-        let _ = crate::sinks::overview::log_figures(
+        let _ = crate::rerun::overview::log_figures(
             &self.rec,
             &figures(c, &table),
             &table_text(c, &table),

@@ -15,6 +15,7 @@ use super::summary::{counts, write_summary_table};
 use crate::archive::RunState;
 use crate::archive::chain_state::{ChainState, read_chain_state};
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
+use crate::archive::format::Format;
 use crate::archive::manifest::{
     AxisInfo, Manifest, RERUN_SDK_VERSION, StatusCounts, now_rfc3339, read_manifest,
 };
@@ -25,8 +26,8 @@ use crate::archive::names::{
 use crate::archive::run_summary::RunStatus;
 use crate::archive::run_summary::{RunIdentity, RunSummary};
 use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
-use crate::run::{ChainStart, Format, RunOptions, write_run};
-use crate::sinks::rerun::RecordingInfo;
+use crate::rerun::RecordingInfo;
+use crate::run::{ChainStart, RunOptions, write_run};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -42,7 +43,7 @@ pub struct CampaignOptions {
     /// Run only this shard; a sharded run leaves summary.parquet to `campaign merge`.
     pub shard: Shard,
     /// Stream the campaign overview to a viewer as runs complete.
-    pub live: Option<crate::sinks::rerun::Live>,
+    pub live: Option<crate::rerun::Live>,
 }
 
 #[derive(Debug, Clone)]
@@ -281,8 +282,8 @@ pub fn write_definition(c: &Campaign, dir: &Path) -> Result<Manifest, OutputErro
         std::fs::create_dir_all(dir.join(sub))
             .map_err(|e| OutputError::io(dir, "cannot create", e))?;
     }
-    crate::sinks::atomic::write(&dir.join(CAMPAIGN_FILE), c.text.as_bytes())?;
-    crate::sinks::atomic::write(&dir.join(BASE_FILE), c.base_text.as_bytes())?;
+    crate::archive::atomic::write(&dir.join(CAMPAIGN_FILE), c.text.as_bytes())?;
+    crate::archive::atomic::write(&dir.join(BASE_FILE), c.base_text.as_bytes())?;
     let m = new_manifest(c);
     m.write(dir)?;
     Ok(m)
@@ -360,7 +361,7 @@ fn check_same_campaign(c: &Campaign, dir: &Path, old: &Manifest) -> Result<(), A
 }
 
 fn describe_output(o: &crate::archive::manifest::OutputSettings) -> String {
-    let formats: Vec<&str> = o.formats.iter().map(|f| f.name()).collect();
+    let formats: Vec<String> = o.formats.iter().map(|f| f.name()).collect();
     format!(
         "formats [{}], every {}, precision {:?}",
         formats.join(", "),

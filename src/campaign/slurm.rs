@@ -69,8 +69,7 @@ pub fn write_scripts(
         ))
         .into());
     }
-    let exe = std::env::current_exe()
-        .map_err(|e| OutputError::io(Path::new("geardyn"), "cannot locate the binary", e))?;
+    let exe = std::env::current_exe().map_err(|e| OutputError::Binary(e.to_string()))?;
     let out = absolute(&opts.out).map_err(|e| OutputError::io(&opts.out, "cannot resolve", e))?;
     let file =
         absolute(campaign_file).map_err(|e| OutputError::io(campaign_file, "cannot resolve", e))?;
@@ -132,8 +131,8 @@ pub fn write_scripts(
         array: dir.join("array.sbatch"),
         merge: dir.join("merge.sbatch"),
     };
-    crate::sinks::atomic::write(&scripts.array, array.as_bytes())?;
-    crate::sinks::atomic::write(&scripts.merge, merge.as_bytes())?;
+    crate::archive::atomic::write(&scripts.array, array.as_bytes())?;
+    crate::archive::atomic::write(&scripts.merge, merge.as_bytes())?;
     Ok(scripts)
 }
 

@@ -4,10 +4,11 @@
 
 use super::{SetArgs, load_model, reference_scenario};
 use crate::outln;
+use geardyn::archive::format::{Format, Precision};
 use geardyn::model::{Compiled, Model, Segment};
-use geardyn::run::{Format, Precision, RunOptions, run_in_folder};
+use geardyn::rerun::view::SeriesLayout;
+use geardyn::run::{RunOptions, run_in_folder};
 use geardyn::solver::{Isa, rhs};
-use geardyn::view::SeriesLayout;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;

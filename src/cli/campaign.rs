@@ -75,7 +75,7 @@ pub struct RunArgs {
     formats: Option<Vec<String>>,
     /// Floating-point precision of the trajectory files (overrides [output] precision).
     #[arg(long, value_enum)]
-    precision: Option<geardyn::run::Precision>,
+    precision: Option<super::PrecisionArg>,
     #[command(flatten)]
     work: WorkArgs,
     #[command(flatten)]
@@ -142,7 +142,7 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         c.output.formats = super::parse_formats(list)?;
     }
     if let Some(p) = a.precision {
-        c.output.precision = p;
+        c.output.precision = p.into();
     }
     // The name was validated: the default folder stays below geardyn-out/.
     let out = a

@@ -13,6 +13,7 @@ mod sweep;
 mod view;
 
 use clap::{Parser, Subcommand};
+use geardyn::archive::format::{Format, Precision};
 use geardyn::scenario::{self, Override};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -153,6 +154,27 @@ pub fn reference_scenario() -> PathBuf {
     PathBuf::from("runs/dong2016/reference.toml")
 }
 
+/// Precision of the trajectory files on the command line (the library's `Precision` knows no
+/// clap).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PrecisionArg {
+    /// Full double precision: the files equal the simulation to the bit.
+    F64,
+    /// Single precision in Parquet and MCAP (half the size): relative error at most 2^-24
+    /// (6e-8) per value, so Kv to 7 significant digits. Time stays f64 (its spacing, not its
+    /// size, matters). Rerun stores doubles either way.
+    F32,
+}
+
+impl From<PrecisionArg> for Precision {
+    fn from(p: PrecisionArg) -> Self {
+        match p {
+            PrecisionArg::F64 => Precision::F64,
+            PrecisionArg::F32 => Precision::F32,
+        }
+    }
+}
+
 /// The spectral window on the command line (the library's `Window` knows no clap).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum WindowArg {
@@ -208,8 +230,7 @@ impl SpectrumInput {
 }
 
 /// `--formats parquet,mcap,rrd` (or `none`: summaries only), each at most once.
-pub fn parse_formats(list: &[String]) -> anyhow::Result<Vec<geardyn::run::Format>> {
-    use clap::ValueEnum;
+pub fn parse_formats(list: &[String]) -> anyhow::Result<Vec<Format>> {
     if list.iter().any(|f| f == "none") {
         if list.len() > 1 {
             anyhow::bail!("--formats: `none` cannot be combined with other formats");
@@ -219,12 +240,12 @@ pub fn parse_formats(list: &[String]) -> anyhow::Result<Vec<geardyn::run::Format
     let formats = list
         .iter()
         .map(|f| {
-            geardyn::run::Format::from_str(f, true).map_err(|_| {
+            Format::from_name(&f.to_ascii_lowercase()).ok_or_else(|| {
                 anyhow::anyhow!("--formats: unknown format `{f}` (parquet, mcap, rrd or none)")
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    geardyn::run::Format::check_unique(&formats).map_err(|m| anyhow::anyhow!("--formats: {m}"))?;
+    Format::check_unique(&formats).map_err(|m| anyhow::anyhow!("--formats: {m}"))?;
     Ok(formats)
 }
 
@@ -240,8 +261,8 @@ pub struct LiveArgs {
 }
 
 impl LiveArgs {
-    pub fn live(&self) -> Option<geardyn::sinks::rerun::Live> {
-        use geardyn::sinks::rerun::Live;
+    pub fn live(&self) -> Option<geardyn::rerun::Live> {
+        use geardyn::rerun::Live;
         if self.spawn {
             return Some(Live::Spawn);
         }

@@ -6,7 +6,7 @@ use geardyn::plot::render;
 use geardyn::plot::series::SeriesPlot;
 use geardyn::plot::spectrum::SpectrumPlot;
 use geardyn::query::peak_kv;
-use geardyn::view::SPECTRUM_BAND_MESH_HARMONICS;
+use geardyn::rerun::view::SPECTRUM_BAND_MESH_HARMONICS;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -445,7 +445,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
             .unwrap_or_else(|| format!("{} over {} ({})", ys.join(", "), a.x, c.name)),
         x_label: format!(
             "{}{}",
-            geardyn::plot::axis_label(&a.x, ""),
+            geardyn::scale::axis_label(&a.x, ""),
             if is_speed && !a.no_modes {
                 "     marks Mn hxs: mode n meets harmonic h of the stage-s mesh frequency"
             } else {

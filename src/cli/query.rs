@@ -28,11 +28,31 @@ pub struct PeakArgs {
     /// values just after stiffness jumps that the summaries include).
     #[arg(long)]
     from_trajectories: bool,
-    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
-    format: OutputFormat,
+    #[arg(long, value_enum, default_value_t = FormatArg::Table)]
+    format: FormatArg,
     /// Write to this file instead of standard output.
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// The result's format on the command line (the library's `OutputFormat` knows no clap).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    Table,
+    Csv,
+    Json,
+    Parquet,
+}
+
+impl From<FormatArg> for OutputFormat {
+    fn from(f: FormatArg) -> Self {
+        match f {
+            FormatArg::Table => OutputFormat::Table,
+            FormatArg::Csv => OutputFormat::Csv,
+            FormatArg::Json => OutputFormat::Json,
+            FormatArg::Parquet => OutputFormat::Parquet,
+        }
+    }
 }
 
 #[derive(clap::Args)]
@@ -46,8 +66,8 @@ pub struct SpectrumArgs {
     #[arg(long, default_value_t = 5)]
     peaks: usize,
     /// table: the line report; csv, json, parquet: the full spectrum.
-    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
-    format: OutputFormat,
+    #[arg(long, value_enum, default_value_t = FormatArg::Table)]
+    format: FormatArg,
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -86,20 +106,21 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
                 sort: a.sort,
             };
             let (table, notes) = peak_kv::peak_kv(&a.paths, &opts)?;
-            emit(&table, a.format, a.out.as_deref(), &notes)?;
+            emit(&table, a.format.into(), a.out.as_deref(), &notes)?;
         }
         Command::Spectrum(a) => {
             let opts = a.input.options(a.harmonics, a.peaks);
             let spectrum::SpectrumReport { table, notes, .. } =
                 spectrum::spectrum(&a.input.run, &opts)?;
-            if a.format == OutputFormat::Table {
+            let format = OutputFormat::from(a.format);
+            if format == OutputFormat::Table {
                 let text = notes.join("\n") + "\n";
                 match a.out {
-                    Some(p) => geardyn::sinks::atomic::write(&p, text.as_bytes())?,
+                    Some(p) => geardyn::archive::atomic::write(&p, text.as_bytes())?,
                     None => std::io::stdout().lock().write_all(text.as_bytes())?,
                 }
             } else {
-                emit(&table, a.format, a.out.as_deref(), &notes)?;
+                emit(&table, a.format.into(), a.out.as_deref(), &notes)?;
             }
         }
     }

@@ -1,6 +1,7 @@
+use super::PrecisionArg;
 use super::{LiveArgs, ScenarioArgs, WorkArgs};
 use crate::outln;
-use geardyn::run::{Precision, RunOptions, default_out_dir, run_in_folder};
+use geardyn::run::{RunOptions, default_out_dir, run_in_folder};
 use geardyn::work::Work;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,8 +20,8 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', default_value = "parquet,mcap,rrd")]
     formats: Vec<String>,
     /// Floating-point precision of the trajectory files (f32 halves Parquet and MCAP).
-    #[arg(long, value_enum, default_value_t = Precision::F64)]
-    precision: Precision,
+    #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
+    precision: PrecisionArg,
     #[command(flatten)]
     live: LiveArgs,
     #[command(flatten)]
@@ -35,7 +36,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         &compiled.model,
         &formats,
         a.every,
-        a.precision,
+        a.precision.into(),
     ))?;
     let out = a
         .out
@@ -43,7 +44,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let opts = RunOptions {
         every: a.every,
         formats: formats.clone(),
-        precision: a.precision,
+        precision: a.precision.into(),
         live: a.live.live(),
         ..Default::default()
     };

@@ -158,7 +158,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             "sigma: base pitches from the start of contact A; k_N_m: one tooth pair [N/m]".into(),
             format!("written by geardyn {}", geardyn::VERSION),
         ];
-        geardyn::sinks::atomic::write(out, pair_table::to_csv(&t, &comment).as_bytes())?;
+        geardyn::archive::atomic::write(out, pair_table::to_csv(&t, &comment).as_bytes())?;
         outln!("wrote {} ({} rows)", out.display(), t.position.len())?;
     }
     if let Some(out) = &a.plot {

@@ -5,7 +5,7 @@
 //! comes from ([`Source`]), so no sink does index arithmetic and no quantity is named twice.
 
 use crate::gear::geometry::MAX_PAIRS;
-use crate::model::{Dof, GearInfo, MeshModel};
+use crate::model::{Dof, GearInfo, MeshModel, Model};
 use serde::Serialize;
 
 /// One mesh at one recorded instant.
@@ -256,6 +256,11 @@ pub struct ChannelLayout {
 }
 
 impl ChannelLayout {
+    /// The channels `model` records.
+    pub fn of(model: &Model) -> Self {
+        Self::new(&model.gears, &model.meshes)
+    }
+
     pub fn new(gears: &[GearInfo], meshes: &[MeshModel]) -> Self {
         let mut channels = vec![Channel {
             name: "t".into(),

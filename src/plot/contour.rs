@@ -7,18 +7,17 @@
 //! drawn on a log scale (cell edges at geometric midpoints). [`ContourPlot::geometry`] is what
 //! the figure draws, in data coordinates, and what the tests check.
 
-use super::{Figure, axis_label};
+use super::Figure;
 use crate::error::OutputError;
+use crate::scale::{
+    COLOUR_BAR_BANDS, ColourScale, MAX_LEVELS, axis_label, finite_range, nice_levels, tick_label,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::colors::colormaps::ViridisRGB;
-use std::path::Path;
 
 /// A contour piece in data coordinates.
 pub type Polyline = Vec<(f64, f64)>;
 
-/// Most contour levels drawn (more would be unreadable; the request is refused beyond it).
-pub const MAX_LEVELS: usize = 100;
 /// Most grid points a map is drawn from.
 pub const MAX_CELLS: usize = 1_000_000;
 /// Two axis values closer than this (relative) are one grid value.
@@ -114,7 +113,7 @@ pub struct ContourPlot {
 }
 
 fn input_error(message: String) -> OutputError {
-    OutputError::new(Path::new("contour"), message)
+    OutputError::Plot(message)
 }
 
 impl ContourPlot {
@@ -165,7 +164,7 @@ impl ContourPlot {
                 z[j * x.len() + i] = c;
             }
         }
-        let (lo, hi) = finite_range(&z)
+        let (lo, hi) = finite_range(z.iter().copied())
             .ok_or_else(|| input_error(format!("no finite values of {} to map", names[2])))?;
         let levels = nice_levels(lo, hi, n_levels);
         let [x_name, y_name, z_name] = names;
@@ -184,7 +183,7 @@ impl ContourPlot {
     }
 
     fn range(&self) -> (f64, f64) {
-        finite_range(&self.z).unwrap_or((0.0, 1.0))
+        finite_range(self.z.iter().copied()).unwrap_or((0.0, 1.0))
     }
 
     /// What the figure draws: cell edges and contour lines, in data coordinates.
@@ -258,39 +257,6 @@ impl ContourPlot {
     }
 }
 
-fn finite_range(z: &[f64]) -> Option<(f64, f64)> {
-    let (lo, hi) = z
-        .iter()
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    (lo <= hi).then_some((lo, hi))
-}
-
-/// About `n` round levels between lo and hi (steps of 1, 2 or 5 times a power of ten).
-pub fn nice_levels(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    if hi <= lo || !lo.is_finite() || !hi.is_finite() {
-        return vec![lo];
-    }
-    let raw = (hi - lo) / n.clamp(1, MAX_LEVELS) as f64;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    // At most about 2n + 2 levels by construction; the bound guards rounding.
-    (first..=last)
-        .take(2 * MAX_LEVELS + 2)
-        .map(|k| k as f64 * step)
-        .filter(|l| *l > lo && *l < hi)
-        .collect()
-}
-
 impl Figure for ContourPlot {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
     where
@@ -303,7 +269,7 @@ impl Figure for ContourPlot {
         let (xs, ys) = (self.x_scale, self.y_scale);
         let (xe, ye) = (cell_edges(&self.x, xs), cell_edges(&self.y, ys));
         let (lo, hi) = self.range();
-        let tick = |s: Scale| move |u: &f64| super::tick_label(s.to_data(*u));
+        let tick = |s: Scale| move |u: &f64| tick_label(s.to_data(*u));
         let mut chart = ChartBuilder::on(&main)
             .caption(&self.title, ("sans-serif", 26))
             .margin(16)
@@ -322,18 +288,15 @@ impl Figure for ContourPlot {
             .axis_desc_style(("sans-serif", 18))
             .draw()
             .map_err(e)?;
-        let color = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-12));
+        let scale = ColourScale { lo, hi };
         chart
             .draw_series(
                 (0..ny)
                     .flat_map(|j| (0..nx).map(move |i| (i, j)))
                     .map(|(i, j)| {
                         let v = self.z[j * nx + i];
-                        let fill = if v.is_finite() {
-                            color(v).filled()
-                        } else {
-                            RGBColor(200, 200, 200).filled()
-                        };
+                        let [r, g, b] = scale.rgb_or_missing(Some(v));
+                        let fill = RGBColor(r, g, b).filled();
                         Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], fill)
                     }),
             )
@@ -360,16 +323,14 @@ impl Figure for ContourPlot {
                     .map_err(e)?;
             }
         }
-        colour_bar(&bar, &self.z_name, lo, hi, color)
+        colour_bar(&bar, &self.z_name, scale)
     }
 }
 
 fn colour_bar<DB: DrawingBackend>(
     bar: &DrawingArea<DB, Shift>,
     name: &str,
-    lo: f64,
-    hi: f64,
-    color: impl Fn(f64) -> RGBColor,
+    scale: ColourScale,
 ) -> Result<(), OutputError>
 where
     DB::ErrorType: 'static,
@@ -380,7 +341,7 @@ where
         .margin_bottom(66)
         .margin_right(10)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..1.0, lo..hi.max(lo + 1e-12))
+        .build_cartesian_2d(0.0..1.0, scale.lo..scale.hi.max(scale.lo + 1e-12))
         .map_err(e)?;
     cb.configure_mesh()
         .disable_mesh()
@@ -390,11 +351,9 @@ where
         .axis_desc_style(("sans-serif", 16))
         .draw()
         .map_err(e)?;
-    let steps = 100;
-    cb.draw_series((0..steps).map(|k| {
-        let a = lo + (hi - lo) * k as f64 / steps as f64;
-        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], color(0.5 * (a + b)).filled())
+    let bands = scale.bands(COLOUR_BAR_BANDS);
+    cb.draw_series(bands.into_iter().map(|(a, b, [r, g, bl])| {
+        Rectangle::new([(0.0, a), (1.0, b)], RGBColor(r, g, bl).filled())
     }))
     .map_err(e)?;
     Ok(())
@@ -489,19 +448,5 @@ mod tests {
                 .all(|p| (p.0 - level).abs() < ON_LEVEL)
         );
         assert_eq!(g.x_edges, vec![-3.0, 3.0, 7.5, 9.5, 12.0, 16.0]);
-    }
-
-    #[test]
-    fn levels_are_round_and_bounded() {
-        let l = nice_levels(0.0, 1.0, 5);
-        assert_eq!(l.len(), 4);
-        assert!(
-            l.iter()
-                .zip([0.2, 0.4, 0.6, 0.8])
-                .all(|(a, b)| (a - b).abs() < 1e-12),
-            "{l:?}"
-        );
-        assert!(nice_levels(0.0, 1.0, 1_000_000_000).len() <= 2 * MAX_LEVELS + 2);
-        assert_eq!(nice_levels(1.0, 1.0, 5), vec![1.0]);
     }
 }

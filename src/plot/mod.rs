@@ -35,12 +35,12 @@ pub fn ensure_font() -> Result<(), OutputError> {
             .map_err(|_| "GEARDYN_FONT: not a usable TTF font".to_string())
     })
     .clone()
-    .map_err(|m| OutputError::new(Path::new("font"), m))
+    .map_err(OutputError::Plot)
 }
 
 /// A drawing error of plotters, as an output error.
 pub fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> OutputError {
-    OutputError::new(Path::new("figure"), format!("drawing failed: {e}"))
+    OutputError::Plot(format!("drawing failed: {e}"))
 }
 
 /// A figure that can draw itself on any plotters backend.
@@ -62,8 +62,8 @@ pub fn render(out: &Path, size: (u32, u32), fig: &impl Figure) -> Result<(), Out
         std::fs::create_dir_all(dir)
             .map_err(|e| OutputError::io(dir, "cannot create folder", e))?;
     }
-    let tmp = crate::sinks::atomic::AtomicPath::reserve(out);
-    let located = |e: OutputError| OutputError::new(out, e.message);
+    let tmp = crate::archive::atomic::AtomicPath::reserve(out);
+    let located = |e: OutputError| e.of_figure(out);
     match ext.as_deref() {
         Some("png") => {
             // The bitmap backend picks its encoder from the file name: keep a .png ending.
@@ -96,39 +96,6 @@ pub fn render(out: &Path, size: (u32, u32), fig: &impl Figure) -> Result<(), Out
         }
     }
     tmp.commit()
-}
-
-/// A readable axis label from a column name and its unit: `rho_stage1_um` -> `rho_stage1 [um]`.
-pub fn axis_label(name: &str, unit: &str) -> String {
-    for (suffix, u) in [
-        ("_um", "um"),
-        ("_rpm", "rpm"),
-        ("_hz", "Hz"),
-        ("_Nm", "N m"),
-        ("_s", "s"),
-        ("_m", "m"),
-    ] {
-        if let Some(stem) = name.strip_suffix(suffix) {
-            return format!("{stem} [{u}]");
-        }
-    }
-    if unit.is_empty() || unit == "1" {
-        if name.ends_with("kv") {
-            return format!("{name} [-]");
-        }
-        return name.to_string();
-    }
-    format!("{name} [{unit}]")
-}
-
-/// A tick label: few digits, no trailing zeros.
-pub fn tick_label(v: f64) -> String {
-    if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
-        return format!("{v:.1e}");
-    }
-    let s = format!("{v:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.to_string() }
 }
 
 /// A chart with f64 axes, as every figure here has.
@@ -200,23 +167,4 @@ where
         .draw()
         .map_err(draw_err)?;
     Ok(())
-}
-
-/// Lower and upper end of finite values, padded by 5 % (a flat line gets a unit band).
-pub fn padded_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values
-        .into_iter()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    if lo > hi {
-        return (0.0, 1.0);
-    }
-    let pad = 0.05 * (hi - lo);
-    if pad > 0.0 {
-        (lo - pad, hi + pad)
-    } else {
-        (lo - 0.5, hi + 0.5)
-    }
 }

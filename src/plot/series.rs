@@ -1,8 +1,9 @@
 //! Time histories of trajectory columns (the paper's Fig. 4: Kv of every mesh).
 
-use super::{Figure, axis_label, draw_err, draw_legend, draw_line, padded_range};
+use super::{Figure, draw_err, draw_legend, draw_line};
 use crate::archive::Signals;
 use crate::error::OutputError;
+use crate::scale::{axis_label, padded_range};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

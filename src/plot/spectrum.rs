@@ -1,9 +1,10 @@
 //! Amplitude spectra with the mesh harmonics of every stage marked.
 
-use super::{Figure, axis_label, draw_err, draw_legend, draw_line};
+use super::{Figure, draw_err, draw_legend, draw_line};
 use crate::analysis::spectrum::Spectrum;
 use crate::error::OutputError;
 use crate::query::spectrum::Excitation;
+use crate::scale::axis_label;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

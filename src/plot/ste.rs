@@ -1,8 +1,9 @@
 //! Static transmission error: STE over one mesh cycle for several reliefs (left), and its
 //! peak-to-peak value over the relief amount with the optimum marked (right).
 
-use super::{Figure, draw_err, draw_legend, draw_legend_at, draw_line, padded_range};
+use super::{Figure, draw_err, draw_legend, draw_legend_at, draw_line};
 use crate::error::OutputError;
+use crate::scale::padded_range;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

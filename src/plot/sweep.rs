@@ -2,8 +2,9 @@
 //! sweep, where each mesh frequency or its 2nd or 3rd harmonic meets a natural frequency, and
 //! the stage-1 mesh frequency as a secondary axis.
 
-use super::{Figure, draw_err, line_colour, padded_range, tick_label};
+use super::{Figure, draw_err, line_colour};
 use crate::error::OutputError;
+use crate::scale::{padded_range, tick_label};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

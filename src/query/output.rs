@@ -4,7 +4,7 @@ use crate::archive::{Column, Table};
 use crate::error::OutputError;
 use std::path::Path;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputFormat {
     Table,
     Csv,
@@ -28,12 +28,12 @@ pub fn render_text(
             s.into_bytes()
         }
         OutputFormat::Csv => csv(table).into_bytes(),
+        // A table of strings and finite-or-null numbers always encodes.
         OutputFormat::Json => serde_json::to_vec_pretty(&json(table))
-            .map_err(|e| OutputError::new(Path::new("json"), e))?,
+            .map_err(|e| OutputError::Stdout(format!("JSON: {e}")))?,
         OutputFormat::Parquet => {
-            return Err(OutputError::new(
-                Path::new("stdout"),
-                "--format parquet needs --out FILE",
+            return Err(OutputError::Stdout(
+                "Parquet is binary: --format parquet needs --out FILE".into(),
             ));
         }
     })
@@ -57,7 +57,7 @@ pub fn write_file(
                 crate::VERSION.into(),
             )],
         ),
-        _ => crate::sinks::atomic::write(path, &render_text(table, format, notes)?),
+        _ => crate::archive::atomic::write(path, &render_text(table, format, notes)?),
     }
 }
 

@@ -9,8 +9,8 @@
 //! index alone on a standard Dong run, and the file was 2.0x the Parquet size; two topics make
 //! it 1.4x. Foxglove plots a member as `/meshes.meshes[:]{id=="m1"}.kv`.
 
-use super::atomic::AtomicFile;
 use super::{RunEnd, Sink, SinkContext};
+use crate::archive::atomic::AtomicFile;
 use crate::archive::names::{MCAP_METADATA_RECORD, MCAP_SCENARIO_ATTACHMENT, META_SCENARIO_TOML};
 use crate::error::OutputError;
 use crate::model::{Dof, Model};

@@ -2,19 +2,15 @@
 //! Arrow field metadata, the resolved scenario in the file metadata. Streams in row groups, so
 //! memory stays flat in run length. Settings per shared/design/FORMATS.md.
 
-use super::atomic::AtomicFile;
 use super::{RunEnd, Sink, SinkContext};
+use crate::archive::atomic::AtomicFile;
+use crate::archive::format::{Precision, parquet_writer_properties};
 use crate::error::OutputError;
-use crate::run::Precision;
 use crate::sample::{Channel, ChannelType, Sample, Source};
 use arrow::array::{ArrayRef, Float32Array, Float64Array, Int8Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, Encoding, ZstdLevel};
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersion};
-use parquet::schema::types::ColumnPath;
 use std::collections::HashMap;
 use std::fs::File;
 use std::path::Path;
@@ -74,43 +70,6 @@ pub fn schema(channels: &[Channel], precision: Precision) -> Schema {
     )
 }
 
-/// Writer settings shared by every Parquet file geardyn writes (FORMATS.md): Parquet 2.0, zstd,
-/// no dictionaries, byte-stream split on floats, chunk statistics, bounded row groups.
-pub fn writer_properties(
-    schema: &Schema,
-    metadata: &[(String, String)],
-    row_group_rows: usize,
-) -> WriterProperties {
-    let level = ZstdLevel::try_new(ZSTD_LEVEL).unwrap_or_default();
-    let mut props = WriterProperties::builder()
-        .set_writer_version(WriterVersion::PARQUET_2_0)
-        .set_compression(Compression::ZSTD(level))
-        .set_dictionary_enabled(false)
-        .set_statistics_enabled(EnabledStatistics::Chunk)
-        .set_max_row_group_row_count(Some(row_group_rows))
-        .set_key_value_metadata(Some(
-            metadata
-                .iter()
-                .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-                .collect(),
-        ));
-    for f in schema
-        .fields()
-        .iter()
-        .filter(|f| matches!(f.data_type(), DataType::Float64 | DataType::Float32))
-    {
-        // Byte-stream split is the lever that makes full-precision doubles compress.
-        props = props.set_column_encoding(
-            ColumnPath::from(f.name().as_str()),
-            Encoding::BYTE_STREAM_SPLIT,
-        );
-    }
-    props.build()
-}
-
-/// Zstd level of every Parquet file (FORMATS.md: level 3, the library default).
-const ZSTD_LEVEL: i32 = 1;
-
 fn parquet_err(
     path: &std::path::Path,
 ) -> impl Fn(parquet::errors::ParquetError) -> OutputError + '_ {
@@ -123,9 +82,9 @@ impl ParquetSink {
         ctx: &SinkContext,
         row_group_rows: usize,
     ) -> Result<Self, OutputError> {
-        let channels = ctx.model.layout.channels();
+        let channels = ctx.layout.channels();
         let schema = Arc::new(schema(channels, ctx.precision));
-        let props = writer_properties(&schema, &ctx.metadata, row_group_rows);
+        let props = parquet_writer_properties(&schema, &ctx.metadata, row_group_rows);
         let (guard, file) = AtomicFile::create(path)?;
         let writer =
             ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(parquet_err(path))?;

@@ -171,11 +171,11 @@ pub fn series(model: &Model, channel: &str) -> Vec<f64> {
 
 /// Simulate and keep these channels (by name) of every recorded step, one vector each.
 pub fn columns(model: &Model, channels: &[&str]) -> Vec<Vec<f64>> {
+    let layout = geardyn::sample::ChannelLayout::of(model);
     let sources: Vec<_> = channels
         .iter()
         .map(|c| {
-            model
-                .layout
+            layout
                 .by_name(c)
                 .unwrap_or_else(|| panic!("no channel {c}"))
                 .source

@@ -6,7 +6,6 @@ use super::law::{ForceLaw, Modification, PairModel, PerPairLaw, TableLaw, WaveLa
 use super::mesh::{MeshCommon, MeshModel, RunoutTerm, pair_force_slots};
 use super::{Dof, GearInfo, Model, Structure, dof_index};
 use crate::gear::contact::{PairMesh, PairStiffness, Relief};
-use crate::sample::ChannelLayout;
 use crate::scenario::Mesh;
 use crate::scenario::{Derived, DerivedLaw};
 use crate::scenario::{Provenance, Scenario, ValidScenario};
@@ -62,7 +61,6 @@ pub fn compile(valid: ValidScenario) -> Compiled {
     // Gears with run-out excite once per revolution; the others only through their meshes.
     let rotating = gears.iter().enumerate().filter(|(_, g)| g.runout_m > 0.0);
     let excitation_period_cycles = topo.common_period_cycles(rotating.map(|(k, _)| k));
-    let layout = ChannelLayout::new(&gears, &meshes);
     let reference_period_s = meshes[topo.reference_mesh].common.period_s;
     let model = Model {
         gears,
@@ -82,7 +80,6 @@ pub fn compile(valid: ValidScenario) -> Compiled {
         output_torque_nm: output_torque,
         excitation_period_cycles,
         settings: sc.solver.clone(),
-        layout,
         warnings,
     };
     Compiled { model, provenance }

@@ -13,7 +13,6 @@ pub use law::ForceLaw;
 pub use mesh::{MeshCommon, MeshModel, MeshState, Segment};
 
 use crate::gear::geometry::MAX_PAIRS;
-use crate::sample::ChannelLayout;
 use crate::scenario::SolverSettings;
 use nalgebra::{DMatrix, DVector};
 
@@ -142,8 +141,6 @@ pub struct Model {
     /// Common period of all excitations in reference-mesh cycles (None: none within bounds).
     pub excitation_period_cycles: Option<u64>,
     pub settings: SolverSettings,
-    /// Every recorded channel: name, unit, meaning, where its value comes from.
-    pub layout: ChannelLayout,
     /// Where the inputs leave a stiffness method's validity (warned, stored in the summary).
     pub warnings: Vec<String>,
 }

@@ -284,6 +284,14 @@ impl SpectraAccumulator {
         }
     }
 
+    /// One with no meshes (what a finished accumulator leaves behind).
+    pub fn empty() -> Self {
+        Self {
+            welch: Vec::new(),
+            max_hz: 0.0,
+        }
+    }
+
     pub fn push(&mut self, s: &Sample) {
         for (w, m) in self.welch.iter_mut().zip(s.meshes) {
             w.push(m.kv);

@@ -8,194 +8,43 @@
 //!
 //! Besides the series: typed recording properties (scenario, version, campaign and run id,
 //! every axis value, speed and torque, and at the end each mesh's peak Kv and separation),
-//! the scenario as a text document, the 3D train of [`View`](crate::view::View) with force
+//! the scenario as a text document, the 3D train of [`View`](crate::rerun::view::View) with force
 //! arrows, the Kv spectra, and a default layout (blueprint).
 
-use super::atomic::AtomicPath;
-use super::{RunEnd, Sink, SinkContext};
+use super::stream::{
+    Live, RecordingInfo, TIMELINE, any_values, finish_stream, open_stream, rerun_err,
+};
+use super::view::{
+    DISPLACEMENT_AMPLIFICATION, POSE_EVERY, SeriesGroup, SeriesLayout, SpectraAccumulator, View,
+    series_groups,
+};
+use crate::archive::atomic::AtomicPath;
 use crate::archive::run_summary::AxisValue;
 use crate::error::OutputError;
 use crate::sample::{GearQuantity, Sample};
-use crate::view::{
-    DISPLACEMENT_AMPLIFICATION, POSE_EVERY, SeriesGroup, SeriesLayout, View, series_groups,
-};
-use arrow::array::{ArrayRef, BooleanArray, Float64Array, Int64Array, StringArray};
-use indexmap::IndexMap;
+use crate::sinks::{RunEnd, Sink, SinkContext};
+use arrow::array::Float64Array;
 use rerun::{RecordingStream, TimeColumn};
 use std::path::Path;
 use std::sync::Arc;
-use std::time::Duration;
-
-pub mod blueprint;
 
 /// Rows per `send_columns` chunk.
 const CHUNK_ROWS: usize = 16384;
-pub const TIMELINE: &str = "sim_time";
-/// How long the recording may take to reach the disk at the end before the run fails (a full
-/// or stuck disk must not hang the run).
-const FLUSH_TIMEOUT: Duration = Duration::from_secs(120);
-/// Application id of every geardyn recording (the viewer groups recordings by it).
-pub const APPLICATION_ID: &str = "geardyn";
 
-/// How a recording names itself.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RecordingInfo {
-    /// Stable id (the catalog's segment id): deterministic, so a rerun replaces it.
-    pub recording_id: String,
-    /// What the viewer lists, e.g. `fig5 r00178 rho_stage1_um=8 rho_stage2_um=10`.
-    pub name: String,
-    pub campaign: Option<String>,
-    pub run_id: Option<String>,
-    pub params: IndexMap<String, AxisValue>,
-}
-
-impl RecordingInfo {
-    pub fn standalone(scenario: &str) -> Self {
-        Self {
-            recording_id: scenario.to_string(),
-            name: scenario.to_string(),
-            campaign: None,
-            run_id: None,
-            params: IndexMap::new(),
-        }
-    }
-
-    pub fn campaign_run(campaign: &str, run_id: &str, params: IndexMap<String, AxisValue>) -> Self {
-        let mut name = format!("{campaign} {run_id}");
-        for (k, v) in &params {
-            name.push_str(&format!(" {k}={}", v.text()));
-        }
-        Self {
-            recording_id: format!("{campaign}_{run_id}"),
-            name,
-            campaign: Some(campaign.to_string()),
-            run_id: Some(run_id.to_string()),
-            params,
-        }
-    }
-}
-
-/// Stream to a viewer while the file is written.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Live {
-    /// A running viewer or server at this gRPC URL (default: Rerun's local proxy).
-    Connect(Option<String>),
-    /// Start a native viewer and connect to it.
-    Spawn,
-}
-
-fn rerun_err(path: &Path) -> impl Fn(rerun::RecordingStreamError) -> OutputError + '_ {
-    move |e| OutputError::chain(path, "cannot write the recording", &e)
-}
-
-/// The local viewer's gRPC proxy (Rerun's default port).
-fn default_url() -> String {
-    format!(
-        "rerun+http://127.0.0.1:{}/proxy",
-        rerun::DEFAULT_SERVER_PORT
-    )
-}
-
-/// The gRPC sink of a live view (starting a viewer first for `--spawn`); `dest` names the
-/// output in errors.
-fn live_sink(live: &Live, dest: &Path) -> Result<rerun::sink::GrpcSink, OutputError> {
-    let (url, flag) = match live {
-        Live::Connect(url) => (url.clone().unwrap_or_else(default_url), "--connect"),
-        Live::Spawn => {
-            rerun::spawn(&rerun::SpawnOptions::default())
-                .map_err(|e| OutputError::new(dest, format!("--spawn: {e}")))?;
-            (default_url(), "--spawn")
-        }
-    };
-    let parsed = url
-        .parse()
-        .map_err(|e| OutputError::new(dest, format!("{flag} {url}: {e}")))?;
-    Ok(rerun::sink::GrpcSink::new(parsed))
-}
-
-fn builder(recording_id: &str) -> rerun::RecordingStreamBuilder {
-    rerun::RecordingStreamBuilder::new(APPLICATION_ID)
-        .recording_id(recording_id)
-        .send_properties(false)
-}
-
-/// Open a recording stream that saves to `tmp` (and streams live, if asked).
-pub fn open_stream(
-    tmp: &Path,
-    dest: &Path,
-    recording_id: &str,
-    live: Option<&Live>,
-) -> Result<RecordingStream, OutputError> {
-    let file = rerun::sink::FileSink::new(tmp)
-        .map_err(|e| OutputError::new(dest, format!("cannot create: {e}")))?;
-    let rec = match live {
-        None => builder(recording_id).set_sinks((file,)),
-        Some(l) => builder(recording_id).set_sinks((file, live_sink(l, dest)?)),
-    };
-    rec.map_err(|e| OutputError::new(dest, format!("rerun: {e}")))
-}
-
-/// A stream to a viewer only (no file): the live campaign overview.
-pub fn open_live(recording_id: &str, live: &Live) -> Result<RecordingStream, OutputError> {
-    let what = Path::new("live view");
-    builder(recording_id)
-        .set_sinks((live_sink(live, what)?,))
-        .map_err(|e| OutputError::new(what, format!("rerun: {e}")))
-}
-
-/// Flush within [`FLUSH_TIMEOUT`], then drop the stream (the file is complete only after the
-/// drop) and move it into place.
-pub fn finish_stream(rec: RecordingStream, path: AtomicPath) -> Result<(), OutputError> {
-    let dest = path.dest().to_path_buf();
-    rec.flush_with_timeout(FLUSH_TIMEOUT).map_err(|e| {
-        // The SDK's writer thread only logs why it stopped: ask the folder itself.
-        let cause = dest.parent().and_then(writable_error);
-        let message = match cause {
-            Some(c) => format!("cannot write: {e} ({c})"),
-            None => format!("cannot write: {e}"),
-        };
-        OutputError::new(&dest, message)
-    })?;
-    drop(rec);
-    path.commit()
-}
-
-/// Why `dir` takes no more data, if it does not: a 1 MiB probe file written and removed.
-fn writable_error(dir: &Path) -> Option<String> {
-    use std::io::Write;
-    let probe = AtomicPath::reserve(&dir.join("write-probe"));
-    let result = std::fs::File::create(probe.tmp()).and_then(|mut f| {
-        f.write_all(&vec![0u8; 1 << 20])?;
-        f.sync_all()
-    });
-    result.err().map(|e| e.to_string())
-}
-
-/// Typed properties: each value keeps its type (numbers as numbers), so the catalog can filter
-/// and sort segments by them.
-pub fn any_values<'a>(
-    items: impl IntoIterator<Item = (&'a str, &'a AxisValue)>,
-) -> rerun::AnyValues {
-    items
-        .into_iter()
-        .fold(rerun::AnyValues::default(), |acc, (k, v)| {
-            let array: ArrayRef = match v {
-                AxisValue::Bool(b) => Arc::new(BooleanArray::from(vec![*b])),
-                AxisValue::Int(i) => Arc::new(Int64Array::from(vec![*i])),
-                AxisValue::Float(f) => Arc::new(Float64Array::from(vec![*f])),
-                AxisValue::Str(s) => Arc::new(StringArray::from(vec![s.as_str()])),
-            };
-            // Names are validated (non-empty); an empty one is skipped rather than logged.
-            match rerun::ComponentIdentifier::try_new(k) {
-                Ok(id) => acc.with_component_from_data(id, array),
-                Err(_) => acc,
-            }
-        })
+/// How a run's recording is made.
+pub struct Options<'a> {
+    pub info: &'a RecordingInfo,
+    /// Stream to a viewer too.
+    pub live: Option<&'a Live>,
+    pub layout: SeriesLayout,
+    /// Every K-th recorded step is written (the spectra's sample interval).
+    pub every: u32,
 }
 
 pub struct RerunSink {
     path: AtomicPath,
     rec: RecordingStream,
+    spectra: SpectraAccumulator,
     times: Vec<f64>,
     /// The time-series entities, and the row-major values of each since the last chunk.
     groups: Vec<SeriesGroup>,
@@ -205,19 +54,13 @@ pub struct RerunSink {
 }
 
 impl RerunSink {
-    pub fn create(
-        path: &Path,
-        ctx: &SinkContext,
-        info: &RecordingInfo,
-        live: Option<&Live>,
-        layout: SeriesLayout,
-    ) -> Result<Self, OutputError> {
+    pub fn create(path: &Path, ctx: &SinkContext, how: &Options) -> Result<Self, OutputError> {
         let target = AtomicPath::reserve(path);
-        let rec = open_stream(target.tmp(), path, &info.recording_id, live)?;
+        let rec = open_stream(target.tmp(), path, &how.info.recording_id, how.live)?;
         let err = rerun_err(path);
-        let model = ctx.model;
-        send_properties(&rec, ctx, info).map_err(&err)?;
-        let groups = series_groups(&model.layout, layout);
+        let view = View::new(ctx.model, how.every);
+        send_properties(&rec, ctx, how.info).map_err(&err)?;
+        let groups = series_groups(ctx.layout, how.layout);
         for g in &groups {
             rec.log_static(
                 g.entity.as_str(),
@@ -231,11 +74,12 @@ impl RerunSink {
                 .with_media_type(rerun::MediaType::markdown()),
         )
         .map_err(&err)?;
-        let train = Train::log_static(&rec, ctx.view).map_err(&err)?;
-        blueprint::send_run_blueprint(&rec, ctx.model, ctx.view).map_err(&err)?;
+        let train = Train::log_static(&rec, &view).map_err(&err)?;
+        super::blueprint::send_run_blueprint(&rec, ctx.layout, &view).map_err(&err)?;
         Ok(Self {
             path: target,
             rec,
+            spectra: SpectraAccumulator::new(&view),
             values: groups
                 .iter()
                 .map(|g| Vec::with_capacity(CHUNK_ROWS * g.sources.len()))
@@ -319,6 +163,7 @@ impl RerunSink {
 
 impl Sink for RerunSink {
     fn write(&mut self, s: &Sample) -> Result<(), OutputError> {
+        self.spectra.push(s);
         self.times.push(s.t_s);
         for (g, values) in self.groups.iter().zip(self.values.iter_mut()) {
             values.extend(g.sources.iter().map(|src| s.value(*src)));
@@ -337,10 +182,9 @@ impl Sink for RerunSink {
         self.flush_chunk()?;
         let dest = self.path.dest().to_path_buf();
         let err = rerun_err(&dest);
-        if let Some(spectra) = &end.spectra {
-            for (m, s) in self.train.mesh_ids.iter().zip(spectra) {
-                self.log_spectrum(m, s).map_err(&err)?;
-            }
+        let spectra = std::mem::replace(&mut self.spectra, SpectraAccumulator::empty()).finish();
+        for (m, s) in self.train.mesh_ids.iter().zip(&spectra) {
+            self.log_spectrum(m, s).map_err(&err)?;
         }
         let mut results: Vec<(String, AxisValue)> = Vec::new();
         for m in &end.metrics.meshes {

@@ -3,12 +3,13 @@
 //! a colour bar and the optimum marked, so a user sees where the optimum is without reading a
 //! number. The figures' content is decided by `campaign::overview`.
 
-use super::atomic::AtomicPath;
-use super::rerun::blueprint::{Node, send};
-use super::rerun::{Live, finish_stream, open_stream};
+use super::blueprint::{Node, send};
+use super::stream::{Live, finish_stream, open_stream};
+use crate::archive::atomic::AtomicPath;
 use crate::error::OutputError;
-use plotters::prelude::Color;
-use plotters::style::colors::colormaps::ViridisRGB;
+use crate::scale::{
+    COLOUR_BAR_BANDS, ColourScale, axis_label, nice_levels, padded_range, tick_label,
+};
 use rerun::RecordingStream;
 use std::path::Path;
 
@@ -100,11 +101,6 @@ fn scale(v: f64, (lo, hi): (f64, f64), len: f32) -> f32 {
     } else {
         0.5 * len
     }
-}
-
-/// Lower and upper end of finite values, padded by 5 %.
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    crate::plot::padded_range(values)
 }
 
 /// Text and tick labels: dark grey, readable on the light and the dark viewer theme.
@@ -206,26 +202,26 @@ fn axes(
         rec,
         &format!("{base}/x_name"),
         canvas(0.5 * WIDTH, -55.0),
-        &crate::plot::axis_label(names.0, ""),
+        &axis_label(names.0, ""),
     )?;
     label(
         rec,
         &format!("{base}/y_name"),
         canvas(-100.0, HEIGHT + 25.0),
-        &crate::plot::axis_label(names.1, ""),
+        &axis_label(names.1, ""),
     )
 }
 
 fn numeric_ticks((lo, hi): (f64, f64), len: f32) -> Vec<(f32, String)> {
-    crate::plot::contour::nice_levels(lo, hi, 6)
+    nice_levels(lo, hi, 6)
         .into_iter()
-        .map(|v| (scale(v, (lo, hi), len), crate::plot::tick_label(v)))
+        .map(|v| (scale(v, (lo, hi), len), tick_label(v)))
         .collect()
 }
 
 fn draw_curve(rec: &RecordingStream, base: &str, c: &Curve) -> rerun::RecordingStreamResult<()> {
-    let xr = range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
-    let yr = range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    let xr = padded_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
+    let yr = padded_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
     let to_canvas = |(x, y): (f64, f64)| canvas(scale(x, xr, WIDTH), scale(y, yr, HEIGHT));
     axes(
         rec,
@@ -286,40 +282,19 @@ fn cell_ticks(values: &[f64], len: f32) -> Vec<(f32, String)> {
         .iter()
         .enumerate()
         .filter(|(i, _)| i % every == 0)
-        .map(|(i, v)| {
-            (
-                (i as f32 + 0.5) * len / n as f32,
-                crate::plot::tick_label(*v),
-            )
-        })
+        .map(|(i, v)| ((i as f32 + 0.5) * len / n as f32, tick_label(*v)))
         .collect()
-}
-
-fn rgb(v: Option<f64>, (lo, hi): (f64, f64)) -> [u8; 3] {
-    match v {
-        Some(v) => {
-            let c = ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-12)).to_rgba();
-            [c.0, c.1, c.2]
-        }
-        None => [200, 200, 200],
-    }
 }
 
 fn draw_map(rec: &RecordingStream, base: &str, m: &Map) -> rerun::RecordingStreamResult<()> {
     let g = &m.grid;
     let (nx, ny) = (g.x.len().max(1), g.y.len().max(1));
-    let zr =
-        g.z.iter()
-            .flatten()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(*v), b.max(*v))
-            });
-    let zr = if zr.0 <= zr.1 { zr } else { (0.0, 1.0) };
+    let zr = ColourScale::over(g.z.iter().flatten().copied());
     // One pixel per cell, top row = largest y; scaled onto the plot area.
     let mut bytes = Vec::with_capacity(nx * ny * 3);
     for j in (0..ny).rev() {
         for i in 0..nx {
-            bytes.extend(rgb(g.z.get(j * nx + i).copied().flatten(), zr));
+            bytes.extend(zr.rgb_or_missing(g.z.get(j * nx + i).copied().flatten()));
         }
     }
     rec.log_static(
@@ -360,18 +335,16 @@ fn draw_map(rec: &RecordingStream, base: &str, m: &Map) -> rerun::RecordingStrea
 fn colour_bar(
     rec: &RecordingStream,
     base: &str,
-    zr: (f64, f64),
+    zr: ColourScale,
     name: &str,
 ) -> rerun::RecordingStreamResult<()> {
-    const STEPS: usize = 64;
-    let bytes: Vec<u8> = (0..STEPS)
+    const STEPS: usize = COLOUR_BAR_BANDS;
+    // One pixel per band, the top row first (the image's first row is drawn at the top).
+    let bytes: Vec<u8> = zr
+        .bands(STEPS)
+        .into_iter()
         .rev()
-        .flat_map(|k| {
-            rgb(
-                Some(zr.0 + (zr.1 - zr.0) * (k as f64 + 0.5) / STEPS as f64),
-                zr,
-            )
-        })
+        .flat_map(|b| b.2)
         .collect();
     let x0 = LEFT + WIDTH + 30.0;
     rec.log_static(
@@ -385,7 +358,7 @@ fn colour_bar(
         format!("{base}/colour_bar"),
         &rerun::Image::from_rgb24(bytes, [1, STEPS as u32]).with_draw_order(-10.0),
     )?;
-    let ticks = numeric_ticks(zr, HEIGHT);
+    let ticks = numeric_ticks((zr.lo, zr.hi), HEIGHT);
     let ticks: Vec<([f32; 2], String)> = ticks
         .into_iter()
         .map(|(y, t)| ([x0 + 44.0, TOP + HEIGHT - y], t))
@@ -395,7 +368,7 @@ fn colour_bar(
         rec,
         &format!("{base}/colour_bar_name"),
         [x0 + 12.0, TOP - 20.0],
-        &crate::plot::axis_label(name, ""),
+        &axis_label(name, ""),
     )
 }
 

@@ -4,9 +4,8 @@
 //!
 //! Ids are derived from the recording id, so the same run always writes the same blueprint.
 
-use crate::model::Model;
-use crate::sample::{PAIR_FORCE_QUANTITY, Source};
-use crate::view::View;
+use super::view::View;
+use crate::sample::{ChannelLayout, PAIR_FORCE_QUANTITY, Source};
 use rerun::external::re_log_types::BlueprintActivationCommand;
 use rerun::external::re_sdk_types::blueprint::archetypes as bp;
 use rerun::external::re_sdk_types::blueprint::components as bpc;
@@ -175,7 +174,7 @@ pub fn send(rec: &RecordingStream, root: Node) -> RecordingStreamResult<()> {
         .store_info()
         .map(|i| i.store_id.recording_id().to_string())
         .unwrap_or_default();
-    let (bp_rec, storage) = rerun::RecordingStreamBuilder::new(super::APPLICATION_ID)
+    let (bp_rec, storage) = rerun::RecordingStreamBuilder::new(super::stream::APPLICATION_ID)
         .recording_id(format!("{seed}_blueprint"))
         .blueprint()
         .memory()?;
@@ -242,21 +241,21 @@ pub fn eye_on(center: [f64; 3], radius: f64) -> bp::EyeControls3D {
 /// spectra and the scenario on the right.
 pub fn send_run_blueprint(
     rec: &RecordingStream,
-    model: &Model,
+    layout: &ChannelLayout,
     view: &View,
 ) -> RecordingStreamResult<()> {
     let (from, to) = view.opening_window_s;
     let series = |name: &str, origin: &str| {
         Node::view("TimeSeries", name, origin).with_property("TimeAxis", time_axis(from, to))
     };
-    let spectra: Vec<Node> = model
+    let spectra: Vec<Node> = view
         .meshes
         .iter()
         .map(|m| {
             Node::view(
                 "BarChart",
-                format!("Kv spectrum {} [Hz]", m.common.id),
-                format!("/spectra/{}", m.common.id),
+                format!("Kv spectrum {} [Hz]", m.id),
+                format!("/spectra/{}", m.id),
             )
         })
         .collect();
@@ -268,8 +267,7 @@ pub fn send_run_blueprint(
         series("Mesh force [N]", "/meshes/force"),
     ];
     // Recorded only on request (contact.pair_forces): then the load sharing under the total.
-    let pair_forces = model
-        .layout
+    let pair_forces = layout
         .channels()
         .iter()
         .any(|c| matches!(c.source, Source::PairForce { .. }));
