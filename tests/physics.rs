@@ -50,9 +50,9 @@ fn modal_damping_and_families_match_parameters_md() {
         let got = m[i - 1].damping_ratio.unwrap();
         assert!((got - z).abs() < 1.5e-4, "mode {i}: zeta {got} vs {z}");
     }
-    assert_eq!(m[1].family, "axial");
-    assert_eq!(m[2].family, "torsional");
-    assert_eq!(m[3].family, "lateral");
+    assert_eq!(m[1].family, geardyn::model::DofFamily::Axial);
+    assert_eq!(m[2].family, geardyn::model::DofFamily::Torsional);
+    assert_eq!(m[3].family, geardyn::model::DofFamily::Lateral);
 }
 
 #[test]

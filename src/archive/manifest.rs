@@ -31,15 +31,55 @@ pub struct OutputSettings {
     pub precision: crate::archive::format::Precision,
 }
 
+/// How axes combine: every combination (grid, first axis slowest) or element by element (zip).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Combine {
+    #[default]
+    Grid,
+    Zip,
+}
+
+/// A continuation axis: each point starts from the final state of the previous point of its
+/// chain, in the direction(s) given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Continuation {
+    Up,
+    Down,
+    Both,
+}
+
+/// The direction of one chain along a continuation axis (a run summary's and a summary
+/// table's `direction`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    Up,
+    Down,
+}
+
+impl Direction {
+    pub const ALL: [Direction; 2] = [Direction::Up, Direction::Down];
+
+    /// The name in a summary's `direction` column and a run summary (its serde name).
+    pub fn name(self) -> String {
+        crate::vocab::serde_name(&self)
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|d| d.name() == name)
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct AxisInfo {
     pub name: String,
     pub keys: Vec<String>,
     pub values: Vec<AxisValue>,
-    /// `up`, `down` or `both` for a continuation axis.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub continuation: Option<String>,
+    pub continuation: Option<Continuation>,
 }
 
 /// Mesh ids and stages of the base scenario (query reads them; it compiles no model).
@@ -48,6 +88,10 @@ pub struct AxisInfo {
 pub struct MeshInfo {
     pub id: String,
     pub stage: u32,
+    /// Mesh frequency in orders of the input shaft (absent in archives before geardyn stored
+    /// it: their sweeps get no resonance marks).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_orders: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -61,12 +105,16 @@ pub struct Manifest {
     pub fingerprint: String,
     /// SHA-256 of base.toml (what every run summary names).
     pub base_fingerprint: String,
-    pub combine: String,
+    pub combine: Combine,
     pub axes: Vec<AxisInfo>,
     pub meshes: Vec<MeshInfo>,
-    /// Linearised natural frequencies of the base scenario [Hz] (sweep plots mark them).
+    /// Linearised modes of the base scenario with the campaign's constant settings: sweep
+    /// plots mark where a mesh harmonic meets one (`geardyn modes` lists the same).
     #[serde(default)]
-    pub natural_frequencies_hz: Vec<f64>,
+    pub modes: Vec<crate::model::modes::Mode>,
+    /// Read from archives before `modes` replaced it, never written.
+    #[serde(default, skip_serializing, rename = "natural_frequencies_hz")]
+    pub legacy_natural_frequencies_hz: Vec<f64>,
     pub run_count: usize,
     /// First and last run id.
     pub run_ids: [String; 2],

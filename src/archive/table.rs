@@ -256,7 +256,7 @@ pub fn read_signals(
             .map(|(_, v)| v.clone())
     };
     let facts = get(META_RUN_FACTS).and_then(|j| serde_json::from_str(&j).ok());
-    let mut wanted = vec!["t".to_string()];
+    let mut wanted = vec![crate::vocab::TIME.to_string()];
     wanted.extend(names.iter().cloned());
     let (indices, mut units) = project(path, &builder, &wanted)?;
     let mask = ProjectionMask::roots(builder.parquet_schema(), indices);
@@ -333,7 +333,7 @@ fn project(
                 .fields()
                 .iter()
                 .map(|f| f.name().as_str())
-                .filter(|c| *c != "t")
+                .filter(|c| *c != crate::vocab::TIME)
                 .collect();
             return Err(ArchiveError::invalid(
                 path,

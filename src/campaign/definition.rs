@@ -4,6 +4,7 @@
 
 use crate::archive::AxisValue;
 use crate::archive::format::{Format, Precision};
+pub use crate::archive::manifest::{Combine, Continuation, Direction};
 use crate::archive::manifest::{MeshInfo, OutputSettings};
 use crate::archive::names::{BASE_FILE, CAMPAIGN_FILE, RUNS_DIR, run_dir_name};
 use crate::scenario::{self, Base, InputError, InputErrors, Override, SourceMap, ValidScenario};
@@ -47,48 +48,12 @@ struct Header {
     continued_discard_cycles: Option<u64>,
 }
 
-/// How axes combine: every combination (grid, first axis slowest) or element by element (zip).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Combine {
-    #[default]
-    Grid,
-    Zip,
-}
-
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Spacing {
     #[default]
     Linear,
     Log,
-}
-
-/// A continuation axis: each point starts from the final state of the previous point of its
-/// chain, in the direction(s) given.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Continuation {
-    Up,
-    Down,
-    Both,
-}
-
-/// The direction of one chain along a continuation axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Direction {
-    Up,
-    Down,
-}
-
-impl Direction {
-    pub fn name(self) -> &'static str {
-        match self {
-            Direction::Up => "up",
-            Direction::Down => "down",
-        }
-    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -251,15 +216,15 @@ impl Campaign {
         let base_text = base.valid().provenance().resolved_toml.clone();
         let meshes = mesh_infos(base.valid());
         let mesh_ids: Vec<String> = meshes.iter().map(|m| m.id.clone()).collect();
-        let stages = meshes.iter().map(|m| m.stage).max().unwrap_or(1);
+        let stages: Vec<u32> = (1..=meshes.iter().map(|m| m.stage).max().unwrap_or(1)).collect();
 
         let mut errors = Vec::new();
         check_header(&file, &map, &mut errors);
         let mut constant = Vec::new();
         flatten(&file.set, &mut Vec::new(), &mut constant);
-        let reserved = super::summary::reserved_names(
+        let reserved = crate::vocab::reserved_names(
             &mesh_ids.iter().map(String::as_str).collect::<Vec<_>>(),
-            stages,
+            &stages,
         );
         let axes = build_axes(&file.axis, &map, &reserved, &mut errors);
         check_run_count(&axes, file.campaign.combine, &map, &mut errors);
@@ -423,11 +388,22 @@ fn mesh_infos(valid: &ValidScenario) -> Vec<MeshInfo> {
         .meshes
         .keys()
         .zip(&valid.topology().stage)
-        .map(|(id, &stage)| MeshInfo {
+        .enumerate()
+        .map(|(s, (id, &stage))| MeshInfo {
             id: id.clone(),
             stage,
+            mesh_orders: Some(mesh_orders(valid, s)),
         })
         .collect()
+}
+
+/// Mesh frequency of mesh `s` in orders of the input shaft: driver teeth x driver speed per
+/// unit input speed (a constant of the train's kinematics).
+fn mesh_orders(valid: &ValidScenario, s: usize) -> f64 {
+    let topo = valid.topology();
+    let driver = topo.mesh_gears[s].0;
+    let teeth = valid.scenario().gears[driver].teeth;
+    f64::from(teeth) * topo.speeds_rad_s(1.0)[driver].abs()
 }
 
 /// The base scenario's text and origin: stored (an archived campaign), a path, or inline.

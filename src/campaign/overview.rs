@@ -8,7 +8,9 @@ use super::definition::Campaign;
 use crate::archive::Table;
 use crate::archive::names::CAMPAIGN_RRD;
 use crate::error::OutputError;
+use crate::query::sweep::{series_label, series_over, stage_values};
 use crate::rerun::overview::{Curve, Figure, Grid, Map, Marker, Series};
+use crate::vocab::{Column as Col, MeshMetric};
 use std::path::Path;
 
 /// Summary rows shown in the table document at most (a bigger campaign is in summary.parquet).
@@ -25,23 +27,21 @@ pub fn figures(c: &Campaign, t: &Table) -> Vec<Figure> {
         .collect();
     let stages = c.meshes.iter().map(|m| m.stage).max().unwrap_or(1);
     let mut metrics: Vec<(String, Vec<Option<f64>>)> = (1..=stages)
-        .map(|s| {
-            let of_stage: Vec<&str> = c
-                .meshes
-                .iter()
-                .filter(|m| m.stage == s)
-                .map(|m| m.id.as_str())
-                .collect();
-            (format!("stage{s}_peak_kv"), stage_peaks(t, &of_stage))
+        .map(|stage| {
+            let col = Col::Stage {
+                stage,
+                metric: MeshMetric::PeakKv,
+            };
+            let values = stage_values(t, &c.meshes, stage, MeshMetric::PeakKv);
+            (col.name(), values)
         })
         .collect();
     for m in &c.meshes {
-        metrics.push((
-            format!("{}_peak_kv", m.id),
-            column(t, &format!("{}_peak_kv", m.id)),
-        ));
+        let name = Col::mesh(&m.id, MeshMetric::PeakKv).name();
+        let values = column(t, &name);
+        metrics.push((name, values));
     }
-    let run_ids = text_column(t, "run_id");
+    let run_ids = text_column(t, crate::vocab::RUN_ID);
     // A sweep is drawn over its continuation axis, one series per direction and per value of
     // the other axes (a map would put the up and the down point in one cell).
     let continuation = c.axes.iter().position(|a| a.continuation.is_some());
@@ -68,21 +68,6 @@ fn text_column(t: &Table, name: &str) -> Vec<String> {
         || vec![String::new(); t.rows()],
         |c| (0..t.rows()).map(|i| c.text(i)).collect(),
     )
-}
-
-/// The larger peak of a stage's meshes, per run (None if any is missing).
-fn stage_peaks(t: &Table, meshes: &[&str]) -> Vec<Option<f64>> {
-    let cols: Vec<Vec<Option<f64>>> = meshes
-        .iter()
-        .map(|m| column(t, &format!("{m}_peak_kv")))
-        .collect();
-    (0..t.rows())
-        .map(|i| {
-            cols.iter()
-                .map(|c| c[i])
-                .try_fold(f64::NEG_INFINITY, |a, v| v.map(|v| a.max(v)))
-        })
-        .collect()
 }
 
 /// The run with the smallest value, as a marker.
@@ -132,48 +117,20 @@ fn curve(
 ) -> Curve {
     let xname = &c.axes[x].name;
     let xs = axis_values(t, xname);
-    let dirs = text_column(t, super::summary::DIRECTION);
-    // The other axes' values of a row, as a series name part: `rho_um=8`.
-    let others: Vec<Vec<String>> = c
-        .axes
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| *k != x)
-        .map(|(_, a)| {
-            text_column(t, &a.name)
-                .into_iter()
-                .map(|v| format!("{}={v}", a.name))
-                .collect()
-        })
-        .collect();
-    let group = |i: usize| -> String {
-        others
-            .iter()
-            .map(|o| o[i].as_str())
-            .chain((!dirs[i].is_empty()).then_some(dirs[i].as_str()))
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
-    let mut points: Vec<(f64, f64, String)> = (0..t.rows())
-        .filter_map(|i| Some((xs[i]?, values[i]?, group(i))))
-        .collect();
-    points.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut groups: Vec<String> = points.iter().map(|p| p.2.clone()).collect();
-    groups.sort();
-    groups.dedup();
+    let axes: Vec<String> = c.axes.iter().map(|a| a.name.clone()).collect();
+    // A summary written by this campaign has every axis column: no error to report here.
+    let mut groups = series_over(t, &axes, xname, values).unwrap_or_default();
+    // In the order of their names (the group and the direction), as the legend lists them.
+    let inner = |s: &crate::query::sweep::Series| series_label("", s).trim_start().to_string();
+    groups.sort_by_key(|s| inner(s));
     let series: Vec<Series> = groups
         .iter()
-        .map(|g| Series {
-            name: if g.is_empty() {
-                name.to_string()
-            } else {
-                format!("{name} ({g})")
+        .map(|s| Series {
+            name: match inner(s) {
+                g if g.is_empty() => name.to_string(),
+                g => format!("{name} ({g})"),
             },
-            points: points
-                .iter()
-                .filter(|p| &p.2 == g)
-                .map(|p| (p.0, p.1))
-                .collect(),
+            points: s.points.clone(),
         })
         .collect();
     Curve {
@@ -243,11 +200,15 @@ fn map(
 /// axis values, status, each mesh's peak Kv), so that a row fits a viewer panel; every column
 /// is in summary.parquet.
 pub fn table_text(c: &Campaign, t: &Table) -> String {
-    let wanted = ["run_id".to_string()]
+    let wanted = [Col::RunId.name()]
         .into_iter()
         .chain(c.axes.iter().map(|a| a.name.clone()))
-        .chain(["direction".to_string(), "status".to_string()])
-        .chain(c.meshes.iter().map(|m| format!("{}_peak_kv", m.id)));
+        .chain([Col::Direction.name(), Col::Status.name()])
+        .chain(
+            c.meshes
+                .iter()
+                .map(|m| Col::mesh(&m.id, MeshMetric::PeakKv).name()),
+        );
     let rows: Vec<usize> = (0..t.rows().min(MAX_TABLE_ROWS)).collect();
     let (names, columns) = wanted
         .filter_map(|n| {

@@ -290,19 +290,21 @@ pub fn write_definition(c: &Campaign, dir: &Path) -> Result<Manifest, OutputErro
 }
 
 fn new_manifest(c: &Campaign) -> Manifest {
-    let natural_frequencies_hz = {
-        let compiled = crate::model::compile(c.base.valid().clone());
-        crate::model::modes::modes(&compiled.model)
-            .map(|m| m.iter().map(|m| m.frequency_hz).collect())
-            .unwrap_or_default()
-    };
+    // The modes of what every run shares (the base with the constant settings); none if
+    // the model is too large for the dense eigen-analysis.
+    let modes = c
+        .base
+        .with_overrides(&c.constant)
+        .ok()
+        .and_then(|v| crate::model::modes::modes(&crate::model::compile(v).model).ok())
+        .unwrap_or_default();
     Manifest {
         geardyn_version: crate::VERSION.into(),
         campaign: c.name.clone(),
         description: c.description.clone(),
         fingerprint: c.fingerprint.clone(),
         base_fingerprint: c.base_fingerprint().to_string(),
-        combine: format!("{:?}", c.combine).to_lowercase(),
+        combine: c.combine,
         axes: c
             .axes
             .iter()
@@ -310,11 +312,12 @@ fn new_manifest(c: &Campaign) -> Manifest {
                 name: a.name.clone(),
                 keys: a.keys.clone(),
                 values: a.values.clone(),
-                continuation: a.continuation.map(|k| format!("{k:?}").to_lowercase()),
+                continuation: a.continuation,
             })
             .collect(),
         meshes: c.meshes.clone(),
-        natural_frequencies_hz,
+        modes,
+        legacy_natural_frequencies_hz: Vec::new(),
         run_count: c.points.len(),
         run_ids: [
             c.points.first().map(|p| p.id.clone()).unwrap_or_default(),

@@ -1,10 +1,10 @@
 //! `summary.parquet`: one row per run, built from the per-run summaries (so a merge of shards
 //! and a single-process run produce the same table).
 //!
-//! One column spec owns the layout: the fixed columns, one typed column per axis, and the
-//! metric columns, which come from exhaustive destructuring of the metrics structs (a new
-//! metric does not compile until it has a column). The same spec yields the reserved names an
-//! axis may not take.
+//! The layout: the fixed columns, one typed column per axis, and the metric columns, which
+//! come from exhaustive destructuring of the metrics structs (a new metric does not compile
+//! until it has a column). Every name comes from the vocabulary ([`crate::vocab`]), which also
+//! gives the reserved names an axis may not take.
 
 use super::definition::{Axis, Campaign, RunPoint};
 use crate::archive::names::{
@@ -12,88 +12,9 @@ use crate::archive::names::{
 };
 use crate::archive::{AxisValue, Column, RunState, RunStatus, StatusCounts, Table};
 use crate::error::OutputError;
-use crate::metrics::{MeshMetrics, RunMetrics};
+use crate::metrics::{RunMetrics, RunValue};
+use crate::vocab::{Column as Col, MeshMetric, RUN_ID, STATUS};
 use std::path::Path;
-
-/// Columns before the axes and after them, whatever the campaign.
-pub const RUN_ID: &str = "run_id";
-pub const STATUS: &str = "status";
-pub const ERROR: &str = "error";
-pub const DIRECTION: &str = "direction";
-
-/// A metric column's value.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Metric {
-    F64(f64),
-    I64(i64),
-}
-
-impl Metric {
-    fn as_i64(self) -> Option<i64> {
-        match self {
-            Metric::I64(v) => Some(v),
-            Metric::F64(_) => None,
-        }
-    }
-
-    fn as_f64(self) -> Option<f64> {
-        match self {
-            Metric::F64(v) => Some(v),
-            Metric::I64(_) => None,
-        }
-    }
-}
-
-/// The run-level metric columns: (name, unit, value).
-pub fn run_metric_columns(r: &RunMetrics) -> [(&'static str, &'static str, Metric); 7] {
-    let RunMetrics {
-        meshes: _,
-        steps,
-        rejected_steps,
-        rhs_evals,
-        record_start_s,
-        record_end_s,
-        rigid_mode_drift_rad,
-        wall_time_s,
-    } = r;
-    let int = |v: u64| Metric::I64(i64::try_from(v).unwrap_or(i64::MAX));
-    [
-        ("steps", "", int(*steps)),
-        ("rejected_steps", "", int(*rejected_steps)),
-        ("rhs_evals", "", int(*rhs_evals)),
-        ("record_start_s", "s", Metric::F64(*record_start_s)),
-        ("record_end_s", "s", Metric::F64(*record_end_s)),
-        (
-            "rigid_mode_drift_rad",
-            "rad",
-            Metric::F64(*rigid_mode_drift_rad),
-        ),
-        ("wall_time_s", "s", Metric::F64(*wall_time_s)),
-    ]
-}
-
-/// Every column name of a summary table with these meshes, other than the axes' own; plus the
-/// names query derives (`stage<N>_peak_kv`, `source`, `runs`): no axis may take one.
-pub fn reserved_names(mesh_ids: &[&str], stages: u32) -> Vec<String> {
-    let mut names: Vec<String> = [RUN_ID, STATUS, ERROR, DIRECTION, "source", "runs"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    for m in mesh_ids {
-        for (suffix, _, _) in MeshMetrics::default().fields() {
-            names.push(format!("{m}_{suffix}"));
-            names.push(format!("best_{m}_{suffix}"));
-        }
-    }
-    for (name, _, _) in run_metric_columns(&RunMetrics::default()) {
-        names.push(name.to_string());
-    }
-    for s in 1..=stages.max(1) {
-        names.push(format!("stage{s}_peak_kv"));
-        names.push(format!("best_stage{s}_peak_kv"));
-    }
-    names
-}
 
 /// Column type of an axis: booleans, integers, numbers (mixed int/float) or strings.
 fn axis_column(values: &[&AxisValue]) -> Column {
@@ -138,7 +59,7 @@ pub fn summary_table(
     };
     push(
         &mut t,
-        RUN_ID.into(),
+        Col::RunId.name(),
         Column::Str(points.iter().map(|(p, _)| Some(p.id.clone())).collect()),
         "",
     );
@@ -149,9 +70,9 @@ pub fn summary_table(
     if c.has_directions() {
         let dirs = points
             .iter()
-            .map(|(p, _)| p.direction.map(|d| d.name().to_string()))
+            .map(|(p, _)| p.direction.map(|d| d.name()))
             .collect();
-        push(&mut t, DIRECTION.into(), Column::Str(dirs), "");
+        push(&mut t, Col::Direction.name(), Column::Str(dirs), "");
     }
     fn summary(s: &RunState) -> Option<&crate::archive::RunSummary> {
         match s {
@@ -163,37 +84,52 @@ pub fn summary_table(
         .iter()
         .map(|(_, s)| summary(s).map(|s| s.status.as_str().to_string()))
         .collect();
-    push(&mut t, STATUS.into(), Column::Str(status), "");
+    push(&mut t, Col::Status.name(), Column::Str(status), "");
     let errors = points
         .iter()
         .map(|(_, s)| summary(s).and_then(|s| s.error.clone()))
         .collect();
-    push(&mut t, ERROR.into(), Column::Str(errors), "");
+    push(&mut t, Col::Error.name(), Column::Str(errors), "");
     let metrics: Vec<Option<&RunMetrics>> = points
         .iter()
         .map(|(_, s)| summary(s).and_then(|s| s.metrics.as_ref()))
         .collect();
     for (k, m) in c.mesh_ids.iter().enumerate() {
-        for (j, (suffix, unit, _)) in MeshMetrics::default().fields().into_iter().enumerate() {
+        for metric in MeshMetric::ALL {
             let col = metrics
                 .iter()
-                .map(|r| r.and_then(|r| r.meshes.get(k)).map(|mm| mm.fields()[j].2))
+                .map(|r| r.and_then(|r| r.meshes.get(k)).map(|mm| mm.value(metric)))
                 .collect();
-            push(&mut t, format!("{m}_{suffix}"), Column::F64(col), unit);
+            push(
+                &mut t,
+                Col::mesh(m, metric).name(),
+                Column::F64(col),
+                metric.unit(),
+            );
         }
     }
-    for (j, (name, unit, kind)) in run_metric_columns(&RunMetrics::default())
-        .into_iter()
-        .enumerate()
-    {
-        let values = metrics
-            .iter()
-            .map(|r| r.map(|r| run_metric_columns(r)[j].2));
+    let fields: Vec<Option<[_; 7]>> = metrics.iter().map(|r| r.map(RunMetrics::fields)).collect();
+    for (j, (metric, kind)) in RunMetrics::default().fields().into_iter().enumerate() {
+        let values = fields.iter().map(|f| f.map(|f| f[j].1));
         let col = match kind {
-            Metric::I64(_) => Column::I64(values.map(|v| v.and_then(Metric::as_i64)).collect()),
-            Metric::F64(_) => Column::F64(values.map(|v| v.and_then(Metric::as_f64)).collect()),
+            RunValue::Count(_) => Column::I64(
+                values
+                    .map(|v| match v {
+                        Some(RunValue::Count(n)) => Some(i64::try_from(n).unwrap_or(i64::MAX)),
+                        _ => None,
+                    })
+                    .collect(),
+            ),
+            RunValue::Real(_) => Column::F64(
+                values
+                    .map(|v| match v {
+                        Some(RunValue::Real(x)) => Some(x),
+                        _ => None,
+                    })
+                    .collect(),
+            ),
         };
-        push(&mut t, name.to_string(), col, unit);
+        push(&mut t, Col::Run(metric).name(), col, metric.unit());
     }
     (t, units)
 }

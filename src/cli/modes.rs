@@ -39,7 +39,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             "{:>4} {:>10.2}  {:<10} {:>5.2} {:>5.2} {:>5.2}  {:<12} {:>7} {:>5.2}  {:<12}",
             m.index,
             m.frequency_hz,
-            m.family,
+            m.family.name(),
             m.torsional_fraction,
             m.lateral_fraction,
             m.axial_fraction,

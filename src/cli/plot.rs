@@ -256,122 +256,23 @@ fn spectrum(a: SpectrumArgs) -> anyhow::Result<PathBuf> {
 const MESH_STRAIN_MARK: f64 = 0.01;
 
 fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
-    use geardyn::plot::sweep::{Curve, SweepPlot, crossings};
-    let (dir, table, summary) = campaign_tables(&a.campaign)?;
-    let c = geardyn::campaign::Campaign::load_archived(&dir)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-    let col = |n: &str| lookup([&table, &summary], &dir, n);
-    let x = col(&a.x)?;
-    let direction = summary.column(geardyn::campaign::summary::DIRECTION);
-    let stages: Vec<u32> = {
-        let mut s: Vec<u32> = c.meshes.iter().map(|m| m.stage).collect();
-        s.sort();
-        s.dedup();
-        s
+    use geardyn::plot::sweep::{SweepPlot, crossings};
+    use geardyn::query::sweep::{resonance_inputs, stage_names, sweep_curves};
+    let Target::Campaign(dir) = archive::classify(&a.campaign)? else {
+        anyhow::bail!(
+            "{} is a run, not a campaign directory",
+            a.campaign.display()
+        );
     };
-    let ys: Vec<String> = if a.y.is_empty() {
-        stages.iter().map(|s| format!("stage{s}_peak_kv")).collect()
+    let manifest = archive::read_manifest(&dir)?;
+    let summary = archive::read_table(&dir.join(geardyn::archive::names::SUMMARY_PARQUET))?;
+    let ys = if a.y.is_empty() {
+        stage_names(&manifest)
     } else {
         a.y.clone()
     };
-    // (label, values per row)
-    let mut columns: Vec<(String, Vec<Option<f64>>)> = Vec::new();
-    let rows = table.rows();
-    for y in &ys {
-        let yc = col(y)?;
-        columns.push((y.clone(), (0..rows).map(|r| yc.f64(r)).collect()));
-        if a.min {
-            // The meshes behind the column: one mesh (m1_peak_kv) or a stage's.
-            let meshes: Vec<&str> = match y.strip_suffix("_peak_kv") {
-                Some(stem) => c
-                    .meshes
-                    .iter()
-                    .filter(|m| m.id == stem || format!("stage{}", m.stage) == stem)
-                    .map(|m| m.id.as_str())
-                    .collect(),
-                None => vec![],
-            };
-            if meshes.is_empty() {
-                anyhow::bail!("--min: `{y}` is not a mesh's or a stage's peak Kv");
-            }
-            let mins: Vec<&geardyn::archive::Column> = meshes
-                .iter()
-                .map(|m| col(&format!("{m}_min_kv")))
-                .collect::<anyhow::Result<_>>()?;
-            let label = y.replace("_peak_kv", "_min_kv");
-            let values = (0..rows)
-                .map(|r| {
-                    mins.iter()
-                        .map(|m| m.f64(r))
-                        .try_fold(f64::INFINITY, |acc, v| v.map(|v| acc.min(v)))
-                })
-                .collect();
-            columns.push((label, values));
-        }
-    }
-    let dir_of = |r: usize| direction.map(|d| d.text(r));
-    // One curve per value of the other axes (e.g. each relief of a sweep over two), per
-    // direction.
-    let others: Vec<&geardyn::archive::Column> = c
-        .axes
-        .iter()
-        .filter(|ax| ax.name != a.x)
-        .map(|ax| col(&ax.name))
-        .collect::<anyhow::Result<_>>()?;
-    let other_names: Vec<&str> = c
-        .axes
-        .iter()
-        .filter(|ax| ax.name != a.x)
-        .map(|ax| ax.name.as_str())
-        .collect();
-    let group_of = |r: usize| -> String {
-        others
-            .iter()
-            .zip(&other_names)
-            .map(|(o, n)| format!("{n}={}", o.text(r)))
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
-    let mut groups: Vec<String> = (0..rows).map(group_of).collect();
-    groups.dedup();
-    groups.sort();
-    groups.dedup();
-    let mut curves = Vec::new();
-    let mut colour = 0;
-    for (label, values) in &columns {
-        for g in &groups {
-            let mut drawn = false;
-            for d in ["up", "down", ""] {
-                let mut points: Vec<(f64, f64)> = (0..rows)
-                    .filter(|&r| dir_of(r).as_deref().unwrap_or("") == d && &group_of(r) == g)
-                    .filter_map(|r| Some((x.f64(r)?, values[r]?)))
-                    .collect();
-                if points.is_empty() {
-                    continue;
-                }
-                points.sort_by(|p, q| p.0.total_cmp(&q.0));
-                let name = if g.is_empty() {
-                    label.clone()
-                } else {
-                    format!("{label} {g}")
-                };
-                curves.push(Curve {
-                    label: if d.is_empty() {
-                        name
-                    } else {
-                        format!("{name} {d}")
-                    },
-                    colour,
-                    down: d == "down",
-                    points,
-                });
-                drawn = true;
-            }
-            if drawn {
-                colour += 1;
-            }
-        }
-    }
+    let curves = sweep_curves(&summary, &manifest, &a.x, &ys, a.min)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     if curves.is_empty() {
         anyhow::bail!(
             "{}: no completed runs with `{}` to draw",
@@ -379,53 +280,25 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
             a.x
         );
     }
-    // Resonances: only when x is the input speed, from the modes of the base with the
-    // campaign's constant settings.
-    let is_speed = c
+    // Resonances only when x is the input speed: the modes the manifest stores against each
+    // stage's mesh frequency.
+    let is_speed = manifest
         .axes
         .iter()
         .any(|ax| ax.name == a.x && ax.keys.iter().any(|k| k == "operating.input_speed_rpm"));
-    let model = geardyn::model::compile(
-        c.base
-            .with_overrides(&c.constant)
-            .map_err(|e| anyhow::anyhow!("{e}"))?,
-    )
-    .model;
-    let per_rpm = |stage: u32| {
-        model
-            .meshes
-            .iter()
-            .find(|m| m.common.stage == stage)
-            .map(|m| (stage, 1.0 / m.common.period_s / model.input_speed_rpm))
-    };
-    let mesh_hz_per_x: Vec<(u32, f64)> = stages.iter().filter_map(|&s| per_rpm(s)).collect();
-    let plot_x = {
-        let xs: Vec<f64> = curves
-            .iter()
-            .flat_map(|c| c.points.iter().map(|p| p.0))
-            .collect();
-        (
-            xs.iter().copied().fold(f64::INFINITY, f64::min),
-            xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-        )
-    };
-    let marks = if is_speed && !a.no_modes {
-        let stage_of = |id: &str| {
-            model
-                .meshes
-                .iter()
-                .find(|m| m.common.id == id)
-                .map(|m| m.common.stage)
-        };
-        let modes: Vec<(usize, f64, Vec<u32>)> = geardyn::model::modes::modes(&model)?
-            .into_iter()
-            .filter(|m| m.damping_ratio.is_some() && m.mesh_strain_fraction >= MESH_STRAIN_MARK)
-            .map(|m| {
-                let stages = m.meshes.iter().filter_map(|id| stage_of(id)).collect();
-                (m.index, m.frequency_hz, stages)
-            })
-            .collect();
-        crossings(&modes, &mesh_hz_per_x, plot_x)
+    let marked = is_speed && !a.no_modes;
+    let (modes, mesh_hz_per_rpm) = resonance_inputs(&manifest, MESH_STRAIN_MARK);
+    if marked && (manifest.modes.is_empty() || mesh_hz_per_rpm.is_empty()) {
+        eprintln!(
+            "note: {} stores no modes (written before geardyn stored them): no resonance marks",
+            dir.display()
+        );
+    }
+    let plot_x =
+        geardyn::scale::finite_range(curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)))
+            .unwrap_or((0.0, 1.0));
+    let marks = if marked {
+        crossings(&modes, &mesh_hz_per_rpm, plot_x)
     } else {
         vec![]
     };
@@ -437,28 +310,27 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
     } else {
         ys.join(", ")
     };
-    let plot = SweepPlot {
-        title: a
-            .common
-            .title
-            .clone()
-            .unwrap_or_else(|| format!("{} over {} ({})", ys.join(", "), a.x, c.name)),
-        x_label: format!(
-            "{}{}",
-            geardyn::scale::axis_label(&a.x, ""),
-            if is_speed && !a.no_modes {
-                "     marks Mn hxs: mode n meets harmonic h of the stage-s mesh frequency"
-            } else {
-                ""
-            }
-        ),
-        y_label,
-        curves,
-        crossings: marks,
-        mesh_hz_per_x: is_speed
-            .then(|| mesh_hz_per_x.first().map(|p| p.1))
-            .flatten(),
-    };
+    let plot =
+        SweepPlot {
+            title: a.common.title.clone().unwrap_or_else(|| {
+                format!("{} over {} ({})", ys.join(", "), a.x, manifest.campaign)
+            }),
+            x_label: format!(
+                "{}{}",
+                geardyn::scale::axis_label(&a.x, ""),
+                if marked {
+                    "     marks Mn hxs: mode n meets harmonic h of the stage-s mesh frequency"
+                } else {
+                    ""
+                }
+            ),
+            y_label,
+            curves,
+            crossings: marks,
+            mesh_hz_per_x: is_speed
+                .then(|| mesh_hz_per_rpm.first().map(|p| p.1))
+                .flatten(),
+        };
     render(&a.common.out, a.common.size, &plot)?;
     Ok(a.common.out)
 }

@@ -4,6 +4,7 @@
 
 use crate::model::mesh::{BACK_SIDE, SEPARATED};
 use crate::model::{MeshState, Model};
+use crate::vocab::{MeshMetric, RunMetric};
 use serde::{Deserialize, Serialize};
 
 /// The metrics of one mesh. Stored as a row of a small table ([`crate::rows`]),
@@ -25,13 +26,17 @@ pub struct MeshMetrics {
 }
 
 /// Number of numeric metrics of a mesh.
-pub const MESH_METRICS: usize = 9;
+pub const MESH_METRICS: usize = MeshMetric::ALL.len();
 
 impl MeshMetrics {
-    /// (name, unit, value) of every numeric metric, in table order. Exhaustive destructuring:
-    /// a new field does not compile until it has a column here (and so in summary.json and
-    /// summary.parquet).
-    pub fn fields(&self) -> [(&'static str, &'static str, f64); MESH_METRICS] {
+    /// Every numeric metric with its value, in table order ([`MeshMetric::ALL`]).
+    pub fn fields(&self) -> [(MeshMetric, f64); MESH_METRICS] {
+        MeshMetric::ALL.map(|m| (m, self.value(m)))
+    }
+
+    /// The value of one metric. Exhaustive destructuring: a new field does not compile until
+    /// it is a metric here (and so a column in summary.json and summary.parquet).
+    pub fn value(&self, metric: MeshMetric) -> f64 {
         let Self {
             id: _,
             peak_kv,
@@ -44,17 +49,17 @@ impl MeshMetrics {
             separation_fraction,
             back_contact_fraction,
         } = self;
-        [
-            ("peak_kv", "1", *peak_kv),
-            ("peak_kv_time_s", "s", *peak_kv_time_s),
-            ("min_kv", "1", *min_kv),
-            ("min_kv_time_s", "s", *min_kv_time_s),
-            ("mean_kv", "1", *mean_kv),
-            ("rms_kv", "1", *rms_kv),
-            ("mean_force_n", "N", *mean_force_n),
-            ("separation_fraction", "1", *separation_fraction),
-            ("back_contact_fraction", "1", *back_contact_fraction),
-        ]
+        *match metric {
+            MeshMetric::PeakKv => peak_kv,
+            MeshMetric::PeakKvTimeS => peak_kv_time_s,
+            MeshMetric::MinKv => min_kv,
+            MeshMetric::MinKvTimeS => min_kv_time_s,
+            MeshMetric::MeanKv => mean_kv,
+            MeshMetric::RmsKv => rms_kv,
+            MeshMetric::MeanForceN => mean_force_n,
+            MeshMetric::SeparationFraction => separation_fraction,
+            MeshMetric::BackContactFraction => back_contact_fraction,
+        }
     }
 
     /// The inverse of [`Self::fields`].
@@ -87,9 +92,46 @@ impl MeshMetrics {
     /// Column names of the stored table: `id`, then the numeric metrics.
     pub fn column_names() -> Vec<&'static str> {
         std::iter::once("id")
-            .chain(Self::default().fields().iter().map(|f| f.0))
+            .chain(MeshMetric::ALL.iter().map(|m| m.name()))
             .collect()
     }
+}
+
+impl RunMetrics {
+    /// Every run-level metric with its value, in column order ([`RunMetric::ALL`]); counts as
+    /// integers. Exhaustive destructuring: a new field has a column or does not compile.
+    pub fn fields(&self) -> [(RunMetric, RunValue); 7] {
+        let Self {
+            meshes: _,
+            steps,
+            rejected_steps,
+            rhs_evals,
+            record_start_s,
+            record_end_s,
+            rigid_mode_drift_rad,
+            wall_time_s,
+        } = self;
+        let count = |v: u64| RunValue::Count(v);
+        RunMetric::ALL.map(|m| {
+            let v = match m {
+                RunMetric::Steps => count(*steps),
+                RunMetric::RejectedSteps => count(*rejected_steps),
+                RunMetric::RhsEvals => count(*rhs_evals),
+                RunMetric::RecordStartS => RunValue::Real(*record_start_s),
+                RunMetric::RecordEndS => RunValue::Real(*record_end_s),
+                RunMetric::RigidModeDriftRad => RunValue::Real(*rigid_mode_drift_rad),
+                RunMetric::WallTimeS => RunValue::Real(*wall_time_s),
+            };
+            (m, v)
+        })
+    }
+}
+
+/// A run-level metric's value: a count or a real number.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RunValue {
+    Count(u64),
+    Real(f64),
 }
 
 impl crate::rows::Row for MeshMetrics {
@@ -100,7 +142,7 @@ impl crate::rows::Row for MeshMetrics {
     }
 
     fn to_values(&self) -> Self::Values {
-        crate::rows::IdAndNumbers(self.id.clone(), self.fields().map(|f| f.2))
+        crate::rows::IdAndNumbers(self.id.clone(), self.fields().map(|f| f.1))
     }
 
     fn from_values(crate::rows::IdAndNumbers(id, v): Self::Values) -> Self {

@@ -6,6 +6,7 @@
 
 use crate::gear::geometry::MAX_PAIRS;
 use crate::model::{Dof, GearInfo, MeshModel, Model};
+use crate::vocab;
 use serde::Serialize;
 
 /// One mesh at one recorded instant.
@@ -244,11 +245,6 @@ pub const PAIR_FORCE_MEANING: &str = "force on the tooth pairs j, j + S, j + 2S,
 /// The per-pair forces as a quantity: the recording's plot `/meshes/pair_force`.
 pub const PAIR_FORCE_QUANTITY: &str = "pair_force";
 
-/// Name of a per-pair force column: `<mesh>_pair<slot>_force`.
-pub fn pair_force_name(mesh: &str, slot: usize) -> String {
-    format!("{mesh}_pair{slot}_force")
-}
-
 /// The full channel layout of a model: `t`, then per gear, then per mesh.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ChannelLayout {
@@ -263,7 +259,7 @@ impl ChannelLayout {
 
     pub fn new(gears: &[GearInfo], meshes: &[MeshModel]) -> Self {
         let mut channels = vec![Channel {
-            name: "t".into(),
+            name: vocab::TIME.into(),
             ty: ChannelType::Float64,
             unit: "s",
             meaning: "simulation time".into(),
@@ -273,7 +269,7 @@ impl ChannelLayout {
         for (gear, g) in gears.iter().enumerate() {
             for quantity in GearQuantity::ALL {
                 channels.push(Channel {
-                    name: format!("{}_{}", g.id, quantity.name()),
+                    name: vocab::trajectory_column(&g.id, quantity.name()),
                     ty: ChannelType::Float64,
                     unit: quantity.unit(),
                     meaning: format!("gear {}: {}", g.id, quantity.meaning()),
@@ -285,7 +281,7 @@ impl ChannelLayout {
         for (mesh, m) in meshes.iter().enumerate() {
             for quantity in MeshQuantity::ALL {
                 channels.push(Channel {
-                    name: format!("{}_{}", m.common.id, quantity.name()),
+                    name: vocab::trajectory_column(&m.common.id, quantity.name()),
                     ty: quantity.channel_type(),
                     unit: quantity.unit(),
                     meaning: format!("mesh {}: {}", m.common.id, quantity.meaning()),
@@ -296,7 +292,7 @@ impl ChannelLayout {
             let slots = m.pair_force_columns();
             for slot in 0..slots {
                 channels.push(Channel {
-                    name: pair_force_name(&m.common.id, slot),
+                    name: vocab::pair_force_column(&m.common.id, slot),
                     ty: ChannelType::Float64,
                     unit: "N",
                     meaning: format!(

@@ -1,11 +1,459 @@
-//! One vocabulary for what geardyn writes: the names of enum values on disk.
+//! One vocabulary for what geardyn writes and reads back: the names of the summary, query and
+//! trajectory columns, built from what they are (an owner and a metric) and parsed back into
+//! it, the names no campaign axis may take, and the names of enum values on disk (their serde
+//! names). Producers (metrics, the summary table, the Rerun properties) and consumers (query,
+//! plots, the campaign overview) all go through here, so a column is spelled in one place.
+
+use serde::{Deserialize, Serialize};
+
+/// The time column of a trajectory.
+pub const TIME: &str = "t";
+/// Columns of a campaign summary (and of query results) that belong to no mesh.
+pub const RUN_ID: &str = "run_id";
+pub const STATUS: &str = "status";
+pub const ERROR: &str = "error";
+pub const DIRECTION: &str = "direction";
+/// Query results: the archive a row came from, and the runs of a group.
+pub const SOURCE: &str = "source";
+pub const RUNS: &str = "runs";
+/// A grouped query's best (smallest) value of a column over the group: `best_<column>`.
+const BEST_PREFIX: &str = "best_";
+const STAGE_PREFIX: &str = "stage";
 
 /// The name an enum value has on disk: its serde name (`"potential_energy"`, `"up"`), so a
 /// message, a column value and a file all spell it the same way. A value that serialises to
 /// something other than a string (never an enum of unit variants) gives its Debug text.
-pub fn serde_name<T: serde::Serialize + std::fmt::Debug>(value: &T) -> String {
+pub fn serde_name<T: Serialize + std::fmt::Debug>(value: &T) -> String {
     match serde_json::to_value(value) {
         Ok(serde_json::Value::String(s)) => s,
         _ => format!("{value:?}"),
+    }
+}
+
+/// A metric of one mesh over a run: one summary column per mesh, `<mesh>_<metric>`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeshMetric {
+    PeakKv,
+    PeakKvTimeS,
+    MinKv,
+    MinKvTimeS,
+    MeanKv,
+    RmsKv,
+    MeanForceN,
+    SeparationFraction,
+    BackContactFraction,
+}
+
+impl MeshMetric {
+    /// Table order (summary.json's mesh table, summary.parquet's columns per mesh).
+    pub const ALL: [MeshMetric; 9] = [
+        MeshMetric::PeakKv,
+        MeshMetric::PeakKvTimeS,
+        MeshMetric::MinKv,
+        MeshMetric::MinKvTimeS,
+        MeshMetric::MeanKv,
+        MeshMetric::RmsKv,
+        MeshMetric::MeanForceN,
+        MeshMetric::SeparationFraction,
+        MeshMetric::BackContactFraction,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshMetric::PeakKv => "peak_kv",
+            MeshMetric::PeakKvTimeS => "peak_kv_time_s",
+            MeshMetric::MinKv => "min_kv",
+            MeshMetric::MinKvTimeS => "min_kv_time_s",
+            MeshMetric::MeanKv => "mean_kv",
+            MeshMetric::RmsKv => "rms_kv",
+            MeshMetric::MeanForceN => "mean_force_n",
+            MeshMetric::SeparationFraction => "separation_fraction",
+            MeshMetric::BackContactFraction => "back_contact_fraction",
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            MeshMetric::PeakKvTimeS | MeshMetric::MinKvTimeS => "s",
+            MeshMetric::MeanForceN => "N",
+            MeshMetric::PeakKv
+            | MeshMetric::MinKv
+            | MeshMetric::MeanKv
+            | MeshMetric::RmsKv
+            | MeshMetric::SeparationFraction
+            | MeshMetric::BackContactFraction => "1",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// How a stage's column combines its meshes' values; None: the metric has no stage column
+    /// (a time or a mean of one mesh says nothing of the stage).
+    pub fn stage_fold(self) -> Option<Fold> {
+        match self {
+            MeshMetric::PeakKv => Some(Fold::Max),
+            MeshMetric::MinKv => Some(Fold::Min),
+            MeshMetric::PeakKvTimeS
+            | MeshMetric::MinKvTimeS
+            | MeshMetric::MeanKv
+            | MeshMetric::RmsKv
+            | MeshMetric::MeanForceN
+            | MeshMetric::SeparationFraction
+            | MeshMetric::BackContactFraction => None,
+        }
+    }
+}
+
+/// How several values become one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fold {
+    Max,
+    Min,
+}
+
+impl Fold {
+    /// The fold of the values; None if there are none, or if any is missing (a stage with a
+    /// failed mesh has no peak).
+    pub fn apply(self, values: impl IntoIterator<Item = Option<f64>>) -> Option<f64> {
+        let mut out: Option<f64> = None;
+        for v in values {
+            let v = v?;
+            out = Some(match (self, out) {
+                (_, None) => v,
+                (Fold::Max, Some(a)) => a.max(v),
+                (Fold::Min, Some(a)) => a.min(v),
+            });
+        }
+        out
+    }
+}
+
+/// A metric of the whole run: one summary column each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RunMetric {
+    Steps,
+    RejectedSteps,
+    RhsEvals,
+    RecordStartS,
+    RecordEndS,
+    RigidModeDriftRad,
+    WallTimeS,
+}
+
+impl RunMetric {
+    pub const ALL: [RunMetric; 7] = [
+        RunMetric::Steps,
+        RunMetric::RejectedSteps,
+        RunMetric::RhsEvals,
+        RunMetric::RecordStartS,
+        RunMetric::RecordEndS,
+        RunMetric::RigidModeDriftRad,
+        RunMetric::WallTimeS,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            RunMetric::Steps => "steps",
+            RunMetric::RejectedSteps => "rejected_steps",
+            RunMetric::RhsEvals => "rhs_evals",
+            RunMetric::RecordStartS => "record_start_s",
+            RunMetric::RecordEndS => "record_end_s",
+            RunMetric::RigidModeDriftRad => "rigid_mode_drift_rad",
+            RunMetric::WallTimeS => "wall_time_s",
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            RunMetric::Steps | RunMetric::RejectedSteps | RunMetric::RhsEvals => "",
+            RunMetric::RecordStartS | RunMetric::RecordEndS | RunMetric::WallTimeS => "s",
+            RunMetric::RigidModeDriftRad => "rad",
+        }
+    }
+}
+
+/// A summary or query column other than an axis: what it holds and whose it is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Column {
+    RunId,
+    Status,
+    Error,
+    Direction,
+    Source,
+    Runs,
+    /// `<mesh>_<metric>`.
+    Mesh {
+        mesh: String,
+        metric: MeshMetric,
+    },
+    /// `stage<N>_<metric>`: the stage's meshes folded by [`MeshMetric::stage_fold`].
+    Stage {
+        stage: u32,
+        metric: MeshMetric,
+    },
+    Run(RunMetric),
+    /// `best_<column>`: the smallest value of a group of runs.
+    Best(Box<Column>),
+}
+
+impl Column {
+    pub fn mesh(mesh: &str, metric: MeshMetric) -> Self {
+        Column::Mesh {
+            mesh: mesh.to_string(),
+            metric,
+        }
+    }
+
+    pub fn name(&self) -> String {
+        match self {
+            Column::RunId => RUN_ID.into(),
+            Column::Status => STATUS.into(),
+            Column::Error => ERROR.into(),
+            Column::Direction => DIRECTION.into(),
+            Column::Source => SOURCE.into(),
+            Column::Runs => RUNS.into(),
+            Column::Mesh { mesh, metric } => owned(mesh, metric.name()),
+            Column::Stage { stage, metric } => {
+                owned(&format!("{STAGE_PREFIX}{stage}"), metric.name())
+            }
+            Column::Run(m) => m.name().into(),
+            Column::Best(c) => format!("{BEST_PREFIX}{}", c.name()),
+        }
+    }
+
+    /// The column a name spells, given the meshes of the archive (ids may contain `_`, so the
+    /// owner is found among them, not by splitting). None: an axis, or no column of geardyn.
+    pub fn parse(name: &str, meshes: &[&str]) -> Option<Column> {
+        let fixed = [
+            Column::RunId,
+            Column::Status,
+            Column::Error,
+            Column::Direction,
+            Column::Source,
+            Column::Runs,
+        ];
+        if let Some(c) = fixed.into_iter().find(|c| c.name() == name) {
+            return Some(c);
+        }
+        if let Some(m) = RunMetric::ALL.into_iter().find(|m| m.name() == name) {
+            return Some(Column::Run(m));
+        }
+        if let Some(rest) = name.strip_prefix(BEST_PREFIX)
+            && let Some(c) = Column::parse(rest, meshes)
+        {
+            return Some(Column::Best(Box::new(c)));
+        }
+        for mesh in meshes {
+            if let Some(metric) = owned_part(name, mesh).and_then(MeshMetric::from_name) {
+                return Some(Column::mesh(mesh, metric));
+            }
+        }
+        let rest = name.strip_prefix(STAGE_PREFIX)?;
+        let (digits, metric) = rest.split_once('_')?;
+        let metric = MeshMetric::from_name(metric).filter(|m| m.stage_fold().is_some())?;
+        let stage = digits
+            .parse()
+            .ok()
+            .filter(|_| digits.bytes().all(|b| b.is_ascii_digit()))?;
+        Some(Column::Stage { stage, metric })
+    }
+
+    /// The same column of another metric (`m1_peak_kv` -> `m1_min_kv`); None for a column
+    /// that has no metric.
+    pub fn with_metric(&self, metric: MeshMetric) -> Option<Column> {
+        match self {
+            Column::Mesh { mesh, .. } => Some(Column::mesh(mesh, metric)),
+            Column::Stage { stage, .. } => metric.stage_fold().map(|_| Column::Stage {
+                stage: *stage,
+                metric,
+            }),
+            Column::Best(c) => c.with_metric(metric).map(|c| Column::Best(Box::new(c))),
+            Column::RunId
+            | Column::Status
+            | Column::Error
+            | Column::Direction
+            | Column::Source
+            | Column::Runs
+            | Column::Run(_) => None,
+        }
+    }
+}
+
+/// Every column name a summary or a query result can have for these meshes and stages: no
+/// campaign axis may take one.
+pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
+    let mut columns = vec![
+        Column::RunId,
+        Column::Status,
+        Column::Error,
+        Column::Direction,
+        Column::Source,
+        Column::Runs,
+    ];
+    for m in meshes {
+        columns.extend(MeshMetric::ALL.map(|metric| Column::mesh(m, metric)));
+    }
+    for &stage in stages {
+        columns.extend(
+            MeshMetric::ALL
+                .into_iter()
+                .filter(|m| m.stage_fold().is_some())
+                .map(|metric| Column::Stage { stage, metric }),
+        );
+    }
+    columns.extend(RunMetric::ALL.map(Column::Run));
+    let best: Vec<Column> = columns
+        .iter()
+        .filter(|c| matches!(c, Column::Mesh { .. } | Column::Stage { .. }))
+        .map(|c| Column::Best(Box::new(c.clone())))
+        .collect();
+    columns.into_iter().chain(best).map(|c| c.name()).collect()
+}
+
+/// Why a gear, shaft or mesh id would make a column name ambiguous, if it would: `stage<N>`
+/// is a stage's column owner, and `best_...` a grouped query's prefix.
+pub fn ambiguous_owner(id: &str) -> Option<String> {
+    if id.starts_with(BEST_PREFIX) {
+        return Some(format!(
+            "`{id}` starts with `{BEST_PREFIX}`, which names a query's best-of-group columns"
+        ));
+    }
+    let digits = id.strip_prefix(STAGE_PREFIX)?;
+    (!digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())).then(|| {
+        format!("`{id}` is the owner of the stage columns (`{id}_peak_kv`): choose another id")
+    })
+}
+
+/// A trajectory column of a gear or a mesh: `<owner>_<quantity>` (`g1_x`, `m1_kv`).
+pub fn trajectory_column(owner: &str, quantity: &str) -> String {
+    owned(owner, quantity)
+}
+
+/// A per-pair force column: `<mesh>_pair<slot>_force`.
+pub fn pair_force_column(mesh: &str, slot: usize) -> String {
+    owned(mesh, &format!("pair{slot}_force"))
+}
+
+fn owned(owner: &str, what: &str) -> String {
+    format!("{owner}_{what}")
+}
+
+/// What follows `<owner>_` in `name`, if the name is the owner's.
+fn owned_part<'a>(name: &'a str, owner: &str) -> Option<&'a str> {
+    name.strip_prefix(owner)?.strip_prefix('_')
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_round_trip_through_their_names() {
+        // Mesh ids with `_`, and one that starts like another's column.
+        let meshes = ["m1", "mesh_a", "m1_ring"];
+        let mut all = vec![
+            Column::RunId,
+            Column::Direction,
+            Column::Run(RunMetric::RigidModeDriftRad),
+            Column::Stage {
+                stage: 12,
+                metric: MeshMetric::MinKv,
+            },
+        ];
+        for m in meshes {
+            all.extend(MeshMetric::ALL.map(|metric| Column::mesh(m, metric)));
+        }
+        all.push(Column::Best(Box::new(Column::mesh(
+            "m1_ring",
+            MeshMetric::PeakKv,
+        ))));
+        for c in all {
+            assert_eq!(
+                Column::parse(&c.name(), &meshes),
+                Some(c.clone()),
+                "{}",
+                c.name()
+            );
+        }
+        assert_eq!(
+            Column::mesh("mesh_a", MeshMetric::PeakKv).name(),
+            "mesh_a_peak_kv"
+        );
+        assert_eq!(
+            Column::Stage {
+                stage: 1,
+                metric: MeshMetric::PeakKv
+            }
+            .name(),
+            "stage1_peak_kv"
+        );
+        // Axes and unknown names are no columns of geardyn.
+        for other in [
+            "rho_stage1_um",
+            "m2_peak_kv",
+            "stage1_mean_kv",
+            "stage_peak_kv",
+            "stagex_peak_kv",
+        ] {
+            assert_eq!(Column::parse(other, &meshes), None, "{other}");
+        }
+    }
+
+    #[test]
+    fn a_metric_swaps_within_its_owner() {
+        let peak = Column::parse("stage2_peak_kv", &["m1"]).unwrap();
+        assert_eq!(
+            peak.with_metric(MeshMetric::MinKv).unwrap().name(),
+            "stage2_min_kv"
+        );
+        assert_eq!(peak.with_metric(MeshMetric::MeanKv), None, "no stage mean");
+        let m = Column::mesh("m1", MeshMetric::PeakKv);
+        assert_eq!(
+            m.with_metric(MeshMetric::MinKv).unwrap().name(),
+            "m1_min_kv"
+        );
+        assert_eq!(Column::RunId.with_metric(MeshMetric::MinKv), None);
+    }
+
+    #[test]
+    fn reserved_names_cover_every_column_of_a_summary_and_a_query() {
+        let r = reserved_names(&["m1", "m2"], &[1, 2]);
+        for name in [
+            "run_id",
+            "status",
+            "error",
+            "direction",
+            "source",
+            "runs",
+            "m1_peak_kv",
+            "m2_back_contact_fraction",
+            "stage2_peak_kv",
+            "stage1_min_kv",
+            "best_stage1_peak_kv",
+            "best_m1_min_kv",
+            "steps",
+            "wall_time_s",
+        ] {
+            assert!(r.iter().any(|x| x == name), "{name} not reserved");
+        }
+        assert!(!r.iter().any(|x| x == "rho_stage1_um"));
+    }
+
+    #[test]
+    fn stage_folds_and_ambiguous_ids() {
+        assert_eq!(Fold::Max.apply([Some(1.0), Some(3.0)]), Some(3.0));
+        assert_eq!(Fold::Min.apply([Some(1.0), Some(3.0)]), Some(1.0));
+        assert_eq!(Fold::Max.apply([Some(1.0), None]), None, "a missing mesh");
+        assert_eq!(Fold::Max.apply([]), None);
+        assert!(ambiguous_owner("stage1").is_some());
+        assert!(ambiguous_owner("best_m1").is_some());
+        for ok in ["stage", "stage_a", "m1", "stagecoach"] {
+            assert_eq!(ambiguous_owner(ok), None, "{ok}");
+        }
+        assert_eq!(serde_name(&MeshMetric::PeakKvTimeS), "peak_kv_time_s");
+        assert!(MeshMetric::ALL.iter().all(|m| serde_name(m) == m.name()));
     }
 }

@@ -8,14 +8,11 @@ use crate::scale::{padded_range, tick_label};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-/// One curve: its label, whether it is a down sweep (drawn dashed), and (x, y) points.
-#[derive(Debug, Clone)]
-pub struct Curve {
-    pub label: String,
-    /// Colour index: the same quantity keeps its colour up and down.
-    pub colour: usize,
-    pub down: bool,
-    pub points: Vec<(f64, f64)>,
+/// One curve: its label, colour, direction (a down sweep is drawn dashed) and points.
+pub use crate::query::sweep::SweepCurve as Curve;
+
+fn is_down(c: &Curve) -> bool {
+    c.direction == Some(crate::archive::manifest::Direction::Down)
 }
 
 /// A resonance: harmonic `harmonic` of stage `stage`'s mesh frequency equals mode `mode`'s
@@ -94,8 +91,7 @@ impl SweepPlot {
         for c in &self.curves {
             if !seen.contains(&c.colour) {
                 seen.push(c.colour);
-                let name = c.label.trim_end_matches(" up").trim_end_matches(" down");
-                entries.push((name.to_string(), c.colour));
+                entries.push((c.name.clone(), c.colour));
             }
         }
         let font = ("sans-serif", 16).into_font();
@@ -110,7 +106,7 @@ impl SweepPlot {
             area.draw(&Text::new(name.clone(), (48, row(k) - 8), font.clone()))
                 .map_err(draw_err)?;
         }
-        if !self.curves.iter().any(|c| c.down) {
+        if !self.curves.iter().any(is_down) {
             return Ok(());
         }
         let k = entries.len() + 1;
@@ -259,7 +255,7 @@ impl Figure for SweepPlot {
         }
         for c in &self.curves {
             let style = line_colour(c.colour).stroke_width(2);
-            if c.down {
+            if is_down(c) {
                 chart.draw_series(DashedLineSeries::new(c.points.iter().copied(), 8, 5, style))
             } else {
                 chart.draw_series(LineSeries::new(c.points.iter().copied(), style))

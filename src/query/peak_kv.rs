@@ -4,6 +4,7 @@
 use crate::archive::names::{RUNS_DIR, SUMMARY_PARQUET, run_dir_name};
 use crate::archive::{self, AxisValue, Column, RunStatus, Table, Target, Window};
 use crate::error::{ArchiveError, Error};
+use crate::vocab::{Column as Col, MeshMetric};
 use indexmap::IndexMap;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -69,16 +70,17 @@ pub fn peak_kv(paths: &[PathBuf], opts: &Options) -> Result<(Table, Vec<String>)
     Ok((table, notes))
 }
 
+/// Each stage's peak: its meshes' peaks folded as the vocabulary says (None if one is missing).
 fn stage_peaks(r: &Record) -> BTreeMap<u32, Option<f64>> {
-    let mut out: BTreeMap<u32, Option<f64>> = BTreeMap::new();
+    let mut stages: BTreeMap<u32, Vec<Option<f64>>> = BTreeMap::new();
     for (stage, peak) in r.peaks.values() {
-        let e = out.entry(*stage).or_insert(Some(f64::NEG_INFINITY));
-        *e = match (*e, *peak) {
-            (Some(a), Some(b)) => Some(a.max(b)),
-            _ => None,
-        };
+        stages.entry(*stage).or_default().push(*peak);
     }
-    out
+    let fold = MeshMetric::PeakKv.stage_fold();
+    stages
+        .into_iter()
+        .map(|(s, peaks)| (s, fold.and_then(|f| f.apply(peaks))))
+        .collect()
 }
 
 fn campaign_records(dir: &Path, from_trajectories: bool) -> Result<Vec<Record>, Error> {
@@ -97,7 +99,7 @@ fn campaign_records(dir: &Path, from_trajectories: bool) -> Result<Vec<Record>, 
             .column(n)
             .ok_or_else(|| ArchiveError::invalid(&summary, format!("no column `{n}`")))
     };
-    let (ids, status) = (col("run_id")?, col("status")?);
+    let (ids, status) = (col(crate::vocab::RUN_ID)?, col(crate::vocab::STATUS)?);
     let mesh_ids: Vec<String> = manifest.meshes.iter().map(|m| m.id.clone()).collect();
     let mut out = Vec::new();
     for i in 0..table.rows() {
@@ -130,7 +132,7 @@ fn campaign_records(dir: &Path, from_trajectories: bool) -> Result<Vec<Record>, 
         for (k, m) in manifest.meshes.iter().enumerate() {
             let peak = match &recomputed {
                 Some(p) => Some(p[k]),
-                None => col(&format!("{}_peak_kv", m.id))?.f64(i),
+                None => col(&Col::mesh(&m.id, MeshMetric::PeakKv).name())?.f64(i),
             };
             peaks.insert(m.id.clone(), (m.stage, peak));
         }
@@ -199,7 +201,11 @@ fn run_record(dir: &Path, from_trajectories: bool) -> Result<Record, Error> {
 /// resolution, so it can miss the right-hand limits at jumps that the summaries include.
 fn trajectory_peaks(run_dir: &Path, meshes: &[String]) -> Result<Vec<f64>, Error> {
     let path = archive::trajectory_path(run_dir)?;
-    let columns: Vec<String> = meshes.iter().map(|m| format!("{m}_kv")).collect();
+    let kv = crate::sample::MeshQuantity::Kv.name();
+    let columns: Vec<String> = meshes
+        .iter()
+        .map(|m| crate::vocab::trajectory_column(m, kv))
+        .collect();
     let s = archive::read_signals(&path, &columns, Window::default())?;
     Ok(s.values
         .iter()
@@ -212,12 +218,12 @@ fn per_run(records: &[Record], with_source: bool) -> Table {
     let mut push = |name: String, col: Column| t.push(name, col);
     if with_source {
         push(
-            "source".into(),
+            Col::Source.name(),
             Column::Str(records.iter().map(|r| Some(r.source.clone())).collect()),
         );
     }
     push(
-        "run_id".into(),
+        Col::RunId.name(),
         Column::Str(records.iter().map(|r| Some(r.run_id.clone())).collect()),
     );
     let mut params: Vec<String> = Vec::new();
@@ -253,12 +259,12 @@ fn per_run(records: &[Record], with_source: bool) -> Table {
         );
     }
     push(
-        "status".into(),
+        Col::Status.name(),
         Column::Str(records.iter().map(|r| Some(r.status.clone())).collect()),
     );
     for m in records[0].peaks.keys() {
         push(
-            format!("{m}_peak_kv"),
+            Col::mesh(m, MeshMetric::PeakKv).name(),
             Column::F64(
                 records
                     .iter()
@@ -269,7 +275,11 @@ fn per_run(records: &[Record], with_source: bool) -> Table {
     }
     for stage in stage_peaks(&records[0]).keys() {
         push(
-            format!("stage{stage}_peak_kv"),
+            Col::Stage {
+                stage: *stage,
+                metric: MeshMetric::PeakKv,
+            }
+            .name(),
             Column::F64(
                 records
                     .iter()
@@ -310,13 +320,22 @@ fn grouped(records: &[Record], by: &[String]) -> Result<Table, Error> {
             _ => Column::Str(groups.keys().map(|k| Some(k[j].clone())).collect()),
         });
     }
-    t.names.push("runs".into());
+    t.names.push(Col::Runs.name());
     t.columns.push(Column::I64(
         groups.values().map(|g| Some(g.len() as i64)).collect(),
     ));
+    let meshes: Vec<&str> = records[0].peaks.keys().map(String::as_str).collect();
     for (name, col) in flat.names.iter().zip(&flat.columns) {
-        if name.ends_with("_peak_kv") {
-            t.names.push(format!("best_{name}"));
+        let peak = match Col::parse(name, &meshes) {
+            Some(c @ (Col::Mesh { metric, .. } | Col::Stage { metric, .. }))
+                if metric == MeshMetric::PeakKv =>
+            {
+                Some(c)
+            }
+            _ => None,
+        };
+        if let Some(c) = peak {
+            t.names.push(Col::Best(Box::new(c)).name());
             t.columns.push(Column::F64(
                 groups
                     .values()

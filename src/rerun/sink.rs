@@ -23,6 +23,7 @@ use crate::archive::run_summary::AxisValue;
 use crate::error::OutputError;
 use crate::sample::{GearQuantity, Sample};
 use crate::sinks::{RunEnd, Sink, SinkContext};
+use crate::vocab::MeshMetric;
 use arrow::array::Float64Array;
 use rerun::{RecordingStream, TimeColumn};
 use std::path::Path;
@@ -188,11 +189,10 @@ impl Sink for RerunSink {
         }
         let mut results: Vec<(String, AxisValue)> = Vec::new();
         for m in &end.metrics.meshes {
-            results.push((format!("{}_peak_kv", m.id), AxisValue::Float(m.peak_kv)));
-            results.push((
-                format!("{}_separation_fraction", m.id),
-                AxisValue::Float(m.separation_fraction),
-            ));
+            for metric in [MeshMetric::PeakKv, MeshMetric::SeparationFraction] {
+                let name = crate::vocab::Column::mesh(&m.id, metric).name();
+                results.push((name, AxisValue::Float(m.value(metric))));
+            }
         }
         self.rec
             .send_property(

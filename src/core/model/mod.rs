@@ -55,11 +55,19 @@ impl Dof {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum DofFamily {
     Torsional,
     Lateral,
     Axial,
+}
+
+impl DofFamily {
+    /// The name in `geardyn modes` and a manifest (its serde name).
+    pub fn name(self) -> String {
+        crate::vocab::serde_name(&self)
+    }
 }
 
 /// Index of (gear, dof) in q.

@@ -3,7 +3,7 @@
 
 use super::{Dof, DofFamily, MeshModel, Model, ModelError, dof_at};
 use nalgebra::DMatrix;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Largest model `modes` analyses: dense eigen-decompositions of n and 2n DOF (1024 DOF take a
 /// few seconds; a real gearbox has well under 200).
@@ -22,12 +22,12 @@ const MESH_LISTED: f64 = 1e-3;
 /// A gear is listed with a mode when it holds this share of the mode's kinetic energy.
 const GEAR_SHARE: f64 = 0.1;
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Mode {
     pub index: usize,
     pub frequency_hz: f64,
-    /// "torsional", "lateral" or "axial": the largest kinetic-energy share.
-    pub family: String,
+    /// The largest kinetic-energy share.
+    pub family: DofFamily,
     pub torsional_fraction: f64,
     pub lateral_fraction: f64,
     pub axial_fraction: f64,
@@ -66,80 +66,23 @@ pub fn modes(model: &Model) -> Result<Vec<Mode>, ModelError> {
         .iter()
         .enumerate()
         .map(|(rank, &e)| {
-            let omega = eig.eigenvalues[e].max(0.0).sqrt();
+            let omega_sq = eig.eigenvalues[e].max(0.0);
             // Mass-normalised coordinates: phi_i^2 is DOF i's share of kinetic energy.
-            let phi = eig.eigenvectors.column(e);
-            let share = |pred: &dyn Fn(usize) -> bool| -> f64 {
-                (0..n).filter(|&i| pred(i)).map(|i| phi[i] * phi[i]).sum()
-            };
-            let family_of = |i: usize| dof_at(i).1.family();
-            let t = share(&|i| family_of(i) == DofFamily::Torsional);
-            let l = share(&|i| family_of(i) == DofFamily::Lateral);
-            let a = share(&|i| family_of(i) == DofFamily::Axial);
-            let family = if t >= l && t >= a {
-                "torsional"
-            } else if l >= a {
-                "lateral"
-            } else {
-                "axial"
-            };
-            let mut per_gear: Vec<(usize, f64)> = (0..model.gears.len())
-                .map(|g| {
-                    (
-                        g,
-                        Dof::ALL
-                            .iter()
-                            .map(|&d| phi[super::dof_index(g, d)].powi(2))
-                            .sum(),
-                    )
-                })
-                .collect();
-            per_gear.sort_by(|a, b| b.1.total_cmp(&a.1));
-            let gears = per_gear
-                .iter()
-                .filter(|(_, s)| *s >= GEAR_SHARE)
-                .map(|(g, _)| model.gears[*g].id.clone())
-                .collect();
+            let phi: Vec<f64> = eig.eigenvectors.column(e).iter().copied().collect();
+            let (family, [t, l, a]) = family_shares(&phi);
             // Physical shape x = M^-1/2 phi; strain energy x^T K x = omega^2 (phi normalised).
-            let x: Vec<f64> = (0..n).map(|i| phi[i] * m_inv_sqrt[i]).collect();
-            let mesh_energy: Vec<f64> = model
-                .meshes
-                .iter()
-                .map(|m| {
-                    let delta: f64 = m
-                        .common
-                        .dofs
-                        .iter()
-                        .zip(&m.common.coef)
-                        .map(|(&d, c)| c * x[d])
-                        .sum();
-                    m.k_mean_n_m() * delta * delta
-                })
-                .collect();
-            let strain = eig.eigenvalues[e].max(0.0);
-            let fraction = |e: f64| if strain > 0.0 { e / strain } else { 0.0 };
-            let in_meshes: f64 = mesh_energy.iter().sum();
-            let mut per_mesh: Vec<(usize, f64)> = mesh_energy
-                .iter()
-                .map(|&e| if in_meshes > 0.0 { e / in_meshes } else { 0.0 })
-                .enumerate()
-                .collect();
-            per_mesh.sort_by(|a, b| b.1.total_cmp(&a.1));
+            let x: Vec<f64> = phi.iter().zip(&m_inv_sqrt).map(|(p, m)| p * m).collect();
+            let (mesh_strain_fraction, meshes) = mesh_strain(model, &x, omega_sq);
             Mode {
-                mesh_strain_fraction: fraction(in_meshes),
-                // A mode the meshes barely deform lists none (its split would be round-off).
-                meshes: per_mesh
-                    .iter()
-                    .filter(|(_, s)| *s >= GEAR_SHARE && fraction(in_meshes) >= MESH_LISTED)
-                    .map(|(m, _)| model.meshes[*m].common.id.clone())
-                    .collect(),
+                mesh_strain_fraction,
+                meshes,
                 index: rank + 1,
-                frequency_hz: omega / std::f64::consts::TAU,
-                family: family.into(),
+                frequency_hz: omega_sq.sqrt() / std::f64::consts::TAU,
+                family,
                 torsional_fraction: t,
                 lateral_fraction: l,
                 axial_fraction: a,
-                gears,
+                gears: gears_of(model, &phi),
                 damping_ratio: if rank == 0 {
                     None
                 } else {
@@ -148,6 +91,82 @@ pub fn modes(model: &Model) -> Result<Vec<Mode>, ModelError> {
             }
         })
         .collect())
+}
+
+/// A mass-normalised mode shape's kinetic-energy shares (torsional, lateral, axial), and the
+/// family of the largest.
+fn family_shares(phi: &[f64]) -> (DofFamily, [f64; 3]) {
+    let share = |family: DofFamily| -> f64 {
+        (0..phi.len())
+            .filter(|&i| dof_at(i).1.family() == family)
+            .map(|i| phi[i] * phi[i])
+            .sum()
+    };
+    let (t, l, a) = (
+        share(DofFamily::Torsional),
+        share(DofFamily::Lateral),
+        share(DofFamily::Axial),
+    );
+    let family = if t >= l && t >= a {
+        DofFamily::Torsional
+    } else if l >= a {
+        DofFamily::Lateral
+    } else {
+        DofFamily::Axial
+    };
+    (family, [t, l, a])
+}
+
+/// The gears holding at least [`GEAR_SHARE`] of the mode's kinetic energy, largest first.
+fn gears_of(model: &Model, phi: &[f64]) -> Vec<String> {
+    let mut per_gear: Vec<(usize, f64)> = (0..model.gears.len())
+        .map(|g| {
+            let energy = Dof::ALL
+                .iter()
+                .map(|&d| phi[super::dof_index(g, d)].powi(2))
+                .sum();
+            (g, energy)
+        })
+        .collect();
+    per_gear.sort_by(|a, b| b.1.total_cmp(&a.1));
+    per_gear
+        .iter()
+        .filter(|(_, s)| *s >= GEAR_SHARE)
+        .map(|(g, _)| model.gears[*g].id.clone())
+        .collect()
+}
+
+/// The share of the mode's strain energy (omega^2 for a mass-normalised shape) in the mesh
+/// springs, and the meshes holding at least [`GEAR_SHARE`] of it, largest first; none for a
+/// mode the meshes barely deform (its split would be round-off).
+fn mesh_strain(model: &Model, x: &[f64], strain: f64) -> (f64, Vec<String>) {
+    let mesh_energy: Vec<f64> = model
+        .meshes
+        .iter()
+        .map(|m| {
+            let c = &m.common;
+            let delta: f64 = c.dofs.iter().zip(&c.coef).map(|(&d, g)| g * x[d]).sum();
+            m.k_mean_n_m() * delta * delta
+        })
+        .collect();
+    let in_meshes: f64 = mesh_energy.iter().sum();
+    let fraction = if strain > 0.0 {
+        in_meshes / strain
+    } else {
+        0.0
+    };
+    let mut per_mesh: Vec<(usize, f64)> = mesh_energy
+        .iter()
+        .map(|&e| if in_meshes > 0.0 { e / in_meshes } else { 0.0 })
+        .enumerate()
+        .collect();
+    per_mesh.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let meshes = per_mesh
+        .iter()
+        .filter(|(_, s)| *s >= GEAR_SHARE && fraction >= MESH_LISTED)
+        .map(|(m, _)| model.meshes[*m].common.id.clone())
+        .collect();
+    (fraction, meshes)
 }
 
 /// zeta = -Re(s)/|s| of the oscillatory eigenvalues of the first-order system, in ascending |s|

@@ -109,6 +109,12 @@ fn check_ids(c: &mut Checker, sc: &Scenario) {
         for id in ids {
             let path = format!("{table}.{id}");
             c.name(&path, id);
+            // A mesh id owns summary columns (`<mesh>_peak_kv`) beside the stages' own.
+            if *table == "meshes"
+                && let Some(m) = crate::vocab::ambiguous_owner(id)
+            {
+                c.fail(&path, format!("invalid id: {m}"));
+            }
             if let Some((other, _)) = seen.iter().find(|(_, s)| *s == id.as_str()) {
                 c.fail(
                     &path,
