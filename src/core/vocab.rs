@@ -200,6 +200,16 @@ pub enum Column {
 }
 
 impl Column {
+    /// The columns that belong to no mesh, stage or run metric.
+    pub const FIXED: [Column; 6] = [
+        Column::RunId,
+        Column::Status,
+        Column::Error,
+        Column::Direction,
+        Column::Source,
+        Column::Runs,
+    ];
+
     pub fn mesh(mesh: &str, metric: MeshMetric) -> Self {
         Column::Mesh {
             mesh: mesh.to_string(),
@@ -227,15 +237,7 @@ impl Column {
     /// The column a name spells, given the meshes of the archive (ids may contain `_`, so the
     /// owner is found among them, not by splitting). None: an axis, or no column of geardyn.
     pub fn parse(name: &str, meshes: &[&str]) -> Option<Column> {
-        let fixed = [
-            Column::RunId,
-            Column::Status,
-            Column::Error,
-            Column::Direction,
-            Column::Source,
-            Column::Runs,
-        ];
-        if let Some(c) = fixed.into_iter().find(|c| c.name() == name) {
+        if let Some(c) = Column::FIXED.into_iter().find(|c| c.name() == name) {
             return Some(c);
         }
         if let Some(m) = RunMetric::ALL.into_iter().find(|m| m.name() == name) {
@@ -285,14 +287,7 @@ impl Column {
 /// Every column name a summary or a query result can have for these meshes and stages: no
 /// campaign axis may take one.
 pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
-    let mut columns = vec![
-        Column::RunId,
-        Column::Status,
-        Column::Error,
-        Column::Direction,
-        Column::Source,
-        Column::Runs,
-    ];
+    let mut columns = Column::FIXED.to_vec();
     for m in meshes {
         columns.extend(MeshMetric::ALL.map(|metric| Column::mesh(m, metric)));
     }
