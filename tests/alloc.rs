@@ -1,17 +1,29 @@
 //! No heap allocation inside the stepping loop: a counting allocator shows that the number of
-//! allocations of a run does not grow with its length.
+//! allocations of a run does not grow with its length. It counts the allocations of the
+//! calling thread only, so the other tests of the binary, running beside it, do not count.
 
-mod common;
+use crate::common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Const-initialised and without a destructor: reading it never allocates.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Allocations of this thread so far.
+fn allocations() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // `try_with`: a thread being torn down has no counter left; its allocations are not
+        // the stepping loop's.
+        let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -33,7 +45,7 @@ fn allocations_of(
         format!("solver.record_cycles={cycles}"),
         format!("solver.integrator=\"{integrator}\""),
     ]);
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocations();
     let mut sim = geardyn::solver::Simulation::new(&m).unwrap();
     let mut rows = 0u64;
     sim.run_on(isa, &mut |_: &geardyn::sample::Sample| {
@@ -41,7 +53,7 @@ fn allocations_of(
         Ok::<(), std::convert::Infallible>(())
     })
     .unwrap();
-    ALLOCS.load(Ordering::Relaxed) - before
+    allocations() - before
 }
 
 #[test]

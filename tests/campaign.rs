@@ -1,7 +1,7 @@
 //! Campaigns: matrix expansion, stable ids, failures recorded, kill -9 and resume, refusal of a
 //! changed definition.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, dong_dir, geardyn};
 use geardyn::archive::AxisValue;

@@ -1,6 +1,6 @@
 //! `geardyn run` end to end: files, columns, units, row count, summary.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, geardyn};
 use parquet::file::reader::{FileReader, SerializedFileReader};

@@ -2,7 +2,7 @@
 //! section 7, tests T11, T15, T16 and the reductions R1 and I6): each reduces to a model that
 //! is already verified, or to a closed form.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, example_model, geardyn, model, model_from_str, ok, refused, s, series};
 use common::{columns, compiled_at, simulate, trains};

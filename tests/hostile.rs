@@ -2,7 +2,7 @@
 //! Each test replays one class of the defects found by probing the binary, with a time bound
 //! (a hang fails the test instead of stalling it).
 
-mod common;
+use crate::common;
 
 use common::{TempDir, dong_dir, ok, refused, scenario_path, summary_text};
 use std::ffi::OsString;

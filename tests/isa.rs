@@ -4,7 +4,7 @@
 //! On a CPU without AVX2 both runs take the baseline code and the test passes trivially (it
 //! says so).
 
-mod common;
+use crate::common;
 
 use geardyn::model::Model;
 use geardyn::solver::{Isa, Simulation};

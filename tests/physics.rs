@@ -1,6 +1,6 @@
 //! Physics checks of MODEL.md section 6. Every tolerance is named with the reason for its size.
 
-mod common;
+use crate::common;
 
 use common::{constant_stiffness, model, model_from_str, s, series, simulate};
 use geardyn::model::modes::modes;

@@ -1,6 +1,6 @@
 //! Query and plot commands end to end: answers, figures, and clear errors for bad input.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, geardyn, ok, refused};
 use std::path::{Path, PathBuf};
@@ -109,8 +109,7 @@ fn spectrum_reports_mesh_lines() {
 
 /// A PNG file of this size (what is drawn where is tested on the figures' geometry).
 fn png_check(path: &Path, size: (u32, u32)) {
-    let img = image::open(path).unwrap().to_rgb8();
-    assert_eq!(img.dimensions(), size, "{}", path.display());
+    assert_eq!(common::png_size(path), size, "{}", path.display());
 }
 
 #[test]

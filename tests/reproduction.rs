@@ -2,7 +2,7 @@
 //! window): each stage's peak Kv depends mostly on its own stage's modification amount, and the
 //! best amount lowers the peak well below rho = 0.
 
-mod common;
+use crate::common;
 
 use geardyn::campaign::{Campaign, CampaignOptions, run_campaign};
 

@@ -4,7 +4,7 @@
 //! against shared/ when that stands beside the clone), and bad input is refused before anything
 //! runs, with the field and its line.
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
 

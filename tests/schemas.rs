@@ -1,7 +1,7 @@
 //! schemas/ describes what the code writes: the Parquet columns (trajectory_columns.json) and
 //! the MCAP messages (geardyn.proto). Both are checked against the code and the README.
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
 

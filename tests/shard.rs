@@ -1,7 +1,7 @@
 //! Sharding: the partition, the Slurm array mapping, concurrent shards into one directory and
 //! the merge.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, geardyn};
 use geardyn::campaign::Shard;

@@ -2,7 +2,7 @@
 //! branch, a backlash oscillator two; a killed chain resumes to the same archive, and shards
 //! take whole chains.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, geardyn, ok, summary_rows, summary_text, trains};
 use std::path::{Path, PathBuf};

@@ -287,9 +287,7 @@ mod tests {
             }
         }
         type Row<'a> = (f64, f64, &'a str);
-        let col = |f: &dyn Fn(&Row) -> Option<f64>| {
-            Column::F64(rows.iter().map(f).collect())
-        };
+        let col = |f: &dyn Fn(&Row) -> Option<f64>| Column::F64(rows.iter().map(f).collect());
         t.push("speed_rpm", col(&|r| Some(r.0)));
         t.push("rho_um", col(&|r| Some(r.1)));
         t.push(

@@ -268,3 +268,17 @@ pub fn max_kv_difference(make: &dyn Fn(&[String]) -> Model, sets: &[&str], mesh:
         .map(|i| (a[i] - b[i]).abs())
         .fold(0.0, f64::max)
 }
+
+/// Width and height of a PNG file, from its signature and IHDR chunk (the first 24 bytes:
+/// signature, chunk length, `IHDR`, width and height big-endian); panics if it is no PNG.
+pub fn png_size(path: &Path) -> (u32, u32) {
+    const SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        bytes.len() >= 24 && bytes[..8] == SIGNATURE && &bytes[12..16] == b"IHDR",
+        "{}: not a PNG file",
+        path.display()
+    );
+    let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+    (be(16), be(20))
+}

@@ -1,0 +1,18 @@
+//! The integration tests, one binary (one link, one harness): each module below is a former
+//! test file, `common` is the shared harness and its catalogue of test trains.
+
+mod common;
+
+mod alloc;
+mod campaign;
+mod cli_run;
+mod contact;
+mod hostile;
+mod isa;
+mod physics;
+mod query_plot;
+mod reproduction;
+mod scenario;
+mod schemas;
+mod shard;
+mod sweep;
