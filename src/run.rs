@@ -143,8 +143,8 @@ pub fn write_run(
     let sinks = create_sinks(dir, &ctx, opts)?;
     let start =
         match opts.chain.as_ref().and_then(|c| c.from.as_ref()) {
-            Some(state) => Some(state.start_vector(&dof_labels(model)).map_err(|m| {
-                SimError::StartState(format!("state of run {}: {m}", state.run_id))
+            Some(state) => Some(state.start_vector(&dof_labels(model)).map_err(|e| {
+                SimError::StartState(format!("state of run {}: {e}", state.run_id))
             })?),
             None => None,
         };

@@ -34,6 +34,26 @@ fn bytes_per_raw_byte(format: Format) -> f64 {
     }
 }
 
+/// An estimate beyond the limits.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error(
+    "estimated work: {} run(s), {:.3e} integration steps (about {} of one core), {} of trajectory files; \
+     the limits are {:.1e} steps and {}. Check the step count, cycles and axes, or pass --yes to run it anyway",
+    work.runs,
+    work.steps as f64,
+    human_duration(work.steps as f64 * STEP_CPU_S),
+    human_bytes(work.bytes),
+    limits.max_steps as f64,
+    human_bytes(limits.max_bytes)
+)]
+pub struct TooMuchWork {
+    pub work: Work,
+    pub limits: WorkLimits,
+}
+
+/// CPU time of one integration step of the Dong train on one core, for the estimate [s].
+const STEP_CPU_S: f64 = 0.7e-6;
+
 /// The estimated cost of some runs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Work {
@@ -85,18 +105,12 @@ impl Work {
     }
 
     /// Refuse beyond `limits`, naming the estimate and how to go on.
-    pub fn check(&self, limits: &WorkLimits) -> Result<(), String> {
+    pub fn check(&self, limits: &WorkLimits) -> Result<(), TooMuchWork> {
         if self.steps > limits.max_steps || self.bytes > limits.max_bytes {
-            return Err(format!(
-                "estimated work: {} run(s), {:.3e} integration steps (about {} of one core), {} of trajectory files; \
-                 the limits are {:.1e} steps and {}. Check the step count, cycles and axes, or pass --yes to run it anyway",
-                self.runs,
-                self.steps as f64,
-                human_duration(self.steps as f64 * 0.7e-6),
-                human_bytes(self.bytes),
-                limits.max_steps as f64,
-                human_bytes(limits.max_bytes)
-            ));
+            return Err(TooMuchWork {
+                work: *self,
+                limits: *limits,
+            });
         }
         Ok(())
     }

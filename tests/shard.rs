@@ -52,7 +52,7 @@ fn slurm(vars: &[(&str, &str)]) -> Result<Shard, String> {
         .iter()
         .map(|(k, v)| (k.to_string(), v.to_string()))
         .collect();
-    from_slurm(|k| env.get(k).cloned())
+    from_slurm(|k| env.get(k).cloned()).map_err(|e| e.to_string())
 }
 
 fn array(id: i64, min: i64, step: Option<i64>, count: i64) -> Result<Shard, String> {

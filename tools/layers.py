@@ -5,6 +5,7 @@ uses which, the import circles (strongly connected components) and the longest f
     tools/layers.py              # circles, per crate, and the 10 longest functions
     tools/layers.py --edges      # every module -> module use, with the file that makes it
     tools/layers.py --long 80    # every function over 80 lines
+    tools/layers.py --check      # exit 1 on an import circle or a function over MAX_FN_LINES
 
 A use is any `crate::<module>` path (in a `use`, a `use crate::{a, b}` group or inline in
 code) and, in the geardyn crate, any `geardyn_core::<module>`; `super::` stays inside a module.
@@ -18,6 +19,8 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+# The longest a function of src may be (the guide's rule; no exceptions are needed today).
+MAX_FN_LINES = 80
 CRATES = {"geardyn": ROOT / "src", "core": ROOT / "src" / "core"}
 CORE_MODULES = {p.stem if p.is_file() else p.name
                 for p in (ROOT / "src" / "core").iterdir()
@@ -162,7 +165,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--edges", action="store_true", help="list every module -> module use")
     ap.add_argument("--long", type=int, metavar="N", help="list every function over N lines")
+    ap.add_argument("--check", action="store_true",
+                    help=f"fail on an import circle or a function over {MAX_FN_LINES} lines")
     a = ap.parse_args()
+    if a.check:
+        return check()
     for crate in CRATES:
         edges = graph(crate)
         print(f"# {crate}: {len(set(edges) | {d for e in edges.values() for d in e})} modules")
@@ -186,5 +193,15 @@ def main():
             print(f"  {n:4} {at} {name}")
 
 
+def check():
+    problems = [f"import circle in {crate}: {' <-> '.join(c)}"
+                for crate in CRATES for c in circles(graph(crate))]
+    problems += [f"{at} {name}: {n} lines (at most {MAX_FN_LINES})"
+                 for n, at, name in functions("core") + functions("geardyn") if n > MAX_FN_LINES]
+    for p in problems:
+        print(p)
+    return 1 if problems else 0
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

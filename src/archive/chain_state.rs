@@ -34,22 +34,33 @@ pub struct ChainState {
     pub v: Vec<f64>,
 }
 
+/// Why a stored state cannot start a model.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum StateMismatch {
+    #[error("it holds degrees of freedom {stored:?}, the model has {model:?}")]
+    Dofs {
+        stored: Vec<String>,
+        model: Vec<String>,
+    },
+    #[error("{q} displacements and {v} velocities for {n} degrees of freedom")]
+    Lengths { q: usize, v: usize, n: usize },
+}
+
 impl ChainState {
     /// `q` then `v`, as the solver takes them, if the state has the `dofs` given.
-    pub fn start_vector(&self, dofs: &[String]) -> Result<Vec<f64>, String> {
+    pub fn start_vector(&self, dofs: &[String]) -> Result<Vec<f64>, StateMismatch> {
         if self.dofs != dofs {
-            return Err(format!(
-                "it holds degrees of freedom {:?}, the model has {:?}",
-                self.dofs, dofs
-            ));
+            return Err(StateMismatch::Dofs {
+                stored: self.dofs.clone(),
+                model: dofs.to_vec(),
+            });
         }
         if self.q.len() != dofs.len() || self.v.len() != dofs.len() {
-            return Err(format!(
-                "{} displacements and {} velocities for {} degrees of freedom",
-                self.q.len(),
-                self.v.len(),
-                dofs.len()
-            ));
+            return Err(StateMismatch::Lengths {
+                q: self.q.len(),
+                v: self.v.len(),
+                n: dofs.len(),
+            });
         }
         Ok(self.q.iter().chain(&self.v).copied().collect())
     }

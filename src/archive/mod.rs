@@ -85,13 +85,24 @@ pub enum RunState {
     NotDone { reason: Option<String> },
 }
 
+/// Why a readable run summary is not the one a campaign point expects.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ForeignRun {
+    #[error("belongs to run {0}")]
+    OtherRun(String),
+    #[error("was made with other overrides or another base scenario")]
+    OtherInputs,
+    #[error("names no campaign run")]
+    NoCampaignRun,
+}
+
 impl RunState {
     pub fn is_done(&self) -> bool {
         matches!(self, RunState::Done(_))
     }
 
     /// Read the run in `dir`; `belongs` checks that a readable summary is this point's.
-    pub fn of(dir: &Path, belongs: impl Fn(&RunSummary) -> Result<(), String>) -> Self {
+    pub fn of(dir: &Path, belongs: impl Fn(&RunSummary) -> Result<(), ForeignRun>) -> Self {
         match read_run_summary(dir) {
             Ok(None) => RunState::NotDone { reason: None },
             Ok(Some(s)) => match belongs(&s) {

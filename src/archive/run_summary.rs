@@ -94,9 +94,9 @@ pub struct RunIdentity {
     pub overrides: Vec<String>,
     /// SHA-256 of the campaign's base.toml.
     pub base_fingerprint: String,
-    /// Continuation sweeps: the direction of the point's chain (`up` or `down`).
+    /// Continuation sweeps: the direction of the point's chain.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub direction: Option<String>,
+    pub direction: Option<super::manifest::Direction>,
 }
 
 /// The scenario a run used.
@@ -211,6 +211,15 @@ pub struct RunSummary {
     pub metrics: Option<RunMetrics>,
 }
 
+/// A summary geardyn would not have written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum IncompleteSummary {
+    #[error("status ok without metrics, facts or output")]
+    OkWithoutResults,
+    #[error("status failed without an error")]
+    FailedWithoutError,
+}
+
 impl RunSummary {
     /// The record of a failed run.
     pub fn failed(run: Option<RunIdentity>, error: String) -> Self {
@@ -228,16 +237,14 @@ impl RunSummary {
 
     /// An ok run has facts, output and metrics; a failed one an error. Anything else is not a
     /// record geardyn wrote.
-    fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), IncompleteSummary> {
         match self.status {
             RunStatus::Ok
                 if self.metrics.is_none() || self.facts.is_none() || self.output.is_none() =>
             {
-                Err("status ok without metrics, facts or output".into())
+                Err(IncompleteSummary::OkWithoutResults)
             }
-            RunStatus::Failed if self.error.is_none() => {
-                Err("status failed without an error".into())
-            }
+            RunStatus::Failed if self.error.is_none() => Err(IncompleteSummary::FailedWithoutError),
             _ => Ok(()),
         }
     }

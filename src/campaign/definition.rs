@@ -157,7 +157,8 @@ pub struct Campaign {
     pub combine: Combine,
     /// The campaign file as written.
     pub text: String,
-    pub base_text: String,
+    /// The base, parsed once; its resolved text is what base.toml stores
+    /// ([`Campaign::base_text`]).
     pub base: Base,
     pub constant: Vec<Override>,
     pub axes: Vec<Axis>,
@@ -165,8 +166,6 @@ pub struct Campaign {
     pub points: Vec<RunPoint>,
     /// Mesh ids and stages of the base.
     pub meshes: Vec<MeshInfo>,
-    pub mesh_ids: Vec<String>,
-    pub continued_discard_cycles: Option<u64>,
     /// Along continuation chains: the discard counts every point actually uses.
     pub chain_discard: Option<ChainDiscard>,
     /// SHA-256 over everything that decides the runs' results and ids.
@@ -174,6 +173,11 @@ pub struct Campaign {
 }
 
 impl Campaign {
+    /// The base scenario's resolved text (its tables inline): what base.toml stores.
+    pub fn base_text(&self) -> &str {
+        &self.base.valid().provenance().resolved_toml
+    }
+
     pub fn load(path: &Path) -> Result<Self, InputErrors> {
         let origin = path.display().to_string();
         let text = scenario::read_input(path, "campaign")?;
@@ -215,7 +219,6 @@ impl Campaign {
         let base = Base::parse_in(&base_text, &base_origin, base_dir.as_deref())?;
         let base_text = base.valid().provenance().resolved_toml.clone();
         let meshes = mesh_infos(base.valid());
-        let mesh_ids: Vec<String> = meshes.iter().map(|m| m.id.clone()).collect();
         let stages: Vec<u32> = (1..=meshes.iter().map(|m| m.stage).max().unwrap_or(1)).collect();
 
         let mut errors = Vec::new();
@@ -223,7 +226,7 @@ impl Campaign {
         let mut constant = Vec::new();
         flatten(&file.set, &mut Vec::new(), &mut constant);
         let reserved = crate::vocab::reserved_names(
-            &mesh_ids.iter().map(String::as_str).collect::<Vec<_>>(),
+            &meshes.iter().map(|m| m.id.as_str()).collect::<Vec<_>>(),
             &stages,
         );
         let axes = build_axes(&file.axis, &map, &reserved, &mut errors);
@@ -262,15 +265,12 @@ impl Campaign {
             description: file.campaign.description,
             combine: file.campaign.combine,
             text: text.to_string(),
-            base_text,
             base,
             constant,
             axes,
             output: file.output,
             points,
             meshes,
-            mesh_ids,
-            continued_discard_cycles: file.campaign.continued_discard_cycles,
             chain_discard,
             fingerprint,
         })
@@ -649,7 +649,7 @@ fn axis_values(a: &AxisFile) -> Result<Vec<AxisValue>, (&'static str, String)> {
         (None, Some(from), Some(to), Some(steps)) if (1..=MAX_AXIS_VALUES).contains(&steps) => {
             spaced(from, to, steps, a.spacing)
                 .map(|v| v.into_iter().map(AxisValue::Float).collect())
-                .map_err(|m| ("from", m))
+                .map_err(|e| ("from", e.to_string()))
         }
         _ => Err((
             "",
@@ -661,10 +661,19 @@ fn axis_values(a: &AxisFile) -> Result<Vec<AxisValue>, (&'static str, String)> {
     }
 }
 
+/// Why an axis's values cannot be spaced as asked.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum SpacingError {
+    #[error("from and to must be finite")]
+    NotFinite,
+    #[error("log spacing needs from > 0 and to > 0, got {from} and {to}")]
+    LogOfNonPositive { from: f64, to: f64 },
+}
+
 /// `steps` values from `from` to `to` inclusive, linearly or geometrically spaced.
-pub fn spaced(from: f64, to: f64, steps: u32, spacing: Spacing) -> Result<Vec<f64>, String> {
+pub fn spaced(from: f64, to: f64, steps: u32, spacing: Spacing) -> Result<Vec<f64>, SpacingError> {
     if !from.is_finite() || !to.is_finite() {
-        return Err("from and to must be finite".into());
+        return Err(SpacingError::NotFinite);
     }
     if steps == 1 {
         return Ok(vec![from]);
@@ -682,9 +691,7 @@ pub fn spaced(from: f64, to: f64, steps: u32, spacing: Spacing) -> Result<Vec<f6
             .collect()),
         Spacing::Log => {
             if from <= 0.0 || to <= 0.0 {
-                return Err(format!(
-                    "log spacing needs from > 0 and to > 0, got {from} and {to}"
-                ));
+                return Err(SpacingError::LogOfNonPositive { from, to });
             }
             let r = (to / from).ln();
             Ok((0..steps)

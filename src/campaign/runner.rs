@@ -12,7 +12,6 @@ use super::definition::{Campaign, RunPoint};
 use super::progress::Progress;
 use super::shard::Shard;
 use super::summary::{counts, write_summary_table};
-use crate::archive::RunState;
 use crate::archive::chain_state::{ChainState, read_chain_state};
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::format::Format;
@@ -25,6 +24,7 @@ use crate::archive::names::{
 };
 use crate::archive::run_summary::RunStatus;
 use crate::archive::run_summary::{RunIdentity, RunSummary};
+use crate::archive::{ForeignRun, RunState};
 use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
 use crate::rerun::RecordingInfo;
 use crate::run::{ChainStart, RunOptions, write_run};
@@ -93,24 +93,7 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     let (manifest, _lock) = prepare_dir(c, dir, opts.resume, sharded)?;
     let units = chains(c, opts.shard);
     let mine: Vec<&RunPoint> = units.iter().flatten().copied().collect();
-    let mut redone = Vec::new();
-    let todo: Vec<Vec<&RunPoint>> = units
-        .iter()
-        .map(|chain| {
-            chain
-                .iter()
-                .copied()
-                .filter(|p| match state(c, dir, p) {
-                    RunState::Done(_) => false,
-                    RunState::NotDone { reason } => {
-                        redone.extend(reason);
-                        true
-                    }
-                })
-                .collect::<Vec<_>>()
-        })
-        .filter(|chain: &Vec<&RunPoint>| !chain.is_empty())
-        .collect();
+    let (todo, redone) = pending(c, dir, &units);
     let todo_count: usize = todo.iter().map(Vec::len).sum();
     let name = if sharded {
         format!("{} shard {}", c.name, opts.shard)
@@ -128,50 +111,17 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
         .as_ref()
         .map(|l| super::overview::LiveOverview::new(c, l))
         .transpose()?;
-    let failed = AtomicU64::new(0);
-    let busy = AtomicU64::new(0);
-    let stop = AtomicBool::new(false);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs)
-        .build()
-        .map_err(|e| OutputError::new(dir, format!("cannot start worker threads: {e}")))?;
-    let results: Vec<Result<(), Error>> = pool.install(|| {
-        todo.par_iter()
-            .map(|chain| {
-                for p in chain {
-                    // After a fault anywhere, start nothing new: the campaign stops.
-                    if stop.load(Ordering::Acquire) {
-                        return Ok(());
-                    }
-                    let outcome = run_point(c, dir, p)
-                        .inspect_err(|_| stop.store(true, Ordering::Release))?;
-                    let is_failed = matches!(outcome, Outcome::Failed);
-                    let f = if is_failed {
-                        failed.fetch_add(1, Ordering::Relaxed) + 1
-                    } else {
-                        failed.load(Ordering::Relaxed)
-                    };
-                    if matches!(outcome, Outcome::Busy) {
-                        busy.fetch_add(1, Ordering::Relaxed);
-                        // The rest of a chain starts from this point: leave it to its owner.
-                        if p.chain.is_some() {
-                            return Ok(());
-                        }
-                    }
-                    progress.run_done(f, is_failed);
-                    if let Some(lv) = &live {
-                        lv.update(c, dir, false);
-                    }
-                }
-                Ok(())
-            })
-            .collect()
-    });
+    let workers = Workers {
+        campaign: c,
+        dir,
+        progress: &progress,
+        live: live.as_ref(),
+        tally: Tally::default(),
+    };
+    let result = workers.run(&todo, opts.jobs);
     progress.finish();
     // A fault (disk full, permissions) is not a run failure: stop and say so.
-    for r in results {
-        r?;
-    }
+    result?;
     let states: Vec<(&RunPoint, RunState)> = mine.iter().map(|p| (*p, state(c, dir, p))).collect();
     let counts = if sharded {
         counts(states.iter().map(|(_, s)| s))
@@ -184,10 +134,99 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     Ok(CampaignReport {
         counts,
         ran: todo_count,
-        busy: busy.load(Ordering::Relaxed) as usize,
+        busy: workers.tally.busy.load(Ordering::Relaxed) as usize,
         redone,
         wall_time_s: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The runs of each chain that are not done (chains with none left dropped), and why each run
+/// with a summary that is not its own is redone.
+fn pending<'a>(
+    c: &Campaign,
+    dir: &Path,
+    units: &[Vec<&'a RunPoint>],
+) -> (Vec<Vec<&'a RunPoint>>, Vec<String>) {
+    let mut redone = Vec::new();
+    let todo = units
+        .iter()
+        .map(|chain| {
+            chain
+                .iter()
+                .copied()
+                .filter(|p| match state(c, dir, p) {
+                    RunState::Done(_) => false,
+                    RunState::NotDone { reason } => {
+                        redone.extend(reason);
+                        true
+                    }
+                })
+                .collect::<Vec<_>>()
+        })
+        .filter(|chain| !chain.is_empty())
+        .collect();
+    (todo, redone)
+}
+
+/// What the worker threads share: counts, and the stop flag a fault raises.
+#[derive(Default)]
+struct Tally {
+    failed: AtomicU64,
+    busy: AtomicU64,
+    stop: AtomicBool,
+}
+
+/// The worker threads' view of the campaign.
+struct Workers<'a> {
+    campaign: &'a Campaign,
+    dir: &'a Path,
+    progress: &'a Progress,
+    live: Option<&'a super::overview::LiveOverview>,
+    tally: Tally,
+}
+
+impl Workers<'_> {
+    /// Run the chains on `jobs` threads, each chain in order; the first fault stops the
+    /// campaign (nothing new starts) and is returned.
+    fn run(&self, todo: &[Vec<&RunPoint>], jobs: usize) -> Result<(), Error> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs)
+            .build()
+            .map_err(|e| OutputError::new(self.dir, format!("cannot start worker threads: {e}")))?;
+        let results: Vec<Result<(), Error>> =
+            pool.install(|| todo.par_iter().map(|chain| self.chain(chain)).collect());
+        results.into_iter().collect()
+    }
+
+    fn chain(&self, chain: &[&RunPoint]) -> Result<(), Error> {
+        let (c, t) = (self.campaign, &self.tally);
+        for p in chain {
+            // After a fault anywhere, start nothing new: the campaign stops.
+            if t.stop.load(Ordering::Acquire) {
+                return Ok(());
+            }
+            let outcome =
+                run_point(c, self.dir, p).inspect_err(|_| t.stop.store(true, Ordering::Release))?;
+            let is_failed = matches!(outcome, Outcome::Failed);
+            let f = if is_failed {
+                t.failed.fetch_add(1, Ordering::Relaxed) + 1
+            } else {
+                t.failed.load(Ordering::Relaxed)
+            };
+            if matches!(outcome, Outcome::Busy) {
+                t.busy.fetch_add(1, Ordering::Relaxed);
+                // The rest of a chain starts from this point: leave it to its owner.
+                if p.chain.is_some() {
+                    return Ok(());
+                }
+            }
+            self.progress.run_done(f, is_failed);
+            if let Some(lv) = self.live {
+                lv.update(c, self.dir, false);
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The run identity a point's summary must carry.
@@ -198,7 +237,7 @@ fn identity(c: &Campaign, p: &RunPoint) -> RunIdentity {
         params: c.params(p),
         overrides: c.overrides(p).iter().map(|o| o.to_string()).collect(),
         base_fingerprint: c.base_fingerprint().to_string(),
-        direction: p.direction.map(|d| d.name().to_string()),
+        direction: p.direction,
     }
 }
 
@@ -208,9 +247,9 @@ pub(super) fn state(c: &Campaign, dir: &Path, p: &RunPoint) -> RunState {
     let expected = identity(c, p);
     RunState::of(&c.run_dir(dir, p), |s: &RunSummary| match &s.run {
         Some(id) if *id == expected => Ok(()),
-        Some(id) if id.run_id != expected.run_id => Err(format!("belongs to run {}", id.run_id)),
-        Some(_) => Err("was made with other overrides or another base scenario".into()),
-        None => Err("names no campaign run".into()),
+        Some(id) if id.run_id != expected.run_id => Err(ForeignRun::OtherRun(id.run_id.clone())),
+        Some(_) => Err(ForeignRun::OtherInputs),
+        None => Err(ForeignRun::NoCampaignRun),
     })
 }
 
@@ -283,7 +322,7 @@ pub fn write_definition(c: &Campaign, dir: &Path) -> Result<Manifest, OutputErro
             .map_err(|e| OutputError::io(dir, "cannot create", e))?;
     }
     crate::archive::atomic::write(&dir.join(CAMPAIGN_FILE), c.text.as_bytes())?;
-    crate::archive::atomic::write(&dir.join(BASE_FILE), c.base_text.as_bytes())?;
+    crate::archive::atomic::write(&dir.join(BASE_FILE), c.base_text().as_bytes())?;
     let m = new_manifest(c);
     m.write(dir)?;
     Ok(m)

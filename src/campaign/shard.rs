@@ -26,24 +26,55 @@ impl fmt::Display for Shard {
     }
 }
 
+/// Why a shard cannot be told: from `--shard K/N`, or from a Slurm array task.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    #[error("--shard `{0}`: expected K/N (e.g. 0/4) or auto")]
+    NotKOfN(String),
+    #[error("--shard `{given}`: {part} is not a number")]
+    NotANumber { given: String, part: &'static str },
+    #[error("--shard `{0}`: need 0 <= K < N")]
+    OutOfRange(String),
+    #[error("--shard auto: {0} is not set (not inside a Slurm array job?)")]
+    Unset(&'static str),
+    #[error("--shard auto: {name} = `{value}` is not an integer")]
+    NotAnInteger { name: &'static str, value: String },
+    #[error(
+        "--shard auto: SLURM_ARRAY_TASK_COUNT = {count} and SLURM_ARRAY_TASK_STEP = {step} must be >= 1"
+    )]
+    BadArray { count: i64, step: i64 },
+    #[error(
+        "--shard auto: array index {id} maps outside shards 0..{} (min {min}, step {step}, count {count}); \
+         use a contiguous or evenly stepped --array, or --shard K/N",
+        count - 1
+    )]
+    Unmapped {
+        id: i64,
+        min: i64,
+        step: i64,
+        count: i64,
+    },
+}
+
 impl FromStr for Shard {
-    type Err = String;
+    type Err = ShardError;
 
     /// `K/N` with 0 <= K < N.
-    fn from_str(s: &str) -> Result<Self, String> {
+    fn from_str(s: &str) -> Result<Self, ShardError> {
         let (k, n) = s
             .split_once('/')
-            .ok_or_else(|| format!("--shard `{s}`: expected K/N (e.g. 0/4) or auto"))?;
-        let index: usize = k
-            .trim()
-            .parse()
-            .map_err(|_| format!("--shard `{s}`: K is not a number"))?;
-        let count: usize = n
-            .trim()
-            .parse()
-            .map_err(|_| format!("--shard `{s}`: N is not a number"))?;
+            .ok_or_else(|| ShardError::NotKOfN(s.to_string()))?;
+        let number = |v: &str, part| {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|_| ShardError::NotANumber {
+                    given: s.to_string(),
+                    part,
+                })
+        };
+        let (index, count) = (number(k, "K")?, number(n, "N")?);
         if count == 0 || index >= count {
-            return Err(format!("--shard `{s}`: need 0 <= K < N"));
+            return Err(ShardError::OutOfRange(s.to_string()));
         }
         Ok(Shard { index, count })
     }
@@ -53,14 +84,12 @@ impl FromStr for Shard {
 /// SLURM_ARRAY_TASK_STEP and N = SLURM_ARRAY_TASK_COUNT, so `--array=1-3`, `--array=0-30:10` and
 /// any contiguous or evenly stepped range map onto 0..N-1. An index that maps elsewhere (an
 /// uneven list such as `--array=1,5,7`) is refused rather than silently skipping runs.
-pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Shard, String> {
-    let get = |name: &str| -> Result<i64, String> {
-        let v = var(name).ok_or_else(|| {
-            format!("--shard auto: {name} is not set (not inside a Slurm array job?)")
-        })?;
+pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Shard, ShardError> {
+    let get = |name: &'static str| -> Result<i64, ShardError> {
+        let v = var(name).ok_or(ShardError::Unset(name))?;
         v.trim()
             .parse()
-            .map_err(|_| format!("--shard auto: {name} = `{v}` is not an integer"))
+            .map_err(|_| ShardError::NotAnInteger { name, value: v })
     };
     let id = get("SLURM_ARRAY_TASK_ID")?;
     let min = get("SLURM_ARRAY_TASK_MIN")?;
@@ -71,17 +100,16 @@ pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Shard, String>
         None => 1,
     };
     if count < 1 || step < 1 {
-        return Err(format!(
-            "--shard auto: SLURM_ARRAY_TASK_COUNT = {count} and SLURM_ARRAY_TASK_STEP = {step} must be >= 1"
-        ));
+        return Err(ShardError::BadArray { count, step });
     }
     let offset = id.checked_sub(min).unwrap_or(-1);
     if offset < 0 || offset % step != 0 || offset / step >= count {
-        return Err(format!(
-            "--shard auto: array index {id} maps outside shards 0..{} (min {min}, step {step}, count {count}); \
-             use a contiguous or evenly stepped --array, or --shard K/N",
-            count - 1
-        ));
+        return Err(ShardError::Unmapped {
+            id,
+            min,
+            step,
+            count,
+        });
     }
     Ok(Shard {
         index: (offset / step) as usize,

@@ -32,7 +32,8 @@ fn absolute(p: &Path) -> std::io::Result<PathBuf> {
 
 /// A command-line value for a script, quoted; the option name is blamed if it is refused.
 fn quoted(option: &str, value: &str) -> Result<String, Error> {
-    shell_quote(value).map_err(|m| InputErrors::from(InputError::whole(option, m)).into())
+    shell_quote(value)
+        .map_err(|e| InputErrors::from(InputError::whole(option, e.to_string())).into())
 }
 
 /// A `#SBATCH --flag=value` line: sbatch reads these itself, so the value must be one plain
@@ -136,19 +137,31 @@ pub fn write_scripts(
     Ok(scripts)
 }
 
+/// Why a job could not be submitted.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SubmitError {
+    #[error("cannot run sbatch (is Slurm installed and on PATH?): {0}")]
+    NoSbatch(String),
+    #[error("sbatch {args} failed: {stderr}")]
+    Refused { args: String, stderr: String },
+    #[error("sbatch printed no job id (got `{}`)", .0.escape_debug())]
+    NoJobId(String),
+    #[error("{}: a script path sbatch cannot take (not UTF-8)", .0.display())]
+    NonUtf8Path(std::path::PathBuf),
+}
+
 /// `sbatch --parsable` and the job id it prints.
-fn sbatch(args: &[&str]) -> Result<String, String> {
+fn sbatch(args: &[&str]) -> Result<String, SubmitError> {
     let out = std::process::Command::new("sbatch")
         .arg("--parsable")
         .args(args)
         .output()
-        .map_err(|e| format!("cannot run sbatch (is Slurm installed and on PATH?): {e}"))?;
+        .map_err(|e| SubmitError::NoSbatch(e.to_string()))?;
     if !out.status.success() {
-        return Err(format!(
-            "sbatch {} failed: {}",
-            args.join(" "),
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
+        return Err(SubmitError::Refused {
+            args: args.join(" "),
+            stderr: String::from_utf8_lossy(&out.stderr).trim().to_string(),
+        });
     }
     let id = String::from_utf8_lossy(&out.stdout)
         .trim()
@@ -157,20 +170,17 @@ fn sbatch(args: &[&str]) -> Result<String, String> {
         .unwrap_or_default()
         .to_string();
     if id.is_empty() || !id.bytes().all(|b| b.is_ascii_digit() || b == b'_') {
-        return Err(format!(
-            "sbatch printed no job id (got `{}`)",
-            id.escape_debug()
-        ));
+        return Err(SubmitError::NoJobId(id));
     }
     Ok(id)
 }
 
 /// Submit the array and the merge job that waits for all of it (afterok).
-pub fn submit(s: &Scripts) -> Result<(String, String), String> {
+pub fn submit(s: &Scripts) -> Result<(String, String), SubmitError> {
     let path = |p: &Path| {
         p.to_str()
             .map(String::from)
-            .ok_or("non-UTF-8 path".to_string())
+            .ok_or_else(|| SubmitError::NonUtf8Path(p.to_path_buf()))
     };
     let array = sbatch(&[&path(&s.array)?])?;
     let dep = format!("--dependency=afterok:{array}");

@@ -94,18 +94,26 @@ pub fn summary_table(
         .iter()
         .map(|(_, s)| summary(s).and_then(|s| s.metrics.as_ref()))
         .collect();
-    for (k, m) in c.mesh_ids.iter().enumerate() {
+    for (name, col, unit) in metric_columns(c, &metrics) {
+        push(&mut t, name, col, unit);
+    }
+    (t, units)
+}
+
+/// The metric columns of runs with these metrics (None: the run has none): every metric of
+/// every mesh, then the run-level ones; (name, column, unit).
+fn metric_columns(
+    c: &Campaign,
+    metrics: &[Option<&RunMetrics>],
+) -> Vec<(String, Column, &'static str)> {
+    let mut out = Vec::new();
+    for (k, m) in c.meshes.iter().map(|m| &m.id).enumerate() {
         for metric in MeshMetric::ALL {
             let col = metrics
                 .iter()
                 .map(|r| r.and_then(|r| r.meshes.get(k)).map(|mm| mm.value(metric)))
                 .collect();
-            push(
-                &mut t,
-                Col::mesh(m, metric).name(),
-                Column::F64(col),
-                metric.unit(),
-            );
+            out.push((Col::mesh(m, metric).name(), Column::F64(col), metric.unit()));
         }
     }
     let fields: Vec<Option<[_; 7]>> = metrics.iter().map(|r| r.map(RunMetrics::fields)).collect();
@@ -129,9 +137,9 @@ pub fn summary_table(
                     .collect(),
             ),
         };
-        push(&mut t, Col::Run(metric).name(), col, metric.unit());
+        out.push((Col::Run(metric).name(), col, metric.unit()));
     }
-    (t, units)
+    out
 }
 
 /// Counts by status.

@@ -5,9 +5,9 @@ use super::ScenarioArgs;
 use crate::outln;
 use geardyn::gear::contact::{PairMesh, Ste};
 use geardyn::gear::ste::{ReliefFamily, sweep};
-use geardyn::model::MeshModel;
+use geardyn::model::{MeshModel, Model};
 use geardyn::scenario::pair_table::{self, PairTable, PositionUnit};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
@@ -91,21 +91,25 @@ fn describe(s: &Ste) -> String {
     )
 }
 
+/// The mesh `--mesh` names, or the first.
+fn select_mesh<'a>(model: &'a Model, id: Option<&str>) -> anyhow::Result<&'a MeshModel> {
+    let Some(id) = id else {
+        return Ok(&model.meshes[0]);
+    };
+    model
+        .meshes
+        .iter()
+        .find(|m| m.common.id == id)
+        .ok_or_else(|| {
+            let known: Vec<&str> = model.meshes.iter().map(|m| m.common.id.as_str()).collect();
+            anyhow::anyhow!("--mesh {id}: no such mesh (known: {})", known.join(", "))
+        })
+}
+
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let compiled = a.scenario.load()?;
     super::print_warnings(&compiled.model.warnings);
-    let model = &compiled.model;
-    let m = match &a.mesh {
-        Some(id) => model
-            .meshes
-            .iter()
-            .find(|m| &m.common.id == id)
-            .ok_or_else(|| {
-                let known: Vec<&str> = model.meshes.iter().map(|m| m.common.id.as_str()).collect();
-                anyhow::anyhow!("--mesh {id}: no such mesh (known: {})", known.join(", "))
-            })?,
-        None => &model.meshes[0],
-    };
+    let m = select_mesh(&compiled.model, a.mesh.as_deref())?;
     let mesh = pair_mesh(m)?;
     let f = m.common.static_force_n;
     let k_mean = mesh.k_mean_n_m();
@@ -149,42 +153,63 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         describe(&s.optimum)
     )?;
     if let Some(out) = &a.pair_table {
-        let t = pair_table(&bare, a.pair_table_intervals);
-        let comment = [
-            format!(
-                "pair stiffness of mesh {} of {} at {} equal intervals of the path (contact ratio {})",
-                m.common.id, compiled.provenance.name, a.pair_table_intervals, mesh.eps
-            ),
-            "sigma: base pitches from the start of contact A; k_N_m: one tooth pair [N/m]".into(),
-            format!("written by geardyn {}", geardyn::VERSION),
-        ];
-        geardyn::archive::atomic::write(out, pair_table::to_csv(&t, &comment).as_bytes())?;
-        outln!("wrote {} ({} rows)", out.display(), t.position.len())?;
+        let what = format!("mesh {} of {}", m.common.id, compiled.provenance.name);
+        write_pair_table(out, &bare, a.pair_table_intervals, &what)?;
     }
     if let Some(out) = &a.plot {
-        let mut curves = vec![("no relief".to_string(), none.tt.clone(), none.u_m.clone())];
-        if !mesh.reliefs.is_empty() {
-            curves.push(("scenario's relief".into(), own.tt.clone(), own.u_m.clone()));
-        }
-        curves.push((
-            format!("optimum, {} um", um(s.optimum_amount_m)),
-            s.optimum.tt.clone(),
-            s.optimum.u_m.clone(),
-        ));
-        let plot = geardyn::plot::ste::StePlot {
-            title: format!(
-                "{}: static transmission error at {:.0} N, and its p2p over the relief",
-                m.common.id, f
-            ),
-            curves,
-            sweep: Some(geardyn::plot::ste::ReliefSweep {
-                amounts_m: s.amounts_m.clone(),
-                peak_to_peak_m: s.peak_to_peak_m.clone(),
-                optimum_m: (s.optimum_amount_m, s.optimum.peak_to_peak_m),
-            }),
-        };
-        geardyn::plot::render(out, (1400, 600), &plot)?;
-        outln!("wrote {}", out.display())?;
+        let scenario = (!mesh.reliefs.is_empty()).then_some(&own);
+        draw(out, &m.common.id, f, [&none, &s.optimum], scenario, &s)?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--pair-table`: the pair stiffness as the CSV `stiffness.file` reads.
+fn write_pair_table(out: &Path, bare: &PairMesh, intervals: u32, what: &str) -> anyhow::Result<()> {
+    let t = pair_table(bare, intervals);
+    let comment = [
+        format!(
+            "pair stiffness of {what} at {intervals} equal intervals of the path (contact ratio {})",
+            bare.eps
+        ),
+        "sigma: base pitches from the start of contact A; k_N_m: one tooth pair [N/m]".into(),
+        format!("written by geardyn {}", geardyn::VERSION),
+    ];
+    geardyn::archive::atomic::write(out, pair_table::to_csv(&t, &comment).as_bytes())?;
+    outln!("wrote {} ({} rows)", out.display(), t.position.len())?;
+    Ok(())
+}
+
+/// `--plot`: STE over the cycle without relief, with the scenario's and at the optimum, and
+/// p2p over the swept amount.
+fn draw(
+    out: &Path,
+    mesh: &str,
+    force_n: f64,
+    [none, optimum]: [&Ste; 2],
+    scenario: Option<&Ste>,
+    s: &geardyn::gear::ste::ReliefSweep,
+) -> anyhow::Result<()> {
+    let mut curves = vec![("no relief".to_string(), none.tt.clone(), none.u_m.clone())];
+    if let Some(own) = scenario {
+        curves.push(("scenario's relief".into(), own.tt.clone(), own.u_m.clone()));
+    }
+    curves.push((
+        format!("optimum, {} um", um(s.optimum_amount_m)),
+        optimum.tt.clone(),
+        optimum.u_m.clone(),
+    ));
+    let plot = geardyn::plot::ste::StePlot {
+        title: format!(
+            "{mesh}: static transmission error at {force_n:.0} N, and its p2p over the relief"
+        ),
+        curves,
+        sweep: Some(geardyn::plot::ste::ReliefSweep {
+            amounts_m: s.amounts_m.clone(),
+            peak_to_peak_m: s.peak_to_peak_m.clone(),
+            optimum_m: (s.optimum_amount_m, optimum.peak_to_peak_m),
+        }),
+    };
+    geardyn::plot::render(out, (1400, 600), &plot)?;
+    outln!("wrote {}", out.display())?;
+    Ok(())
 }

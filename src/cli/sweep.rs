@@ -4,6 +4,7 @@
 //! `operating.input_speed_rpm` with `continuation`, the `--set`s as its `[set]` table.
 
 use super::WorkArgs;
+use geardyn::campaign::Continuation;
 use geardyn::campaign::{Campaign, CampaignOptions, Shard};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -111,12 +112,12 @@ fn campaign_text(a: &Args, base: &Path, name: &str) -> Result<String, String> {
         values.push(v);
     }
     axis["values"] = toml_edit::value(values);
-    let direction = match (a.both, a.down) {
-        (true, _) => "both",
-        (_, true) => "down",
-        _ => "up",
+    let continuation = match (a.both, a.down) {
+        (true, _) => Continuation::Both,
+        (_, true) => Continuation::Down,
+        _ => Continuation::Up,
     };
-    axis["continuation"] = toml_edit::value(direction);
+    axis["continuation"] = toml_edit::value(geardyn::vocab::serde_name(&continuation));
     let mut axes = toml_edit::ArrayOfTables::new();
     axes.push(axis);
     doc["axis"] = toml_edit::Item::ArrayOfTables(axes);

@@ -10,33 +10,41 @@
 /// Longest accepted name.
 pub const MAX_NAME_LEN: usize = 64;
 
+/// Why a name is not a valid name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum NameError {
+    #[error("must not be empty")]
+    Empty,
+    #[error("`{start}...` is {len} characters long; at most {MAX_NAME_LEN} are allowed")]
+    TooLong { start: String, len: usize },
+    #[error("`{}` must start with a letter or digit", .0.escape_debug())]
+    BadStart(String),
+    #[error("`{}` contains `{}`: use only letters, digits, `_` and `-`", name.escape_debug(), bad.escape_debug())]
+    BadCharacter { name: String, bad: char },
+}
+
 /// Why `name` is not a valid name, if it is not.
-pub fn check(name: &str) -> Result<(), String> {
+pub fn check(name: &str) -> Result<(), NameError> {
     let Some(first) = name.chars().next() else {
-        return Err("must not be empty".into());
+        return Err(NameError::Empty);
     };
     if name.len() > MAX_NAME_LEN {
-        return Err(format!(
-            "`{}...` is {} characters long; at most {MAX_NAME_LEN} are allowed",
-            name.chars().take(16).collect::<String>(),
-            name.len()
-        ));
+        return Err(NameError::TooLong {
+            start: name.chars().take(16).collect(),
+            len: name.len(),
+        });
     }
     if !first.is_ascii_alphanumeric() {
-        return Err(format!(
-            "`{}` must start with a letter or digit",
-            name.escape_debug()
-        ));
+        return Err(NameError::BadStart(name.to_string()));
     }
     if let Some(bad) = name
         .chars()
         .find(|c| !(c.is_ascii_alphanumeric() || *c == '_' || *c == '-'))
     {
-        return Err(format!(
-            "`{}` contains `{}`: use only letters, digits, `_` and `-`",
-            name.escape_debug(),
-            bad.escape_debug()
-        ));
+        return Err(NameError::BadCharacter {
+            name: name.to_string(),
+            bad,
+        });
     }
     Ok(())
 }
@@ -50,15 +58,22 @@ pub fn is_run_id(id: &str) -> bool {
         && id[1..].bytes().all(|b| b.is_ascii_digit())
 }
 
-/// A value for a Slurm script or a shell line: refused if it holds a control character (a
-/// newline would start a new command), otherwise single-quoted for the shell.
-pub fn shell_quote(value: &str) -> Result<String, String> {
-    if let Some(c) = value.chars().find(|c| c.is_control()) {
-        return Err(format!(
-            "`{}` contains the control character {:?}",
-            value.escape_debug(),
-            c
-        ));
+/// A value that holds a control character (a newline would start a new shell command).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{}` contains the control character {ch:?}", value.escape_debug())]
+pub struct ControlCharacter {
+    pub value: String,
+    pub ch: char,
+}
+
+/// A value for a Slurm script or a shell line: refused if it holds a control character,
+/// otherwise single-quoted for the shell.
+pub fn shell_quote(value: &str) -> Result<String, ControlCharacter> {
+    if let Some(ch) = value.chars().find(|c| c.is_control()) {
+        return Err(ControlCharacter {
+            value: value.to_string(),
+            ch,
+        });
     }
     Ok(format!("'{}'", value.replace('\'', "'\\''")))
 }

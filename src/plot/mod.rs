@@ -21,21 +21,30 @@ const EMBEDDED_FONT: &[u8] = include_bytes!("fonts/DejaVuSans-subset.ttf");
 
 /// Register the label font with plotters once: GEARDYN_FONT if set, else the embedded one.
 pub fn ensure_font() -> Result<(), OutputError> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    static FONT: OnceLock<Result<(), FontError>> = OnceLock::new();
     FONT.get_or_init(|| {
         let bytes: &'static [u8] = match std::env::var("GEARDYN_FONT") {
             Ok(path) if !path.is_empty() => Box::leak(
                 std::fs::read(&path)
-                    .map_err(|e| format!("GEARDYN_FONT={path}: {e}"))?
+                    .map_err(|e| FontError::Unreadable(path, e.to_string()))?
                     .into_boxed_slice(),
             ),
             _ => EMBEDDED_FONT,
         };
         plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| "GEARDYN_FONT: not a usable TTF font".to_string())
+            .map_err(|_| FontError::NotTtf)
     })
     .clone()
-    .map_err(OutputError::Plot)
+    .map_err(|e| OutputError::Plot(e.to_string()))
+}
+
+/// Why the label font cannot be used (kept for every later figure of the process).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+enum FontError {
+    #[error("GEARDYN_FONT={0}: {1}")]
+    Unreadable(String, String),
+    #[error("GEARDYN_FONT: not a usable TTF font")]
+    NotTtf,
 }
 
 /// A drawing error of plotters, as an output error.

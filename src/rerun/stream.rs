@@ -16,6 +16,8 @@ pub const TIMELINE: &str = "sim_time";
 /// How long the recording may take to reach the disk at the end before the run fails (a full
 /// or stuck disk must not hang the run).
 const FLUSH_TIMEOUT: Duration = Duration::from_secs(120);
+/// The flush is waited for in slices this long, the disk probed between them.
+const FLUSH_POLL: Duration = Duration::from_secs(2);
 /// Application id of every geardyn recording (the viewer groups recordings by it).
 pub const APPLICATION_ID: &str = "geardyn";
 
@@ -124,18 +126,25 @@ pub fn open_live(recording_id: &str, live: &Live) -> Result<RecordingStream, Out
 }
 
 /// Flush within [`FLUSH_TIMEOUT`], then drop the stream (the file is complete only after the
-/// drop) and move it into place.
+/// drop) and move it into place. The flush is waited for in slices of [`FLUSH_POLL`]: after a
+/// slice that did not finish, the folder is probed, and a full or failing disk ends the wait
+/// at once (the SDK's writer thread stops on a write error without saying so, and the flush
+/// would otherwise wait out the whole timeout).
 pub fn finish_stream(rec: RecordingStream, path: AtomicPath) -> Result<(), OutputError> {
     let dest = path.dest().to_path_buf();
-    rec.flush_with_timeout(FLUSH_TIMEOUT).map_err(|e| {
+    let deadline = std::time::Instant::now() + FLUSH_TIMEOUT;
+    while let Err(e) = rec.flush_with_timeout(FLUSH_POLL) {
         // The SDK's writer thread only logs why it stopped: ask the folder itself.
         let cause = dest.parent().and_then(writable_error);
+        if cause.is_none() && std::time::Instant::now() < deadline {
+            continue;
+        }
         let message = match cause {
             Some(c) => format!("cannot write: {e} ({c})"),
             None => format!("cannot write: {e}"),
         };
-        OutputError::new(&dest, message)
-    })?;
+        return Err(OutputError::new(&dest, message));
+    }
     drop(rec);
     path.commit()
 }

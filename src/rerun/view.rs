@@ -156,62 +156,85 @@ pub struct View {
 impl View {
     pub fn new(model: &Model, every: u32) -> Self {
         let every = every.max(1) as usize;
-        let r_max = model
-            .gears
-            .iter()
-            .map(|g| g.pitch_radius_m)
-            .fold(0.0, f64::max);
-        let gears: Vec<GearView> = model
-            .gears
-            .iter()
-            .enumerate()
-            .map(|(g, gear)| {
-                let stage = model
-                    .meshes
-                    .iter()
-                    .filter(|m| m.common.driver == g || m.common.driven == g)
-                    .map(|m| m.common.stage)
-                    .min()
-                    .unwrap_or(1);
-                GearView {
-                    id: gear.id.clone(),
-                    center_m: [
-                        gear.center_m[0],
-                        gear.center_m[1],
-                        -STAGE_GAP_RADII * r_max * (stage as f64 - 1.0),
-                    ],
-                    pitch_radius_m: gear.pitch_radius_m,
-                    teeth: gear.teeth,
-                    sense: gear.sense,
-                    speed_rad_s: gear.speed_rad_s,
-                }
-            })
-            .collect();
-        let meshes = model
-            .meshes
-            .iter()
-            .map(|m| {
-                let (a, b) = (&gears[m.common.driver], &gears[m.common.driven]);
-                let d = [b.center_m[0] - a.center_m[0], b.center_m[1] - a.center_m[1]];
-                // The pitch point divides the centre distance in the ratio of the pitch radii.
-                let f =
-                    a.pitch_radius_m / (a.pitch_radius_m + b.pitch_radius_m).max(f64::MIN_POSITIVE);
-                MeshView {
-                    id: m.common.id.clone(),
-                    driver: m.common.driver,
-                    driven: m.common.driven,
-                    // G_s starts with (cos psi, sin psi) at the driver's x, y (MODEL.md 2).
-                    direction: [m.common.coef[0], m.common.coef[1]],
-                    origin_m: [
-                        a.center_m[0] + f * d[0],
-                        a.center_m[1] + f * d[1],
-                        a.center_m[2],
-                    ],
-                    length_per_kv_m: ARROW_PER_KV_RADII * a.pitch_radius_m.min(b.pitch_radius_m),
-                }
-            })
-            .collect();
+        let gears = gear_views(model);
+        let meshes = model.meshes.iter().map(|m| mesh_view(m, &gears)).collect();
         let (center, radius) = scene_bounds(&gears);
+        let s = &model.settings;
+        let end_s = (s.discard_cycles + s.record_cycles) as f64 * model.reference_period_s;
+        let opening = OPENING_CYCLES.min(s.record_cycles as f64) * model.reference_period_s;
+        Self {
+            gears,
+            meshes,
+            spectrum: SpectrumView::new(model, every),
+            scene_center_m: center,
+            scene_radius_m: radius,
+            opening_window_s: (end_s - opening, end_s),
+            stage_mesh_hz: model.stage_mesh_hz(),
+        }
+    }
+}
+
+/// Every gear at its centre, in the plane of the lowest stage it meshes in.
+fn gear_views(model: &Model) -> Vec<GearView> {
+    let r_max = model
+        .gears
+        .iter()
+        .map(|g| g.pitch_radius_m)
+        .fold(0.0, f64::max);
+    model
+        .gears
+        .iter()
+        .enumerate()
+        .map(|(g, gear)| {
+            let stage = model
+                .meshes
+                .iter()
+                .filter(|m| m.common.driver == g || m.common.driven == g)
+                .map(|m| m.common.stage)
+                .min()
+                .unwrap_or(1);
+            GearView {
+                id: gear.id.clone(),
+                center_m: [
+                    gear.center_m[0],
+                    gear.center_m[1],
+                    -STAGE_GAP_RADII * r_max * (stage as f64 - 1.0),
+                ],
+                pitch_radius_m: gear.pitch_radius_m,
+                teeth: gear.teeth,
+                sense: gear.sense,
+                speed_rad_s: gear.speed_rad_s,
+            }
+        })
+        .collect()
+}
+
+/// A mesh's force arrow: at the pitch point, along the line of action.
+fn mesh_view(m: &crate::model::MeshModel, gears: &[GearView]) -> MeshView {
+    let c = &m.common;
+    let (a, b) = (&gears[c.driver], &gears[c.driven]);
+    let d = [b.center_m[0] - a.center_m[0], b.center_m[1] - a.center_m[1]];
+    // The pitch point divides the centre distance in the ratio of the pitch radii.
+    let f = a.pitch_radius_m / (a.pitch_radius_m + b.pitch_radius_m).max(f64::MIN_POSITIVE);
+    MeshView {
+        id: c.id.clone(),
+        driver: c.driver,
+        driven: c.driven,
+        // G_s starts with (cos psi, sin psi) at the driver's x, y (MODEL.md 2).
+        direction: [c.coef[0], c.coef[1]],
+        origin_m: [
+            a.center_m[0] + f * d[0],
+            a.center_m[1] + f * d[1],
+            a.center_m[2],
+        ],
+        length_per_kv_m: ARROW_PER_KV_RADII * a.pitch_radius_m.min(b.pitch_radius_m),
+    }
+}
+
+impl SpectrumView {
+    /// The Kv spectra of a run recording every `every`-th step: one segment over the common
+    /// excitation period (or the whole record), up to a few mesh harmonics.
+    fn new(model: &Model, every: usize) -> Self {
         let s = &model.settings;
         let dt_s = every as f64 * model.reference_period_s / s.steps_per_mesh_period as f64;
         let cycles = model
@@ -221,29 +244,19 @@ impl View {
         let samples = cycles.saturating_mul(s.steps_per_mesh_period) / every as u64;
         let stage_mesh_hz = model.stage_mesh_hz();
         let top_mesh_hz = stage_mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max);
-        let end_s = (s.discard_cycles + s.record_cycles) as f64 * model.reference_period_s;
-        let opening = OPENING_CYCLES.min(s.record_cycles as f64) * model.reference_period_s;
         let max_hz = (SPECTRUM_BAND_MESH_HARMONICS * top_mesh_hz).min(0.5 / dt_s);
         Self {
-            gears,
-            meshes,
-            spectrum: SpectrumView {
-                segment_len: (samples as usize).max(2),
-                dt_s,
-                max_hz,
-                window: Window::Hann,
-                harmonics_hz: stage_mesh_hz
-                    .iter()
-                    .flat_map(|&(_, f)| {
-                        (1..=SPECTRUM_BAND_MESH_HARMONICS as usize).map(move |h| h as f64 * f)
-                    })
-                    .filter(|f| *f <= max_hz)
-                    .collect(),
-            },
-            scene_center_m: center,
-            scene_radius_m: radius,
-            opening_window_s: (end_s - opening, end_s),
-            stage_mesh_hz,
+            segment_len: (samples as usize).max(2),
+            dt_s,
+            max_hz,
+            window: Window::Hann,
+            harmonics_hz: stage_mesh_hz
+                .iter()
+                .flat_map(|&(_, f)| {
+                    (1..=SPECTRUM_BAND_MESH_HARMONICS as usize).map(move |h| h as f64 * f)
+                })
+                .filter(|f| *f <= max_hz)
+                .collect(),
         }
     }
 }

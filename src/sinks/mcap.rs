@@ -68,107 +68,23 @@ fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> OutputError + '_ {
     move |e| OutputError::chain(path, "cannot write MCAP", &e)
 }
 
+/// The two topics of a run.
+#[derive(Debug, Clone, Copy)]
+enum Topic {
+    Gears,
+    Meshes,
+}
+
 impl McapSink {
     pub fn create(path: &Path, ctx: &SinkContext) -> Result<Self, OutputError> {
-        let model = ctx.model;
         let err = mcap_err(path);
         let (guard, file) = AtomicFile::create(path)?;
-        // The default 1 MiB chunks (the maintainers measured compression flat from 256 KiB to
-        // 32 MiB, while large chunks cost readers memory) and message indexes (Python's reader
-        // needs them). LZ4, not zstd: on a standard Dong run zstd at the maintainers' level 3
-        // gives 1.48x the Parquet size for 110 % of the simulation's CPU time, level 1 the same
-        // size for 100 %, LZ4 1.68x for 60 % (instructions counted with callgrind); writing all
-        // three formats must cost at most twice the simulation, so LZ4, in its fast mode
-        // (LZ4_ACCELERATION).
-        let opts = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Lz4))
-            .compression_level(lz4_level(LZ4_ACCELERATION))
-            .profile("")
-            .library(format!("geardyn {}", crate::VERSION));
-        let mut writer = opts.create(BufWriter::new(file)).map_err(&err)?;
-        let gear_schema = writer
-            .add_schema("geardyn.GearStates", "protobuf", DESCRIPTOR_SET)
+        let mut writer = writer_options()
+            .create(BufWriter::new(file))
             .map_err(&err)?;
-        let mesh_schema = writer
-            .add_schema("geardyn.MeshStates", "protobuf", DESCRIPTOR_SET)
-            .map_err(&err)?;
-        let ids = |v: Vec<&str>| v.join(",");
-        let gear_meta = BTreeMap::from([
-            (
-                "gears".to_string(),
-                ids(model.gears.iter().map(|g| g.id.as_str()).collect()),
-            ),
-            ("units".into(), "SI".into()),
-        ]);
-        let gear_channel = writer
-            .add_channel(gear_schema, GEAR_TOPIC, "protobuf", &gear_meta)
-            .map_err(&err)?;
-        let mesh_meta = BTreeMap::from([
-            (
-                "meshes".to_string(),
-                ids(model.meshes.iter().map(|m| m.common.id.as_str()).collect()),
-            ),
-            (
-                "static_force_N".into(),
-                model
-                    .meshes
-                    .iter()
-                    .map(|m| m.common.static_force_n.to_string())
-                    .collect::<Vec<_>>()
-                    .join(","),
-            ),
-            (
-                "stage".into(),
-                model
-                    .meshes
-                    .iter()
-                    .map(|m| m.common.stage.to_string())
-                    .collect::<Vec<_>>()
-                    .join(","),
-            ),
-        ]);
-        let mesh_channel = writer
-            .add_channel(mesh_schema, MESH_TOPIC, "protobuf", &mesh_meta)
-            .map_err(&err)?;
-        writer
-            .write_metadata(&mcap::records::Metadata {
-                name: MCAP_METADATA_RECORD.into(),
-                metadata: key_values(model, &ctx.metadata),
-            })
-            .map_err(&err)?;
-        writer
-            .attach(&mcap::Attachment {
-                log_time: 0,
-                create_time: 0,
-                name: MCAP_SCENARIO_ATTACHMENT.into(),
-                media_type: "application/toml".into(),
-                data: std::borrow::Cow::Borrowed(ctx.provenance.resolved_toml.as_bytes()),
-            })
-            .map_err(&err)?;
-        let gears = proto::GearStates {
-            t: 0.0,
-            gears: model
-                .gears
-                .iter()
-                .map(|g| proto::GearState {
-                    id: g.id.clone(),
-                    ..Default::default()
-                })
-                .collect(),
-        };
-        let meshes = proto::MeshStates {
-            t: 0.0,
-            meshes: model
-                .meshes
-                .iter()
-                .map(|m| proto::MeshState {
-                    id: m.common.id.clone(),
-                    // Sized once: the columns this mesh records (none by default).
-                    pair_forces: vec![0.0; m.pair_force_columns()],
-                    ..Default::default()
-                })
-                .collect(),
-        };
+        let (gear_channel, mesh_channel) = add_channels(&mut writer, ctx.model).map_err(&err)?;
+        write_scenario(&mut writer, ctx).map_err(&err)?;
+        let (gears, meshes) = message_templates(ctx.model);
         Ok(Self {
             guard,
             writer,
@@ -181,12 +97,12 @@ impl McapSink {
         })
     }
 
-    fn put(&mut self, channel_id: u16, time: u64, gears: bool) -> Result<(), OutputError> {
+    /// The topic's message, encoded and written at `time`.
+    fn put(&mut self, topic: Topic, time: u64) -> Result<(), OutputError> {
         self.buf.clear();
-        let encoded = if gears {
-            self.gears.encode(&mut self.buf)
-        } else {
-            self.meshes.encode(&mut self.buf)
+        let (encoded, channel_id) = match topic {
+            Topic::Gears => (self.gears.encode(&mut self.buf), self.gear_channel),
+            Topic::Meshes => (self.meshes.encode(&mut self.buf), self.mesh_channel),
         };
         encoded.map_err(|e| OutputError::new(self.guard.dest(), e))?;
         let header = mcap::records::MessageHeader {
@@ -200,6 +116,103 @@ impl McapSink {
             .write_to_known_channel(&header, &self.buf)
             .map_err(mcap_err(self.guard.dest()))
     }
+}
+
+/// The writer's settings. The default 1 MiB chunks (the maintainers measured compression flat
+/// from 256 KiB to 32 MiB, while large chunks cost readers memory) and message indexes
+/// (Python's reader needs them). LZ4, not zstd: on a standard Dong run zstd at the
+/// maintainers' level 3 gives 1.48x the Parquet size for 110 % of the simulation's CPU time,
+/// level 1 the same size for 100 %, LZ4 1.68x for 60 % (instructions counted with callgrind);
+/// writing all three formats must cost at most twice the simulation, so LZ4, in its fast mode
+/// (LZ4_ACCELERATION).
+fn writer_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Lz4))
+        .compression_level(lz4_level(LZ4_ACCELERATION))
+        .profile("")
+        .library(format!("geardyn {}", crate::VERSION))
+}
+
+/// The two topics, with the ids, static forces and stages their channels list.
+fn add_channels<W: std::io::Write + std::io::Seek>(
+    writer: &mut mcap::Writer<W>,
+    model: &Model,
+) -> Result<(u16, u16), mcap::McapError> {
+    let gear_schema = writer.add_schema("geardyn.GearStates", "protobuf", DESCRIPTOR_SET)?;
+    let mesh_schema = writer.add_schema("geardyn.MeshStates", "protobuf", DESCRIPTOR_SET)?;
+    let list = |v: Vec<String>| v.join(",");
+    let gear_meta = BTreeMap::from([
+        (
+            "gears".to_string(),
+            list(model.gears.iter().map(|g| g.id.clone()).collect()),
+        ),
+        ("units".into(), "SI".into()),
+    ]);
+    let meshes = || model.meshes.iter().map(|m| &m.common);
+    let mesh_meta = BTreeMap::from([
+        (
+            "meshes".to_string(),
+            list(meshes().map(|m| m.id.clone()).collect()),
+        ),
+        (
+            "static_force_N".into(),
+            list(meshes().map(|m| m.static_force_n.to_string()).collect()),
+        ),
+        (
+            "stage".into(),
+            list(meshes().map(|m| m.stage.to_string()).collect()),
+        ),
+    ]);
+    let gears = writer.add_channel(gear_schema, GEAR_TOPIC, "protobuf", &gear_meta)?;
+    let meshes = writer.add_channel(mesh_schema, MESH_TOPIC, "protobuf", &mesh_meta)?;
+    Ok((gears, meshes))
+}
+
+/// The scenario's key values as a metadata record, and its TOML as an attachment.
+fn write_scenario<W: std::io::Write + std::io::Seek>(
+    writer: &mut mcap::Writer<W>,
+    ctx: &SinkContext,
+) -> Result<(), mcap::McapError> {
+    writer.write_metadata(&mcap::records::Metadata {
+        name: MCAP_METADATA_RECORD.into(),
+        metadata: key_values(ctx.model, &ctx.metadata),
+    })?;
+    writer.attach(&mcap::Attachment {
+        log_time: 0,
+        create_time: 0,
+        name: MCAP_SCENARIO_ATTACHMENT.into(),
+        media_type: "application/toml".into(),
+        data: std::borrow::Cow::Borrowed(ctx.provenance.resolved_toml.as_bytes()),
+    })
+}
+
+/// The two messages, ids filled in, reused for every sample.
+fn message_templates(model: &Model) -> (proto::GearStates, proto::MeshStates) {
+    let gears = proto::GearStates {
+        t: 0.0,
+        gears: model
+            .gears
+            .iter()
+            .map(|g| proto::GearState {
+                id: g.id.clone(),
+                ..Default::default()
+            })
+            .collect(),
+    };
+    let meshes = proto::MeshStates {
+        t: 0.0,
+        meshes: model
+            .meshes
+            .iter()
+            .map(|m| proto::MeshState {
+                id: m.common.id.clone(),
+                // Sized once: the columns this mesh records (none by default).
+                pair_forces: vec![0.0; m.pair_force_columns()],
+                ..Default::default()
+            })
+            .collect(),
+    };
+    (gears, meshes)
 }
 
 /// The scenario's key values: operating point, solver settings and per-mesh modification.
@@ -288,8 +301,8 @@ impl Sink for McapSink {
             *contact = st.contact as i32;
             *pairs = st.pairs.max(0) as u32;
         }
-        self.put(self.gear_channel, time, true)?;
-        self.put(self.mesh_channel, time, false)
+        self.put(Topic::Gears, time)?;
+        self.put(Topic::Meshes, time)
     }
 
     fn finish(self: Box<Self>, _: &RunEnd) -> Result<(), OutputError> {

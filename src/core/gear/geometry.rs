@@ -40,10 +40,6 @@ impl Material {
         poisson_ratio: 0.3,
         density_kg_m3: 7850.0,
     };
-
-    pub fn shear_modulus_pa(&self) -> f64 {
-        self.youngs_modulus_pa / (2.0 * (1.0 + self.poisson_ratio))
-    }
 }
 
 impl ToothGeometry {
@@ -206,30 +202,9 @@ pub fn pair(
         )));
     }
     let (m, alpha) = (g1.module_m, g1.pressure_angle_rad);
-    let (z1, z2) = (g1.teeth as f64, g2.teeth as f64);
     let (x1, x2) = (g1.profile_shift, g2.profile_shift);
-    let a = m * (z1 + z2) / 2.0;
-    let (alpha_w, a_w) = match centre {
-        CentreDistance::FromShifts => {
-            let target = inv(alpha) + 2.0 * alpha.tan() * (x1 + x2) / (z1 + z2);
-            let alpha_w = if x1 + x2 == 0.0 {
-                alpha
-            } else {
-                inv_inverse(target, alpha).ok_or(GeometryError::NoWorkingAngle(x1 + x2))?
-            };
-            (alpha_w, a * alpha.cos() / alpha_w.cos())
-        }
-        CentreDistance::Given(a_w) => {
-            let c = a * alpha.cos() / a_w;
-            if !(c > 0.0 && c < 1.0) {
-                return Err(GeometryError::CentreDistance {
-                    given_m: a_w,
-                    min_m: a * alpha.cos(),
-                });
-            }
-            (c.acos(), a_w)
-        }
-    };
+    let a = m * (g1.teeth as f64 + g2.teeth as f64) / 2.0;
+    let (alpha_w, a_w) = working_centre(g1, g2, centre)?;
     // G4: a negative k_t (centre distance beyond what the shifts need) lengthens no tip.
     let k_t = if tip_shortening {
         (x1 + x2 - (a_w - a) / m).max(0.0)
@@ -243,16 +218,8 @@ pub fn pair(
         root_m: g.root_radius_m(),
     };
     let (r1, r2) = (radii(g1), radii(g2));
-    for (g, r) in [(g1, &r1), (g2, &r2)] {
-        if let Some(bore_m) = g.bore_radius_m
-            && bore_m >= r.root_m
-        {
-            return Err(GeometryError::Bore {
-                root_m: r.root_m,
-                bore_m,
-            });
-        }
-    }
+    check_bore(g1, &r1)?;
+    check_bore(g2, &r2)?;
     let p_b = std::f64::consts::PI * m * alpha.cos();
     let t1t2 = a_w * alpha_w.sin();
     let s_e = (r1.tip_m * r1.tip_m - r1.base_m * r1.base_m).sqrt();
@@ -289,29 +256,48 @@ pub fn pair(
     })
 }
 
-impl PairGeometry {
-    /// Roll distance of a pair at normalised position sigma = (s - s_A) / p_b.
-    pub fn roll_distance_m(&self, sigma: f64) -> f64 {
-        self.s_a_m + sigma * self.base_pitch_m
-    }
-
-    /// G9: contact radii on driver and driven gear at roll distance s.
-    pub fn contact_radii_m(&self, s: f64) -> (f64, f64) {
-        let r1 = (self.driver.base_m.powi(2) + s * s).sqrt();
-        let r2 = (self.driven.base_m.powi(2) + (self.t1t2_m - s).powi(2)).sqrt();
-        (r1, r2)
-    }
-
-    /// Normalised position at which a gear's relief starting at radius `r_start` begins:
-    /// C2, for the driver tip (near exit) and the driven tip (near entry).
-    pub fn relief_start_sigma(&self, on_driver: bool, r_start_m: f64) -> f64 {
-        if on_driver {
-            let s = (r_start_m * r_start_m - self.driver.base_m.powi(2)).sqrt();
-            (s - self.s_a_m) / self.base_pitch_m
-        } else {
-            let s = self.t1t2_m - (r_start_m * r_start_m - self.driven.base_m.powi(2)).sqrt();
-            (s - self.s_a_m) / self.base_pitch_m
+/// G2, G3: the working pressure angle and centre distance, from the profile shifts or from a
+/// given centre distance.
+fn working_centre(
+    g1: &ToothGeometry,
+    g2: &ToothGeometry,
+    centre: CentreDistance,
+) -> Result<(f64, f64), GeometryError> {
+    let (m, alpha) = (g1.module_m, g1.pressure_angle_rad);
+    let (z1, z2) = (g1.teeth as f64, g2.teeth as f64);
+    let (x1, x2) = (g1.profile_shift, g2.profile_shift);
+    let a = m * (z1 + z2) / 2.0;
+    match centre {
+        CentreDistance::FromShifts => {
+            let target = inv(alpha) + 2.0 * alpha.tan() * (x1 + x2) / (z1 + z2);
+            let alpha_w = if x1 + x2 == 0.0 {
+                alpha
+            } else {
+                inv_inverse(target, alpha).ok_or(GeometryError::NoWorkingAngle(x1 + x2))?
+            };
+            Ok((alpha_w, a * alpha.cos() / alpha_w.cos()))
         }
+        CentreDistance::Given(a_w) => {
+            let c = a * alpha.cos() / a_w;
+            if !(c > 0.0 && c < 1.0) {
+                return Err(GeometryError::CentreDistance {
+                    given_m: a_w,
+                    min_m: a * alpha.cos(),
+                });
+            }
+            Ok((c.acos(), a_w))
+        }
+    }
+}
+
+/// A bore must stay inside the root circle.
+fn check_bore(g: &ToothGeometry, r: &Radii) -> Result<(), GeometryError> {
+    match g.bore_radius_m {
+        Some(bore_m) if bore_m >= r.root_m => Err(GeometryError::Bore {
+            root_m: r.root_m,
+            bore_m,
+        }),
+        _ => Ok(()),
     }
 }
 

@@ -75,7 +75,7 @@ pub fn apply_overrides(
             &mut Vec::new(),
             &mut touched,
         )
-        .map_err(err)?;
+        .map_err(|e| err(e.to_string()))?;
         if n == 0 {
             return Err(err("`*` matched nothing".into()));
         }
@@ -98,15 +98,31 @@ pub fn touches_topology(path: &str) -> bool {
 }
 
 /// Gear fields the topology reads (directly, or through the base radius they determine).
-const TOPOLOGY_GEAR_FIELDS: [&str; 7] = [
+const TOPOLOGY_GEAR_FIELDS: [&str; 6] = [
     "teeth",
     "base_radius_m",
     "rotation",
     "module_m",
     "pressure_angle_deg",
     "profile_shift",
-    "geometry",
 ];
+
+/// Why an override's path cannot be set.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+enum PathError {
+    #[error("{0} is a value, not a table")]
+    NotATable(String),
+    #[error("empty path")]
+    Empty,
+    #[error("no {kind} `{key}` in the scenario (known: {})", known.join(", "))]
+    UnknownId {
+        kind: &'static str,
+        key: String,
+        known: Vec<String>,
+    },
+    #[error("cannot create `{0}`")]
+    CannotCreate(String),
+}
 
 /// Set `value` at `path` below `item`; returns how many leaves were set.
 fn set_path(
@@ -115,17 +131,15 @@ fn set_path(
     value: &toml_edit::Value,
     prefix: &mut Vec<String>,
     touched: &mut Vec<String>,
-) -> Result<usize, String> {
+) -> Result<usize, PathError> {
     let here = if prefix.is_empty() {
         "the scenario".to_string()
     } else {
         format!("`{}`", prefix.join("."))
     };
-    let table = item
-        .as_table_like_mut()
-        .ok_or_else(|| format!("{here} is a value, not a table"))?;
+    let table = item.as_table_like_mut().ok_or(PathError::NotATable(here))?;
     let Some((head, rest)) = path.split_first() else {
-        return Err("empty path".into());
+        return Err(PathError::Empty);
     };
     let keys: Vec<String> = if head == "*" {
         table.iter().map(|(k, _)| k.to_string()).collect()
@@ -149,15 +163,12 @@ fn set_path(
                         "shafts" => "shaft",
                         _ => "mesh",
                     };
-                    return Err(format!(
-                        "no {kind} `{key}` in the scenario (known: {})",
-                        known.join(", ")
-                    ));
+                    return Err(PathError::UnknownId { kind, key, known });
                 }
                 table.insert(&key, toml_edit::table());
             }
             let Some(child) = table.get_mut(&key) else {
-                return Err(format!("cannot create `{key}`"));
+                return Err(PathError::CannotCreate(key));
             };
             count += set_path(child, rest, value, prefix, touched)?;
         }

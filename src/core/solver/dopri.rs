@@ -151,36 +151,8 @@ impl Dopri5 {
         while t < t1 {
             let last = t + self.h >= t1;
             let h = if last { t1 - t } else { self.h };
-            for stage in 1..7 {
-                let ts = if stage == 6 { t + h } else { t + C[stage] * h };
-                let (done, rest) = self.k.split_at_mut(stage);
-                for i in 0..y.len() {
-                    let mut acc = y[i];
-                    for (j, kj) in done.iter().enumerate() {
-                        acc += h * A[stage][j] * kj[i];
-                    }
-                    self.y_new[i] = acc;
-                }
-                excitations(&model.meshes, ts, &mut self.exc);
-                rhs(model, segs, ts, &self.exc, &self.y_new, &mut rest[0]);
-                evals += 1;
-            }
-            // y_new now holds the 5th-order solution (stage 7 is evaluated at it: FSAL).
-            let (mut err2, mut worst, mut worst_at) = (0.0, 0.0, 0);
-            for i in 0..y.len() {
-                let mut e = 0.0;
-                for (j, kj) in self.k.iter().enumerate() {
-                    e += E[j] * kj[i];
-                }
-                let sc = self.atol[i] + self.rtol * y[i].abs().max(self.y_new[i].abs());
-                let r = (h * e / sc).powi(2);
-                err2 += r;
-                // `>` is false for NaN: a NaN error is reported at the first NaN component.
-                if r > worst || (r.is_nan() && !worst.is_nan()) {
-                    (worst, worst_at) = (r, i);
-                }
-            }
-            let err = (err2 / y.len() as f64).sqrt();
+            evals += self.stages(model, segs, t, h, y);
+            let (err, worst_at) = self.error_norm(h, y);
             let fail = move |rejections| Failure {
                 t_s: t,
                 h_s: h,
@@ -224,5 +196,46 @@ impl Dopri5 {
         }
         excitations(&model.meshes, t1, exc0);
         Ok(evals)
+    }
+
+    /// Stages 2 to 7 of a step of size h from (t, y), into k[1..7]; y_new holds the 5th-order
+    /// solution (stage 7 is evaluated at it: FSAL). Returns the evaluations (6).
+    #[inline(always)]
+    fn stages(&mut self, model: &Model, segs: &[Segment], t: f64, h: f64, y: &[f64]) -> u64 {
+        for stage in 1..7 {
+            let ts = if stage == 6 { t + h } else { t + C[stage] * h };
+            let (done, rest) = self.k.split_at_mut(stage);
+            for i in 0..y.len() {
+                let mut acc = y[i];
+                for (j, kj) in done.iter().enumerate() {
+                    acc += h * A[stage][j] * kj[i];
+                }
+                self.y_new[i] = acc;
+            }
+            excitations(&model.meshes, ts, &mut self.exc);
+            rhs(model, segs, ts, &self.exc, &self.y_new, &mut rest[0]);
+        }
+        6
+    }
+
+    /// The RMS error of the step against the tolerances, and the component with the largest
+    /// (the first NaN one, if any is NaN).
+    #[inline(always)]
+    fn error_norm(&self, h: f64, y: &[f64]) -> (f64, usize) {
+        let (mut err2, mut worst, mut worst_at) = (0.0, 0.0, 0);
+        for i in 0..y.len() {
+            let mut e = 0.0;
+            for (j, kj) in self.k.iter().enumerate() {
+                e += E[j] * kj[i];
+            }
+            let sc = self.atol[i] + self.rtol * y[i].abs().max(self.y_new[i].abs());
+            let r = (h * e / sc).powi(2);
+            err2 += r;
+            // `>` is false for NaN: a NaN error is reported at the first NaN component.
+            if r > worst || (r.is_nan() && !worst.is_nan()) {
+                (worst, worst_at) = (r, i);
+            }
+        }
+        ((err2 / y.len() as f64).sqrt(), worst_at)
     }
 }
