@@ -80,7 +80,8 @@ pub fn facts(model: &Model) -> RunFacts {
     RunFacts {
         reference_mesh: model.meshes[model.reference_mesh].common.id.clone(),
         reference_period_s: model.reference_period_s,
-        grid_step_s: model.reference_period_s / model.settings.steps_per_mesh_period as f64,
+        grid_step_s: model.grid_step_s(),
+        stable_grid: crate::archive::run_summary::StableGrid::of(&model.grid),
         input_shaft_hz: model.gears[model.input_gear].speed_rad_s / std::f64::consts::TAU,
         output_torque_nm: model.output_torque_nm,
         excitation_period_cycles: model.excitation_period_cycles,

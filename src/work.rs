@@ -77,7 +77,10 @@ impl Work {
             .sum();
         let cycles = s.discard_cycles.saturating_add(s.record_cycles) as f64;
         let steps = (grid as f64 + per_ref_cycle * cycles).min(u64::MAX as f64) as u64;
-        let rows = s.record_cycles.saturating_mul(s.steps_per_mesh_period) / every.max(1) as u64;
+        let rows = s
+            .record_cycles
+            .saturating_mul(model.grid.steps_per_mesh_period)
+            / every.max(1) as u64;
         let factor = if precision == Precision::F32 {
             0.55
         } else {

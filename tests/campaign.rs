@@ -147,11 +147,11 @@ fn unknown_axis_key_fails_before_anything_runs() {
 
 #[test]
 fn failed_runs_are_recorded_and_the_campaign_goes_on() {
-    // Run 1 diverges (8 steps per mesh period at 500 rpm), run 2 is an invalid point (xi = 0).
+    // Run 1 diverges (a deflection bound below the static deflection), run 2 is an invalid
+    // point (xi = 0).
     let text = format!(
         "{HEAD}combine = \"zip\"\n[set]\n\"solver.discard_cycles\" = 20\n\"solver.record_cycles\" = 5\n\
-         [[axis]]\nname = \"speed\"\nkeys = [\"operating.input_speed_rpm\"]\nvalues = [5500.0, 500.0, 5500.0, 5500.0]\n\
-         [[axis]]\nname = \"steps_per_period\"\nkeys = [\"solver.steps_per_mesh_period\"]\nvalues = [100, 8, 100, 100]\n\
+         [[axis]]\nname = \"bound\"\nkeys = [\"solver.max_deflection_m\"]\nvalues = [1e-3, 1e-9, 1e-3, 1e-3]\n\
          [[axis]]\nname = \"xi\"\nkeys = [\"meshes.m1.modification.xi\"]\nvalues = [0.5, 0.5, 0.0, 0.3]\n"
     );
     let Setup {

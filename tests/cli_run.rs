@@ -95,17 +95,15 @@ fn run_writes_trajectory_and_summary() {
 
 #[test]
 fn divergence_is_reported_with_time_and_place() {
-    // At 500 rpm, 8 steps per mesh period are 0.55 ms: omega h = 26 at the 7.5 kHz mode, far
-    // beyond RK4's stability limit of 2.8, so the run blows up within a few cycles.
+    // A deflection bound below the static deflection (tens of um) stops the run at its first
+    // steps: a divergence as the solver reports it (the grid itself is always stable).
     let tmp = TempDir::new("diverge");
     let out = tmp.join("out");
     let st = geardyn(&[
         "run".as_ref(),
         common::scenario_path("reference").as_os_str(),
         "--set".as_ref(),
-        "solver.steps_per_mesh_period=8".as_ref(),
-        "--set".as_ref(),
-        "operating.input_speed_rpm=500".as_ref(),
+        "solver.max_deflection_m=1e-9".as_ref(),
         "--out".as_ref(),
         out.as_os_str(),
     ]);

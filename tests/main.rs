@@ -15,4 +15,5 @@ mod reproduction;
 mod scenario;
 mod schemas;
 mod shard;
+mod stability;
 mod sweep;

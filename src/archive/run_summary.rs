@@ -118,6 +118,10 @@ pub struct RunFacts {
     pub reference_mesh: String,
     pub reference_period_s: f64,
     pub grid_step_s: f64,
+    /// Present when the grid took more steps than the scenario asks: RK4's stability limit
+    /// on the highest mode (absent: the scenario's `solver.steps_per_mesh_period`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stable_grid: Option<StableGrid>,
     pub input_shaft_hz: f64,
     #[serde(rename = "output_torque_Nm")]
     pub output_torque_nm: f64,
@@ -130,6 +134,31 @@ pub struct RunFacts {
     /// Where the inputs leave a stiffness method's validity (ISO 6336, fillet polynomials).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+}
+
+/// A grid finer than asked, and why.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StableGrid {
+    pub steps_per_mesh_period: u64,
+    pub requested: u64,
+    pub highest_mode_hz: f64,
+}
+
+impl StableGrid {
+    pub fn of(grid: &crate::model::Grid) -> Option<Self> {
+        match grid.choice {
+            crate::model::StepChoice::Requested => None,
+            crate::model::StepChoice::Stability {
+                requested,
+                highest_mode_hz,
+            } => Some(Self {
+                steps_per_mesh_period: grid.steps_per_mesh_period,
+                requested,
+                highest_mode_hz,
+            }),
+        }
+    }
 }
 
 impl crate::rows::Row for MeshFacts {

@@ -78,7 +78,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         s.discard_cycles,
         s.record_cycles,
         model.meshes[model.reference_mesh].common.id,
-        s.steps_per_mesh_period,
+        model.grid.steps_per_mesh_period,
         s.integrator
     )?;
     outln!(

@@ -32,6 +32,9 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let formats = super::parse_formats(&a.formats)?;
     let compiled = a.scenario.load()?;
     super::print_warnings(&compiled.model.warnings);
+    if let Some(note) = compiled.model.grid.note() {
+        eprintln!("note: {note}");
+    }
     a.work.check(&Work::of_run(
         &compiled.model,
         &formats,

@@ -236,12 +236,12 @@ impl SpectrumView {
     /// excitation period (or the whole record), up to a few mesh harmonics.
     fn new(model: &Model, every: usize) -> Self {
         let s = &model.settings;
-        let dt_s = every as f64 * model.reference_period_s / s.steps_per_mesh_period as f64;
+        let dt_s = every as f64 * model.grid_step_s();
         let cycles = model
             .excitation_period_cycles
             .filter(|&c| c <= s.record_cycles)
             .unwrap_or(s.record_cycles);
-        let samples = cycles.saturating_mul(s.steps_per_mesh_period) / every as u64;
+        let samples = cycles.saturating_mul(model.grid.steps_per_mesh_period) / every as u64;
         let stage_mesh_hz = model.stage_mesh_hz();
         let top_mesh_hz = stage_mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max);
         let max_hz = (SPECTRUM_BAND_MESH_HARMONICS * top_mesh_hz).min(0.5 / dt_s);

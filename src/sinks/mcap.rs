@@ -235,7 +235,7 @@ fn key_values(model: &Model, metadata: &[(String, String)]) -> BTreeMap<String, 
     );
     kv.insert(
         "steps_per_mesh_period".into(),
-        s.steps_per_mesh_period.to_string(),
+        model.grid.steps_per_mesh_period.to_string(),
     );
     kv.insert("discard_cycles".into(), s.discard_cycles.to_string());
     kv.insert("record_cycles".into(), s.record_cycles.to_string());

@@ -4,8 +4,9 @@
 
 use super::law::{ForceLaw, Modification, PairModel, PerPairLaw, TableLaw, WaveLaw};
 use super::mesh::{MeshCommon, MeshModel, RunoutTerm, pair_force_slots};
-use super::{Dof, GearInfo, Model, Structure, dof_index};
+use super::{Dof, GearInfo, Grid, MAX_OMEGA_H, Model, StepChoice, Structure, dof_index};
 use crate::gear::contact::{PairMesh, PairStiffness, Relief};
+use crate::scenario::IntegratorKind;
 use crate::scenario::Mesh;
 use crate::scenario::{Derived, DerivedLaw};
 use crate::scenario::{Provenance, Scenario, ValidScenario};
@@ -80,9 +81,43 @@ pub fn compile(valid: ValidScenario) -> Compiled {
         output_torque_nm: output_torque,
         excitation_period_cycles,
         settings: sc.solver.clone(),
+        grid: Grid {
+            steps_per_mesh_period: sc.solver.steps_per_mesh_period,
+            choice: StepChoice::Requested,
+        },
         warnings,
     };
+    let model = Model {
+        grid: stable_grid(&model),
+        ..model
+    };
     Compiled { model, provenance }
+}
+
+/// The scenario's steps per mesh period, or as many more as RK4 needs to keep omega h on the
+/// highest mode within [`MAX_OMEGA_H`]. dopri5 controls its own step: its grid is the output's.
+fn stable_grid(model: &Model) -> Grid {
+    let requested = model.settings.steps_per_mesh_period;
+    let as_asked = Grid {
+        steps_per_mesh_period: requested,
+        choice: StepChoice::Requested,
+    };
+    if model.settings.integrator != IntegratorKind::Rk4 {
+        return as_asked;
+    }
+    let omega = model.highest_mode_rad_s();
+    let needed = (model.reference_period_s * omega / MAX_OMEGA_H).ceil();
+    // A run too long for the step count is refused by the work estimate and the solver.
+    if needed.is_nan() || needed <= requested as f64 || needed.is_infinite() {
+        return as_asked;
+    }
+    Grid {
+        steps_per_mesh_period: needed.min(u64::MAX as f64) as u64,
+        choice: StepChoice::Stability {
+            requested,
+            highest_mode_hz: omega / std::f64::consts::TAU,
+        },
+    }
 }
 
 fn gear_infos(sc: &Scenario, derived: &Derived, speeds: &[f64]) -> Vec<GearInfo> {

@@ -10,6 +10,10 @@ use crate::gear::geometry::MAX_PAIRS;
 use crate::gear::pe::ChebyshevTable;
 use crate::scenario::ModificationShape;
 
+/// Cycle positions at which [`ForceLaw::k_max_n_m`] samples a pair table (beside its
+/// breakpoints): a smooth table varies little between 1/256 of a cycle.
+const K_MAX_SAMPLES: usize = 256;
+
 /// How a mesh turns its deflection into a force.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ForceLaw {
@@ -335,6 +339,33 @@ impl ForceLaw {
             ForceLaw::WholeMeshTable(l) => l.pairs.k_mean_n_m,
             ForceLaw::PerPair(l) => l.pairs.k_mean_n_m,
         }
+    }
+
+    /// The largest mesh stiffness over a cycle: the wave's larger level, or the largest sum
+    /// of the pairs' stiffness (sampled at [`K_MAX_SAMPLES`] cycle positions and at every
+    /// breakpoint from both sides, where the pair tables jump).
+    pub fn k_max_n_m(&self, eps: f64) -> f64 {
+        let pairs = match self {
+            ForceLaw::Wave(w) => return w.k_single_n_m.max(w.k_double_n_m),
+            ForceLaw::WholeMeshTable(l) => &l.pairs,
+            ForceLaw::PerPair(l) => &l.pairs,
+        };
+        let sum = |tt: f64| {
+            let mut sigma = [0.0; MAX_PAIRS];
+            let n = crate::gear::geometry::pairs_at(tt, eps, &mut sigma);
+            sigma[..n].iter().map(|&s| pairs.mesh.k_at(s)).sum::<f64>()
+        };
+        let near = 1e-9;
+        let samples = (0..K_MAX_SAMPLES).map(|i| i as f64 / K_MAX_SAMPLES as f64);
+        let edges = pairs
+            .mesh
+            .breakpoints()
+            .into_iter()
+            .flat_map(|b| [b + near, (b - near).rem_euclid(1.0)]);
+        samples
+            .chain(edges)
+            .map(|tt| sum(tt.min(1.0 - near)))
+            .fold(0.0, f64::max)
     }
 
     /// The segment over the sub-step containing t, at cycle position tt.

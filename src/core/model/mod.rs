@@ -149,8 +149,53 @@ pub struct Model {
     /// Common period of all excitations in reference-mesh cycles (None: none within bounds).
     pub excitation_period_cycles: Option<u64>,
     pub settings: SolverSettings,
+    /// The grid the run steps on: the scenario's steps per mesh period, or more where RK4's
+    /// stability limit on the highest mode needs them.
+    pub grid: Grid,
     /// Where the inputs leave a stiffness method's validity (warned, stored in the summary).
     pub warnings: Vec<String>,
+}
+
+/// The largest omega h the RK4 grid step may take on the train's highest mode: well inside
+/// RK4's stability limit on the imaginary axis (2 sqrt 2 = 2.83), where the mode loses 0.6 % of
+/// its amplitude per step to the integrator instead of growing without bound.
+pub const MAX_OMEGA_H: f64 = 1.0;
+
+/// How many grid steps a reference-mesh period takes, and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    pub steps_per_mesh_period: u64,
+    pub choice: StepChoice,
+}
+
+impl Grid {
+    /// What a user should be told about the grid: nothing when it is as asked.
+    pub fn note(&self) -> Option<String> {
+        match self.choice {
+            StepChoice::Requested => None,
+            StepChoice::Stability {
+                requested,
+                highest_mode_hz,
+            } => Some(format!(
+                "{} steps per mesh period instead of the {requested} asked: RK4's step must stay within its stability limit on the highest mode ({highest_mode_hz:.0} Hz, omega h <= {MAX_OMEGA_H})",
+                self.steps_per_mesh_period
+            )),
+        }
+    }
+}
+
+/// Why the grid has the steps it has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepChoice {
+    /// The scenario's `solver.steps_per_mesh_period` (or an adaptive integrator, whose grid
+    /// is only the output's).
+    Requested,
+    /// More than the scenario asks: with the steps asked for, omega h on the highest mode
+    /// (every mesh at its stiffest) would exceed [`MAX_OMEGA_H`].
+    Stability {
+        requested: u64,
+        highest_mode_hz: f64,
+    },
 }
 
 /// Active-set iterations of the per-pair static solve: each changes at least one pair of at
@@ -321,7 +366,35 @@ impl Model {
         let s = &self.settings;
         s.discard_cycles
             .checked_add(s.record_cycles)?
-            .checked_mul(s.steps_per_mesh_period)
+            .checked_mul(self.grid.steps_per_mesh_period)
+    }
+
+    /// Grid step [s]: reference mesh period / steps per mesh period.
+    pub fn grid_step_s(&self) -> f64 {
+        self.reference_period_s / self.grid.steps_per_mesh_period as f64
+    }
+
+    /// Angular frequency of the highest mode of the linearised train with every mesh at its
+    /// stiffest [rad/s]: what bounds an explicit integrator's step. From the dense symmetric
+    /// eigenproblem of M^-1/2 K M^-1/2 up to [`modes::MAX_MODES_DOF`] DOF; beyond that, or if
+    /// it does not converge, Gershgorin's bound (the largest absolute row sum), which is never
+    /// below it.
+    pub fn highest_mode_rad_s(&self) -> f64 {
+        let n = self.n_dof;
+        let (k, _) = self.dense_linearised(|m| m.law.k_max_n_m(m.common.contact_ratio));
+        let s: Vec<f64> = self.mass.iter().map(|m| 1.0 / m.sqrt()).collect();
+        let kt = DMatrix::from_fn(n, n, |i, j| s[i] * k[(i, j)] * s[j]);
+        let gershgorin = kt
+            .row_iter()
+            .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let exact = (n <= modes::MAX_MODES_DOF && kt.iter().all(|x| x.is_finite()))
+            .then(|| modes::highest_eigenvalue(kt))
+            .flatten();
+        exact
+            .filter(|l| l.is_finite() && *l > 0.0)
+            .unwrap_or(gershgorin)
+            .sqrt()
     }
 
     /// Mesh frequencies of every stage [Hz], ascending by stage.

@@ -42,6 +42,16 @@ pub struct Mode {
     pub meshes: Vec<String>,
 }
 
+/// The largest eigenvalue of a symmetric matrix, if the solver converges.
+pub(super) fn highest_eigenvalue(a: DMatrix<f64>) -> Option<f64> {
+    nalgebra::SymmetricEigen::try_new(a, EIGEN_EPS, MAX_EIGEN_ITERATIONS).map(|e| {
+        e.eigenvalues
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+    })
+}
+
 pub fn modes(model: &Model) -> Result<Vec<Mode>, ModelError> {
     let n = model.n_dof;
     if n > MAX_MODES_DOF {

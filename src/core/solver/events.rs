@@ -212,7 +212,7 @@ mod tests {
         // whose contact state changes and locate the change in it.
         let m = model(SINGLE_PAIR, &["meshes.m1.te_amplitude_m=5e-5"]);
         let n = m.n_dof;
-        let h = m.reference_period_s / m.settings.steps_per_mesh_period as f64;
+        let h = m.grid_step_s();
         let mut rk = Rk4::new(2 * n, 1);
         let mut loc = EventLocator::new(2 * n, 1);
         let segs = vec![m.meshes[0].segment_at(0.5 * h)];

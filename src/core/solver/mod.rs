@@ -156,11 +156,11 @@ impl<'m> Simulation<'m> {
         let s = &model.settings;
         let n = model.n_dof;
         let n_mesh = model.meshes.len();
-        let h = model.reference_period_s / s.steps_per_mesh_period as f64;
+        let h = model.grid_step_s();
         let k_end = model.grid_steps().ok_or_else(|| {
             SimError::TooLong(format!(
                 "({} + {}) cycles x {} steps overflow a 64-bit step count",
-                s.discard_cycles, s.record_cycles, s.steps_per_mesh_period
+                s.discard_cycles, s.record_cycles, model.grid.steps_per_mesh_period
             ))
         })?;
         let stepper = match s.integrator {
@@ -207,7 +207,7 @@ impl<'m> Simulation<'m> {
             h,
             k_next: 1,
             // discard <= discard + record, whose product with N did not overflow.
-            k_record: s.discard_cycles * s.steps_per_mesh_period,
+            k_record: s.discard_cycles * model.grid.steps_per_mesh_period,
             k_end,
             steps: 0,
             rhs_evals: 0,

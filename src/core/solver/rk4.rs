@@ -233,7 +233,7 @@ mod tests {
             ],
         );
         let n = m.n_dof;
-        let h = m.reference_period_s / m.settings.steps_per_mesh_period as f64;
+        let h = m.grid_step_s();
         let segs = vec![m.meshes[0].segment_at(0.5 * h)];
         let mut fast = Rk4::for_grid(&m, h);
         let mut plain = Rk4::new(2 * n, 1);
