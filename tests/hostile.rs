@@ -1058,7 +1058,10 @@ mod properties {
             prop_assert!(!err.contains("panicked"), "{err}");
             prop_assert_ne!(out.status.code(), Some(101));
             if out.status.success() {
-                prop_assert!(geardyn::archive::read_run_summary(&t.join("o")).unwrap().is_some());
+                let summary = geardyn::archive::read_run_summary(&t.join("o")).unwrap();
+                // Every run that ends gets a response class (here undetermined: 1 cycle).
+                let response = summary.and_then(|s| s.metrics?.response);
+                prop_assert!(response.is_some(), "no response class");
             } else {
                 prop_assert!(err.starts_with("error: "), "{err}");
             }

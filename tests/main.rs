@@ -12,6 +12,7 @@ mod isa;
 mod physics;
 mod query_plot;
 mod reproduction;
+mod response;
 mod scenario;
 mod schemas;
 mod shard;

@@ -90,6 +90,13 @@ pub fn summary_table(
         .map(|(_, s)| summary(s).and_then(|s| s.error.clone()))
         .collect();
     push(&mut t, Col::Error.name(), Column::Str(errors), "");
+    let responses: Vec<Option<&crate::response::Response>> = points
+        .iter()
+        .map(|(_, s)| summary(s).and_then(|s| s.metrics.as_ref()?.response.as_ref()))
+        .collect();
+    for (name, col) in response_columns(&responses) {
+        push(&mut t, name, col, "");
+    }
     let metrics: Vec<Option<&RunMetrics>> = points
         .iter()
         .map(|(_, s)| summary(s).and_then(|s| s.metrics.as_ref()))
@@ -98,6 +105,39 @@ pub fn summary_table(
         push(&mut t, name, col, unit);
     }
     (t, units)
+}
+
+/// The response class, period (in T_e) and transient residue of each run.
+fn response_columns(responses: &[Option<&crate::response::Response>]) -> [(String, Column); 3] {
+    [
+        (
+            Col::Response.name(),
+            Column::Str(
+                responses
+                    .iter()
+                    .map(|r| r.map(|r| r.class.name()))
+                    .collect(),
+            ),
+        ),
+        (
+            Col::ResponsePeriod.name(),
+            Column::I64(
+                responses
+                    .iter()
+                    .map(|r| r.and_then(|r| r.class.period()).map(i64::from))
+                    .collect(),
+            ),
+        ),
+        (
+            Col::TransientResidue.name(),
+            Column::F64(
+                responses
+                    .iter()
+                    .map(|r| r.and_then(|r| r.residue))
+                    .collect(),
+            ),
+        ),
+    ]
 }
 
 /// The metric columns of runs with these metrics (None: the run has none): every metric of

@@ -84,6 +84,13 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             100.0 * m.back_contact_fraction
         )?;
     }
+    if let Some(r) = &metrics.response {
+        let te = facts.as_ref().and_then(|f| f.excitation_period_cycles);
+        outln!("response: {}", r.describe(te))?;
+        if let Some(c) = r.caution() {
+            eprintln!("warning: {c}");
+        }
+    }
     let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
     files.push(geardyn::archive::names::SUMMARY_FILE);
     outln!("wrote {} in {}", files.join(", "), out.display())?;

@@ -14,6 +14,7 @@ pub mod gear;
 pub mod metrics;
 pub mod model;
 pub mod names;
+pub mod response;
 pub mod rows;
 pub mod sample;
 pub mod scenario;

@@ -110,6 +110,7 @@ impl RunMetrics {
             record_end_s,
             rigid_mode_drift_rad,
             wall_time_s,
+            response: _,
         } = self;
         let count = |v: u64| RunValue::Count(v);
         RunMetric::ALL.map(|m| {
@@ -166,6 +167,10 @@ pub struct RunMetrics {
     /// 0 to round-off when the output torque balances the input.
     pub rigid_mode_drift_rad: f64,
     pub wall_time_s: f64,
+    /// Periodic, subharmonic, non-periodic or undetermined, from the section points of the
+    /// record (absent in summaries written before geardyn classified responses).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub response: Option<crate::response::Response>,
 }
 
 /// Running sums over the recorded window.

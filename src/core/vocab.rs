@@ -16,6 +16,11 @@ pub const DIRECTION: &str = "direction";
 /// Query results: the archive a row came from, and the runs of a group.
 pub const SOURCE: &str = "source";
 pub const RUNS: &str = "runs";
+/// The response class of a run (`periodic`, ...), its period in T_e, and its transient
+/// residue ([`crate::response`]).
+pub const RESPONSE: &str = "response";
+pub const RESPONSE_PERIOD: &str = "response_period";
+pub const TRANSIENT_RESIDUE: &str = "transient_residue";
 /// A grouped query's best (smallest) value of a column over the group: `best_<column>`.
 const BEST_PREFIX: &str = "best_";
 const STAGE_PREFIX: &str = "stage";
@@ -184,6 +189,9 @@ pub enum Column {
     Direction,
     Source,
     Runs,
+    Response,
+    ResponsePeriod,
+    TransientResidue,
     /// `<mesh>_<metric>`.
     Mesh {
         mesh: String,
@@ -201,13 +209,16 @@ pub enum Column {
 
 impl Column {
     /// The columns that belong to no mesh, stage or run metric.
-    pub const FIXED: [Column; 6] = [
+    pub const FIXED: [Column; 9] = [
         Column::RunId,
         Column::Status,
         Column::Error,
         Column::Direction,
         Column::Source,
         Column::Runs,
+        Column::Response,
+        Column::ResponsePeriod,
+        Column::TransientResidue,
     ];
 
     pub fn mesh(mesh: &str, metric: MeshMetric) -> Self {
@@ -225,6 +236,9 @@ impl Column {
             Column::Direction => DIRECTION.into(),
             Column::Source => SOURCE.into(),
             Column::Runs => RUNS.into(),
+            Column::Response => RESPONSE.into(),
+            Column::ResponsePeriod => RESPONSE_PERIOD.into(),
+            Column::TransientResidue => TRANSIENT_RESIDUE.into(),
             Column::Mesh { mesh, metric } => owned(mesh, metric.name()),
             Column::Stage { stage, metric } => {
                 owned(&format!("{STAGE_PREFIX}{stage}"), metric.name())
@@ -279,6 +293,9 @@ impl Column {
             | Column::Direction
             | Column::Source
             | Column::Runs
+            | Column::Response
+            | Column::ResponsePeriod
+            | Column::TransientResidue
             | Column::Run(_) => None,
         }
     }

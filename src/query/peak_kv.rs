@@ -4,6 +4,7 @@
 use crate::archive::names::{RUNS_DIR, SUMMARY_PARQUET, run_dir_name};
 use crate::archive::{self, AxisValue, Column, RunStatus, Table, Target, Window};
 use crate::error::{ArchiveError, Error};
+use crate::response::ResponseKind;
 use crate::vocab::{Column as Col, MeshMetric};
 use indexmap::IndexMap;
 use std::collections::BTreeMap;
@@ -16,6 +17,8 @@ struct Record {
     run_id: String,
     params: IndexMap<String, ParamValue>,
     status: String,
+    /// The response class (None: an archive from before geardyn classified responses).
+    response: Option<ResponseKind>,
     /// Mesh id -> (stage, peak Kv).
     peaks: IndexMap<String, (u32, Option<f64>)>,
 }
@@ -141,6 +144,9 @@ fn campaign_records(dir: &Path, from_trajectories: bool) -> Result<Vec<Record>, 
             run_id,
             params,
             status: status.text(i),
+            response: table
+                .column(crate::vocab::RESPONSE)
+                .and_then(|c| ResponseKind::from_name(&c.text(i))),
             peaks,
         });
     }
@@ -193,6 +199,11 @@ fn run_record(dir: &Path, from_trajectories: bool) -> Result<Record, Error> {
         }),
         params,
         status: s.status.as_str().to_string(),
+        response: s
+            .metrics
+            .as_ref()
+            .and_then(|m| m.response.as_ref())
+            .map(|r| r.class.kind()),
         peaks,
     })
 }
@@ -213,6 +224,39 @@ fn trajectory_peaks(run_dir: &Path, meshes: &[String]) -> Result<Vec<f64>, Error
         .collect())
 }
 
+/// One column per axis the records name, in order of first appearance: numbers where every
+/// value is one, text otherwise.
+fn param_columns(records: &[Record]) -> Vec<(String, Column)> {
+    let mut params: Vec<String> = Vec::new();
+    for r in records {
+        for k in r.params.keys() {
+            if !params.contains(k) {
+                params.push(k.clone());
+            }
+        }
+    }
+    params
+        .into_iter()
+        .map(|p| {
+            let vals: Vec<Option<&ParamValue>> = records.iter().map(|r| r.params.get(&p)).collect();
+            let numeric = vals.iter().all(|v| !matches!(v, Some(ParamValue::Text(_))));
+            let col = if numeric {
+                Column::F64(
+                    vals.iter()
+                        .map(|v| match v {
+                            Some(ParamValue::Num(x)) => Some(*x),
+                            _ => None,
+                        })
+                        .collect(),
+                )
+            } else {
+                Column::Str(vals.iter().map(|v| v.map(ParamValue::text)).collect())
+            };
+            (p, col)
+        })
+        .collect()
+}
+
 fn per_run(records: &[Record], with_source: bool) -> Table {
     let mut t = Table::default();
     let mut push = |name: String, col: Column| t.push(name, col);
@@ -226,41 +270,21 @@ fn per_run(records: &[Record], with_source: bool) -> Table {
         Col::RunId.name(),
         Column::Str(records.iter().map(|r| Some(r.run_id.clone())).collect()),
     );
-    let mut params: Vec<String> = Vec::new();
-    for r in records {
-        for k in r.params.keys() {
-            if !params.contains(k) {
-                params.push(k.clone());
-            }
-        }
-    }
-    for p in &params {
-        let vals: Vec<Option<&ParamValue>> = records.iter().map(|r| r.params.get(p)).collect();
-        let numeric = vals.iter().all(|v| !matches!(v, Some(ParamValue::Text(_))));
-        push(
-            p.clone(),
-            if numeric {
-                Column::F64(
-                    vals.iter()
-                        .map(|v| {
-                            v.and_then(|v| {
-                                if let ParamValue::Num(x) = v {
-                                    Some(*x)
-                                } else {
-                                    None
-                                }
-                            })
-                        })
-                        .collect(),
-                )
-            } else {
-                Column::Str(vals.iter().map(|v| v.map(ParamValue::text)).collect())
-            },
-        );
+    for (name, col) in param_columns(records) {
+        push(name, col);
     }
     push(
         Col::Status.name(),
         Column::Str(records.iter().map(|r| Some(r.status.clone())).collect()),
+    );
+    push(
+        Col::Response.name(),
+        Column::Str(
+            records
+                .iter()
+                .map(|r| r.response.map(ResponseKind::name))
+                .collect(),
+        ),
     );
     for m in records[0].peaks.keys() {
         push(
@@ -394,8 +418,12 @@ fn optimum_notes(records: &[Record]) -> Vec<String> {
                 .filter(|(_, (st, _))| *st == s)
                 .map(|(m, (_, p))| format!("{m} {:.4}", p.unwrap_or(f64::NAN)))
                 .collect();
+            let sample = match r.response.and_then(|k| Some((k, k.caution()?))) {
+                Some((k, why)) => format!(" [{}: {why}]", k.name()),
+                None => String::new(),
+            };
             notes.push(format!(
-                "optimum stage {s}: run {} ({}): peak Kv {peak:.4} ({})",
+                "optimum stage {s}: run {} ({}): peak Kv {peak:.4} ({}){sample}",
                 r.run_id,
                 if params.is_empty() {
                     r.source.clone()

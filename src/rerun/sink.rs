@@ -188,6 +188,12 @@ impl Sink for RerunSink {
             self.log_spectrum(m, s).map_err(&err)?;
         }
         let mut results: Vec<(String, AxisValue)> = Vec::new();
+        if let Some(r) = &end.metrics.response {
+            results.push((
+                crate::vocab::RESPONSE.into(),
+                AxisValue::Str(r.class.name()),
+            ));
+        }
         for m in &end.metrics.meshes {
             for metric in [MeshMetric::PeakKv, MeshMetric::SeparationFraction] {
                 let name = crate::vocab::Column::mesh(&m.id, metric).name();

@@ -8,7 +8,8 @@ from datafusion import col, functions as F, lit
 
 from rerun_util import free_port, process_group, rerun_cli, wait_for_catalog
 
-# Four runs zipped: run 1 diverges (8 steps per mesh period at 500 rpm), so 3 are complete.
+# Four runs zipped: run 1 diverges (a deflection bound below the static deflection), so 3 are
+# complete.
 CAMPAIGN = """
 [campaign]
 name = "cat"
@@ -33,6 +34,11 @@ values = [100, 8, 100, 100]
 name = "rho_um"
 keys = ["meshes.m1.modification.rho_um"]
 values = [0.0, 6.0, 6.0, 9.0]
+
+[[axis]]
+name = "bound_m"
+keys = ["solver.max_deflection_m"]
+values = [1e-3, 1e-9, 1e-3, 1e-3]
 
 [output]
 formats = ["parquet", "rrd"]
@@ -68,7 +74,7 @@ def test_one_segment_per_complete_run(dataset):
     assert sorted(t["rerun_segment_id"]) == ["cat_r00000", "cat_r00002", "cat_r00003"]
     assert sorted(r[0] for r in t["property:run:run_id"]) == ["r00000", "r00002", "r00003"]
     names = {r[0] for r in t["property:RecordingInfo:name"]}
-    assert "cat r00002 speed_rpm=5500 steps_per_period=100 rho_um=6" in names, names
+    assert "cat r00002 speed_rpm=5500 steps_per_period=100 rho_um=6 bound_m=0.001" in names, names
 
 
 def test_axis_values_are_typed_property_columns(dataset):

@@ -10,6 +10,7 @@ mod rk4;
 use crate::metrics::{MetricsAccumulator, RunMetrics};
 use crate::model::mesh::BreakpointCursor;
 use crate::model::{MeshState, Model, ModelError, Segment};
+use crate::response::ResponseAccumulator;
 use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
 use dopri::Dopri5;
@@ -141,6 +142,7 @@ pub struct Simulation<'m> {
     steps: u64,
     rhs_evals: u64,
     metrics: MetricsAccumulator,
+    response: ResponseAccumulator,
     rigid_start_rad: f64,
 }
 
@@ -212,6 +214,7 @@ impl<'m> Simulation<'m> {
             steps: 0,
             rhs_evals: 0,
             metrics: MetricsAccumulator::new(model),
+            response: ResponseAccumulator::new(model),
             rigid_start_rad: 0.0,
         };
         sim.rigid_start_rad = model.rigid_modal_coordinate_rad(&sim.y[..n]);
@@ -330,6 +333,7 @@ impl<'m> Simulation<'m> {
                 fresh_segments = false;
             }
             if emit_initial {
+                self.response.section(&self.start_states);
                 self.emit(true, observer)?;
                 emit_initial = false;
             }
@@ -344,10 +348,7 @@ impl<'m> Simulation<'m> {
                 self.metrics.point(self.t, &self.end_states);
             }
             if on_grid {
-                if self.k_next >= self.k_record && self.k_next < self.k_end {
-                    self.emit(false, observer)?;
-                }
-                self.k_next += 1;
+                self.grid_point(observer)?;
             }
             std::mem::swap(&mut self.start_states, &mut self.end_states);
         }
@@ -367,6 +368,7 @@ impl<'m> Simulation<'m> {
                 .rigid_modal_coordinate_rad(&self.y[..self.model.n_dof])
                 - self.rigid_start_rad,
             wall_time_s: started.elapsed().as_secs_f64(),
+            response: Some(self.response.finish()),
         })
     }
 
@@ -503,6 +505,20 @@ impl<'m> Simulation<'m> {
         Ok(())
     }
 
+    /// The step reached grid point k_next: a section point of the response if it is one, a
+    /// recorded sample if it is in the record.
+    #[inline(always)]
+    fn grid_point(&mut self, observer: &mut ErasedObserver) -> Result<(), RunError<Stopped>> {
+        if self.k_next >= self.k_record && self.response.is_section(self.k_next - self.k_record) {
+            self.response.section(&self.end_states);
+        }
+        if self.k_next >= self.k_record && self.k_next < self.k_end {
+            self.emit(false, observer)?;
+        }
+        self.k_next += 1;
+        Ok(())
+    }
+
     fn emit(
         &mut self,
         use_start: bool,
@@ -513,6 +529,7 @@ impl<'m> Simulation<'m> {
         } else {
             &self.end_states
         };
+        self.response.sample(states);
         let meshes = self.model.meshes.iter().zip(&self.segs);
         for ((out, st), (m, seg)) in self.samples.iter_mut().zip(states).zip(meshes) {
             *out = MeshSample {

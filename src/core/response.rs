@@ -1,0 +1,407 @@
+//! What kind of response a run had: periodic with the train's common excitation period T_e,
+//! subharmonic (period n T_e), non-periodic, or undetermined (a window too short to tell), and
+//! how far the transient had died out. A backlash train can be any of them, and a peak of a
+//! non-periodic response is a sample that moves with round-off: the class says how far the
+//! run's numbers can be trusted.
+//!
+//! The state is sampled at every T_e of the recorded window (a Poincaré section): each mesh's
+//! deflection lambda and rate, compared between periods in units of each one's fluctuation
+//! over the window (its standard deviation over every recorded step).
+
+use crate::model::{MeshState, Model};
+use serde::{Deserialize, Serialize};
+
+/// Two section points of the same phase agree when every component differs by less than this
+/// share of its fluctuation. Measured over 540 recorded cycles (10 T_e) at 100, 200 and 400
+/// steps per period and with dopri5: the periodic Dong cases (reference rho = 0 and 9 um,
+/// calibrated rho = 6 um) end at 2e-7 to 2e-6; the non-periodic calibrated rho = 0 case at
+/// 0.65 to 2.3, and never settles. Three decades either side.
+pub const SAME_STATE: f64 = 1e-3;
+/// A subharmonic's consecutive periods differ by at least this much: a settled period-n orbit
+/// differs by a finite amount (2.5 on the period-2 test pair), while a flip-type transient
+/// still dying out (alternating, 2e-3 on the same pair 1000 rpm higher) matches itself two
+/// periods apart sooner than one. Between the two, the run has not settled: non-periodic.
+pub const DIFFERENT_STATE: f64 = 1e-2;
+/// Most section points kept (a record of more periods keeps its first ones).
+const MAX_SECTIONS: u64 = 1 << 16;
+/// The longest subharmonic looked for, in periods T_e.
+pub const MAX_SUBHARMONIC: u32 = 8;
+/// A component whose fluctuation is below this share of its mean (or 1e-30 absolute) is taken
+/// as constant: it is compared against its mean's round-off instead.
+const CONSTANT: f64 = 1e-12;
+
+/// The class of a run's response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "class", rename_all = "snake_case")]
+pub enum ResponseClass {
+    /// Repeats every T_e.
+    Periodic,
+    /// Repeats every n T_e (2 <= n <= [`MAX_SUBHARMONIC`]), and not every T_e.
+    Subharmonic { n: u32 },
+    /// Repeats at no n T_e up to `checked_up_to` (the longest the window can show, at most
+    /// [`MAX_SUBHARMONIC`]).
+    NonPeriodic { checked_up_to: u32 },
+    /// The window holds fewer than 2 T_e (or the train has no common period within bounds):
+    /// `cycles_needed` recorded cycles would tell (None: no common period).
+    Undetermined { cycles_needed: Option<u64> },
+}
+
+/// The class without its details: what a summary table's `response` column holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResponseKind {
+    Periodic,
+    Subharmonic,
+    NonPeriodic,
+    Undetermined,
+}
+
+impl ResponseKind {
+    pub const ALL: [ResponseKind; 4] = [
+        ResponseKind::Periodic,
+        ResponseKind::Subharmonic,
+        ResponseKind::NonPeriodic,
+        ResponseKind::Undetermined,
+    ];
+
+    /// The name on disk (its serde name).
+    pub fn name(self) -> String {
+        crate::vocab::serde_name(&self)
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// Whether a peak of such a response repeats every period (a result, not a sample).
+    pub fn is_repeatable(self) -> bool {
+        self.caution().is_none()
+    }
+
+    /// What a peak of such a response is, when it is not a result that repeats.
+    pub fn caution(self) -> Option<&'static str> {
+        match self {
+            ResponseKind::Periodic | ResponseKind::Subharmonic => None,
+            ResponseKind::NonPeriodic => {
+                Some("a sample of a response that does not repeat, not a result")
+            }
+            ResponseKind::Undetermined => {
+                Some("the record is too short to tell whether it repeats")
+            }
+        }
+    }
+}
+
+impl ResponseClass {
+    pub fn kind(&self) -> ResponseKind {
+        match self {
+            ResponseClass::Periodic => ResponseKind::Periodic,
+            ResponseClass::Subharmonic { .. } => ResponseKind::Subharmonic,
+            ResponseClass::NonPeriodic { .. } => ResponseKind::NonPeriodic,
+            ResponseClass::Undetermined { .. } => ResponseKind::Undetermined,
+        }
+    }
+
+    /// The class's name on disk (`periodic`, `subharmonic`, `non_periodic`, `undetermined`):
+    /// the serde tag of [`ResponseClass`] and the name of its [`ResponseKind`].
+    pub fn name(&self) -> String {
+        self.kind().name()
+    }
+
+    /// The period in T_e, where there is one.
+    pub fn period(&self) -> Option<u32> {
+        match self {
+            ResponseClass::Periodic => Some(1),
+            ResponseClass::Subharmonic { n } => Some(*n),
+            ResponseClass::NonPeriodic { .. } | ResponseClass::Undetermined { .. } => None,
+        }
+    }
+
+    /// Whether a peak of this response is a result (the same every period), not a sample.
+    pub fn is_repeatable(&self) -> bool {
+        self.kind().is_repeatable()
+    }
+}
+
+/// The response of a run.
+// No deny_unknown_fields: serde cannot combine it with the flattened class.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Response {
+    #[serde(flatten)]
+    pub class: ResponseClass,
+    /// Whole periods T_e in the recorded window.
+    pub periods: u32,
+    /// The largest difference of the last two periods' section points, in units of each
+    /// component's fluctuation: how far the transient had died out (None: fewer than two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residue: Option<f64>,
+}
+
+impl Response {
+    /// One line for a user: the class, the period T_e (`excitation_period_cycles`, the run's
+    /// fact) and how settled the record was.
+    pub fn describe(&self, excitation_period_cycles: Option<u64>) -> String {
+        let te = excitation_period_cycles.map_or("no common excitation period".to_string(), |p| {
+            format!("T_e = {p} cycles")
+        });
+        let residue = self.residue.map_or(String::new(), |r| {
+            format!("; the last two periods differ by {r:.1e} of their fluctuation")
+        });
+        let what = match self.class {
+            ResponseClass::Periodic => "periodic".to_string(),
+            ResponseClass::Subharmonic { n } => format!("subharmonic, period {n} T_e"),
+            ResponseClass::NonPeriodic { checked_up_to } => {
+                format!("non_periodic (no period up to {checked_up_to} T_e)")
+            }
+            ResponseClass::Undetermined {
+                cycles_needed: Some(c),
+            } => format!("undetermined (record at least {c} cycles to tell)"),
+            ResponseClass::Undetermined {
+                cycles_needed: None,
+            } => "undetermined (the excitations have no common period)".to_string(),
+        };
+        format!("{what}: {te}, {} periods recorded{residue}", self.periods)
+    }
+
+    /// Why the run's peaks are not results that repeat, if they are not.
+    pub fn caution(&self) -> Option<String> {
+        let kind = self.class.kind();
+        kind.caution().map(|why| {
+            format!(
+                "the response is {}: its peak Kv is {why} (record more cycles, or read the peak as a level)",
+                kind.name()
+            )
+        })
+    }
+}
+
+/// Collects the section points and the fluctuation of every component over the window.
+#[derive(Debug, Clone)]
+pub struct ResponseAccumulator {
+    /// Grid steps per T_e (None: no common period).
+    period_steps: Option<u64>,
+    period_cycles: Option<u64>,
+    record_cycles: u64,
+    /// Per component (lambda, lambda' of every mesh): count, sum and sum of squares.
+    n: f64,
+    sum: Vec<f64>,
+    sum2: Vec<f64>,
+    /// Section points, 2 x meshes values each, one after the other (allocated once: the
+    /// stepping loop allocates nothing).
+    sections: Vec<f64>,
+    comps: usize,
+}
+
+impl ResponseAccumulator {
+    pub fn new(model: &Model) -> Self {
+        let comps = 2 * model.meshes.len();
+        let period_cycles = model.excitation_period_cycles;
+        let sections = period_cycles.map_or(0, |p| model.settings.record_cycles / p.max(1) + 1);
+        Self {
+            period_steps: period_cycles
+                .and_then(|p| p.checked_mul(model.grid.steps_per_mesh_period)),
+            period_cycles,
+            record_cycles: model.settings.record_cycles,
+            n: 0.0,
+            sum: vec![0.0; comps],
+            sum2: vec![0.0; comps],
+            // record_cycles / T_e + 1 of them, bounded (a longer record keeps the first).
+            sections: Vec::with_capacity(sections.min(MAX_SECTIONS) as usize * comps),
+            comps,
+        }
+    }
+
+    /// Is recorded grid step `k` (counted from the start of the record) a section point?
+    #[inline]
+    pub fn is_section(&self, k: u64) -> bool {
+        self.period_steps.is_some_and(|p| k.is_multiple_of(p))
+    }
+
+    /// One recorded grid step's mesh states (for the fluctuation).
+    #[inline]
+    pub fn sample(&mut self, states: &[MeshState]) {
+        self.n += 1.0;
+        for ((st, s), s2) in states
+            .iter()
+            .zip(self.sum.chunks_exact_mut(2))
+            .zip(self.sum2.chunks_exact_mut(2))
+        {
+            s[0] += st.lambda_m;
+            s[1] += st.lambda_dot_m_s;
+            s2[0] += st.lambda_m * st.lambda_m;
+            s2[1] += st.lambda_dot_m_s * st.lambda_dot_m_s;
+        }
+    }
+
+    /// A section point: the mesh states at a multiple of T_e into the record.
+    pub fn section(&mut self, states: &[MeshState]) {
+        if self.sections.len() + self.comps <= self.sections.capacity() {
+            for s in states {
+                self.sections.extend([s.lambda_m, s.lambda_dot_m_s]);
+            }
+        }
+    }
+
+    /// The section points so far, each mesh's lambda and lambda' in mesh order.
+    pub fn sections(&self) -> impl Iterator<Item = &[f64]> {
+        self.sections.chunks_exact(self.comps.max(1))
+    }
+
+    pub fn finish(&self) -> Response {
+        let points: Vec<&[f64]> = self.sections().collect();
+        let periods = points.len().saturating_sub(1) as u32;
+        let scale = self.scales();
+        let distance = |a: usize, b: usize| state_distance(points[a], points[b], &scale);
+        let last = points.len().saturating_sub(1);
+        let residue = (periods >= 1).then(|| distance(last, last - 1));
+        Response {
+            class: classify(periods, self.needed_cycles(), distance),
+            periods,
+            residue,
+        }
+    }
+
+    /// Cycles a window needs to hold 2 T_e (None: no common period).
+    fn needed_cycles(&self) -> Option<u64> {
+        self.period_cycles
+            .and_then(|p| p.checked_mul(2))
+            .filter(|&c| c > self.record_cycles || self.record_cycles == 0)
+    }
+
+    /// Each component's fluctuation over the window (its standard deviation), with a floor
+    /// for constant components.
+    fn scales(&self) -> Vec<f64> {
+        let n = self.n.max(1.0);
+        self.sum
+            .iter()
+            .zip(&self.sum2)
+            .map(|(s, s2)| {
+                let mean = s / n;
+                let var = (s2 / n - mean * mean).max(0.0);
+                var.sqrt().max(CONSTANT * mean.abs()).max(1e-30)
+            })
+            .collect()
+    }
+}
+
+/// The largest difference of two section points, component by component in units of `scale`.
+fn state_distance(a: &[f64], b: &[f64], scale: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .zip(scale)
+        .map(|((x, y), s)| (x - y).abs() / s)
+        .fold(0.0, f64::max)
+}
+
+/// The class from `periods` whole periods of section points 0..=periods and their pairwise
+/// distance: the smallest n whose last n points each repeat the point n periods before
+/// (the window must hold 2n periods).
+fn classify(
+    periods: u32,
+    needed: Option<u64>,
+    distance: impl Fn(usize, usize) -> f64,
+) -> ResponseClass {
+    if periods < 2 {
+        return ResponseClass::Undetermined {
+            cycles_needed: needed,
+        };
+    }
+    let longest = (periods / 2).min(MAX_SUBHARMONIC);
+    let k = periods as usize;
+    let not_periodic = ResponseClass::NonPeriodic {
+        checked_up_to: longest,
+    };
+    for n in 1..=longest {
+        let n_us = n as usize;
+        let last = || k + 1 - n_us..=k;
+        if !last().all(|j| distance(j, j - n_us) < SAME_STATE) {
+            continue;
+        }
+        if n == 1 {
+            return ResponseClass::Periodic;
+        }
+        // Period n T_e only if the orbit really differs from one period to the next.
+        let settled = last().all(|j| distance(j, j - 1) >= DIFFERENT_STATE);
+        return if settled {
+            ResponseClass::Subharmonic { n }
+        } else {
+            not_periodic
+        };
+    }
+    not_periodic
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Section points of a sequence: point j is `f(j)`, scalar.
+    fn class_of(periods: u32, f: impl Fn(usize) -> f64) -> ResponseClass {
+        classify(periods, None, |a, b| (f(a) - f(b)).abs())
+    }
+
+    #[test]
+    fn periods_are_told_apart() {
+        assert_eq!(class_of(2, |_| 1.0), ResponseClass::Periodic);
+        // Period 2 and 3, with a decaying transient on top (1e-4 at the end: within SAME_STATE).
+        let p2 =
+            |j: usize| if j.is_multiple_of(2) { 1.0 } else { -1.0 } + 1e-4 * 0.5f64.powi(j as i32);
+        assert_eq!(class_of(4, p2), ResponseClass::Subharmonic { n: 2 });
+        assert_eq!(
+            class_of(3, p2),
+            ResponseClass::NonPeriodic { checked_up_to: 1 },
+            "2 x 2 periods needed"
+        );
+        let p3 = |j: usize| [0.0, 1.0, 3.0][j % 3];
+        assert_eq!(class_of(6, p3), ResponseClass::Subharmonic { n: 3 });
+        // An irrational rotation never repeats.
+        let chaos = |j: usize| (j as f64 * 2f64.sqrt()).fract();
+        assert_eq!(
+            class_of(20, chaos),
+            ResponseClass::NonPeriodic {
+                checked_up_to: MAX_SUBHARMONIC
+            }
+        );
+        // A transient that has not died out.
+        assert_eq!(
+            class_of(4, |j| 0.1 * 0.5f64.powi(j as i32)),
+            ResponseClass::NonPeriodic { checked_up_to: 2 }
+        );
+        // A flip-type transient still dying out matches itself two periods apart first.
+        let flip = |j: usize| 2e-3 * (-0.999f64).powi(j as i32);
+        assert_eq!(
+            class_of(4, flip),
+            ResponseClass::NonPeriodic { checked_up_to: 2 }
+        );
+        assert_eq!(
+            classify(1, Some(108), |_, _| 0.0),
+            ResponseClass::Undetermined {
+                cycles_needed: Some(108)
+            }
+        );
+    }
+
+    #[test]
+    fn distances_are_in_units_of_the_fluctuation() {
+        let d = state_distance(&[1.0, 10.0], &[1.5, 10.0], &[0.5, 1.0]);
+        assert_eq!(d, 1.0);
+        let names: Vec<String> = [
+            ResponseClass::Periodic,
+            ResponseClass::Subharmonic { n: 2 },
+            ResponseClass::NonPeriodic { checked_up_to: 1 },
+            ResponseClass::Undetermined {
+                cycles_needed: None,
+            },
+        ]
+        .iter()
+        .map(|c| c.name())
+        .collect();
+        assert_eq!(
+            names,
+            ["periodic", "subharmonic", "non_periodic", "undetermined"]
+        );
+        // On disk the class is its serde tag, the same name.
+        let json = serde_json::to_string(&ResponseClass::Subharmonic { n: 2 }).unwrap();
+        assert_eq!(json, r#"{"class":"subharmonic","n":2}"#);
+    }
+}

@@ -1,0 +1,146 @@
+//! The response class of a run (issue 21, part 1): periodic, subharmonic, non-periodic or
+//! undetermined, from the section points at every common excitation period T_e, and the
+//! transient residue that tells whether `discard_cycles` was enough.
+
+use crate::common;
+use geardyn::model::Model;
+use geardyn::response::{Response, ResponseClass};
+
+fn response(model: &Model) -> Response {
+    common::simulate(model)
+        .response
+        .expect("every run is classified")
+}
+
+#[test]
+fn the_dong_cases_get_one_class_from_both_integrators_and_every_step_count() {
+    // From a 540-cycle record (10 T_e): the unmodified calibrated set separates and never
+    // repeats; the reference set with and without modification and the calibrated set at 6 um
+    // settle to period 1.
+    let cases = [
+        ("reference", 0.0, "periodic"),
+        ("reference", 9.0, "periodic"),
+        ("calibrated", 6.0, "periodic"),
+        ("calibrated", 0.0, "non_periodic"),
+    ];
+    for (name, rho, class) in cases {
+        for solver in [
+            "solver.steps_per_mesh_period=100",
+            "solver.steps_per_mesh_period=200",
+            "solver.steps_per_mesh_period=400",
+            "solver.integrator=\"dopri5\"",
+        ] {
+            let m = common::model(
+                name,
+                &[
+                    format!("meshes.*.modification.rho_um={rho}"),
+                    "solver.record_cycles=540".into(),
+                    solver.into(),
+                ],
+            );
+            let r = response(&m);
+            assert_eq!(r.class.name(), class, "{name} rho {rho} {solver}: {r:?}");
+            assert_eq!(r.periods, 10);
+            let residue = r.residue.unwrap();
+            match class {
+                // Measured 2e-7 to 2e-6 (the tolerance SAME_STATE is 1e-3).
+                "periodic" => assert!(residue < 1e-5, "{name} rho {rho} {solver}: {residue}"),
+                // Measured 0.65 to 2.3: the last two periods are different states.
+                _ => assert!(residue > 0.1, "{name} rho {rho} {solver}: {residue}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn a_linear_train_is_periodic_to_round_off() {
+    let m = common::model_from_str(common::trains::SINGLE_PAIR, &[]);
+    let r = response(&m);
+    assert_eq!(r.class, ResponseClass::Periodic);
+    assert!(r.residue.unwrap() < 1e-9, "{r:?}");
+}
+
+#[test]
+fn a_parametrically_excited_pair_has_a_period_two_section() {
+    // The single pair with its stiffness stepping between 4e8 and 8e8 N/m (mean 6.8e8: the
+    // torsional mode at about 5.6 kHz) and little damping, run where the mesh frequency is
+    // about twice that mode: the principal parametric resonance, bounded by the backlash into
+    // a period-2 orbit.
+    let sets = common::s(&[
+        "operating.input_speed_rpm=27000",
+        "meshes.m1.k_single_N_m=4e8",
+        "meshes.m1.k_double_N_m=8e8",
+        "meshes.m1.damping_Ns_m=700",
+        "solver.record_cycles=40",
+    ]);
+    let m = common::model_from_str(common::trains::SINGLE_PAIR, &sets);
+    assert_eq!(m.excitation_period_cycles, Some(1), "T_e is one mesh cycle");
+    let r = response(&m);
+    assert_eq!(r.class, ResponseClass::Subharmonic { n: 2 }, "{r:?}");
+    // The section itself: lambda at every T_e (every grid period) alternates between two
+    // values 17 um apart, each repeated to 1e-3 of that (a slow drift of 3 nm is left).
+    let lambda = common::series(&m, "m1_lambda");
+    let steps = m.grid.steps_per_mesh_period as usize;
+    let section: Vec<f64> = lambda.iter().step_by(steps).copied().collect();
+    let n = section.len();
+    let gap = (section[n - 1] - section[n - 2]).abs();
+    assert!(gap > 1e-7, "two distinct states: {section:?}");
+    for k in n - 10..n {
+        assert!(
+            (section[k] - section[k - 2]).abs() < 1e-3 * gap,
+            "{k}: {section:?}"
+        );
+    }
+    // 1000 rpm higher the orbit is period 1, and still settling there: not settled, so not
+    // periodic, and not mistaken for period 2 either.
+    let mut higher = sets.clone();
+    higher[0] = "operating.input_speed_rpm=28000".into();
+    let r = response(&common::model_from_str(
+        common::trains::SINGLE_PAIR,
+        &higher,
+    ));
+    assert!(
+        matches!(r.class, ResponseClass::NonPeriodic { .. }),
+        "{r:?}"
+    );
+}
+
+#[test]
+fn the_residue_falls_as_the_transient_dies_out() {
+    let residue = |discard: u64| -> f64 {
+        let m = common::model("reference", &[format!("solver.discard_cycles={discard}")]);
+        let r = response(&m);
+        assert_eq!(r.class, ResponseClass::Periodic, "discard {discard}: {r:?}");
+        r.residue.unwrap()
+    };
+    // Measured 1.7e-5, 3.7e-7 and 1.2e-11.
+    let (a, b, c) = (residue(432), residue(864), residue(1728));
+    assert!(a > 10.0 * b && b > 10.0 * c, "{a:e} {b:e} {c:e}");
+    // After 108 discarded cycles the transient is still 2.4e-2 of the fluctuation: too little
+    // discard shows as a response that has not settled, not as periodic.
+    let m = common::model("reference", &common::s(&["solver.discard_cycles=108"]));
+    let r = response(&m);
+    assert!(
+        matches!(r.class, ResponseClass::NonPeriodic { .. }),
+        "{r:?}"
+    );
+    assert!(r.residue.unwrap() > 1e-3, "{r:?}");
+}
+
+#[test]
+fn a_record_shorter_than_two_periods_is_undetermined_and_says_what_would_tell() {
+    let m = common::model("calibrated", &common::s(&["solver.record_cycles=60"]));
+    let r = response(&m);
+    assert_eq!(
+        r.class,
+        ResponseClass::Undetermined {
+            cycles_needed: Some(108)
+        }
+    );
+    assert!(r.caution().is_some());
+    assert!(
+        r.describe(Some(54)).contains("record at least 108 cycles"),
+        "{}",
+        r.describe(Some(54))
+    );
+}
