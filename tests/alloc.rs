@@ -73,7 +73,10 @@ fn stepping_loop_does_not_allocate() {
         // Both compilations of the loop (tests/isa.rs).
         for isa in [geardyn::solver::Isa::Avx2, geardyn::solver::Isa::Baseline] {
             for integrator in ["rk4", "dopri5"] {
-                let short = allocations_of(model, 2, integrator, isa);
+                // 6 cycles, not fewer: every mesh then has a whole cycle in both runs, so the
+                // end of the run (the per-cycle peak table, one row per such mesh) allocates
+                // alike; the loop itself allocates nothing.
+                let short = allocations_of(model, 6, integrator, isa);
                 let long = allocations_of(model, 40, integrator, isa);
                 assert_eq!(
                     short, long,

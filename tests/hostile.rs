@@ -363,7 +363,8 @@ fn two_writers_on_one_run_folder() {
         &out,
         &[
             "--set",
-            "solver.discard_cycles=15000",
+            // 10^7 steps, several seconds: the second run starts long before it can end.
+            "solver.discard_cycles=100000",
             "--formats",
             "parquet",
         ],

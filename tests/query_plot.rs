@@ -124,6 +124,7 @@ fn the_smoke_map_puts_cells_and_lines_where_the_data_are() {
             by: vec![],
             from_trajectories: false,
             sort: None,
+            stat: geardyn::vocab::PeakStat::Max,
         },
     )
     .unwrap();
@@ -364,4 +365,54 @@ fn bad_input_gets_clear_errors() {
         "must end in .png or .svg",
     );
     assert!(!dir.join("s.png").exists() && !dir.join("c.png").exists());
+}
+
+#[test]
+fn peak_kv_takes_the_per_cycle_statistic_asked_for() {
+    let dir = campaign().to_str().unwrap();
+    let text = ok(&geardyn(&["query", "peak-kv", dir, "--stat", "p95"]));
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.contains("m1_peak_kv_p95") && header.contains("stage2_peak_kv_p95"),
+        "{header}"
+    );
+    assert!(
+        !header.contains("m1_peak_kv "),
+        "only the statistic asked for: {header}"
+    );
+    assert!(
+        text.contains("optimum stage 1: run r0000") && text.contains("p95 of the cycle peaks' Kv"),
+        "{text}"
+    );
+    // Each run's p95 is at most its record peak (read from the same summary table).
+    let csv = ok(&geardyn(&["query", "peak-kv", dir, "--format", "csv"]));
+    let p95 = ok(&geardyn(&[
+        "query", "peak-kv", dir, "--format", "csv", "--stat", "p95",
+    ]));
+    let col = |text: &str, name: &str| -> Vec<f64> {
+        let mut lines = text.lines();
+        let k = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|c| c == name)
+            .unwrap();
+        lines
+            .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (max, p) = (col(&csv, "m2_peak_kv"), col(&p95, "m2_peak_kv_p95"));
+    assert!(max.iter().zip(&p).all(|(a, b)| b <= a), "{max:?} {p:?}");
+    // Only the record's peak can be recomputed from a trajectory.
+    refused(
+        &geardyn(&[
+            "query",
+            "peak-kv",
+            dir,
+            "--stat",
+            "p95",
+            "--from-trajectories",
+        ]),
+        "--from-trajectories recomputes the record's peak",
+    );
 }

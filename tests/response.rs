@@ -144,3 +144,27 @@ fn a_record_shorter_than_two_periods_is_undetermined_and_says_what_would_tell() 
         r.describe(Some(54))
     );
 }
+
+#[test]
+fn per_cycle_peaks_bracket_the_record_peak() {
+    // The non-periodic case over 540 cycles: median <= p95 <= max of the whole cycles' peaks
+    // <= the record's peak; the reference mesh's 540 cycles less the first (begun at the
+    // record's start, which the tracker cannot know was whole).
+    let m = common::model("calibrated", &common::s(&["solver.record_cycles=540"]));
+    let r = common::simulate(&m);
+    for mesh in &r.meshes {
+        let c = r.cycle_peaks_of(&mesh.id).expect("whole cycles");
+        assert!(
+            c.p50 <= c.p95 && c.p95 <= c.max && c.max <= mesh.peak_kv,
+            "{c:?} {}",
+            mesh.peak_kv
+        );
+    }
+    // 539 of them, or 538 when the record's end falls a rounding short of the next cycle.
+    let cycles = r.cycle_peaks_of("m1").unwrap().cycles;
+    assert!((538..=539).contains(&cycles), "{cycles}");
+    // A linear pair repeats every mesh cycle: every cycle has the same peak.
+    let lin = common::simulate(&common::model_from_str(common::trains::SINGLE_PAIR, &[]));
+    let c = lin.cycle_peaks_of("m1").unwrap();
+    assert!((c.max - c.p50) < 1e-9 * c.max, "{c:?}");
+}

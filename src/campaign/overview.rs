@@ -261,7 +261,7 @@ pub fn write_overview(c: &Campaign, dir: &Path, t: &Table) -> Result<(), OutputE
 /// The overview streamed to a viewer while the campaign runs (`campaign run --connect`),
 /// redrawn from the runs done so far at most every [`LIVE_EVERY`].
 pub struct LiveOverview {
-    rec: rerun::RecordingStream,
+    rec: crate::rerun::stream::Stream,
     last: std::sync::Mutex<Option<std::time::Instant>>,
 }
 

@@ -13,7 +13,7 @@ use crate::archive::names::{
 use crate::archive::{AxisValue, Column, RunState, RunStatus, StatusCounts, Table};
 use crate::error::OutputError;
 use crate::metrics::{RunMetrics, RunValue};
-use crate::vocab::{Column as Col, MeshMetric, RUN_ID, STATUS};
+use crate::vocab::{Column as Col, MeshMetric, PeakStat, RUN_ID, STATUS};
 use std::path::Path;
 
 /// Column type of an axis: booleans, integers, numbers (mixed int/float) or strings.
@@ -154,6 +154,13 @@ fn metric_columns(
                 .map(|r| r.and_then(|r| r.meshes.get(k)).map(|mm| mm.value(metric)))
                 .collect();
             out.push((Col::mesh(m, metric).name(), Column::F64(col), metric.unit()));
+        }
+        for stat in [PeakStat::P50, PeakStat::P95] {
+            let col = metrics
+                .iter()
+                .map(|r| r.and_then(|r| r.cycle_peaks_of(m)).map(|c| c.get(stat)))
+                .collect();
+            out.push((stat.mesh_column(m).name(), Column::F64(col), "1"));
         }
     }
     let fields: Vec<Option<[_; 7]>> = metrics.iter().map(|r| r.map(RunMetrics::fields)).collect();

@@ -195,6 +195,7 @@ fn campaign_tables(path: &std::path::Path) -> anyhow::Result<(PathBuf, Table, Ta
         by: vec![],
         from_trajectories: false,
         sort: None,
+        stat: geardyn::vocab::PeakStat::Max,
     };
     let (table, _) = peak_kv::peak_kv(std::slice::from_ref(&dir), &opts)?;
     let summary = archive::read_table(&dir.join(geardyn::archive::names::SUMMARY_PARQUET))?;

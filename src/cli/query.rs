@@ -28,11 +28,37 @@ pub struct PeakArgs {
     /// values just after stiffness jumps that the summaries include).
     #[arg(long)]
     from_trajectories: bool,
+    /// Which peak the table lists and the optimum is taken on.
+    #[arg(long, value_enum, default_value_t = StatArg::Max)]
+    stat: StatArg,
     #[arg(long, value_enum, default_value_t = FormatArg::Table)]
     format: FormatArg,
     /// Write to this file instead of standard output.
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// The peak statistic on the command line (the library's `PeakStat` knows no clap).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StatArg {
+    /// The record's peak (`<mesh>_peak_kv`).
+    Max,
+    /// The 95th percentile of the per-mesh-cycle peaks (`<mesh>_peak_kv_p95`): settles where
+    /// the response does not repeat.
+    P95,
+    /// Their median (`<mesh>_peak_kv_p50`).
+    P50,
+}
+
+impl From<StatArg> for geardyn::vocab::PeakStat {
+    fn from(s: StatArg) -> Self {
+        use geardyn::vocab::PeakStat;
+        match s {
+            StatArg::Max => PeakStat::Max,
+            StatArg::P95 => PeakStat::P95,
+            StatArg::P50 => PeakStat::P50,
+        }
+    }
 }
 
 /// The result's format on the command line (the library's `OutputFormat` knows no clap).
@@ -104,6 +130,7 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
                 by: a.by,
                 from_trajectories: a.from_trajectories,
                 sort: a.sort,
+                stat: a.stat.into(),
             };
             let (table, notes) = peak_kv::peak_kv(&a.paths, &opts)?;
             emit(&table, a.format.into(), a.out.as_deref(), &notes)?;

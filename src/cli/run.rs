@@ -32,8 +32,9 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let formats = super::parse_formats(&a.formats)?;
     let compiled = a.scenario.load()?;
     super::print_warnings(&compiled.model.warnings);
+    // Part of the run's report (stdout): the steps it takes, when not the ones asked.
     if let Some(note) = compiled.model.grid.note() {
-        eprintln!("note: {note}");
+        outln!("note: {note}")?;
     }
     a.work.check(&Work::of_run(
         &compiled.model,
@@ -62,10 +63,12 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         metrics.wall_time_s * 1e3
     )?;
     outln!(
-        "{:<6} {:>5} {:>9} {:>9} {:>9} {:>11} {:>11}",
+        "{:<6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11}",
         "mesh",
         "stage",
         "peak Kv",
+        "p95",
+        "p50",
         "min Kv",
         "mean Kv",
         "separated",
@@ -73,11 +76,19 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     )?;
     for (k, m) in metrics.meshes.iter().enumerate() {
         let stage = facts.as_ref().map_or(0, |f| f.meshes[k].stage);
+        // The per-cycle peaks' 95th percentile and median (blank: no whole mesh cycle).
+        let cycle = |stat| {
+            metrics
+                .cycle_peaks_of(&m.id)
+                .map_or(String::new(), |c| format!("{:.4}", c.get(stat)))
+        };
         outln!(
-            "{:<6} {:>5} {:>9.4} {:>9.4} {:>9.4} {:>10.2}% {:>10.2}%",
+            "{:<6} {:>5} {:>9.4} {:>9} {:>9} {:>9.4} {:>9.4} {:>10.2}% {:>10.2}%",
             m.id,
             stage,
             m.peak_kv,
+            cycle(geardyn::vocab::PeakStat::P95),
+            cycle(geardyn::vocab::PeakStat::P50),
             m.min_kv,
             m.mean_kv,
             100.0 * m.separation_fraction,

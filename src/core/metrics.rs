@@ -4,7 +4,7 @@
 
 use crate::model::mesh::{BACK_SIDE, SEPARATED};
 use crate::model::{MeshState, Model};
-use crate::vocab::{MeshMetric, RunMetric};
+use crate::vocab::{MeshMetric, PeakStat, RunMetric};
 use serde::{Deserialize, Serialize};
 
 /// The metrics of one mesh. Stored as a row of a small table ([`crate::rows`]),
@@ -111,6 +111,7 @@ impl RunMetrics {
             rigid_mode_drift_rad,
             wall_time_s,
             response: _,
+            cycle_peaks: _,
         } = self;
         let count = |v: u64| RunValue::Count(v);
         RunMetric::ALL.map(|m| {
@@ -171,6 +172,17 @@ pub struct RunMetrics {
     /// record (absent in summaries written before geardyn classified responses).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub response: Option<crate::response::Response>,
+    /// Per mesh with a whole cycle in the record: the distribution of its per-cycle peak Kv
+    /// (absent in summaries before geardyn kept it). A table, like `meshes`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty", with = "crate::rows")]
+    pub cycle_peaks: Vec<CyclePeaks>,
+}
+
+impl RunMetrics {
+    /// The per-cycle peaks of mesh `id`, if kept.
+    pub fn cycle_peaks_of(&self, id: &str) -> Option<&CyclePeaks> {
+        self.cycle_peaks.iter().find(|c| c.id == id)
+    }
 }
 
 /// Running sums over the recorded window.
@@ -188,8 +200,126 @@ struct Acc {
 
 pub struct MetricsAccumulator {
     acc: Vec<Acc>,
+    cycles: Vec<CycleTracker>,
     static_force: Vec<f64>,
     duration: f64,
+}
+
+/// The peak Kv of each whole cycle of one mesh in the record (the first, begun before the
+/// record, and the last, unfinished, are left out).
+#[derive(Debug, Clone)]
+struct CycleTracker {
+    period_s: f64,
+    phase: f64,
+    /// The cycle the last point fell in (None before the record's first point).
+    index: Option<i64>,
+    /// Whether that cycle began inside the record.
+    whole: bool,
+    peak: f64,
+    /// Allocated once for every whole cycle the record can hold.
+    peaks: Vec<f64>,
+}
+
+impl CycleTracker {
+    fn new(period_s: f64, phase: f64, record_s: f64) -> Self {
+        let cycles = (record_s / period_s)
+            .ceil()
+            .clamp(0.0, MAX_CYCLE_PEAKS as f64) as usize;
+        Self {
+            period_s,
+            phase,
+            index: None,
+            whole: false,
+            peak: f64::NEG_INFINITY,
+            peaks: Vec::with_capacity(cycles + 1),
+        }
+    }
+
+    #[inline]
+    fn point(&mut self, t: f64, kv: f64) {
+        let index = (t / self.period_s + self.phase).floor() as i64;
+        if self.index == Some(index) {
+            self.peak = self.peak.max(kv);
+            return;
+        }
+        if self.whole && self.peaks.len() < self.peaks.capacity() {
+            self.peaks.push(self.peak);
+        }
+        self.whole = self.index.is_some();
+        self.index = Some(index);
+        self.peak = kv;
+    }
+
+    /// The distribution of the whole cycles' peaks, if there was a whole cycle.
+    fn finish(&self, id: &str) -> Option<CyclePeaks> {
+        let mut p = self.peaks.clone();
+        p.sort_by(f64::total_cmp);
+        // Nearest rank: the smallest value with at least q of the cycles at or below it.
+        let rank = |q: f64| p[((q * p.len() as f64).ceil() as usize).clamp(1, p.len()) - 1];
+        (!p.is_empty()).then(|| CyclePeaks {
+            id: id.to_string(),
+            cycles: p.len() as u64,
+            p50: rank(0.5),
+            p95: rank(0.95),
+            max: p[p.len() - 1],
+        })
+    }
+}
+
+/// Most whole mesh cycles a mesh keeps the peak of (a longer record keeps its first ones).
+const MAX_CYCLE_PEAKS: usize = 1 << 22;
+
+/// The per-cycle peak Kv of one mesh over the record: the peak of every whole mesh cycle, as a
+/// distribution. Unlike the record's single peak, its median and 95th percentile settle when
+/// the response does not repeat (a non-periodic peak is a sample of it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CyclePeaks {
+    pub id: String,
+    /// Whole mesh cycles in the record.
+    pub cycles: u64,
+    pub p50: f64,
+    pub p95: f64,
+    pub max: f64,
+}
+
+impl CyclePeaks {
+    /// The value of one statistic.
+    pub fn get(&self, stat: PeakStat) -> f64 {
+        match stat {
+            PeakStat::P50 => self.p50,
+            PeakStat::P95 => self.p95,
+            PeakStat::Max => self.max,
+        }
+    }
+}
+
+impl crate::rows::Row for CyclePeaks {
+    type Values = (String, u64, f64, f64, f64);
+
+    fn columns() -> Vec<&'static str> {
+        vec!["id", "cycles", "p50", "p95", "max"]
+    }
+
+    fn to_values(&self) -> Self::Values {
+        let Self {
+            id,
+            cycles,
+            p50,
+            p95,
+            max,
+        } = self;
+        (id.clone(), *cycles, *p50, *p95, *max)
+    }
+
+    fn from_values((id, cycles, p50, p95, max): Self::Values) -> Self {
+        Self {
+            id,
+            cycles,
+            p50,
+            p95,
+            max,
+        }
+    }
 }
 
 impl MetricsAccumulator {
@@ -203,6 +333,14 @@ impl MetricsAccumulator {
                 };
                 model.meshes.len()
             ],
+            cycles: model
+                .meshes
+                .iter()
+                .map(|m| {
+                    let record_s = model.settings.record_cycles as f64 * model.reference_period_s;
+                    CycleTracker::new(m.common.period_s, m.common.phase, record_s)
+                })
+                .collect(),
             static_force: model
                 .meshes
                 .iter()
@@ -215,8 +353,15 @@ impl MetricsAccumulator {
     /// An instant value (interval end, or the right-hand limit just after a jump).
     #[inline]
     pub fn point(&mut self, t: f64, states: &[MeshState]) {
-        for ((a, st), f0) in self.acc.iter_mut().zip(states).zip(&self.static_force) {
+        for (((a, c), st), f0) in self
+            .acc
+            .iter_mut()
+            .zip(self.cycles.iter_mut())
+            .zip(states)
+            .zip(&self.static_force)
+        {
             let kv = st.force_n / f0;
+            c.point(t, kv);
             if kv > a.peak {
                 a.peak = kv;
                 a.peak_t = t;
@@ -248,6 +393,16 @@ impl MetricsAccumulator {
         }
     }
 
+    /// The per-cycle peak distribution of every mesh that had a whole cycle in the record.
+    pub fn cycle_peaks(&self, model: &Model) -> Vec<CyclePeaks> {
+        model
+            .meshes
+            .iter()
+            .zip(&self.cycles)
+            .filter_map(|(m, c)| c.finish(&m.common.id))
+            .collect()
+    }
+
     pub fn finish(&self, model: &Model) -> Vec<MeshMetrics> {
         let d = self.duration.max(f64::MIN_POSITIVE);
         model
@@ -267,5 +422,36 @@ impl MetricsAccumulator {
                 back_contact_fraction: a.back_dt / d,
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cycle_peaks_take_whole_cycles_and_nearest_ranks() {
+        // Period 1 s; points every 0.1 s from 0.55 s: the cycle [0, 1) is begun before the
+        // first point and [20, 21) unfinished, so the whole cycles are 1..=19, cycle k peaking
+        // at k.
+        let mut c = CycleTracker::new(1.0, 0.0, 21.0);
+        for i in 0..=200 {
+            let t = 0.55 + 0.1 * i as f64;
+            let cycle = t.floor();
+            c.point(t, cycle * (1.0 - (t - cycle - 0.5).abs()));
+        }
+        let p = c.finish("m1").unwrap();
+        assert_eq!(p.cycles, 19);
+        assert!((p.max - 19.0 * 0.95).abs() < 1e-9, "{p:?}");
+        // Nearest rank: the 10th and the 19th of 19 ascending peaks (ceil(0.5 x 19) = 10,
+        // ceil(0.95 x 19) = 19).
+        assert!(
+            (p.p50 - 10.0 * 0.95).abs() < 1e-9 && (p.p95 - p.max).abs() < 1e-12,
+            "{p:?}"
+        );
+        assert!(
+            CycleTracker::new(1.0, 0.0, 0.5).finish("m1").is_none(),
+            "no whole cycle"
+        );
     }
 }

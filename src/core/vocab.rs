@@ -112,6 +112,46 @@ impl MeshMetric {
     }
 }
 
+/// Which statistic of a mesh's peak Kv: the record's peak (today's `peak_kv`), or the median or
+/// 95th percentile of its per-cycle peaks (which settle when the response does not repeat).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PeakStat {
+    Max,
+    P95,
+    P50,
+}
+
+impl PeakStat {
+    pub const ALL: [PeakStat; 3] = [PeakStat::Max, PeakStat::P95, PeakStat::P50];
+
+    pub fn name(self) -> String {
+        serde_name(&self)
+    }
+
+    /// The column of this statistic of a mesh's peak: `m1_peak_kv`, `m1_peak_kv_p95`.
+    pub fn mesh_column(self, mesh: &str) -> Column {
+        match self {
+            PeakStat::Max => Column::mesh(mesh, MeshMetric::PeakKv),
+            stat => Column::MeshPeak {
+                mesh: mesh.to_string(),
+                stat,
+            },
+        }
+    }
+
+    /// The column of this statistic of a stage's peak (the largest of its meshes').
+    pub fn stage_column(self, stage: u32) -> Column {
+        match self {
+            PeakStat::Max => Column::Stage {
+                stage,
+                metric: MeshMetric::PeakKv,
+            },
+            stat => Column::StagePeak { stage, stat },
+        }
+    }
+}
+
 /// How several values become one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fold {
@@ -202,6 +242,17 @@ pub enum Column {
         stage: u32,
         metric: MeshMetric,
     },
+    /// `<mesh>_peak_kv_<stat>`: a statistic of the mesh's per-cycle peak Kv (p50, p95; the
+    /// max is [`MeshMetric::PeakKv`]'s column, see [`PeakStat::mesh_column`]).
+    MeshPeak {
+        mesh: String,
+        stat: PeakStat,
+    },
+    /// `stage<N>_peak_kv_<stat>`: the largest of the stage's meshes'.
+    StagePeak {
+        stage: u32,
+        stat: PeakStat,
+    },
     Run(RunMetric),
     /// `best_<column>`: the smallest value of a group of runs.
     Best(Box<Column>),
@@ -243,6 +294,10 @@ impl Column {
             Column::Stage { stage, metric } => {
                 owned(&format!("{STAGE_PREFIX}{stage}"), metric.name())
             }
+            Column::MeshPeak { mesh, stat } => owned(mesh, &peak_stat_name(*stat)),
+            Column::StagePeak { stage, stat } => {
+                owned(&format!("{STAGE_PREFIX}{stage}"), &peak_stat_name(*stat))
+            }
             Column::Run(m) => m.name().into(),
             Column::Best(c) => format!("{BEST_PREFIX}{}", c.name()),
         }
@@ -263,17 +318,29 @@ impl Column {
             return Some(Column::Best(Box::new(c)));
         }
         for mesh in meshes {
-            if let Some(metric) = owned_part(name, mesh).and_then(MeshMetric::from_name) {
+            let Some(what) = owned_part(name, mesh) else {
+                continue;
+            };
+            if let Some(metric) = MeshMetric::from_name(what) {
                 return Some(Column::mesh(mesh, metric));
+            }
+            if let Some(stat) = peak_stat_of(what) {
+                return Some(Column::MeshPeak {
+                    mesh: mesh.to_string(),
+                    stat,
+                });
             }
         }
         let rest = name.strip_prefix(STAGE_PREFIX)?;
-        let (digits, metric) = rest.split_once('_')?;
-        let metric = MeshMetric::from_name(metric).filter(|m| m.stage_fold().is_some())?;
+        let (digits, what) = rest.split_once('_')?;
         let stage = digits
             .parse()
             .ok()
             .filter(|_| digits.bytes().all(|b| b.is_ascii_digit()))?;
+        if let Some(stat) = peak_stat_of(what) {
+            return Some(Column::StagePeak { stage, stat });
+        }
+        let metric = MeshMetric::from_name(what).filter(|m| m.stage_fold().is_some())?;
         Some(Column::Stage { stage, metric })
     }
 
@@ -287,6 +354,7 @@ impl Column {
                 metric,
             }),
             Column::Best(c) => c.with_metric(metric).map(|c| Column::Best(Box::new(c))),
+            Column::MeshPeak { .. } | Column::StagePeak { .. } => None,
             Column::RunId
             | Column::Status
             | Column::Error
@@ -307,6 +375,7 @@ pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
     let mut columns = Column::FIXED.to_vec();
     for m in meshes {
         columns.extend(MeshMetric::ALL.map(|metric| Column::mesh(m, metric)));
+        columns.extend(PeakStat::ALL.map(|stat| stat.mesh_column(m)));
     }
     for &stage in stages {
         columns.extend(
@@ -315,11 +384,20 @@ pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
                 .filter(|m| m.stage_fold().is_some())
                 .map(|metric| Column::Stage { stage, metric }),
         );
+        columns.extend(PeakStat::ALL.map(|stat| stat.stage_column(stage)));
     }
     columns.extend(RunMetric::ALL.map(Column::Run));
     let best: Vec<Column> = columns
         .iter()
-        .filter(|c| matches!(c, Column::Mesh { .. } | Column::Stage { .. }))
+        .filter(|c| {
+            matches!(
+                c,
+                Column::Mesh { .. }
+                    | Column::Stage { .. }
+                    | Column::MeshPeak { .. }
+                    | Column::StagePeak { .. }
+            )
+        })
         .map(|c| Column::Best(Box::new(c.clone())))
         .collect();
     columns.into_iter().chain(best).map(|c| c.name()).collect()
@@ -337,6 +415,19 @@ pub fn ambiguous_owner(id: &str) -> Option<String> {
     (!digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())).then(|| {
         format!("`{id}` is the owner of the stage columns (`{id}_peak_kv`): choose another id")
     })
+}
+
+/// `peak_kv_p95`: the part after the owner of a per-cycle peak statistic's column (the max has
+/// none of its own).
+fn peak_stat_name(stat: PeakStat) -> String {
+    format!("{}_{}", MeshMetric::PeakKv.name(), stat.name())
+}
+
+fn peak_stat_of(what: &str) -> Option<PeakStat> {
+    PeakStat::ALL
+        .into_iter()
+        .filter(|s| *s != PeakStat::Max)
+        .find(|s| peak_stat_name(*s) == what)
 }
 
 /// A trajectory column of a gear or a mesh: `<owner>_<quantity>` (`g1_x`, `m1_kv`).

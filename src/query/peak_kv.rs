@@ -5,7 +5,7 @@ use crate::archive::names::{RUNS_DIR, SUMMARY_PARQUET, run_dir_name};
 use crate::archive::{self, AxisValue, Column, RunStatus, Table, Target, Window};
 use crate::error::{ArchiveError, Error};
 use crate::response::ResponseKind;
-use crate::vocab::{Column as Col, MeshMetric};
+use crate::vocab::{Column as Col, MeshMetric, PeakStat};
 use indexmap::IndexMap;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -42,6 +42,9 @@ pub struct Options {
     pub by: Vec<String>,
     pub from_trajectories: bool,
     pub sort: Option<String>,
+    /// Which peak: the record's (`max`, the default) or the median or 95th percentile of the
+    /// per-cycle peaks, which settle where the response does not repeat.
+    pub stat: PeakStat,
 }
 
 /// The result table and the optimum lines.
@@ -49,10 +52,8 @@ pub fn peak_kv(paths: &[PathBuf], opts: &Options) -> Result<(Table, Vec<String>)
     let mut records = Vec::new();
     for p in paths {
         match archive::classify(p)? {
-            Target::Campaign(dir) => {
-                records.extend(campaign_records(&dir, opts.from_trajectories)?)
-            }
-            Target::Run(dir) => records.push(run_record(&dir, opts.from_trajectories)?),
+            Target::Campaign(dir) => records.extend(campaign_records(&dir, opts)?),
+            Target::Run(dir) => records.push(run_record(&dir, opts)?),
         }
     }
     if records.is_empty() {
@@ -61,11 +62,11 @@ pub fn peak_kv(paths: &[PathBuf], opts: &Options) -> Result<(Table, Vec<String>)
             ArchiveError::not_found(Path::new(&all.join(", ")), "no completed runs here").into(),
         );
     }
-    let notes = optimum_notes(&records);
+    let notes = optimum_notes(&records, opts.stat);
     let mut table = if opts.by.is_empty() {
-        per_run(&records, paths.len() > 1)
+        per_run(&records, paths.len() > 1, opts.stat)
     } else {
-        grouped(&records, &opts.by)?
+        grouped(&records, &opts.by, opts.stat)?
     };
     if let Some(col) = &opts.sort {
         sort_by(&mut table, col)?;
@@ -86,7 +87,8 @@ fn stage_peaks(r: &Record) -> BTreeMap<u32, Option<f64>> {
         .collect()
 }
 
-fn campaign_records(dir: &Path, from_trajectories: bool) -> Result<Vec<Record>, Error> {
+fn campaign_records(dir: &Path, opts: &Options) -> Result<Vec<Record>, Error> {
+    let from_trajectories = trajectories_for(opts)?;
     let summary = dir.join(SUMMARY_PARQUET);
     if !summary.exists() {
         return Err(ArchiveError::not_found(
@@ -135,7 +137,7 @@ fn campaign_records(dir: &Path, from_trajectories: bool) -> Result<Vec<Record>, 
         for (k, m) in manifest.meshes.iter().enumerate() {
             let peak = match &recomputed {
                 Some(p) => Some(p[k]),
-                None => col(&Col::mesh(&m.id, MeshMetric::PeakKv).name())?.f64(i),
+                None => col(&opts.stat.mesh_column(&m.id).name())?.f64(i),
             };
             peaks.insert(m.id.clone(), (m.stage, peak));
         }
@@ -153,7 +155,19 @@ fn campaign_records(dir: &Path, from_trajectories: bool) -> Result<Vec<Record>, 
     Ok(out)
 }
 
-fn run_record(dir: &Path, from_trajectories: bool) -> Result<Record, Error> {
+/// Whether to recompute the peaks from the trajectories: only the record's peak can be.
+fn trajectories_for(opts: &Options) -> Result<bool, Error> {
+    if opts.from_trajectories && opts.stat != PeakStat::Max {
+        return Err(usage(format!(
+            "--from-trajectories recomputes the record's peak (--stat max), not --stat {}",
+            opts.stat.name()
+        )));
+    }
+    Ok(opts.from_trajectories)
+}
+
+fn run_record(dir: &Path, opts: &Options) -> Result<Record, Error> {
+    let from_trajectories = trajectories_for(opts)?;
     let s = archive::read_run_summary(dir)?
         .ok_or_else(|| ArchiveError::not_found(dir, "no summary.json: not a complete run"))?;
     let mut params = IndexMap::new();
@@ -182,11 +196,10 @@ fn run_record(dir: &Path, from_trajectories: bool) -> Result<Record, Error> {
         let stage = facts.map_or(0, |f| f.meshes[k].stage);
         let peak = match &recomputed {
             Some(p) => Some(p[k]),
-            None => s
-                .metrics
-                .as_ref()
-                .and_then(|m| m.meshes.get(k))
-                .map(|m| m.peak_kv),
+            None => s.metrics.as_ref().and_then(|m| match opts.stat {
+                PeakStat::Max => m.meshes.get(k).map(|m| m.peak_kv),
+                stat => m.cycle_peaks_of(id).map(|c| c.get(stat)),
+            }),
         };
         peaks.insert(id.clone(), (stage, peak));
     }
@@ -257,7 +270,7 @@ fn param_columns(records: &[Record]) -> Vec<(String, Column)> {
         .collect()
 }
 
-fn per_run(records: &[Record], with_source: bool) -> Table {
+fn per_run(records: &[Record], with_source: bool, stat: PeakStat) -> Table {
     let mut t = Table::default();
     let mut push = |name: String, col: Column| t.push(name, col);
     if with_source {
@@ -288,7 +301,7 @@ fn per_run(records: &[Record], with_source: bool) -> Table {
     );
     for m in records[0].peaks.keys() {
         push(
-            Col::mesh(m, MeshMetric::PeakKv).name(),
+            stat.mesh_column(m).name(),
             Column::F64(
                 records
                     .iter()
@@ -299,11 +312,7 @@ fn per_run(records: &[Record], with_source: bool) -> Table {
     }
     for stage in stage_peaks(&records[0]).keys() {
         push(
-            Col::Stage {
-                stage: *stage,
-                metric: MeshMetric::PeakKv,
-            }
-            .name(),
+            stat.stage_column(*stage).name(),
             Column::F64(
                 records
                     .iter()
@@ -316,7 +325,7 @@ fn per_run(records: &[Record], with_source: bool) -> Table {
 }
 
 /// Group by axis values: per group the number of runs and the smallest peak of each column.
-fn grouped(records: &[Record], by: &[String]) -> Result<Table, Error> {
+fn grouped(records: &[Record], by: &[String], stat: PeakStat) -> Result<Table, Error> {
     for b in by {
         if !records[0].params.contains_key(b) {
             let known: Vec<&str> = records[0].params.keys().map(String::as_str).collect();
@@ -326,7 +335,7 @@ fn grouped(records: &[Record], by: &[String]) -> Result<Table, Error> {
             )));
         }
     }
-    let flat = per_run(records, false);
+    let flat = per_run(records, false, stat);
     let mut groups: IndexMap<Vec<String>, Vec<usize>> = IndexMap::new();
     for (i, r) in records.iter().enumerate() {
         groups
@@ -356,6 +365,7 @@ fn grouped(records: &[Record], by: &[String]) -> Result<Table, Error> {
             {
                 Some(c)
             }
+            Some(c @ (Col::MeshPeak { .. } | Col::StagePeak { .. })) => Some(c),
             _ => None,
         };
         if let Some(c) = peak {
@@ -397,7 +407,11 @@ fn usage(message: String) -> Error {
 }
 
 /// "optimum stage 1: run r00185 (rho_stage1_um = 8, rho_stage2_um = 10): peak Kv 1.6414".
-fn optimum_notes(records: &[Record]) -> Vec<String> {
+fn optimum_notes(records: &[Record], stat: PeakStat) -> Vec<String> {
+    let which = match stat {
+        PeakStat::Max => "peak Kv".to_string(),
+        stat => format!("{} of the cycle peaks' Kv", stat.name()),
+    };
     let stages: Vec<u32> = stage_peaks(&records[0]).keys().copied().collect();
     let mut notes = Vec::new();
     for s in stages {
@@ -423,7 +437,7 @@ fn optimum_notes(records: &[Record]) -> Vec<String> {
                 None => String::new(),
             };
             notes.push(format!(
-                "optimum stage {s}: run {} ({}): peak Kv {peak:.4} ({}){sample}",
+                "optimum stage {s}: run {} ({}): {which} {peak:.4} ({}){sample}",
                 r.run_id,
                 if params.is_empty() {
                     r.source.clone()

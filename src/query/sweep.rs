@@ -17,6 +17,7 @@ pub fn column_values(t: &Table, meshes: &[MeshInfo], name: &str) -> Option<Vec<O
     let ids: Vec<&str> = meshes.iter().map(|m| m.id.as_str()).collect();
     match Col::parse(name, &ids)? {
         Col::Stage { stage, metric } => Some(stage_values(t, meshes, stage, metric)),
+        Col::StagePeak { stage, stat } => Some(stage_peak_values(t, meshes, stage, stat)),
         _ => None,
     }
 }
@@ -40,6 +41,24 @@ pub fn stage_values(
         .collect();
     (0..t.rows())
         .map(|i| fold.apply(cols.iter().map(|c| c.and_then(|c| c.f64(i)))))
+        .collect()
+}
+
+/// A stage's per-cycle peak statistic per run: the largest of its meshes' (None where one is
+/// missing).
+pub fn stage_peak_values(
+    t: &Table,
+    meshes: &[MeshInfo],
+    stage: u32,
+    stat: crate::vocab::PeakStat,
+) -> Vec<Option<f64>> {
+    let cols: Vec<Option<&crate::archive::Column>> = meshes
+        .iter()
+        .filter(|m| m.stage == stage)
+        .map(|m| t.column(&stat.mesh_column(&m.id).name()))
+        .collect();
+    (0..t.rows())
+        .map(|i| crate::vocab::Fold::Max.apply(cols.iter().map(|c| c.and_then(|c| c.f64(i)))))
         .collect()
 }
 

@@ -10,4 +10,4 @@ pub mod stream;
 pub mod view;
 
 pub use sink::RerunSink;
-pub use stream::{Live, RecordingInfo, open_live};
+pub use stream::{Live, RecordingInfo, Stream, open_live};

@@ -4,7 +4,7 @@
 //! number. The figures' content is decided by `campaign::overview`.
 
 use super::blueprint::{Node, send};
-use super::stream::{Live, finish_stream, open_stream};
+use super::stream::{Live, open_stream};
 use crate::archive::atomic::AtomicPath;
 use crate::error::OutputError;
 use crate::scale::{
@@ -419,5 +419,5 @@ pub fn write(
         |e: rerun::RecordingStreamError| OutputError::chain(path, "cannot write the recording", &e);
     rec.send_recording_name(name).map_err(err)?;
     log_figures(&rec, figures, table).map_err(err)?;
-    finish_stream(rec, target)
+    rec.finish(target)
 }

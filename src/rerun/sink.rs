@@ -11,9 +11,7 @@
 //! the scenario as a text document, the 3D train of [`View`](crate::rerun::view::View) with force
 //! arrows, the Kv spectra, and a default layout (blueprint).
 
-use super::stream::{
-    Live, RecordingInfo, TIMELINE, any_values, finish_stream, open_stream, rerun_err,
-};
+use super::stream::{Live, RecordingInfo, Stream, TIMELINE, any_values, open_stream, rerun_err};
 use super::view::{
     DISPLACEMENT_AMPLIFICATION, POSE_EVERY, SeriesGroup, SeriesLayout, SpectraAccumulator, View,
     series_groups,
@@ -44,7 +42,7 @@ pub struct Options<'a> {
 
 pub struct RerunSink {
     path: AtomicPath,
-    rec: RecordingStream,
+    rec: Stream,
     spectra: SpectraAccumulator,
     times: Vec<f64>,
     /// The time-series entities, and the row-major values of each since the last chunk.
@@ -207,7 +205,7 @@ impl Sink for RerunSink {
             )
             .map_err(&err)?;
         let Self { path, rec, .. } = *self;
-        finish_stream(rec, path)
+        rec.finish(path)
     }
 }
 

@@ -102,26 +102,66 @@ fn builder(recording_id: &str) -> rerun::RecordingStreamBuilder {
         .send_properties(false)
 }
 
+/// A recording stream that is never dropped on the caller's thread unless finished. The SDK
+/// stream's drop waits for its own threads, and after its file writer stopped on a write error
+/// (a full disk) that wait was seen to last for ever (a campaign on a full disk hung in a run's
+/// error path); dropped unfinished, the stream goes to a detached thread of its own, so only
+/// that thread waits and the process ends without it.
+pub struct Stream(Option<RecordingStream>);
+
+impl std::ops::Deref for Stream {
+    type Target = RecordingStream;
+
+    fn deref(&self) -> &RecordingStream {
+        // Present until `finish` or `drop`, which both take the stream with self.
+        self.0
+            .as_ref()
+            .expect("a Stream holds its recording until finished or dropped")
+    }
+}
+
+impl Drop for Stream {
+    fn drop(&mut self) {
+        if let Some(rec) = self.0.take() {
+            let _ = std::thread::Builder::new()
+                .name("rrd-drop".into())
+                .spawn(move || drop(rec));
+        }
+    }
+}
+
+impl Stream {
+    /// Flush and close on the normal path, then move the file into place ([`finish_stream`]).
+    pub fn finish(mut self, path: AtomicPath) -> Result<(), OutputError> {
+        match self.0.take() {
+            Some(rec) => finish_stream(rec, path),
+            None => path.commit(),
+        }
+    }
+}
+
 /// Open a recording stream that saves to `tmp` (and streams live, if asked).
 pub fn open_stream(
     tmp: &Path,
     dest: &Path,
     recording_id: &str,
     live: Option<&Live>,
-) -> Result<RecordingStream, OutputError> {
+) -> Result<Stream, OutputError> {
     let file = rerun::sink::FileSink::new(tmp)
         .map_err(|e| OutputError::new(dest, format!("cannot create: {e}")))?;
     let rec = match live {
         None => builder(recording_id).set_sinks((file,)),
         Some(l) => builder(recording_id).set_sinks((file, live_sink(l)?)),
     };
-    rec.map_err(|e| OutputError::new(dest, format!("rerun: {e}")))
+    rec.map(|r| Stream(Some(r)))
+        .map_err(|e| OutputError::new(dest, format!("rerun: {e}")))
 }
 
 /// A stream to a viewer only (no file): the live campaign overview.
-pub fn open_live(recording_id: &str, live: &Live) -> Result<RecordingStream, OutputError> {
+pub fn open_live(recording_id: &str, live: &Live) -> Result<Stream, OutputError> {
     builder(recording_id)
         .set_sinks((live_sink(live)?,))
+        .map(|r| Stream(Some(r)))
         .map_err(|e| OutputError::Live(format!("rerun: {e}")))
 }
 
@@ -130,7 +170,7 @@ pub fn open_live(recording_id: &str, live: &Live) -> Result<RecordingStream, Out
 /// slice that did not finish, the folder is probed, and a full or failing disk ends the wait
 /// at once (the SDK's writer thread stops on a write error without saying so, and the flush
 /// would otherwise wait out the whole timeout).
-pub fn finish_stream(rec: RecordingStream, path: AtomicPath) -> Result<(), OutputError> {
+fn finish_stream(rec: RecordingStream, path: AtomicPath) -> Result<(), OutputError> {
     let dest = path.dest().to_path_buf();
     let deadline = std::time::Instant::now() + FLUSH_TIMEOUT;
     while let Err(e) = rec.flush_with_timeout(FLUSH_POLL) {

@@ -369,6 +369,7 @@ impl<'m> Simulation<'m> {
                 - self.rigid_start_rad,
             wall_time_s: started.elapsed().as_secs_f64(),
             response: Some(self.response.finish()),
+            cycle_peaks: self.metrics.cycle_peaks(self.model),
         })
     }
 
