@@ -8,7 +8,7 @@ use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::format::{Format, Precision};
 use crate::archive::names::{
     MCAP_FILE, META_PRECISION, META_RUN_FACTS, META_SCENARIO_NAME, META_SCENARIO_TOML,
-    META_VERSION, RRD_FILE, STATE_FILE, SUMMARY_FILE, TRAJECTORY_FILE,
+    META_VERSION, RRD_FILE, SECTION_FILE, STATE_FILE, SUMMARY_FILE, TRAJECTORY_FILE,
 };
 use crate::archive::run_summary::{
     MeshFacts, OutputInfo, RunFacts, RunIdentity, RunStatus, RunSummary, ScenarioRef,
@@ -22,6 +22,7 @@ use crate::sinks::mcap::McapSink;
 use crate::sinks::parquet::{DEFAULT_ROW_GROUP_ROWS, ParquetSink};
 
 use crate::rerun::{RecordingInfo, RerunSink};
+use crate::response::Section;
 use crate::sinks::{RunEnd, Sink, SinkContext};
 use crate::solver::{RunError, SimError, Simulation};
 use std::path::{Path, PathBuf};
@@ -150,9 +151,23 @@ pub fn write_run(
             None => None,
         };
     let sim = Simulation::start_at(model, start.as_deref())?;
-    let (metrics, rows, end_state) = simulate_into(sim, sinks, model, opts.every.max(1) as u64)?;
+    let Simulated {
+        metrics,
+        rows,
+        end_state,
+        section,
+    } = simulate_into(sim, sinks, model, opts.every.max(1) as u64)?;
     if opts.chain.is_some() {
         chain_state(model, identity.as_ref(), &metrics, end_state).write(dir)?;
+    }
+    if let Some(section) = &section {
+        let meshes: Vec<&str> = model.meshes.iter().map(|m| m.common.id.as_str()).collect();
+        crate::archive::section::write_section(
+            dir,
+            section,
+            &meshes,
+            &crate::archive::section::section_metadata(),
+        )?;
     }
     let summary = RunSummary {
         geardyn_version: crate::VERSION.into(),
@@ -266,6 +281,7 @@ fn check_replaceable(dir: &Path) -> Result<(), ArchiveError> {
         RRD_FILE,
         SUMMARY_FILE,
         STATE_FILE,
+        SECTION_FILE,
     ];
     if entries.is_empty()
         || entries.iter().any(|e| e == SUMMARY_FILE)
@@ -434,22 +450,36 @@ impl Feeder {
     }
 }
 
+/// What a simulation left for the run folder.
+struct Simulated {
+    metrics: RunMetrics,
+    /// Rows written to each trajectory file.
+    rows: u64,
+    /// `q` then `v`.
+    end_state: Vec<f64>,
+    section: Option<Section>,
+}
+
 /// Run the simulation while a writer thread feeds the sinks, so encoding and compression
-/// overlap with integration. Returns the metrics, the number of rows written and the final
-/// state (`q` then `v`).
+/// overlap with integration.
 fn simulate_into(
     mut sim: Simulation,
     sinks: Vec<Box<dyn Sink>>,
     model: &Model,
     every: u64,
-) -> Result<(RunMetrics, u64, Vec<f64>), Error> {
+) -> Result<Simulated, Error> {
     if sinks.is_empty() {
         // Summaries only: no rows to hand over, no writer thread.
         let metrics = sim.run(&mut crate::solver::Discard).map_err(|e| match e {
             RunError::Sim(e) => e,
             RunError::Observer { error, .. } => match error {},
         })?;
-        return Ok((metrics, 0, sim.state().to_vec()));
+        return Ok(Simulated {
+            metrics,
+            rows: 0,
+            end_state: sim.state().to_vec(),
+            section: sim.section(),
+        });
     }
     let shape = (model.n_dof, model.meshes.len());
     std::thread::scope(|scope| {
@@ -488,9 +518,18 @@ fn simulate_into(
             }
         };
         let sinks = written?;
-        let end = RunEnd { metrics: &metrics };
+        let section = sim.section();
+        let end = RunEnd {
+            metrics: &metrics,
+            section: section.as_ref(),
+        };
         finish_sinks(sinks, &end)?;
-        Ok((metrics, rows, sim.state().to_vec()))
+        Ok(Simulated {
+            metrics,
+            rows,
+            end_state: sim.state().to_vec(),
+            section,
+        })
     })
 }
 

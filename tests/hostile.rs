@@ -457,7 +457,10 @@ fn a_rerun_replaces_the_whole_folder() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["summary.json", "trajectory.parquet"]);
+    assert_eq!(
+        names,
+        ["section.parquet", "summary.json", "trajectory.parquet"]
+    );
     assert_eq!(gens(), 0, "stale generation removed");
     // Nothing else is replaced: a folder that is not a geardyn run is refused.
     let foreign = t.join("mine");

@@ -91,6 +91,19 @@ fn a_parametrically_excited_pair_has_a_period_two_section() {
             "{k}: {section:?}"
         );
     }
+    // The section the run keeps for the archive is that state, less the backlash.
+    let mut sim = geardyn::solver::Simulation::new(&m).unwrap();
+    sim.run(&mut geardyn::solver::Discard).unwrap();
+    let kept = sim.section().expect("T_e exists");
+    let b = m.meshes[0].common.half_backlash_m;
+    assert_eq!(
+        kept.len(),
+        n + 1,
+        "record / T_e + 1 points, the last at the record's end"
+    );
+    for ((period, t_s, v), lambda) in kept.points().zip(&section) {
+        assert_eq!(v[0], lambda - b, "period {period} at {t_s} s");
+    }
     // 1000 rpm higher the orbit is period 1, and still settling there: not settled, so not
     // periodic, and not mistaken for period 2 either.
     let mut higher = sets.clone();

@@ -362,3 +362,124 @@ fn sweep_input_is_checked_before_anything_runs() {
     let out = geardyn(&["campaign", "run", camp.to_str().unwrap(), "--out", o]);
     common::refused(&out, "axis.0.keys");
 }
+
+/// Through the parametric resonance of the single pair (period 2 at 27000 rpm, see
+/// tests/response.rs): every run stores its section, the campaign's sections.parquet holds
+/// them all with run id and speed, the period-2 run's points alternate between two states, and
+/// the bifurcation diagram draws them.
+#[test]
+fn sections_of_a_sweep_make_its_bifurcation_diagram() {
+    let t = TempDir::new("sweep_sections");
+    let sets = [
+        "meshes.m1.k_single_N_m=4e8",
+        "meshes.m1.k_double_N_m=8e8",
+        "meshes.m1.damping_Ns_m=700",
+        // The period-2 orbit settles slowly (a drift of 1e-2 of its gap per period after 100).
+        "solver.discard_cycles=600",
+    ];
+    let scenario = single_pair(t.path(), "");
+    let out = t.join("sw");
+    let mut args = common::s(&[
+        "sweep",
+        &scenario.display().to_string(),
+        "--speed",
+        "25000:27000:1000",
+        "--record-periods",
+        "12",
+        "--quiet",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    for s in sets {
+        args.extend(["--set".to_string(), s.to_string()]);
+    }
+    ok(&geardyn(&args));
+    let summary = summary_rows(&out);
+    let sections = geardyn::archive::read_table(&out.join("sections.parquet")).unwrap();
+    // 3 runs x (12 periods + 1) points.
+    assert_eq!(sections.rows(), 3 * 13);
+    for name in [
+        "run_id",
+        "input_speed_rpm",
+        "direction",
+        "period",
+        "t",
+        "m1_deflection",
+        "m1_deflection_rate",
+    ] {
+        assert!(
+            sections.column(name).is_some(),
+            "{name}: {:?}",
+            sections.names
+        );
+    }
+    let speed = sections.column("input_speed_rpm").unwrap();
+    let d = sections.column("m1_deflection").unwrap();
+    let at_27000: Vec<f64> = (0..sections.rows())
+        .filter(|&i| speed.f64(i) == Some(27000.0))
+        .map(|i| d.f64(i).unwrap())
+        .collect();
+    assert_eq!(at_27000.len(), 13);
+    let n = at_27000.len();
+    let gap = (at_27000[n - 1] - at_27000[n - 2]).abs();
+    assert!(gap > 1e-7, "{at_27000:?}");
+    assert!(
+        (at_27000[n - 1] - at_27000[n - 3]).abs() < 1e-3 * gap,
+        "{at_27000:?}"
+    );
+    let response = summary.column("response").unwrap();
+    let speeds = summary.column("input_speed_rpm").unwrap();
+    let i = (0..summary.rows())
+        .find(|&i| speeds.f64(i) == Some(27000.0))
+        .unwrap();
+    assert_eq!(response.text(i), "subharmonic");
+    // The run's own file holds the same points.
+    let run = geardyn::archive::read_table(
+        &out.join("runs")
+            .join(format!(
+                "run_id={}",
+                summary.column("run_id").unwrap().text(i)
+            ))
+            .join("section.parquet"),
+    )
+    .unwrap();
+    assert_eq!(run.rows(), 13);
+    let png = t.join("bif.png");
+    ok(&geardyn(&common::s(&[
+        "plot",
+        "bifurcation",
+        &out.display().to_string(),
+        "--out",
+        &png.display().to_string(),
+        "--size",
+        "800x500",
+    ])));
+    assert_eq!(common::png_size(&png), (800, 500));
+    common::refused(
+        &geardyn(&common::s(&[
+            "plot",
+            "bifurcation",
+            &out.display().to_string(),
+            "--signal",
+            "m1_kv",
+            "--out",
+            &png.display().to_string(),
+        ])),
+        "m1_deflection_rate",
+    );
+    common::refused(
+        &geardyn(&common::s(&[
+            "sweep",
+            &scenario.display().to_string(),
+            "--speed",
+            "1000:2000:500",
+            "--record-periods",
+            "4",
+            "--set",
+            "solver.record_cycles=10",
+            "--out",
+            &t.join("x").display().to_string(),
+        ])),
+        "--record-periods",
+    );
+}

@@ -9,6 +9,7 @@ pub mod format;
 pub mod manifest;
 pub mod names;
 pub mod run_summary;
+pub mod section;
 pub mod table;
 
 pub use manifest::{Manifest, StatusCounts, read_manifest};

@@ -5,6 +5,8 @@ pub const TRAJECTORY_FILE: &str = "trajectory.parquet";
 pub const MCAP_FILE: &str = "run.mcap";
 pub const RRD_FILE: &str = "run.rrd";
 pub const SUMMARY_FILE: &str = "summary.json";
+/// Per run: the Poincaré section (the state at every period T_e of the record).
+pub const SECTION_FILE: &str = "section.parquet";
 /// Per run, when continued along a sweep chain: the final state of the point.
 pub const STATE_FILE: &str = "state.json";
 
@@ -13,6 +15,8 @@ pub const CAMPAIGN_FILE: &str = "campaign.toml";
 pub const BASE_FILE: &str = "base.toml";
 pub const MANIFEST_FILE: &str = "manifest.json";
 pub const SUMMARY_PARQUET: &str = "summary.parquet";
+/// Every ok run's section points, with run id and axis values.
+pub const SECTIONS_PARQUET: &str = "sections.parquet";
 pub const CAMPAIGN_RRD: &str = "campaign.rrd";
 pub const RUNS_DIR: &str = "runs";
 /// Hard links to every complete run's .rrd, one folder that `rerun server -d` serves.

@@ -6,10 +6,12 @@
 
 use super::definition::Campaign;
 use crate::archive::Table;
-use crate::archive::names::CAMPAIGN_RRD;
+use crate::archive::names::{CAMPAIGN_RRD, SECTIONS_PARQUET};
 use crate::error::OutputError;
+use crate::query::bifurcation::{Branches, bifurcation_series, display};
 use crate::query::sweep::{series_label, series_over, stage_values};
 use crate::rerun::overview::{Curve, Figure, Grid, Map, Marker, Series};
+use crate::vocab::SectionQuantity;
 use crate::vocab::{Column as Col, MeshMetric};
 use std::path::Path;
 
@@ -52,6 +54,65 @@ pub fn figures(c: &Campaign, t: &Table) -> Vec<Figure> {
             (None, []) => Figure::Empty(name),
             (None, [x]) => Figure::Curve(curve(c, t, &name, &values, *x, &run_ids)),
             (None, [x, y, ..]) => Figure::Map(map(c, t, &name, &values, (*x, *y), &run_ids)),
+        })
+        .collect()
+}
+
+/// The bifurcation diagrams of a campaign over one axis (a sweep's continuation axis, or the
+/// only numeric axis): each mesh's section deflection over it, one series per branch and per
+/// value of the other axes. None for a campaign over two or more numeric axes without a
+/// continuation axis (a diagram needs one x), or without sections.
+pub fn bifurcation_figures(c: &Campaign, sections: &Table) -> Vec<Figure> {
+    let numeric: Vec<&str> = c
+        .axes
+        .iter()
+        .filter(|a| a.values.iter().all(|v| v.as_f64().is_some()) && a.values.len() > 1)
+        .map(|a| a.name.as_str())
+        .collect();
+    let x = match (
+        c.axes.iter().find(|a| a.continuation.is_some()),
+        numeric.as_slice(),
+    ) {
+        (Some(a), _) => a.name.as_str(),
+        (None, [only]) => only,
+        _ => return Vec::new(),
+    };
+    if sections.rows() == 0 {
+        return Vec::new();
+    }
+    let axes: Vec<String> = c.axes.iter().map(|a| a.name.clone()).collect();
+    let meshes: Vec<&str> = c.meshes.iter().map(|m| m.id.as_str()).collect();
+    let signal = |m: &str| SectionQuantity::Deflection.column(m);
+    let (_, unit) = display(SectionQuantity::Deflection);
+    meshes
+        .iter()
+        .filter_map(|m| {
+            let (series, _) = bifurcation_series(
+                sections,
+                Path::new(SECTIONS_PARQUET),
+                &axes,
+                &meshes,
+                x,
+                &signal(m),
+                Branches::Both,
+            )
+            .ok()?;
+            Some(Figure::Scatter(Curve {
+                title: format!("sections of {} over {x}", signal(m)),
+                x_name: x.to_string(),
+                y_name: format!("{} [{unit}]", signal(m)),
+                series: series
+                    .iter()
+                    .map(|s| Series {
+                        name: match series_label("", s).trim() {
+                            "" => signal(m),
+                            g => format!("{} ({g})", signal(m)),
+                        },
+                        points: s.points.clone(),
+                    })
+                    .collect(),
+                marker: None,
+            }))
         })
         .collect()
 }
@@ -246,13 +307,20 @@ pub fn table_text(c: &Campaign, t: &Table) -> String {
     s
 }
 
-/// Write DIR/campaign.rrd.
-pub fn write_overview(c: &Campaign, dir: &Path, t: &Table) -> Result<(), OutputError> {
+/// Write DIR/campaign.rrd: the summary's figures, then the bifurcation diagrams of `sections`.
+pub fn write_overview(
+    c: &Campaign,
+    dir: &Path,
+    t: &Table,
+    sections: &Table,
+) -> Result<(), OutputError> {
+    let mut all = figures(c, t);
+    all.extend(bifurcation_figures(c, sections));
     crate::rerun::overview::write(
         &dir.join(CAMPAIGN_RRD),
         &format!("{}_overview", c.name),
         &format!("{} overview ({} runs)", c.name, t.rows()),
-        &figures(c, t),
+        &all,
         &table_text(c, t),
         None,
     )

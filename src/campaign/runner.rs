@@ -11,7 +11,7 @@
 use super::definition::{Campaign, RunPoint};
 use super::progress::Progress;
 use super::shard::Shard;
-use super::summary::{counts, write_summary_table};
+use super::summary::{counts, write_sections_table, write_summary_table};
 use crate::archive::chain_state::{ChainState, read_chain_state};
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::format::Format;
@@ -558,8 +558,9 @@ fn finalize(
     states: &[(&RunPoint, RunState)],
 ) -> Result<StatusCounts, Error> {
     let table = write_summary_table(c, dir, states)?;
+    let sections = write_sections_table(c, dir, states)?;
     sync_recordings(c, dir, states)?;
-    super::overview::write_overview(c, dir, &table)?;
+    super::overview::write_overview(c, dir, &table, &sections)?;
     let counts = counts(states.iter().map(|(_, s)| s));
     manifest.status = counts.clone();
     manifest.ended = (counts.missing == 0).then(now_rfc3339);

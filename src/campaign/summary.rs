@@ -8,12 +8,13 @@
 
 use super::definition::{Axis, Campaign, RunPoint};
 use crate::archive::names::{
-    META_CAMPAIGN, META_FINGERPRINT, META_MESHES, META_VERSION, SUMMARY_PARQUET,
+    META_CAMPAIGN, META_FINGERPRINT, META_MESHES, META_VERSION, SECTIONS_PARQUET, SUMMARY_PARQUET,
 };
+use crate::archive::section::{concat_sections, read_section};
 use crate::archive::{AxisValue, Column, RunState, RunStatus, StatusCounts, Table};
 use crate::error::OutputError;
 use crate::metrics::{RunMetrics, RunValue};
-use crate::vocab::{Column as Col, MeshMetric, PeakStat, RUN_ID, STATUS};
+use crate::vocab::{Column as Col, MeshMetric, PeakStat, RUN_ID, STATUS, SectionQuantity, TIME};
 use std::path::Path;
 
 /// Column type of an axis: booleans, integers, numbers (mixed int/float) or strings.
@@ -57,22 +58,9 @@ pub fn summary_table(
         t.push(name, col);
         units.push(unit);
     };
-    push(
-        &mut t,
-        Col::RunId.name(),
-        Column::Str(points.iter().map(|(p, _)| Some(p.id.clone())).collect()),
-        "",
-    );
-    for (k, a) in c.axes.iter().enumerate() {
-        let values: Vec<&AxisValue> = points.iter().map(|(p, _)| &p.values[k]).collect();
-        push(&mut t, a.name.clone(), axis_column(&values), "");
-    }
-    if c.has_directions() {
-        let dirs = points
-            .iter()
-            .map(|(p, _)| p.direction.map(|d| d.name()))
-            .collect();
-        push(&mut t, Col::Direction.name(), Column::Str(dirs), "");
+    let run_points: Vec<&RunPoint> = points.iter().map(|(p, _)| *p).collect();
+    for (name, col) in identity_columns(c, &run_points) {
+        push(&mut t, name, col, "");
     }
     fn summary(s: &RunState) -> Option<&crate::archive::RunSummary> {
         match s {
@@ -105,6 +93,83 @@ pub fn summary_table(
         push(&mut t, name, col, unit);
     }
     (t, units)
+}
+
+/// The columns that name a run: its id, its axis values and, along continuation axes, its
+/// direction.
+fn identity_columns(c: &Campaign, points: &[&RunPoint]) -> Vec<(String, Column)> {
+    let mut out = vec![(
+        Col::RunId.name(),
+        Column::Str(points.iter().map(|p| Some(p.id.clone())).collect()),
+    )];
+    for (k, a) in c.axes.iter().enumerate() {
+        let values: Vec<&AxisValue> = points.iter().map(|p| &p.values[k]).collect();
+        out.push((a.name.clone(), axis_column(&values)));
+    }
+    if c.has_directions() {
+        let dirs = points
+            .iter()
+            .map(|p| p.direction.map(|d| d.name()))
+            .collect();
+        out.push((Col::Direction.name(), Column::Str(dirs)));
+    }
+    out
+}
+
+/// Write DIR/sections.parquet: the section points of every ok run that has them, each with
+/// its identity columns (DuckDB: `SELECT speed, m1_deflection FROM 'sections.parquet'`).
+/// Returns the table (the campaign overview draws it).
+pub fn write_sections_table(
+    c: &Campaign,
+    dir: &Path,
+    states: &[(&RunPoint, RunState)],
+) -> Result<Table, crate::error::Error> {
+    let mut points = Vec::new();
+    let mut sections = Vec::new();
+    for (p, s) in states {
+        let RunState::Done(summary) = s else { continue };
+        if summary.status != RunStatus::Ok {
+            continue;
+        }
+        if let Some(t) = read_section(&c.run_dir(dir, p))? {
+            points.push(*p);
+            sections.push(t);
+        }
+    }
+    let mut ident = Table::default();
+    for (name, col) in identity_columns(c, &points) {
+        ident.push(name, col);
+    }
+    let table = concat_sections(&ident, &sections, dir)?;
+    let mut units: Vec<&'static str> = vec![""; ident.names.len()];
+    units.extend(
+        table.names[ident.names.len().min(table.names.len())..]
+            .iter()
+            .map(|n| section_unit(n, c)),
+    );
+    let metadata = vec![
+        (META_VERSION.to_string(), crate::VERSION.to_string()),
+        (META_CAMPAIGN.to_string(), c.name.clone()),
+        (META_FINGERPRINT.to_string(), c.fingerprint.clone()),
+    ];
+    crate::archive::table::write_table(
+        &dir.join(SECTIONS_PARQUET),
+        &table,
+        &units,
+        |_| false,
+        &metadata,
+    )?;
+    Ok(table)
+}
+
+/// The unit of a section column.
+fn section_unit(name: &str, c: &Campaign) -> &'static str {
+    let meshes: Vec<&str> = c.meshes.iter().map(|m| m.id.as_str()).collect();
+    match SectionQuantity::parse(name, &meshes) {
+        Some((_, q)) => q.unit(),
+        None if name == TIME => "s",
+        None => "",
+    }
 }
 
 /// The response class, period (in T_e) and transient residue of each run.

@@ -21,6 +21,34 @@ pub enum Command {
     /// Dynamic factor over speed of a continuation sweep: up and down curves, resonances
     /// marked where a mesh harmonic meets a natural frequency.
     Sweep(SweepArgs),
+    /// Bifurcation diagram: the Poincaré section points of every run over one axis (one point
+    /// per period of a periodic run, n of a period-n one, a cloud where it is not periodic).
+    Bifurcation(BifurcationArgs),
+}
+
+#[derive(clap::Args)]
+pub struct BifurcationArgs {
+    /// Campaign directory (with sections.parquet: every campaign and sweep writes one).
+    campaign: PathBuf,
+    /// Axis on the x axis [default: the continuation axis, or the only axis].
+    #[arg(long)]
+    x: Option<String>,
+    /// Section column: <mesh>_deflection or <mesh>_deflection_rate [default: the first
+    /// mesh's deflection].
+    #[arg(long)]
+    signal: Option<String>,
+    /// Continuation branches to draw.
+    #[arg(long, value_enum, default_value = "both")]
+    direction: BranchArg,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum BranchArg {
+    Up,
+    Down,
+    Both,
 }
 
 #[derive(clap::Args)]
@@ -124,6 +152,7 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
         Command::Contour(a) => contour(a)?,
         Command::Spectrum(a) => spectrum(a)?,
         Command::Sweep(a) => sweep(a)?,
+        Command::Bifurcation(a) => bifurcation(a)?,
     };
     outln!("wrote {}", out.display())?;
     Ok(ExitCode::SUCCESS)
@@ -332,6 +361,72 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
                 .then(|| mesh_hz_per_rpm.first().map(|p| p.1))
                 .flatten(),
         };
+    render(&a.common.out, a.common.size, &plot)?;
+    Ok(a.common.out)
+}
+
+fn bifurcation(a: BifurcationArgs) -> anyhow::Result<PathBuf> {
+    use geardyn::plot::bifurcation::BifurcationPlot;
+    use geardyn::query::bifurcation::{Branches, bifurcation_series, display};
+    let Target::Campaign(dir) = archive::classify(&a.campaign)? else {
+        anyhow::bail!(
+            "{} is a run, not a campaign directory",
+            a.campaign.display()
+        );
+    };
+    let manifest = archive::read_manifest(&dir)?;
+    let path = dir.join(geardyn::archive::names::SECTIONS_PARQUET);
+    if !path.is_file() {
+        anyhow::bail!(
+            "{}: no sections (written by geardyn before it stored them, or not merged: run `geardyn campaign merge {}`)",
+            path.display(),
+            dir.display()
+        );
+    }
+    let sections = archive::read_table(&path)?;
+    let axes: Vec<String> = manifest.axes.iter().map(|x| x.name.clone()).collect();
+    let x = match (&a.x, axes.as_slice()) {
+        (Some(x), _) => x.clone(),
+        (None, [only]) => only.clone(),
+        (None, _) => manifest
+            .axes
+            .iter()
+            .find(|ax| ax.continuation.is_some())
+            .map(|ax| ax.name.clone())
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{} has {} axes: choose one with --x",
+                    dir.display(),
+                    axes.len()
+                )
+            })?,
+    };
+    let meshes: Vec<&str> = manifest.meshes.iter().map(|m| m.id.as_str()).collect();
+    let signal = a.signal.clone().unwrap_or_else(|| {
+        geardyn::vocab::SectionQuantity::Deflection.column(meshes.first().copied().unwrap_or("m1"))
+    });
+    let branches = match a.direction {
+        BranchArg::Up => Branches::Up,
+        BranchArg::Down => Branches::Down,
+        BranchArg::Both => Branches::Both,
+    };
+    let (series, quantity) =
+        bifurcation_series(&sections, &path, &axes, &meshes, &x, &signal, branches)?;
+    if series.iter().all(|s| s.points.is_empty()) {
+        anyhow::bail!("{}: no section points to draw", path.display());
+    }
+    let (_, unit) = display(quantity);
+    let plot = BifurcationPlot {
+        title: a.common.title.clone().unwrap_or_else(|| {
+            format!(
+                "{signal} at every excitation period T_e, over {x} ({})",
+                manifest.campaign
+            )
+        }),
+        x_label: geardyn::scale::axis_label(&x, ""),
+        y_label: geardyn::scale::axis_label(&signal, unit),
+        series,
+    };
     render(&a.common.out, a.common.size, &plot)?;
     Ok(a.common.out)
 }

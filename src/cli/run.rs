@@ -62,6 +62,29 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         metrics.rhs_evals,
         metrics.wall_time_s * 1e3
     )?;
+    print_meshes(&metrics, facts.as_ref())?;
+    if let Some(r) = &metrics.response {
+        let te = facts.as_ref().and_then(|f| f.excitation_period_cycles);
+        outln!("response: {}", r.describe(te))?;
+        if let Some(c) = r.caution() {
+            eprintln!("warning: {c}");
+        }
+    }
+    let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
+    let section = geardyn::archive::names::SECTION_FILE;
+    if out.join(section).is_file() {
+        files.push(section);
+    }
+    files.push(geardyn::archive::names::SUMMARY_FILE);
+    outln!("wrote {} in {}", files.join(", "), out.display())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The run's table of mesh metrics, one row per mesh.
+fn print_meshes(
+    metrics: &geardyn::metrics::RunMetrics,
+    facts: Option<&geardyn::archive::run_summary::RunFacts>,
+) -> anyhow::Result<()> {
     outln!(
         "{:<6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11}",
         "mesh",
@@ -75,7 +98,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         "back side"
     )?;
     for (k, m) in metrics.meshes.iter().enumerate() {
-        let stage = facts.as_ref().map_or(0, |f| f.meshes[k].stage);
+        let stage = facts.map_or(0, |f| f.meshes[k].stage);
         // The per-cycle peaks' 95th percentile and median (blank: no whole mesh cycle).
         let cycle = |stat| {
             metrics
@@ -95,15 +118,5 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             100.0 * m.back_contact_fraction
         )?;
     }
-    if let Some(r) = &metrics.response {
-        let te = facts.as_ref().and_then(|f| f.excitation_period_cycles);
-        outln!("response: {}", r.describe(te))?;
-        if let Some(c) = r.caution() {
-            eprintln!("warning: {c}");
-        }
-    }
-    let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
-    files.push(geardyn::archive::names::SUMMARY_FILE);
-    outln!("wrote {} in {}", files.join(", "), out.display())?;
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }

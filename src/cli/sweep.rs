@@ -9,8 +9,13 @@ use geardyn::campaign::{Campaign, CampaignOptions, Shard};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// The override `--record-periods` makes.
+const RECORD_KEY: &str = "solver.record_cycles";
 /// At most this many speeds (the campaign's own bound applies too).
 const MAX_SPEEDS: f64 = 100_000.0;
+/// At most this many periods per point for `--record-periods` (the work estimate bounds the
+/// whole sweep as well).
+const MAX_RECORD_PERIODS: u64 = 100_000;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -29,6 +34,10 @@ pub struct Args {
     /// solver.discard_cycles]; rounded up to whole excitation periods.
     #[arg(long, value_name = "CYCLES")]
     continued_discard_cycles: Option<u64>,
+    /// Record this many whole excitation periods T_e per point (sets solver.record_cycles
+    /// to N x T_e): a bifurcation diagram draws one section point per period.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_RECORD_PERIODS))]
+    record_periods: Option<u64>,
     #[command(flatten)]
     set: super::SetArgs,
     /// Campaign directory to write.
@@ -80,8 +89,13 @@ pub fn speeds(spec: &str) -> Result<Vec<f64>, String> {
         .collect())
 }
 
-/// The campaign file of a sweep.
-fn campaign_text(a: &Args, base: &Path, name: &str) -> Result<String, String> {
+/// The campaign file of a sweep; `record_cycles` sets solver.record_cycles (`--record-periods`).
+fn campaign_text(
+    a: &Args,
+    base: &Path,
+    name: &str,
+    record_cycles: Option<u64>,
+) -> Result<String, String> {
     let mut doc = toml_edit::DocumentMut::new();
     let mut head = toml_edit::Table::new();
     head["name"] = toml_edit::value(name);
@@ -100,6 +114,11 @@ fn campaign_text(a: &Args, base: &Path, name: &str) -> Result<String, String> {
     let mut set = toml_edit::Table::new();
     for o in &a.set.set {
         set[&o.key()] = toml_edit::Item::Value(o.value.clone());
+    }
+    if let Some(cycles) = record_cycles {
+        set[RECORD_KEY] = toml_edit::value(
+            i64::try_from(cycles).map_err(|_| "--record-periods: too many cycles")?,
+        );
     }
     doc["set"] = toml_edit::Item::Table(set);
     let mut axis = toml_edit::Table::new();
@@ -144,10 +163,24 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         .filter(|s| geardyn::names::check(s).is_ok())
         .unwrap_or_else(|| "scenario".into());
     let name = format!("{stem}_sweep");
-    let text = campaign_text(&a, &base, &name).map_err(anyhow::Error::msg)?;
     let origin = format!("sweep of {}", a.scenario.display());
-    let c = Campaign::from_str(&text, &origin, Path::new("."))
-        .map_err(|e| anyhow::anyhow!("invalid sweep\n{e}"))?;
+    let load = |record_cycles| {
+        let text = campaign_text(&a, &base, &name, record_cycles).map_err(anyhow::Error::msg)?;
+        Campaign::from_str(&text, &origin, Path::new("."))
+            .map_err(|e| anyhow::anyhow!("invalid sweep\n{e}"))
+    };
+    let mut c = load(None)?;
+    if let Some(periods) = a.record_periods {
+        if a.set.set.iter().any(|o| o.key() == RECORD_KEY) {
+            anyhow::bail!("--record-periods sets {RECORD_KEY}: give one or the other");
+        }
+        // The period is the base's (a sweep's axis cannot change it).
+        let period = c.chain_discard.map_or(1, |d| d.period_cycles);
+        let cycles = periods
+            .checked_mul(period)
+            .ok_or_else(|| anyhow::anyhow!("--record-periods {periods}: too many cycles"))?;
+        c = load(Some(cycles))?;
+    }
     if let Some(d) = c.chain_discard {
         eprintln!(
             "sweep: {} points per chain; discard {} cycles cold, {} continued, record {} (whole excitation periods of {} cycles)",

@@ -22,8 +22,8 @@ pub const SAME_STATE: f64 = 1e-3;
 /// still dying out (alternating, 2e-3 on the same pair 1000 rpm higher) matches itself two
 /// periods apart sooner than one. Between the two, the run has not settled: non-periodic.
 pub const DIFFERENT_STATE: f64 = 1e-2;
-/// Most section points kept (a record of more periods keeps its first ones).
-const MAX_SECTIONS: u64 = 1 << 16;
+/// Most section points kept (a record of more periods keeps its last ones).
+pub const MAX_SECTIONS: u64 = 1 << 16;
 /// The longest subharmonic looked for, in periods T_e.
 pub const MAX_SUBHARMONIC: u32 = 8;
 /// A component whose fluctuation is below this share of its mean (or 1e-30 absolute) is taken
@@ -175,6 +175,45 @@ impl Response {
     }
 }
 
+/// A run's Poincaré section: the state at every T_e of the record (the last
+/// [`MAX_SECTIONS`] points), as the archive stores it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    /// Index of the first point kept, in periods T_e from the start of the record.
+    pub first_period: u64,
+    /// Grid steps per T_e, and the grid step where the record starts.
+    pub period_steps: u64,
+    pub record_start_step: u64,
+    pub grid_step_s: f64,
+    pub meshes: usize,
+    /// Per point and mesh: the deflection lambda - b [m] (positive: the teeth are pressed
+    /// together by that much) and its rate [m/s].
+    pub values: Vec<f64>,
+}
+
+impl Section {
+    /// The points: (period index from the start of the record, time [s], per mesh
+    /// deflection and rate).
+    pub fn points(&self) -> impl Iterator<Item = (u64, f64, &[f64])> {
+        self.values
+            .chunks_exact(2 * self.meshes.max(1))
+            .enumerate()
+            .map(|(j, v)| {
+                let period = self.first_period + j as u64;
+                let step = self.record_start_step + period * self.period_steps;
+                (period, step as f64 * self.grid_step_s, v)
+            })
+    }
+
+    pub fn len(&self) -> usize {
+        self.values.len() / (2 * self.meshes.max(1))
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 /// Collects the section points and the fluctuation of every component over the window.
 #[derive(Debug, Clone)]
 pub struct ResponseAccumulator {
@@ -186,9 +225,13 @@ pub struct ResponseAccumulator {
     n: f64,
     sum: Vec<f64>,
     sum2: Vec<f64>,
-    /// Section points, 2 x meshes values each, one after the other (allocated once: the
-    /// stepping loop allocates nothing).
-    sections: Vec<f64>,
+    /// The last `capacity` section points, 2 x meshes values each, in a ring (allocated once:
+    /// the stepping loop allocates nothing). The last ones are kept: the class and the
+    /// residue are read at the end of the window, and so are settled points.
+    ring: Vec<f64>,
+    capacity: usize,
+    /// Section points seen.
+    count: u64,
     comps: usize,
 }
 
@@ -196,7 +239,8 @@ impl ResponseAccumulator {
     pub fn new(model: &Model) -> Self {
         let comps = 2 * model.meshes.len();
         let period_cycles = model.excitation_period_cycles;
-        let sections = period_cycles.map_or(0, |p| model.settings.record_cycles / p.max(1) + 1);
+        let points = period_cycles.map_or(0, |p| model.settings.record_cycles / p.max(1) + 1);
+        let capacity = points.min(MAX_SECTIONS) as usize;
         Self {
             period_steps: period_cycles
                 .and_then(|p| p.checked_mul(model.grid.steps_per_mesh_period)),
@@ -205,8 +249,9 @@ impl ResponseAccumulator {
             n: 0.0,
             sum: vec![0.0; comps],
             sum2: vec![0.0; comps],
-            // record_cycles / T_e + 1 of them, bounded (a longer record keeps the first).
-            sections: Vec::with_capacity(sections.min(MAX_SECTIONS) as usize * comps),
+            ring: Vec::with_capacity(capacity * comps),
+            capacity,
+            count: 0,
             comps,
         }
     }
@@ -235,28 +280,65 @@ impl ResponseAccumulator {
 
     /// A section point: the mesh states at a multiple of T_e into the record.
     pub fn section(&mut self, states: &[MeshState]) {
-        if self.sections.len() + self.comps <= self.sections.capacity() {
-            for s in states {
-                self.sections.extend([s.lambda_m, s.lambda_dot_m_s]);
+        if self.capacity == 0 {
+            return;
+        }
+        let values = states.iter().flat_map(|s| [s.lambda_m, s.lambda_dot_m_s]);
+        if self.ring.len() < self.capacity * self.comps {
+            self.ring.extend(values);
+        } else {
+            let at = (self.count % self.capacity as u64) as usize * self.comps;
+            for (slot, v) in self.ring[at..at + self.comps].iter_mut().zip(values) {
+                *slot = v;
             }
         }
+        self.count += 1;
     }
 
-    /// The section points so far, each mesh's lambda and lambda' in mesh order.
+    /// The section points kept, oldest first: each mesh's lambda and lambda' in mesh order.
     pub fn sections(&self) -> impl Iterator<Item = &[f64]> {
-        self.sections.chunks_exact(self.comps.max(1))
+        let kept = self.ring.len() / self.comps.max(1);
+        let oldest = if self.count > kept as u64 {
+            (self.count % kept.max(1) as u64) as usize
+        } else {
+            0
+        };
+        let (newer, older) = self.ring.split_at(oldest * self.comps);
+        older
+            .chunks_exact(self.comps.max(1))
+            .chain(newer.chunks_exact(self.comps.max(1)))
+    }
+
+    /// The section points of the record, for the archive (None: no common period).
+    pub fn section_points(&self, model: &Model) -> Option<Section> {
+        let period_steps = self.period_steps?;
+        let kept = self.ring.len() / self.comps.max(1);
+        let mut values = Vec::with_capacity(self.ring.len());
+        for point in self.sections() {
+            for (pair, m) in point.chunks_exact(2).zip(&model.meshes) {
+                values.extend([pair[0] - m.common.half_backlash_m, pair[1]]);
+            }
+        }
+        Some(Section {
+            first_period: self.count - kept as u64,
+            period_steps,
+            record_start_step: model.settings.discard_cycles * model.grid.steps_per_mesh_period,
+            grid_step_s: model.grid_step_s(),
+            meshes: model.meshes.len(),
+            values,
+        })
     }
 
     pub fn finish(&self) -> Response {
         let points: Vec<&[f64]> = self.sections().collect();
-        let periods = points.len().saturating_sub(1) as u32;
+        let kept_periods = points.len().saturating_sub(1) as u32;
         let scale = self.scales();
         let distance = |a: usize, b: usize| state_distance(points[a], points[b], &scale);
         let last = points.len().saturating_sub(1);
-        let residue = (periods >= 1).then(|| distance(last, last - 1));
+        let residue = (kept_periods >= 1).then(|| distance(last, last - 1));
         Response {
-            class: classify(periods, self.needed_cycles(), distance),
-            periods,
+            class: classify(kept_periods, self.needed_cycles(), distance),
+            periods: u32::try_from(self.count.saturating_sub(1)).unwrap_or(u32::MAX),
             residue,
         }
     }

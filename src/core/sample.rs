@@ -13,6 +13,8 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct MeshSample {
     pub lambda_m: f64,
+    /// The deflection's rate (not a trajectory column: the phase portrait's other axis).
+    pub lambda_dot_m_s: f64,
     pub k_n_m: f64,
     pub g_m: f64,
     pub force_n: f64,
@@ -182,6 +184,7 @@ impl MeshQuantity {
     pub fn of(self, m: &MeshSample) -> f64 {
         let MeshSample {
             lambda_m,
+            lambda_dot_m_s: _,
             k_n_m,
             g_m,
             force_n,

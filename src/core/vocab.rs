@@ -21,6 +21,8 @@ pub const RUNS: &str = "runs";
 pub const RESPONSE: &str = "response";
 pub const RESPONSE_PERIOD: &str = "response_period";
 pub const TRANSIENT_RESIDUE: &str = "transient_residue";
+/// A section table's point index, in periods T_e from the start of the record.
+pub const PERIOD: &str = "period";
 /// A grouped query's best (smallest) value of a column over the group: `best_<column>`.
 const BEST_PREFIX: &str = "best_";
 const STAGE_PREFIX: &str = "stage";
@@ -387,6 +389,15 @@ pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
         columns.extend(PeakStat::ALL.map(|stat| stat.stage_column(stage)));
     }
     columns.extend(RunMetric::ALL.map(Column::Run));
+    // The section tables' own columns.
+    let section: Vec<String> = [TIME.to_string(), PERIOD.to_string()]
+        .into_iter()
+        .chain(
+            meshes
+                .iter()
+                .flat_map(|m| SectionQuantity::ALL.map(|q| q.column(m))),
+        )
+        .collect();
     let best: Vec<Column> = columns
         .iter()
         .filter(|c| {
@@ -400,7 +411,57 @@ pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
         })
         .map(|c| Column::Best(Box::new(c.clone())))
         .collect();
-    columns.into_iter().chain(best).map(|c| c.name()).collect()
+    columns
+        .into_iter()
+        .chain(best)
+        .map(|c| c.name())
+        .chain(section)
+        .collect()
+}
+
+/// A quantity of a Poincaré section point, one column per mesh: `<mesh>_deflection` and
+/// `<mesh>_deflection_rate` (a run's `section.parquet`, a campaign's `sections.parquet`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SectionQuantity {
+    /// lambda - b [m]: the teeth are pressed together by that much (negative: apart).
+    Deflection,
+    /// Its rate [m/s].
+    DeflectionRate,
+}
+
+impl SectionQuantity {
+    pub const ALL: [SectionQuantity; 2] =
+        [SectionQuantity::Deflection, SectionQuantity::DeflectionRate];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SectionQuantity::Deflection => "deflection",
+            SectionQuantity::DeflectionRate => "deflection_rate",
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            SectionQuantity::Deflection => "m",
+            SectionQuantity::DeflectionRate => "m/s",
+        }
+    }
+
+    /// The column of this quantity of `mesh`.
+    pub fn column(self, mesh: &str) -> String {
+        owned(mesh, self.name())
+    }
+
+    /// The mesh (one of `meshes`) and quantity a section column names.
+    pub fn parse<'a>(name: &str, meshes: &[&'a str]) -> Option<(&'a str, SectionQuantity)> {
+        meshes.iter().find_map(|m| {
+            let what = owned_part(name, m)?;
+            Self::ALL
+                .into_iter()
+                .find(|q| q.name() == what)
+                .map(|q| (*m, q))
+        })
+    }
 }
 
 /// Why a gear, shaft or mesh id would make a column name ambiguous, if it would: `stage<N>`
@@ -502,6 +563,22 @@ mod tests {
             "stagex_peak_kv",
         ] {
             assert_eq!(Column::parse(other, &meshes), None, "{other}");
+        }
+    }
+
+    #[test]
+    fn section_columns_round_trip() {
+        let meshes = ["m1", "m1_ring"];
+        for m in meshes {
+            for q in SectionQuantity::ALL {
+                assert_eq!(SectionQuantity::parse(&q.column(m), &meshes), Some((m, q)));
+            }
+        }
+        assert_eq!(SectionQuantity::Deflection.column("m1"), "m1_deflection");
+        assert_eq!(SectionQuantity::parse("m1_lambda", &meshes), None);
+        let r = reserved_names(&["m1"], &[]);
+        for name in ["t", "period", "m1_deflection", "m1_deflection_rate"] {
+            assert!(r.iter().any(|n| n == name), "{name}");
         }
     }
 

@@ -3,6 +3,7 @@
 //! speed sweeps. Labels use an embedded DejaVu Sans (so plots work on any machine);
 //! `GEARDYN_FONT=/path/to/font.ttf` overrides it.
 
+pub mod bifurcation;
 pub mod contour;
 pub mod series;
 pub mod spectrum;
@@ -109,6 +110,53 @@ pub fn render(out: &Path, size: (u32, u32), fig: &impl Figure) -> Result<(), Out
 
 /// A chart with f64 axes, as every figure here has.
 pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A part of a figure's canvas.
+pub type Area<DB> = DrawingArea<DB, Shift>;
+
+/// The figure's title on top, and below it the plot area and a legend column `legend_px` wide
+/// on the right (inside the plot a legend would hide data).
+pub fn titled_with_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    legend_px: u32,
+) -> Result<(Area<DB>, Area<DB>), OutputError>
+where
+    DB::ErrorType: 'static,
+{
+    let root = root.titled(title, ("sans-serif", 26)).map_err(draw_err)?;
+    let (w, _) = root.dim_in_pixel();
+    Ok(root.split_horizontally(w.saturating_sub(legend_px)))
+}
+
+/// A chart over `x` and `y` in the house style (margins, label areas, tick labels, axis names),
+/// its grid and axes drawn; `y_label_px` is the room for the y tick labels.
+pub fn labelled_chart<'a, DB: DrawingBackend + 'a>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): ((f64, f64), (f64, f64)),
+    (x_label, y_label): (&str, &str),
+    y_label_px: u32,
+) -> Result<Chart<'a, DB>, OutputError>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(area)
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(y_label_px)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&|v| crate::scale::tick_label(*v))
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .draw()
+        .map_err(draw_err)?;
+    Ok(chart)
+}
 
 /// Series `i` as a line in the i-th palette colour, with its legend entry.
 pub fn draw_line<'a, DB: DrawingBackend + 'a>(

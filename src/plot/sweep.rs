@@ -190,13 +190,8 @@ impl Figure for SweepPlot {
     where
         DB::ErrorType: 'static,
     {
-        let root = root
-            .titled(&self.title, ("sans-serif", 26))
-            .map_err(draw_err)?;
+        let (root, legend) = super::titled_with_legend(root, &self.title, LEGEND_PX)?;
         let x = self.x_range();
-        // The legend in a column of its own: inside the plot it would hide curves or marks.
-        let (w, _) = root.dim_in_pixel();
-        let (root, legend) = root.split_horizontally(w.saturating_sub(LEGEND_PX));
         self.draw_legend(&legend)?;
         // The secondary axis is its own strip above the plot, aligned with it (a secondary
         // coordinate system would repeat the primary labels on the top edge).
@@ -218,21 +213,7 @@ impl Figure for SweepPlot {
         // Room above the data for the resonance labels.
         let headroom = if self.crossings.is_empty() { 0.0 } else { 0.25 };
         let y = (y.0, y.1 + (y.1 - y.0) * headroom);
-        let mut chart = ChartBuilder::on(&root)
-            .margin(16)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x.0..x.1, y.0..y.1)
-            .map_err(draw_err)?;
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .x_label_formatter(&|v| tick_label(*v))
-            .label_style(("sans-serif", 16))
-            .axis_desc_style(("sans-serif", 18))
-            .draw()
-            .map_err(draw_err)?;
+        let mut chart = super::labelled_chart(&root, (x, y), (&self.x_label, &self.y_label), 70)?;
         // Resonance marks: a dotted vertical line and a numbered label in rows at the top.
         let label_y = |row: usize| y.1 - (y.1 - y.0) * (0.03 + 0.05 * row as f64);
         for (k, c) in self.crossings.iter().enumerate() {

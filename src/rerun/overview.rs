@@ -78,6 +78,8 @@ pub struct Map {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Figure {
     Curve(Curve),
+    /// Points only, no lines: a bifurcation diagram (every section point of every run).
+    Scatter(Curve),
     Map(Map),
     /// Nothing to draw (no numeric axis): the table says it all.
     Empty(String),
@@ -86,7 +88,7 @@ pub enum Figure {
 impl Figure {
     fn title(&self) -> String {
         match self {
-            Figure::Curve(c) => c.title.clone(),
+            Figure::Curve(c) | Figure::Scatter(c) => c.title.clone(),
             Figure::Map(m) => m.title.clone(),
             Figure::Empty(n) => format!("{n} (no numeric axis)"),
         }
@@ -219,7 +221,21 @@ fn numeric_ticks((lo, hi): (f64, f64), len: f32) -> Vec<(f32, String)> {
         .collect()
 }
 
-fn draw_curve(rec: &RecordingStream, base: &str, c: &Curve) -> rerun::RecordingStreamResult<()> {
+/// How a curve's points are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Style {
+    /// Joined by a line, each point a dot on it.
+    Lines,
+    /// Dots only.
+    Points,
+}
+
+fn draw_curve(
+    rec: &RecordingStream,
+    base: &str,
+    c: &Curve,
+    style: Style,
+) -> rerun::RecordingStreamResult<()> {
     let xr = padded_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
     let yr = padded_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
     let to_canvas = |(x, y): (f64, f64)| canvas(scale(x, xr, WIDTH), scale(y, yr, HEIGHT));
@@ -234,12 +250,14 @@ fn draw_curve(rec: &RecordingStream, base: &str, c: &Curve) -> rerun::RecordingS
         let [r, g, b] = PALETTE[k % PALETTE.len()];
         let color = rerun::Color::from_rgb(r, g, b);
         let pts: Vec<[f32; 2]> = s.points.iter().copied().map(to_canvas).collect();
-        rec.log_static(
-            format!("{base}/series/{k}"),
-            &rerun::LineStrips2D::new([pts.clone()])
-                .with_colors([color])
-                .with_radii([1.5]),
-        )?;
+        if style == Style::Lines {
+            rec.log_static(
+                format!("{base}/series/{k}"),
+                &rerun::LineStrips2D::new([pts.clone()])
+                    .with_colors([color])
+                    .with_radii([1.5]),
+            )?;
+        }
         // A legend right of the plot: labels on the strips themselves sit at their middles
         // and overlap when series run close (the up and down branches of a sweep).
         labelled_point(
@@ -372,31 +390,50 @@ fn colour_bar(
     )
 }
 
-/// Log every figure and the table, with a layout: the figures as tabs, the table below.
+/// Log every figure and the table, with a layout: the figures as tabs (the bifurcation
+/// diagrams, `Figure::Scatter`, as tabs of their own beside them, so a peak and the response
+/// behind it are seen together), the table below.
 pub fn log_figures(
     rec: &RecordingStream,
     figures: &[Figure],
     table: &str,
 ) -> rerun::RecordingStreamResult<()> {
     let mut views = Vec::new();
+    let mut sections = Vec::new();
     for (k, f) in figures.iter().enumerate() {
         let base = format!("/figures/{k}");
         match f {
-            Figure::Curve(c) => draw_curve(rec, &base, c)?,
+            Figure::Curve(c) => draw_curve(rec, &base, c, Style::Lines)?,
+            Figure::Scatter(c) => draw_curve(rec, &base, c, Style::Points)?,
             Figure::Map(m) => draw_map(rec, &base, m)?,
             Figure::Empty(_) => {}
         }
-        views.push(Node::view("2D", f.title(), base));
+        let view = Node::view("2D", f.title(), base);
+        match f {
+            Figure::Scatter(_) => sections.push(view),
+            _ => views.push(view),
+        }
     }
     rec.log_static(
         "/summary",
         &rerun::TextDocument::new(table).with_media_type(rerun::MediaType::plain_text()),
     )?;
+    let figures = if sections.is_empty() {
+        Node::tabs("Peak Kv", views)
+    } else {
+        Node::horizontal(
+            vec![
+                Node::tabs("Peak Kv", views),
+                Node::tabs("Poincaré sections", sections),
+            ],
+            None,
+        )
+    };
     send(
         rec,
         Node::vertical(
             vec![
-                Node::tabs("Peak Kv", views),
+                figures,
                 Node::view("TextDocument", "summary.parquet", "/summary"),
             ],
             Some(vec![3.0, 1.0]),

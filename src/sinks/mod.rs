@@ -27,6 +27,8 @@ pub struct SinkContext<'a> {
 /// What is known when the run has ended.
 pub struct RunEnd<'a> {
     pub metrics: &'a RunMetrics,
+    /// The run's Poincaré section (None: no common excitation period).
+    pub section: Option<&'a crate::response::Section>,
 }
 
 pub trait Sink: Send {

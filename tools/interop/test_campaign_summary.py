@@ -43,3 +43,30 @@ def test_smoke_campaign_archive(geardyn, tmp_path):
     assert joined == 9 * 27 * 100
     for (rid, _, kv), peak in zip(rows, df["m1_peak_kv"]):
         assert kv <= peak + 1e-12, rid
+
+
+def test_sections_read_in_duckdb_and_polars(geardyn, tmp_path):
+    """sections.parquet: every ok run's Poincaré section points with its run id and axis
+    values; one query gives a bifurcation diagram, and a join gives the response class."""
+    import polars as pl
+
+    out = tmp_path / "smoke"
+    geardyn("campaign", "run", "runs/dong2016/smoke.toml", "--out", out, "--quiet")
+    sections = out / "sections.parquet"
+    con = duckdb.connect()
+    types = dict(con.execute(f"SELECT column_name, column_type FROM (DESCRIBE SELECT * FROM read_parquet('{sections}'))").fetchall())
+    assert types["run_id"] == "VARCHAR" and types["period"] == "BIGINT" and types["m1_deflection"] == "DOUBLE"
+    assert types["rho_stage1_um"] == "DOUBLE"
+    # 27 recorded cycles, under T_e = 54: one point per run (the record's start), and every
+    # run undetermined.
+    rows = con.execute(f"""
+        SELECT s.run_id, count(*), any_value(r.response)
+        FROM read_parquet('{sections}') s JOIN read_parquet('{out / "summary.parquet"}') r USING (run_id)
+        GROUP BY s.run_id ORDER BY s.run_id""").fetchall()
+    assert [r[1] for r in rows] == [1] * 9
+    assert {r[2] for r in rows} == {"undetermined"}
+    assert pq.read_schema(sections).field("m1_deflection_rate").metadata[b"unit"] == b"m/s"
+    # The run's own section.parquet is the same points.
+    per_run = pl.read_parquet(out / "runs" / "run_id=r00004" / "section.parquet")
+    merged = pl.read_parquet(sections).filter(pl.col("run_id") == "r00004")
+    assert per_run["m3_deflection"].to_list() == merged["m3_deflection"].to_list()

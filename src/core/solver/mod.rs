@@ -10,7 +10,7 @@ mod rk4;
 use crate::metrics::{MetricsAccumulator, RunMetrics};
 use crate::model::mesh::BreakpointCursor;
 use crate::model::{MeshState, Model, ModelError, Segment};
-use crate::response::ResponseAccumulator;
+use crate::response::{ResponseAccumulator, Section};
 use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
 use dopri::Dopri5;
@@ -225,6 +225,12 @@ impl<'m> Simulation<'m> {
     /// The current state, `q` then `v` (after [`run`](Self::run): the final one).
     pub fn state(&self) -> &[f64] {
         &self.y
+    }
+
+    /// The run's Poincaré section, after [`run`](Self::run): the state at every T_e of the
+    /// record (None: the excitations have no common period).
+    pub fn section(&self) -> Option<Section> {
+        self.response.section_points(self.model)
     }
 
     /// Grid step [s]: reference mesh period / steps_per_mesh_period.
@@ -535,6 +541,7 @@ impl<'m> Simulation<'m> {
         for ((out, st), (m, seg)) in self.samples.iter_mut().zip(states).zip(meshes) {
             *out = MeshSample {
                 lambda_m: st.lambda_m,
+                lambda_dot_m_s: st.lambda_dot_m_s,
                 k_n_m: st.k_n_m,
                 g_m: st.g_m,
                 force_n: st.force_n,
