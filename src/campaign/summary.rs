@@ -89,6 +89,9 @@ pub fn summary_table(
         .iter()
         .map(|(_, s)| summary(s).and_then(|s| s.metrics.as_ref()))
         .collect();
+    for (name, col) in lyapunov_columns(&metrics) {
+        push(&mut t, name, col, "1/s");
+    }
     for (name, col, unit) in metric_columns(c, &metrics) {
         push(&mut t, name, col, unit);
     }
@@ -202,6 +205,24 @@ fn response_columns(responses: &[Option<&crate::response::Response>]) -> [(Strin
                     .collect(),
             ),
         ),
+    ]
+}
+
+/// The largest Lyapunov exponent and its halves (null where not asked for).
+fn lyapunov_columns(metrics: &[Option<&RunMetrics>]) -> [(String, Column); 3] {
+    use crate::solver::lyapunov::Lyapunov;
+    let col = |f: fn(&Lyapunov) -> Option<f64>| {
+        Column::F64(
+            metrics
+                .iter()
+                .map(|m| m.and_then(|m| m.lyapunov.as_ref()).and_then(f))
+                .collect(),
+        )
+    };
+    [
+        (Col::Lyapunov.name(), col(|l| Some(l.exponent_per_s))),
+        (Col::LyapunovFirstHalf.name(), col(|l| l.first_half_per_s)),
+        (Col::LyapunovSecondHalf.name(), col(|l| l.second_half_per_s)),
     ]
 }
 

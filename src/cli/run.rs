@@ -70,6 +70,20 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             eprintln!("warning: {c}");
         }
     }
+    if let Some(l) = &metrics.lyapunov {
+        let halves = match (l.first_half_per_s, l.second_half_per_s) {
+            (Some(a), Some(b)) => {
+                format!(", {a:.4} and {b:.4} 1/s over the two halves of the record")
+            }
+            _ => String::new(),
+        };
+        outln!(
+            "largest Lyapunov exponent: {:.4} 1/s ({} intervals of {:.3e} s{halves})",
+            l.exponent_per_s,
+            l.intervals,
+            l.interval_s
+        )?;
+    }
     let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
     let section = geardyn::archive::names::SECTION_FILE;
     if out.join(section).is_file() {

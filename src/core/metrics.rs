@@ -112,6 +112,8 @@ impl RunMetrics {
             wall_time_s,
             response: _,
             cycle_peaks: _,
+            // Its own columns (the summary's lyapunov_*).
+            lyapunov: _,
         } = self;
         let count = |v: u64| RunValue::Count(v);
         RunMetric::ALL.map(|m| {
@@ -176,6 +178,27 @@ pub struct RunMetrics {
     /// (absent in summaries before geardyn kept it). A table, like `meshes`.
     #[serde(default, skip_serializing_if = "Vec::is_empty", with = "crate::rows")]
     pub cycle_peaks: Vec<CyclePeaks>,
+    /// The largest Lyapunov exponent (`[analysis] lyapunov = true` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lyapunov: Option<Lyapunov>,
+}
+
+/// The largest Lyapunov exponent of the record, and how far it converged
+/// ([`crate::solver::lyapunov`] computes it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lyapunov {
+    /// The mean growth rate of the twin's separation over the record [1/s].
+    pub exponent_per_s: f64,
+    /// The same over the first and over the second half of the record (absent under two
+    /// intervals): their difference tells how far the estimate has converged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_half_per_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_half_per_s: Option<f64>,
+    /// Pull-backs in the record, and the time between two (one reference mesh period) [s].
+    pub intervals: u64,
+    pub interval_s: f64,
 }
 
 impl RunMetrics {

@@ -21,6 +21,10 @@ pub const RUNS: &str = "runs";
 pub const RESPONSE: &str = "response";
 pub const RESPONSE_PERIOD: &str = "response_period";
 pub const TRANSIENT_RESIDUE: &str = "transient_residue";
+/// The largest Lyapunov exponent [1/s], and its estimates over each half of the record.
+pub const LYAPUNOV: &str = "lyapunov_per_s";
+pub const LYAPUNOV_FIRST_HALF: &str = "lyapunov_first_half_per_s";
+pub const LYAPUNOV_SECOND_HALF: &str = "lyapunov_second_half_per_s";
 /// A section table's point index, in periods T_e from the start of the record.
 pub const PERIOD: &str = "period";
 /// A grouped query's best (smallest) value of a column over the group: `best_<column>`.
@@ -234,6 +238,9 @@ pub enum Column {
     Response,
     ResponsePeriod,
     TransientResidue,
+    Lyapunov,
+    LyapunovFirstHalf,
+    LyapunovSecondHalf,
     /// `<mesh>_<metric>`.
     Mesh {
         mesh: String,
@@ -262,7 +269,7 @@ pub enum Column {
 
 impl Column {
     /// The columns that belong to no mesh, stage or run metric.
-    pub const FIXED: [Column; 9] = [
+    pub const FIXED: [Column; 12] = [
         Column::RunId,
         Column::Status,
         Column::Error,
@@ -272,6 +279,9 @@ impl Column {
         Column::Response,
         Column::ResponsePeriod,
         Column::TransientResidue,
+        Column::Lyapunov,
+        Column::LyapunovFirstHalf,
+        Column::LyapunovSecondHalf,
     ];
 
     pub fn mesh(mesh: &str, metric: MeshMetric) -> Self {
@@ -292,6 +302,9 @@ impl Column {
             Column::Response => RESPONSE.into(),
             Column::ResponsePeriod => RESPONSE_PERIOD.into(),
             Column::TransientResidue => TRANSIENT_RESIDUE.into(),
+            Column::Lyapunov => LYAPUNOV.into(),
+            Column::LyapunovFirstHalf => LYAPUNOV_FIRST_HALF.into(),
+            Column::LyapunovSecondHalf => LYAPUNOV_SECOND_HALF.into(),
             Column::Mesh { mesh, metric } => owned(mesh, metric.name()),
             Column::Stage { stage, metric } => {
                 owned(&format!("{STAGE_PREFIX}{stage}"), metric.name())
@@ -366,6 +379,9 @@ impl Column {
             | Column::Response
             | Column::ResponsePeriod
             | Column::TransientResidue
+            | Column::Lyapunov
+            | Column::LyapunovFirstHalf
+            | Column::LyapunovSecondHalf
             | Column::Run(_) => None,
         }
     }

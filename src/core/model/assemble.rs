@@ -81,6 +81,7 @@ pub fn compile(valid: ValidScenario) -> Compiled {
         output_torque_nm: output_torque,
         excitation_period_cycles,
         settings: sc.solver.clone(),
+        analysis: sc.analysis,
         grid: Grid {
             steps_per_mesh_period: sc.solver.steps_per_mesh_period,
             choice: StepChoice::Requested,

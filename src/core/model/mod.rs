@@ -149,6 +149,8 @@ pub struct Model {
     /// Common period of all excitations in reference-mesh cycles (None: none within bounds).
     pub excitation_period_cycles: Option<u64>,
     pub settings: SolverSettings,
+    /// The optional analyses asked for (`[analysis]`).
+    pub analysis: crate::scenario::Analysis,
     /// The grid the run steps on: the scenario's steps per mesh period, or more where RK4's
     /// stability limit on the highest mode needs them.
     pub grid: Grid,

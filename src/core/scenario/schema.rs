@@ -23,6 +23,25 @@ pub struct Scenario {
     #[serde(default)]
     pub shafts: IndexMap<String, Shaft>,
     pub meshes: IndexMap<String, Mesh>,
+    /// Optional analyses that cost extra integration (absent: none).
+    #[serde(default, skip_serializing_if = "Analysis::is_none")]
+    pub analysis: Analysis,
+}
+
+/// `[analysis]`: what a run computes beyond its response.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Analysis {
+    /// The largest Lyapunov exponent, from a twin trajectory (Benettin's method): about twice
+    /// the run's integration.
+    #[serde(default)]
+    pub lyapunov: bool,
+}
+
+impl Analysis {
+    pub fn is_none(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]

@@ -4,6 +4,7 @@
 
 mod dopri;
 mod events;
+pub mod lyapunov;
 pub mod rhs;
 mod rk4;
 
@@ -14,6 +15,7 @@ use crate::response::{ResponseAccumulator, Section};
 use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
 use dopri::Dopri5;
+use lyapunov::Lyapunov;
 use rk4::Rk4;
 use std::time::Instant;
 
@@ -139,6 +141,10 @@ pub struct Simulation<'m> {
     k_next: u64,
     k_record: u64,
     k_end: u64,
+    /// The loop stops after this grid index (k_end, or the end of a Lyapunov interval).
+    k_stop: u64,
+    /// The record starts at t = 0: its first sample is the start state, emitted once.
+    initial_pending: bool,
     steps: u64,
     rhs_evals: u64,
     metrics: MetricsAccumulator,
@@ -211,6 +217,8 @@ impl<'m> Simulation<'m> {
             // discard <= discard + record, whose product with N did not overflow.
             k_record: s.discard_cycles * model.grid.steps_per_mesh_period,
             k_end,
+            k_stop: k_end,
+            initial_pending: s.discard_cycles == 0,
             steps: 0,
             rhs_evals: 0,
             metrics: MetricsAccumulator::new(model),
@@ -279,6 +287,23 @@ impl<'m> Simulation<'m> {
         isa: Isa,
         observer: &mut ErasedObserver,
     ) -> Result<RunMetrics, RunError<Stopped>> {
+        let started = Instant::now();
+        let lyapunov = if self.model.analysis.lyapunov {
+            lyapunov::run_with_twin(self, isa, observer)?
+        } else {
+            self.advance_erased(isa, observer)?;
+            None
+        };
+        Ok(self.finish(started, lyapunov))
+    }
+
+    /// Step to grid index `k_stop` (the loop's entry recomputes the segments and mesh states,
+    /// so it may be stopped and resumed, and its state changed in between).
+    fn advance_erased(
+        &mut self,
+        isa: Isa,
+        observer: &mut ErasedObserver,
+    ) -> Result<(), RunError<Stopped>> {
         #[cfg(target_arch = "x86_64")]
         if isa == Isa::Avx2 && Isa::detect() == Isa::Avx2 {
             // SAFETY: the CPU has AVX2 and FMA (detected at run time just above).
@@ -288,6 +313,30 @@ impl<'m> Simulation<'m> {
         self.run_loop(observer)
     }
 
+    /// The run's metrics, after the loop reached k_end.
+    fn finish(&self, started: Instant, lyapunov: Option<Lyapunov>) -> RunMetrics {
+        let (rejected, accepted) = match &self.stepper {
+            Stepper::Rk4(_) => (0, self.steps),
+            Stepper::Dopri5(d) => (d.rejected, d.accepted),
+        };
+        RunMetrics {
+            meshes: self.metrics.finish(self.model),
+            steps: accepted,
+            rejected_steps: rejected,
+            rhs_evals: self.rhs_evals,
+            record_start_s: self.k_record as f64 * self.h,
+            record_end_s: self.k_end as f64 * self.h,
+            rigid_mode_drift_rad: self
+                .model
+                .rigid_modal_coordinate_rad(&self.y[..self.model.n_dof])
+                - self.rigid_start_rad,
+            wall_time_s: started.elapsed().as_secs_f64(),
+            response: Some(self.response.finish()),
+            cycle_peaks: self.metrics.cycle_peaks(self.model),
+            lyapunov,
+        }
+    }
+
     /// The stepping loop compiled for AVX2: every function of the loop is inlined into this
     /// one (`#[inline(always)]` down to the mesh force), so its 48-value state vectors move
     /// four doubles at a time instead of two. No fused multiply-add appears (Rust never
@@ -295,17 +344,15 @@ impl<'m> Simulation<'m> {
     /// baseline code bit for bit, for about a fifth fewer instructions on the standard run.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn run_avx2(&mut self, observer: &mut ErasedObserver) -> Result<RunMetrics, RunError<Stopped>> {
+    fn run_avx2(&mut self, observer: &mut ErasedObserver) -> Result<(), RunError<Stopped>> {
         self.run_loop(observer)
     }
 
     #[inline(always)]
-    fn run_loop(&mut self, observer: &mut ErasedObserver) -> Result<RunMetrics, RunError<Stopped>> {
-        let started = Instant::now();
+    fn run_loop(&mut self, observer: &mut ErasedObserver) -> Result<(), RunError<Stopped>> {
         let tol = BREAKPOINT_TOLERANCE * self.h;
         let mut fresh_segments = true;
-        let mut emit_initial = self.k_record == 0;
-        while self.k_next <= self.k_end {
+        while self.k_next <= self.k_stop {
             // Retire breakpoints at the current time; equal times of several meshes retire
             // together, so the right-hand limit below sees all their jumps at once.
             for (m, c) in self.model.meshes.iter().zip(self.cursors.iter_mut()) {
@@ -338,10 +385,10 @@ impl<'m> Simulation<'m> {
                 }
                 fresh_segments = false;
             }
-            if emit_initial {
+            if self.initial_pending {
                 self.response.section(&self.start_states);
                 self.emit(true, observer)?;
-                emit_initial = false;
+                self.initial_pending = false;
             }
             let t0 = self.t;
             // A contact change inside the step ends it early, at the change (event location).
@@ -358,25 +405,7 @@ impl<'m> Simulation<'m> {
             }
             std::mem::swap(&mut self.start_states, &mut self.end_states);
         }
-        let (rejected, accepted) = match &self.stepper {
-            Stepper::Rk4(_) => (0, self.steps),
-            Stepper::Dopri5(d) => (d.rejected, d.accepted),
-        };
-        Ok(RunMetrics {
-            meshes: self.metrics.finish(self.model),
-            steps: accepted,
-            rejected_steps: rejected,
-            rhs_evals: self.rhs_evals,
-            record_start_s: self.k_record as f64 * self.h,
-            record_end_s: self.k_end as f64 * self.h,
-            rigid_mode_drift_rad: self
-                .model
-                .rigid_modal_coordinate_rad(&self.y[..self.model.n_dof])
-                - self.rigid_start_rad,
-            wall_time_s: started.elapsed().as_secs_f64(),
-            response: Some(self.response.finish()),
-            cycle_peaks: self.metrics.cycle_peaks(self.model),
-        })
+        Ok(())
     }
 
     fn next_breakpoint(&self) -> f64 {
