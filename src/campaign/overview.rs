@@ -10,7 +10,7 @@ use crate::archive::names::{CAMPAIGN_RRD, SECTIONS_PARQUET};
 use crate::error::OutputError;
 use crate::query::bifurcation::{Branches, bifurcation_series, display};
 use crate::query::sweep::{series_label, series_over, stage_values};
-use crate::rerun::overview::{Curve, Figure, Grid, Map, Marker, Series};
+use crate::rerun::overview::{Curve, Figure, Grid, Map, Marker, Series, Style};
 use crate::vocab::SectionQuantity;
 use crate::vocab::{Column as Col, MeshMetric};
 use std::path::Path;
@@ -97,7 +97,7 @@ pub fn bifurcation_figures(c: &Campaign, sections: &Table) -> Vec<Figure> {
                 Branches::Both,
             )
             .ok()?;
-            Some(Figure::Scatter(Curve {
+            Some(Figure::Sections(Curve {
                 title: format!("sections of {} over {x}", signal(m)),
                 x_name: x.to_string(),
                 y_name: format!("{} [{unit}]", signal(m)),
@@ -109,6 +109,7 @@ pub fn bifurcation_figures(c: &Campaign, sections: &Table) -> Vec<Figure> {
                             g => format!("{} ({g})", signal(m)),
                         },
                         points: s.points.clone(),
+                        style: Style::Points,
                     })
                     .collect(),
                 marker: None,
@@ -192,6 +193,7 @@ fn curve(
                 g => format!("{name} ({g})"),
             },
             points: s.points.clone(),
+            style: Style::Lines,
         })
         .collect();
     Curve {

@@ -277,6 +277,11 @@ pub fn send_run_blueprint(
             &format!("/meshes/{PAIR_FORCE_QUANTITY}"),
         ));
     }
+    plots.push(Node::view(
+        "2D",
+        "Phase portraits: deflection against rate, section points every T_e",
+        super::phase::PHASE_ENTITY,
+    ));
     let left = Node::vertical(plots, None);
     let right = Node::vertical(
         vec![

@@ -5,6 +5,7 @@
 
 pub mod blueprint;
 pub mod overview;
+pub mod phase;
 pub mod sink;
 pub mod stream;
 pub mod view;

@@ -17,7 +17,7 @@ use std::path::Path;
 const WIDTH: f32 = 800.0;
 /// Legend entries: right of the plot area, one row each, from the top.
 const LEGEND_GAP: f32 = 120.0;
-const LEGEND_ROW: f32 = 28.0;
+const LEGEND_ROW: f32 = 44.0;
 const HEIGHT: f32 = 500.0;
 /// Room for tick labels and axis names around the plot area.
 const LEFT: f32 = 110.0;
@@ -38,6 +38,18 @@ const PALETTE: [[u8; 3]; 6] = [
 pub struct Series {
     pub name: String,
     pub points: Vec<(f64, f64)>,
+    pub style: Style,
+}
+
+/// How a series' points are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// Joined by a line, each point a dot on it.
+    Lines,
+    /// Dots only (section points).
+    Points,
+    /// A line only (a trajectory of many samples).
+    Line,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -78,8 +90,9 @@ pub struct Map {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Figure {
     Curve(Curve),
-    /// Points only, no lines: a bifurcation diagram (every section point of every run).
-    Scatter(Curve),
+    /// A bifurcation diagram (every section point of every run), shown in a tab group of its
+    /// own.
+    Sections(Curve),
     Map(Map),
     /// Nothing to draw (no numeric axis): the table says it all.
     Empty(String),
@@ -88,7 +101,7 @@ pub enum Figure {
 impl Figure {
     fn title(&self) -> String {
         match self {
-            Figure::Curve(c) | Figure::Scatter(c) => c.title.clone(),
+            Figure::Curve(c) | Figure::Sections(c) => c.title.clone(),
             Figure::Map(m) => m.title.clone(),
             Figure::Empty(n) => format!("{n} (no numeric axis)"),
         }
@@ -194,24 +207,17 @@ fn axes(
             .with_colors([rerun::Color::from_rgb(60, 60, 60)])
             .with_radii([0.8]),
     )?;
+    // Tick labels and the axis names: one entity.
     let ticks: Vec<([f32; 2], String)> = x_ticks
         .iter()
         .map(|(x, t)| (canvas(*x, -24.0), t.clone()))
         .chain(y_ticks.iter().map(|(y, t)| (canvas(-50.0, *y), t.clone())))
+        .chain([
+            (canvas(0.5 * WIDTH, -55.0), axis_label(names.0, "")),
+            (canvas(-100.0, HEIGHT + 25.0), axis_label(names.1, "")),
+        ])
         .collect();
-    labels(rec, &format!("{base}/ticks"), &ticks)?;
-    label(
-        rec,
-        &format!("{base}/x_name"),
-        canvas(0.5 * WIDTH, -55.0),
-        &axis_label(names.0, ""),
-    )?;
-    label(
-        rec,
-        &format!("{base}/y_name"),
-        canvas(-100.0, HEIGHT + 25.0),
-        &axis_label(names.1, ""),
-    )
+    labels(rec, &format!("{base}/ticks"), &ticks)
 }
 
 fn numeric_ticks((lo, hi): (f64, f64), len: f32) -> Vec<(f32, String)> {
@@ -221,20 +227,52 @@ fn numeric_ticks((lo, hi): (f64, f64), len: f32) -> Vec<(f32, String)> {
         .collect()
 }
 
-/// How a curve's points are drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Style {
-    /// Joined by a line, each point a dot on it.
-    Lines,
-    /// Dots only.
-    Points,
+/// Points of several colours and sizes, optionally labelled, logged as one entity.
+#[derive(Default)]
+struct Points {
+    at: Vec<[f32; 2]>,
+    colors: Vec<rerun::Color>,
+    radii: Vec<rerun::components::Radius>,
+    labels: Vec<String>,
 }
 
-fn draw_curve(
+impl Points {
+    fn extend(
+        &mut self,
+        at: &[[f32; 2]],
+        color: rerun::Color,
+        radius: rerun::components::Radius,
+        label: Option<&str>,
+    ) {
+        self.at.extend_from_slice(at);
+        self.colors.extend(std::iter::repeat_n(color, at.len()));
+        self.radii.extend(std::iter::repeat_n(radius, at.len()));
+        if let Some(l) = label {
+            self.labels
+                .extend(std::iter::repeat_n(l.to_string(), at.len()));
+        }
+    }
+
+    fn log(self, rec: &RecordingStream, path: &str) -> rerun::RecordingStreamResult<()> {
+        if self.at.is_empty() {
+            return Ok(());
+        }
+        let labelled = self.labels.len() == self.at.len();
+        let mut p = rerun::Points2D::new(self.at)
+            .with_colors(self.colors)
+            .with_radii(self.radii);
+        if labelled {
+            p = p.with_labels(self.labels).with_show_labels(true);
+        }
+        rec.log_static(path, &p)
+    }
+}
+
+/// Draw a curve figure (axes, ticks, names, its series and the legend) under `base`.
+pub fn draw_curve(
     rec: &RecordingStream,
     base: &str,
     c: &Curve,
-    style: Style,
 ) -> rerun::RecordingStreamResult<()> {
     let xr = padded_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
     let yr = padded_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
@@ -246,35 +284,48 @@ fn draw_curve(
         &numeric_ticks(yr, HEIGHT),
         (&c.x_name, &c.y_name),
     )?;
+    // Every series in three entities (lines, dots, legend): each entity costs the recording a
+    // chunk of its own, several kB, more than a figure's data.
+    let mut strips = Vec::new();
+    let mut dots = Points::default();
+    let mut legend = Points::default();
     for (k, s) in c.series.iter().enumerate() {
         let [r, g, b] = PALETTE[k % PALETTE.len()];
         let color = rerun::Color::from_rgb(r, g, b);
         let pts: Vec<[f32; 2]> = s.points.iter().copied().map(to_canvas).collect();
-        if style == Style::Lines {
-            rec.log_static(
-                format!("{base}/series/{k}"),
-                &rerun::LineStrips2D::new([pts.clone()])
-                    .with_colors([color])
-                    .with_radii([1.5]),
-            )?;
+        // A curve of a few points in scene units (as thick as the axes); a trajectory of
+        // thousands of samples and clouds of section points in screen points, so they stay
+        // fine and visible at any zoom.
+        use rerun::components::Radius;
+        let (line, dot) = match s.style {
+            Style::Lines => (
+                Some(Radius::new_scene_units(1.5)),
+                Some(Radius::new_scene_units(3.0)),
+            ),
+            Style::Line => (Some(Radius::new_ui_points(0.5)), None),
+            Style::Points => (None, Some(Radius::new_ui_points(2.5))),
+        };
+        if let Some(radius) = dot {
+            dots.extend(&pts, color, radius, None);
+        }
+        if let Some(radius) = line {
+            strips.push((pts, color, radius));
         }
         // A legend right of the plot: labels on the strips themselves sit at their middles
         // and overlap when series run close (the up and down branches of a sweep).
-        labelled_point(
-            rec,
-            &format!("{base}/series/{k}/legend"),
-            canvas(WIDTH + LEGEND_GAP, HEIGHT - LEGEND_ROW * (k as f32 + 1.0)),
-            &s.name,
-            5.0,
-            color,
-        )?;
+        let at = canvas(WIDTH + LEGEND_GAP, HEIGHT - LEGEND_ROW * (k as f32 + 1.0));
+        legend.extend(&[at], color, Radius::new_scene_units(5.0), Some(&s.name));
+    }
+    if !strips.is_empty() {
         rec.log_static(
-            format!("{base}/series/{k}/points"),
-            &rerun::Points2D::new(pts)
-                .with_colors([color])
-                .with_radii([3.0]),
+            format!("{base}/lines"),
+            &rerun::LineStrips2D::new(strips.iter().map(|s| s.0.clone()))
+                .with_colors(strips.iter().map(|s| s.1))
+                .with_radii(strips.iter().map(|s| s.2)),
         )?;
     }
+    dots.log(rec, &format!("{base}/points"))?;
+    legend.log(rec, &format!("{base}/legend"))?;
     if let Some(m) = &c.marker {
         mark(rec, base, to_canvas(m.at), &m.label)?;
     }
@@ -403,14 +454,13 @@ pub fn log_figures(
     for (k, f) in figures.iter().enumerate() {
         let base = format!("/figures/{k}");
         match f {
-            Figure::Curve(c) => draw_curve(rec, &base, c, Style::Lines)?,
-            Figure::Scatter(c) => draw_curve(rec, &base, c, Style::Points)?,
+            Figure::Curve(c) | Figure::Sections(c) => draw_curve(rec, &base, c)?,
             Figure::Map(m) => draw_map(rec, &base, m)?,
             Figure::Empty(_) => {}
         }
         let view = Node::view("2D", f.title(), base);
         match f {
-            Figure::Scatter(_) => sections.push(view),
+            Figure::Sections(_) => sections.push(view),
             _ => views.push(view),
         }
     }

@@ -49,6 +49,7 @@ pub struct RerunSink {
     groups: Vec<SeriesGroup>,
     values: Vec<Vec<f64>>,
     train: Train,
+    phase: super::phase::PhaseAccumulator,
     rows: usize,
 }
 
@@ -86,6 +87,7 @@ impl RerunSink {
             groups,
             times: Vec::with_capacity(CHUNK_ROWS),
             train,
+            phase: super::phase::PhaseAccumulator::new(ctx.model, how.every),
             rows: 0,
         })
     }
@@ -163,6 +165,7 @@ impl RerunSink {
 impl Sink for RerunSink {
     fn write(&mut self, s: &Sample) -> Result<(), OutputError> {
         self.spectra.push(s);
+        self.phase.push(s);
         self.times.push(s.t_s);
         for (g, values) in self.groups.iter().zip(self.values.iter_mut()) {
             values.extend(g.sources.iter().map(|src| s.value(*src)));
@@ -185,6 +188,7 @@ impl Sink for RerunSink {
         for (m, s) in self.train.mesh_ids.iter().zip(&spectra) {
             self.log_spectrum(m, s).map_err(&err)?;
         }
+        super::phase::log_portraits(&self.rec, &self.phase.figure(end.section)).map_err(&err)?;
         let mut results: Vec<(String, AxisValue)> = Vec::new();
         if let Some(r) = &end.metrics.response {
             results.push((

@@ -18,6 +18,9 @@ pub const TIMELINE: &str = "sim_time";
 const FLUSH_TIMEOUT: Duration = Duration::from_secs(120);
 /// The flush is waited for in slices this long, the disk probed between them.
 const FLUSH_POLL: Duration = Duration::from_secs(2);
+/// A flush whose file has not grown for this long has stopped: the SDK writes continuously
+/// while it flushes, so three slices without a byte are a writer that gave up.
+const FLUSH_STALL: Duration = Duration::from_secs(6);
 /// Application id of every geardyn recording (the viewer groups recordings by it).
 pub const APPLICATION_ID: &str = "geardyn";
 
@@ -120,12 +123,25 @@ impl std::ops::Deref for Stream {
     }
 }
 
+/// Drop `rec` on a detached thread of its own; the receiver hears when it is done.
+fn drop_detached(rec: RecordingStream) -> std::sync::mpsc::Receiver<()> {
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    // Without a thread to spare (the process is out of them) the closure is dropped unrun:
+    // the stream inside is then leaked, not waited for here, and the receiver disconnects.
+    let rec = std::mem::ManuallyDrop::new(rec);
+    let _ = std::thread::Builder::new()
+        .name("rrd-drop".into())
+        .spawn(move || {
+            drop(std::mem::ManuallyDrop::into_inner(rec));
+            let _ = done_tx.send(());
+        });
+    done_rx
+}
+
 impl Drop for Stream {
     fn drop(&mut self) {
         if let Some(rec) = self.0.take() {
-            let _ = std::thread::Builder::new()
-                .name("rrd-drop".into())
-                .spawn(move || drop(rec));
+            let _ = drop_detached(rec);
         }
     }
 }
@@ -165,28 +181,93 @@ pub fn open_live(recording_id: &str, live: &Live) -> Result<Stream, OutputError>
         .map_err(|e| OutputError::Live(format!("rerun: {e}")))
 }
 
-/// Flush within [`FLUSH_TIMEOUT`], then drop the stream (the file is complete only after the
-/// drop) and move it into place. The flush is waited for in slices of [`FLUSH_POLL`]: after a
-/// slice that did not finish, the folder is probed, and a full or failing disk ends the wait
-/// at once (the SDK's writer thread stops on a write error without saying so, and the flush
-/// would otherwise wait out the whole timeout).
+/// Flush, then drop the stream (the file is complete only after the drop: it writes the rest)
+/// and move it into place, within [`FLUSH_TIMEOUT`]. Both are waited for in slices of
+/// [`FLUSH_POLL`]: after a slice that did not finish, the folder is probed and the file's
+/// growth checked, and a full or failing disk, or a file that stopped growing for
+/// [`FLUSH_STALL`], ends the wait at once. The SDK's file writer stops on a write error
+/// without saying so: its flush may still report success, and the drop then waits for ever
+/// (so it runs on a thread of its own, left behind if it never ends). The probe alone is not
+/// enough either: in a campaign another run's cleanup may have freed the space again.
 fn finish_stream(rec: RecordingStream, path: AtomicPath) -> Result<(), OutputError> {
-    let dest = path.dest().to_path_buf();
-    let deadline = std::time::Instant::now() + FLUSH_TIMEOUT;
+    let mut watch = Watch::new(&path);
     while let Err(e) = rec.flush_with_timeout(FLUSH_POLL) {
-        // The SDK's writer thread only logs why it stopped: ask the folder itself.
-        let cause = dest.parent().and_then(writable_error);
-        if cause.is_none() && std::time::Instant::now() < deadline {
-            continue;
+        if let Err(failed) = watch.check(&e.to_string()) {
+            let _ = drop_detached(rec);
+            return Err(failed);
         }
-        let message = match cause {
-            Some(c) => format!("cannot write: {e} ({c})"),
-            None => format!("cannot write: {e}"),
-        };
-        return Err(OutputError::new(&dest, message));
     }
-    drop(rec);
-    path.commit()
+    let done = drop_detached(rec);
+    loop {
+        match done.recv_timeout(FLUSH_POLL) {
+            Ok(()) => return path.commit(),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                watch.check("the recording did not close")?
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(OutputError::new(
+                    path.dest(),
+                    "cannot write: no thread to close the recording on",
+                ));
+            }
+        }
+    }
+}
+
+/// How a recording's final write is going: its file's size over time.
+struct Watch<'a> {
+    path: &'a AtomicPath,
+    started: std::time::Instant,
+    last_size: u64,
+    grew_at: std::time::Instant,
+}
+
+impl<'a> Watch<'a> {
+    fn new(path: &'a AtomicPath) -> Self {
+        let now = std::time::Instant::now();
+        let mut w = Self {
+            path,
+            started: now,
+            last_size: 0,
+            grew_at: now,
+        };
+        w.last_size = w.size();
+        w
+    }
+
+    fn size(&self) -> u64 {
+        std::fs::metadata(self.path.tmp()).map_or(0, |m| m.len())
+    }
+
+    /// After a slice that did not finish: Ok to wait on, or why not (`what` failed).
+    fn check(&mut self, what: &str) -> Result<(), OutputError> {
+        let dest = self.path.dest();
+        let now = std::time::Instant::now();
+        let size = self.size();
+        if size != self.last_size {
+            (self.last_size, self.grew_at) = (size, now);
+        }
+        // The SDK's writer thread only logs why it stopped: ask the folder and the file.
+        let cause = dest.parent().and_then(writable_error).or_else(|| {
+            (now - self.grew_at >= FLUSH_STALL).then(|| {
+                format!(
+                    "the recording stopped growing for {} s (a write error, or a stuck disk)",
+                    FLUSH_STALL.as_secs()
+                )
+            })
+        });
+        match cause {
+            None if now - self.started < FLUSH_TIMEOUT => Ok(()),
+            Some(c) => Err(OutputError::new(
+                dest,
+                format!("cannot write: {what} ({c})"),
+            )),
+            None => Err(OutputError::new(
+                dest,
+                format!("cannot write: {what} within {} s", FLUSH_TIMEOUT.as_secs()),
+            )),
+        }
+    }
 }
 
 /// Why `dir` takes no more data, if it does not: a 1 MiB probe file written and removed.
