@@ -104,3 +104,136 @@ fn own_stage_dominates_and_modification_helps() {
         }
     }
 }
+
+/// The reproduction page (runs/dong2016/README.md) cannot go stale: every campaign behind it is
+/// run again here, and every table, optimum and class list it quotes from
+/// runs/dong2016/figures/*.txt must be what the code computes today, and must be quoted on the
+/// page as it is in its file; the speed table's peaks must be today's to the digits printed.
+#[test]
+fn the_reproduction_page_is_what_the_code_computes() {
+    let t = common::TempDir::new("reproduction_page");
+    let figures = common::dong_dir().join("figures");
+    let page = std::fs::read_to_string(common::dong_dir().join("README.md")).unwrap();
+    let run = |campaign: &str| {
+        let out = t.join(campaign);
+        let file = common::dong_dir().join(format!("{campaign}.toml"));
+        common::ok(&common::geardyn(&[
+            "campaign",
+            "run",
+            &file.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+            "--quiet",
+        ]));
+        out.display().to_string()
+    };
+    let query = |args: &[&str]| common::ok(&common::geardyn(&[&["query"], args].concat()));
+    let committed = |name: &str| std::fs::read_to_string(figures.join(name)).unwrap();
+    let check = |name: &str, today: &str, quoted: bool| {
+        assert_eq!(
+            today,
+            committed(name),
+            "runs/dong2016/figures/{name} is stale: run tools/reproduce.sh --paper"
+        );
+        if quoted {
+            assert!(
+                page.contains(today),
+                "the page does not quote figures/{name} as it is"
+            );
+        }
+    };
+    let fig4 = run("fig4");
+    check("fig4_peak_kv.txt", &query(&["peak-kv", &fig4]), true);
+    let window = run("fig4_window");
+    check("fig4_window_max.txt", &query(&["peak-kv", &window]), true);
+    check(
+        "fig4_window_p95.txt",
+        &query(&["peak-kv", &window, "--stat", "p95"]),
+        true,
+    );
+    for fig in ["fig5", "fig6"] {
+        let dir = run(fig);
+        let table = query(&["peak-kv", &dir, "--sort", "stage1_peak_kv"]);
+        let lines: Vec<&str> = table.lines().collect();
+        let optimum = lines[lines.len() - 2..].join("\n") + "\n";
+        check(&format!("{fig}_optimum.txt"), &optimum, true);
+    }
+    let sweep = t.join("bifurcation").display().to_string();
+    common::ok(&common::geardyn(&[
+        "sweep",
+        "runs/dong2016/calibrated.toml",
+        "--speed",
+        "1000:12000:50",
+        "--both",
+        "--record-periods",
+        "10",
+        "--continued-discard-cycles",
+        "108",
+        "--set",
+        "meshes.*.modification.rho_um=0",
+        "--out",
+        &sweep,
+        "--quiet",
+    ]));
+    check(
+        "bifurcation_responses.txt",
+        &query(&["responses", &sweep]),
+        true,
+    );
+    speed_table_is_today(&run("speed"), &page);
+}
+
+/// The rows of the page's speed table (`| 1720 | 5.46 / 4.07 | 4.34 / 3.18 | ... |`): the up
+/// sweep's stage peaks at rho = 0 and 8 um, to the digits printed (3 significant).
+fn speed_table_is_today(dir: &str, page: &str) {
+    let summary = common::summary_rows(std::path::Path::new(dir));
+    let col = |n: &str| summary.column(n).unwrap_or_else(|| panic!("{n}"));
+    let (speed, rho, direction) = (col("input_speed_rpm"), col("rho_um"), col("direction"));
+    let stage_peak = |row: usize, stage: &str| {
+        (1..=2)
+            .map(|k| {
+                col(&format!(
+                    "m{}_peak_kv",
+                    if stage == "1" { k } else { k + 2 }
+                ))
+                .f64(row)
+                .unwrap()
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let printed = |v: f64| {
+        if v < 10.0 {
+            format!("{v:.2}")
+        } else {
+            format!("{v:.1}")
+        }
+    };
+    let mut rows = 0;
+    for line in page
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.contains(" / "))
+    {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let Ok(rpm) = cells[1].parse::<f64>() else {
+            continue;
+        };
+        for (cell, r) in [(cells[2], 0.0), (cells[3], 8.0)] {
+            let i = (0..summary.rows())
+                .find(|&i| {
+                    speed.f64(i) == Some(rpm) && rho.f64(i) == Some(r) && direction.text(i) == "up"
+                })
+                .unwrap_or_else(|| panic!("no run at {rpm} rpm, rho {r}"));
+            let today = format!(
+                "{} / {}",
+                printed(stage_peak(i, "1")),
+                printed(stage_peak(i, "2"))
+            );
+            assert_eq!(
+                cell, today,
+                "speed table at {rpm} rpm, rho = {r} um: the page is stale"
+            );
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, 5, "the speed table's rows were found");
+}

@@ -3,7 +3,8 @@
 #
 #   tools/reproduce.sh            # quick start: the smoke campaign (3 x 3 rho grid) -> out/smoke,
 #                                 # its summary, the optimum per stage and figures in out/smoke/figures
-#   tools/reproduce.sh --paper    # Figs. 4-6 of Dong et al. (2016): campaigns fig4, fig5, fig6 -> out/,
+#   tools/reproduce.sh --paper    # Figs. 4-6 of Dong et al. (2016), the speed sweep and the bifurcation
+#                                 # diagrams: campaigns fig4, fig4_window, fig5, fig6, speed, bifurcation -> out/,
 #                                 # figures -> runs/dong2016/figures (the reproduction report, runs/dong2016/README.md)
 #
 # CARGO_TARGET_DIR is honoured; the first build compiles the dependencies (10-15 min on 2 cores).
@@ -42,6 +43,11 @@ for r in r00000:0 r00001:6; do
     --size 1100x450 --title "Spectra of Kv1 and Kv3 at rho = $rho um"
 done
 "$bin" query peak-kv out/fig4 | tee "$figs/fig4_peak_kv.txt"
+# The same cases over 540 cycles at 100, 200 and 400 steps: the class, the record's peak and
+# the 95th percentile of the per-cycle peaks, and how far each moves with the step count.
+"$bin" campaign run runs/dong2016/fig4_window.toml --out out/fig4_window
+"$bin" query peak-kv out/fig4_window | tee "$figs/fig4_window_max.txt"
+"$bin" query peak-kv out/fig4_window --stat p95 | tee "$figs/fig4_window_p95.txt"
 
 for m in m1 m2 m3 m4; do
   "$bin" plot contour out/fig5 --x rho_stage1_um --y rho_stage2_um --z "${m}_peak_kv" --out "$figs/fig5_${m}.png" \
@@ -53,4 +59,16 @@ done
 tail -n 2 out/fig5/peak_kv.txt | tee "$figs/fig5_optimum.txt"
 "$bin" query peak-kv out/fig6 --sort stage1_peak_kv > out/fig6/peak_kv.txt
 tail -n 2 out/fig6/peak_kv.txt | tee "$figs/fig6_optimum.txt"
+# Kv over speed (README.md, "Dynamic factor over speed").
+"$bin" campaign run runs/dong2016/speed.toml --out out/speed
+"$bin" plot sweep out/speed --y stage1_peak_kv --y stage2_peak_kv --size 1600x800 --out "$figs/speed_sweep.png"
+
+# Bifurcation diagrams over speed, rho = 0 (README.md, "Periodic or not, over speed").
+"$bin" sweep runs/dong2016/calibrated.toml --speed 1000:12000:50 --both --record-periods 10 \
+  --continued-discard-cycles 108 --set 'meshes.*.modification.rho_um=0' --out out/bifurcation
+for m in m1 m3; do
+  "$bin" plot bifurcation out/bifurcation --signal "${m}_deflection" --size 1600x800 --out "$figs/bifurcation_${m}.png" \
+    --title "Section points of ${m} over speed, calibrated set, rho = 0 (up filled, down rings)"
+done
+"$bin" query responses out/bifurcation | tee "$figs/bifurcation_responses.txt"
 echo "figures in $figs"

@@ -385,22 +385,7 @@ fn bifurcation(a: BifurcationArgs) -> anyhow::Result<PathBuf> {
     }
     let sections = archive::read_table(&path)?;
     let axes: Vec<String> = manifest.axes.iter().map(|x| x.name.clone()).collect();
-    let x = match (&a.x, axes.as_slice()) {
-        (Some(x), _) => x.clone(),
-        (None, [only]) => only.clone(),
-        (None, _) => manifest
-            .axes
-            .iter()
-            .find(|ax| ax.continuation.is_some())
-            .map(|ax| ax.name.clone())
-            .ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{} has {} axes: choose one with --x",
-                    dir.display(),
-                    axes.len()
-                )
-            })?,
-    };
+    let x = geardyn::query::bifurcation::one_axis(&manifest, &dir, a.x.as_deref())?;
     let meshes: Vec<&str> = manifest.meshes.iter().map(|m| m.id.as_str()).collect();
     let signal = a.signal.clone().unwrap_or_else(|| {
         geardyn::vocab::SectionQuantity::Deflection.column(meshes.first().copied().unwrap_or("m1"))

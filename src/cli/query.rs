@@ -11,6 +11,23 @@ pub enum Command {
     PeakKv(PeakArgs),
     /// One-sided amplitude spectrum of trajectory columns, with mesh-frequency lines.
     Spectrum(SpectrumArgs),
+    /// Where the response is periodic, subharmonic or not periodic over one axis: bands of
+    /// consecutive runs of one class, per continuation direction.
+    Responses(ResponsesArgs),
+}
+
+#[derive(clap::Args)]
+pub struct ResponsesArgs {
+    /// Campaign directory.
+    campaign: PathBuf,
+    /// The axis [default: the continuation axis, or the only axis].
+    #[arg(long)]
+    x: Option<String>,
+    #[arg(long, value_enum, default_value_t = FormatArg::Table)]
+    format: FormatArg,
+    /// Write to this file instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -134,6 +151,16 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
             };
             let (table, notes) = peak_kv::peak_kv(&a.paths, &opts)?;
             emit(&table, a.format.into(), a.out.as_deref(), &notes)?;
+        }
+        Command::Responses(a) => {
+            let dir = &a.campaign;
+            let manifest = geardyn::archive::read_manifest(dir)?;
+            let summary =
+                geardyn::archive::read_table(&dir.join(geardyn::archive::names::SUMMARY_PARQUET))?;
+            let axes: Vec<String> = manifest.axes.iter().map(|x| x.name.clone()).collect();
+            let x = geardyn::query::bifurcation::one_axis(&manifest, dir, a.x.as_deref())?;
+            let table = geardyn::query::bifurcation::response_bands(&summary, &axes, &x)?;
+            emit(&table, a.format.into(), a.out.as_deref(), &[])?;
         }
         Command::Spectrum(a) => {
             let opts = a.input.options(a.harmonics, a.peaks);
