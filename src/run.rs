@@ -245,7 +245,11 @@ fn chain_state(
         geardyn_version: crate::VERSION.into(),
         run_id: identity.map(|i| i.run_id.clone()).unwrap_or_default(),
         t_end_s: metrics.record_end_s,
-        cycles: s.discard_cycles + s.record_cycles,
+        // An extended record (`record = "auto"`) ran longer, by whole excitation periods.
+        cycles: s.discard_cycles
+            + metrics
+                .auto_record
+                .map_or(s.record_cycles, |a| a.record_cycles),
         dofs: dof_labels(model),
         q: y[..n].to_vec(),
         v: y[n..].to_vec(),

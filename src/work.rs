@@ -66,7 +66,17 @@ impl Work {
     /// One run of `model` writing `formats`, every `every`-th recorded step.
     pub fn of_run(model: &Model, formats: &[Format], every: u32, precision: Precision) -> Self {
         let s = &model.settings;
-        let grid = model.grid_steps().unwrap_or(u64::MAX);
+        // `record = "auto"` may record up to its bound: the estimate is of the most.
+        let record = match s.record {
+            crate::scenario::RecordMode::Fixed => s.record_cycles,
+            crate::scenario::RecordMode::Auto => s
+                .record_cycles
+                .saturating_mul(crate::solver::MAX_AUTO_RECORD_FACTOR),
+        };
+        let grid = s
+            .discard_cycles
+            .saturating_add(record)
+            .saturating_mul(model.grid.steps_per_mesh_period);
         // Every mesh adds its breakpoints (2 or 3 per mesh period) as extra sub-steps.
         let per_ref_cycle: f64 = model
             .meshes
@@ -75,12 +85,9 @@ impl Work {
                 m.common.breakpoints.len() as f64 * model.reference_period_s / m.common.period_s
             })
             .sum();
-        let cycles = s.discard_cycles.saturating_add(s.record_cycles) as f64;
+        let cycles = s.discard_cycles.saturating_add(record) as f64;
         let steps = (grid as f64 + per_ref_cycle * cycles).min(u64::MAX as f64) as u64;
-        let rows = s
-            .record_cycles
-            .saturating_mul(model.grid.steps_per_mesh_period)
-            / every.max(1) as u64;
+        let rows = record.saturating_mul(model.grid.steps_per_mesh_period) / every.max(1) as u64;
         let factor = if precision == Precision::F32 {
             0.55
         } else {

@@ -181,3 +181,72 @@ fn per_cycle_peaks_bracket_the_record_peak() {
     let c = lin.cycle_peaks_of("m1").unwrap();
     assert!((c.max - c.p50) < 1e-9 * c.max, "{c:?}");
 }
+
+/// `[solver] record = "auto"`: the non-periodic case records on until its per-cycle p95
+/// settles, in whole periods, every step of it a row; a periodic case keeps its record, and
+/// the setting's conflicts are refused at its field.
+#[test]
+fn an_automatic_record_grows_until_the_p95_settles() {
+    let sets = |rho: &str| {
+        common::s(&[
+            "solver.record=\"auto\"",
+            &format!("meshes.*.modification.rho_um={rho}"),
+        ])
+    };
+    let m = common::model("calibrated", &sets("0"));
+    let mut rows = 0u64;
+    let mut sim = geardyn::solver::Simulation::new(&m).unwrap();
+    let metrics = sim
+        .run(&mut |_: &geardyn::sample::Sample| {
+            rows += 1;
+            Ok::<(), std::convert::Infallible>(())
+        })
+        .unwrap();
+    let a = metrics.auto_record.expect("non-periodic: extended");
+    assert!(
+        a.settled && a.p95_change < geardyn::solver::AUTO_RECORD_TOLERANCE,
+        "{a:?}"
+    );
+    assert!(
+        a.record_cycles > 108 && a.record_cycles.is_multiple_of(54),
+        "{a:?}"
+    );
+    assert!(a.record_cycles <= 108 * geardyn::solver::MAX_AUTO_RECORD_FACTOR);
+    assert_eq!(
+        rows,
+        a.record_cycles * m.grid.steps_per_mesh_period,
+        "every step a row"
+    );
+    let span = metrics.record_end_s - metrics.record_start_s;
+    assert!((span / m.reference_period_s - a.record_cycles as f64).abs() < 1e-6);
+    assert_eq!(
+        metrics.response.unwrap().periods as u64,
+        a.record_cycles / 54,
+        "the class is of the whole record"
+    );
+    // Periodic: the record as asked, and the run as without the setting.
+    let auto = common::simulate(&common::model("calibrated", &sets("6")));
+    let fixed = common::simulate(&common::model(
+        "calibrated",
+        &common::s(&["meshes.*.modification.rho_um=6"]),
+    ));
+    assert!(auto.auto_record.is_none());
+    assert_eq!(auto.meshes[0].peak_kv, fixed.meshes[0].peak_kv);
+    assert_eq!(auto.steps, fixed.steps);
+    let refused = |extra: &str| {
+        let path = common::scenario_path("calibrated");
+        let out = common::geardyn(&[
+            "run",
+            path.to_str().unwrap(),
+            "--set",
+            "solver.record=\"auto\"",
+            "--set",
+            extra,
+            "--formats",
+            "none",
+        ]);
+        common::refused(&out, "solver.record")
+    };
+    assert!(refused("analysis.lyapunov=true").contains("choose one"));
+    assert!(refused("solver.record_cycles=100000000").contains("16 x record_cycles"));
+}

@@ -70,6 +70,21 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             eprintln!("warning: {c}");
         }
     }
+    if let Some(a) = &metrics.auto_record {
+        let line = format!(
+            "record = \"auto\": {} cycles recorded; the per-cycle p95 moved by {:.2} % over the last chunk",
+            a.record_cycles,
+            100.0 * a.p95_change
+        );
+        if a.settled {
+            outln!("{line} (settled)")?;
+        } else {
+            eprintln!(
+                "warning: {line}, and the record reached its bound ({} x record_cycles) before it settled",
+                geardyn::solver::MAX_AUTO_RECORD_FACTOR
+            );
+        }
+    }
     if let Some(l) = &metrics.lyapunov {
         let halves = match (l.first_half_per_s, l.second_half_per_s) {
             (Some(a), Some(b)) => {

@@ -114,6 +114,8 @@ impl RunMetrics {
             cycle_peaks: _,
             // Its own columns (the summary's lyapunov_*).
             lyapunov: _,
+            // Told by record_start_s and record_end_s.
+            auto_record: _,
         } = self;
         let count = |v: u64| RunValue::Count(v);
         RunMetric::ALL.map(|m| {
@@ -178,6 +180,9 @@ pub struct RunMetrics {
     /// (absent in summaries before geardyn kept it). A table, like `meshes`.
     #[serde(default, skip_serializing_if = "Vec::is_empty", with = "crate::rows")]
     pub cycle_peaks: Vec<CyclePeaks>,
+    /// How far `[solver] record = "auto"` extended the record (absent: it did not).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub auto_record: Option<AutoRecord>,
     /// The largest Lyapunov exponent (`[analysis] lyapunov = true` only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lyapunov: Option<Lyapunov>,
@@ -199,6 +204,18 @@ pub struct Lyapunov {
     /// Pull-backs in the record, and the time between two (one reference mesh period) [s].
     pub intervals: u64,
     pub interval_s: f64,
+}
+
+/// A record that `[solver] record = "auto"` extended ([`crate::solver::auto_record`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AutoRecord {
+    /// Cycles recorded in all.
+    pub record_cycles: u64,
+    /// Whether the p95 settled (false: the bound was reached first).
+    pub settled: bool,
+    /// The largest relative change of a mesh's p95 over the last chunk.
+    pub p95_change: f64,
 }
 
 impl RunMetrics {
@@ -370,6 +387,17 @@ impl MetricsAccumulator {
                 .map(|m| m.common.static_force_n)
                 .collect(),
             duration: 0.0,
+        }
+    }
+
+    /// Room for `extra_s` more of record (between chunks of the stepping loop, not in it).
+    pub fn reserve_record(&mut self, extra_s: f64) {
+        for c in &mut self.cycles {
+            let more = (extra_s / c.period_s)
+                .ceil()
+                .clamp(0.0, MAX_CYCLE_PEAKS as f64) as usize;
+            let room = MAX_CYCLE_PEAKS.saturating_sub(c.peaks.capacity());
+            c.peaks.reserve_exact(more.min(room));
         }
     }
 

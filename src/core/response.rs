@@ -256,6 +256,22 @@ impl ResponseAccumulator {
         }
     }
 
+    /// Room for `extra_cycles` more of record (between chunks of the stepping loop). A ring
+    /// that has wrapped keeps its size.
+    pub fn reserve_record(&mut self, extra_cycles: u64) {
+        self.record_cycles += extra_cycles;
+        let Some(p) = self.period_cycles.filter(|&p| p > 0) else {
+            return;
+        };
+        let wrapped = self.count > self.capacity as u64;
+        let points = (self.record_cycles / p + 1).min(MAX_SECTIONS) as usize;
+        if !wrapped && points > self.capacity {
+            self.ring
+                .reserve_exact((points - self.capacity) * self.comps);
+            self.capacity = points;
+        }
+    }
+
     /// Is recorded grid step `k` (counted from the start of the record) a section point?
     #[inline]
     pub fn is_section(&self, k: u64) -> bool {

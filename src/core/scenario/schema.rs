@@ -408,6 +408,36 @@ pub struct SolverSettings {
     /// A mesh deflection beyond this is taken as divergence and stops the run.
     #[serde(default = "defaults::max_deflection_m")]
     pub max_deflection_m: f64,
+    /// `"auto"`: a non-periodic run records on until its per-cycle peak p95 settles.
+    #[serde(default, skip_serializing_if = "RecordMode::is_fixed")]
+    pub record: RecordMode,
+}
+
+/// The p95 has settled when no mesh's moves by more than this share between two chunks:
+/// the spread of the p95 over 100/200/400 steps per period on the unmodified calibrated set
+/// over 540 cycles is 4 %, so 1 % is within what the integration itself leaves.
+pub const AUTO_RECORD_TOLERANCE: f64 = 0.01;
+/// The record grows to at most this many times `record_cycles`.
+pub const MAX_AUTO_RECORD_FACTOR: u64 = 16;
+
+/// How long the record is.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RecordMode {
+    /// `record_cycles`, always.
+    #[default]
+    Fixed,
+    /// `record_cycles`, then, while the response is non-periodic, as many more (rounded up to
+    /// whole excitation periods) as it takes the 95th percentile of every mesh's per-cycle peaks
+    /// to change by less than [`AUTO_RECORD_TOLERANCE`], at most
+    /// [`MAX_AUTO_RECORD_FACTOR`] times `record_cycles` in all.
+    Auto,
+}
+
+impl RecordMode {
+    pub fn is_fixed(&self) -> bool {
+        *self == RecordMode::Fixed
+    }
 }
 
 impl Default for SolverSettings {
@@ -421,6 +451,7 @@ impl Default for SolverSettings {
             rtol: defaults::rtol(),
             atol: defaults::atol(),
             max_deflection_m: defaults::max_deflection_m(),
+            record: RecordMode::Fixed,
         }
     }
 }

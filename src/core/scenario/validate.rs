@@ -313,6 +313,30 @@ fn check_solver(c: &mut Checker, sc: &Scenario) {
             ),
         ),
     }
+    if s.record == super::RecordMode::Auto {
+        let most = s
+            .record_cycles
+            .checked_mul(super::MAX_AUTO_RECORD_FACTOR)
+            .and_then(|r| r.checked_add(s.discard_cycles));
+        if most.is_none_or(|n| n > p.cycles) {
+            c.fail(
+                "solver.record",
+                format!(
+                    "\"auto\" may record {} x record_cycles = {} cycles, over {} with the discard",
+                    super::MAX_AUTO_RECORD_FACTOR,
+                    s.record_cycles
+                        .saturating_mul(super::MAX_AUTO_RECORD_FACTOR),
+                    p.cycles
+                ),
+            );
+        }
+        if sc.analysis.lyapunov {
+            c.fail(
+                "solver.record",
+                "\"auto\" and analysis.lyapunov = true together: the exponent is estimated over a fixed record; choose one".into(),
+            );
+        }
+    }
     c.range("solver.rtol", s.rtol, p.rtol, "");
     c.range("solver.atol", s.atol, p.atol, "");
     c.range(

@@ -2,6 +2,7 @@
 //! stiffness and modification breakpoints of all meshes (MODEL.md section 4), the two
 //! integrators, divergence detection, metrics, and the recorded samples handed to an observer.
 
+pub mod auto_record;
 mod dopri;
 mod events;
 pub mod lyapunov;
@@ -14,6 +15,7 @@ use crate::model::{MeshState, Model, ModelError, Segment};
 use crate::response::{ResponseAccumulator, Section};
 use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
+pub use auto_record::{AUTO_RECORD_TOLERANCE, MAX_AUTO_RECORD_FACTOR};
 use dopri::Dopri5;
 use lyapunov::Lyapunov;
 use rk4::Rk4;
@@ -90,6 +92,14 @@ type ErasedObserver<'a> = dyn FnMut(&Sample) -> Result<(), Stopped> + 'a;
 #[derive(Debug)]
 struct Stopped;
 
+/// See [`Simulation::pending`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pending {
+    None,
+    RecordStart,
+    ChunkBoundary,
+}
+
 enum Stepper {
     Rk4(Rk4),
     Dopri5(Dopri5),
@@ -143,8 +153,9 @@ pub struct Simulation<'m> {
     k_end: u64,
     /// The loop stops after this grid index (k_end, or the end of a Lyapunov interval).
     k_stop: u64,
-    /// The record starts at t = 0: its first sample is the start state, emitted once.
-    initial_pending: bool,
+    /// A sample the loop owes before its first step: the start state when the record starts at
+    /// t = 0, or the end of a record that was extended (`record = "auto"`).
+    pending: Pending,
     steps: u64,
     rhs_evals: u64,
     metrics: MetricsAccumulator,
@@ -218,7 +229,11 @@ impl<'m> Simulation<'m> {
             k_record: s.discard_cycles * model.grid.steps_per_mesh_period,
             k_end,
             k_stop: k_end,
-            initial_pending: s.discard_cycles == 0,
+            pending: if s.discard_cycles == 0 {
+                Pending::RecordStart
+            } else {
+                Pending::None
+            },
             steps: 0,
             rhs_evals: 0,
             metrics: MetricsAccumulator::new(model),
@@ -294,7 +309,15 @@ impl<'m> Simulation<'m> {
             self.advance_erased(isa, observer)?;
             None
         };
-        Ok(self.finish(started, lyapunov))
+        let auto = match self.model.settings.record {
+            crate::scenario::RecordMode::Fixed => None,
+            crate::scenario::RecordMode::Auto => {
+                auto_record::extend_until_settled(self, isa, observer)?
+            }
+        };
+        let mut metrics = self.finish(started, lyapunov);
+        metrics.auto_record = auto;
+        Ok(metrics)
     }
 
     /// Step to grid index `k_stop` (the loop's entry recomputes the segments and mesh states,
@@ -334,7 +357,22 @@ impl<'m> Simulation<'m> {
             response: Some(self.response.finish()),
             cycle_peaks: self.metrics.cycle_peaks(self.model),
             lyapunov,
+            auto_record: None,
         }
+    }
+
+    /// Record `cycles` more reference cycles: the loop's end moves on, the accumulators make
+    /// room (between chunks of the loop, so the loop itself still allocates nothing).
+    fn extend_record(&mut self, cycles: u64) {
+        let steps = cycles.saturating_mul(self.model.grid.steps_per_mesh_period);
+        self.k_end = self.k_end.saturating_add(steps);
+        self.k_stop = self.k_end;
+        // The old end was the record's last grid point, not emitted (a record's end is not a
+        // row of it); now it is a row.
+        self.pending = Pending::ChunkBoundary;
+        self.metrics
+            .reserve_record(cycles as f64 * self.model.reference_period_s);
+        self.response.reserve_record(cycles);
     }
 
     /// The stepping loop compiled for AVX2: every function of the loop is inlined into this
@@ -385,10 +423,14 @@ impl<'m> Simulation<'m> {
                 }
                 fresh_segments = false;
             }
-            if self.initial_pending {
-                self.response.section(&self.start_states);
-                self.emit(true, observer)?;
-                self.initial_pending = false;
+            match std::mem::replace(&mut self.pending, Pending::None) {
+                Pending::None => {}
+                Pending::RecordStart => {
+                    self.response.section(&self.start_states);
+                    self.emit(true, observer)?;
+                }
+                // Its section point was taken as the end of the record before.
+                Pending::ChunkBoundary => self.emit(true, observer)?,
             }
             let t0 = self.t;
             // A contact change inside the step ends it early, at the change (event location).
