@@ -166,7 +166,7 @@ pub fn write_run(
             dir,
             section,
             &meshes,
-            &crate::archive::section::section_metadata(),
+            &crate::archive::section::section_metadata(&model_section_clock(compiled)),
         )?;
     }
     let summary = RunSummary {
@@ -226,6 +226,14 @@ fn create_sinks(
         });
     }
     Ok(sinks)
+}
+
+/// The stored section's clock, as the scenario spells it.
+fn model_section_clock(compiled: &Compiled) -> String {
+    match compiled.model.section_mesh {
+        Some(s) => format!("mesh:{}", compiled.model.meshes[s.mesh].common.id),
+        None => "excitation".into(),
+    }
 }
 
 fn dof_labels(model: &Model) -> Vec<String> {

@@ -250,3 +250,42 @@ fn an_automatic_record_grows_until_the_p95_settles() {
     assert!(refused("analysis.lyapunov=true").contains("choose one"));
     assert!(refused("solver.record_cycles=100000000").contains("16 x record_cycles"));
 }
+
+/// `output.section = "mesh:m3"`: the stored section is at every period of m3 (54/25 reference
+/// cycles, 216 grid steps) instead of T_e, and its points are the trajectory's state there; the
+/// class is still read at T_e; a mesh that does not exist or a grid whose step does not divide
+/// the period is refused at the field.
+#[test]
+fn a_section_at_one_meshs_period() {
+    let sets = common::s(&["output.section=\"mesh:m3\"", "solver.record_cycles=108"]);
+    let m = common::model("calibrated", &sets);
+    let lambda = common::series(&m, "m3_lambda");
+    let mut sim = geardyn::solver::Simulation::new(&m).unwrap();
+    let metrics = sim.run(&mut geardyn::solver::Discard).unwrap();
+    let section = sim.section().unwrap();
+    assert_eq!(section.period_steps, 216);
+    assert_eq!(section.len() as u64, 108 * 25 / 54 + 1);
+    let b = m.meshes[2].common.half_backlash_m;
+    for (period, _, v) in section.points().take(section.len() - 1) {
+        assert_eq!(v[4], lambda[period as usize * 216] - b, "period {period}");
+    }
+    // The class is the response's at T_e: two periods of 54 cycles.
+    assert_eq!(metrics.response.unwrap().periods, 2);
+    let path = common::scenario_path("calibrated");
+    for (set, what) in [
+        ("output.section=\"mesh:m9\"", "no mesh `m9`"),
+        ("solver.steps_per_mesh_period=110", "a multiple of 25"),
+    ] {
+        let out = common::geardyn(&[
+            "run",
+            path.to_str().unwrap(),
+            "--set",
+            "output.section=\"mesh:m3\"",
+            "--set",
+            set,
+            "--formats",
+            "none",
+        ]);
+        common::refused(&out, what);
+    }
+}

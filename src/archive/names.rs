@@ -43,6 +43,8 @@ pub const META_PRECISION: &str = "geardyn.precision";
 /// MCAP: the metadata record's name, and the attachment with the resolved scenario.
 pub const MCAP_METADATA_RECORD: &str = "geardyn.scenario";
 pub const MCAP_SCENARIO_ATTACHMENT: &str = "scenario.toml";
+/// section.parquet: when its points were taken (`excitation`, `mesh:<id>`).
+pub const META_SECTION_CLOCK: &str = "geardyn.section_clock";
 /// summary.parquet file metadata.
 pub const META_CAMPAIGN: &str = "geardyn.campaign";
 pub const META_FINGERPRINT: &str = "geardyn.fingerprint";

@@ -3,7 +3,7 @@
 //! `sections.parquet`, every ok run's points with its run id and axis values (so DuckDB reads
 //! a bifurcation diagram with one query). Every name comes from the vocabulary.
 
-use super::names::{META_VERSION, SECTION_FILE};
+use super::names::{META_SECTION_CLOCK, META_VERSION, SECTION_FILE};
 use super::table::{Column, Table, read_table, write_table};
 use crate::error::{ArchiveError, OutputError};
 use crate::response::Section;
@@ -131,9 +131,13 @@ fn append_column(col: &mut Column, src: &Column) {
     }
 }
 
-/// The metadata of a section file: the version (a section is read with its run's summary).
-pub fn section_metadata() -> Vec<(String, String)> {
-    vec![(META_VERSION.to_string(), crate::VERSION.to_string())]
+/// The metadata of a section file: the version, and the clock of its points (`excitation`:
+/// every T_e; `mesh:<id>`: every period of that mesh).
+pub fn section_metadata(clock: &str) -> Vec<(String, String)> {
+    vec![
+        (META_VERSION.to_string(), crate::VERSION.to_string()),
+        (META_SECTION_CLOCK.to_string(), clock.to_string()),
+    ]
 }
 
 #[cfg(test)]

@@ -214,41 +214,32 @@ impl Section {
     }
 }
 
-/// Collects the section points and the fluctuation of every component over the window.
+/// The last section points at one clock (every `period_steps` recorded grid steps), in a ring
+/// allocated once (the stepping loop allocates nothing). The last ones are kept: the class and
+/// the residue are read at the end of the window, and so are settled points.
 #[derive(Debug, Clone)]
-pub struct ResponseAccumulator {
-    /// Grid steps per T_e (None: no common period).
+pub struct SectionRing {
+    /// None: no such clock (no common excitation period).
     period_steps: Option<u64>,
-    period_cycles: Option<u64>,
-    record_cycles: u64,
-    /// Per component (lambda, lambda' of every mesh): count, sum and sum of squares.
-    n: f64,
-    sum: Vec<f64>,
-    sum2: Vec<f64>,
-    /// The last `capacity` section points, 2 x meshes values each, in a ring (allocated once:
-    /// the stepping loop allocates nothing). The last ones are kept: the class and the
-    /// residue are read at the end of the window, and so are settled points.
+    /// 2 x meshes values per point: each mesh's lambda and lambda'.
     ring: Vec<f64>,
     capacity: usize,
-    /// Section points seen.
+    /// Points seen.
     count: u64,
     comps: usize,
 }
 
-impl ResponseAccumulator {
-    pub fn new(model: &Model) -> Self {
-        let comps = 2 * model.meshes.len();
-        let period_cycles = model.excitation_period_cycles;
-        let points = period_cycles.map_or(0, |p| model.settings.record_cycles / p.max(1) + 1);
-        let capacity = points.min(MAX_SECTIONS) as usize;
+impl SectionRing {
+    /// A ring for `points` points (at most [`MAX_SECTIONS`]) of `meshes` meshes.
+    pub fn new(period_steps: Option<u64>, points: u64, meshes: usize) -> Self {
+        let comps = 2 * meshes;
+        let capacity = if period_steps.is_some() {
+            points.min(MAX_SECTIONS) as usize
+        } else {
+            0
+        };
         Self {
-            period_steps: period_cycles
-                .and_then(|p| p.checked_mul(model.grid.steps_per_mesh_period)),
-            period_cycles,
-            record_cycles: model.settings.record_cycles,
-            n: 0.0,
-            sum: vec![0.0; comps],
-            sum2: vec![0.0; comps],
+            period_steps,
             ring: Vec::with_capacity(capacity * comps),
             capacity,
             count: 0,
@@ -256,26 +247,138 @@ impl ResponseAccumulator {
         }
     }
 
-    /// Room for `extra_cycles` more of record (between chunks of the stepping loop). A ring
-    /// that has wrapped keeps its size.
-    pub fn reserve_record(&mut self, extra_cycles: u64) {
-        self.record_cycles += extra_cycles;
-        let Some(p) = self.period_cycles.filter(|&p| p > 0) else {
-            return;
-        };
+    /// Room for `points` points in all (between chunks of the loop). A ring that has wrapped
+    /// keeps its size.
+    fn grow(&mut self, points: u64) {
+        let points = points.min(MAX_SECTIONS) as usize;
         let wrapped = self.count > self.capacity as u64;
-        let points = (self.record_cycles / p + 1).min(MAX_SECTIONS) as usize;
-        if !wrapped && points > self.capacity {
+        if self.period_steps.is_some() && !wrapped && points > self.capacity {
             self.ring
                 .reserve_exact((points - self.capacity) * self.comps);
             self.capacity = points;
         }
     }
 
-    /// Is recorded grid step `k` (counted from the start of the record) a section point?
+    /// Room for `extra_steps` more recorded grid steps (between chunks of the loop).
+    pub fn reserve_steps(&mut self, extra_steps: u64) {
+        if let Some(p) = self.period_steps {
+            self.grow(self.capacity as u64 + extra_steps / p.max(1));
+        }
+    }
+
+    /// Is recorded grid step `k` (counted from the start of the record) a point?
     #[inline]
     pub fn is_section(&self, k: u64) -> bool {
         self.period_steps.is_some_and(|p| k.is_multiple_of(p))
+    }
+
+    /// A point: the mesh states now.
+    pub fn push(&mut self, states: &[MeshState]) {
+        if self.capacity == 0 {
+            return;
+        }
+        let values = states.iter().flat_map(|s| [s.lambda_m, s.lambda_dot_m_s]);
+        if self.ring.len() < self.capacity * self.comps {
+            self.ring.extend(values);
+        } else {
+            let at = (self.count % self.capacity as u64) as usize * self.comps;
+            for (slot, v) in self.ring[at..at + self.comps].iter_mut().zip(values) {
+                *slot = v;
+            }
+        }
+        self.count += 1;
+    }
+
+    /// The points kept, oldest first: each mesh's lambda and lambda' in mesh order.
+    pub fn points(&self) -> impl Iterator<Item = &[f64]> {
+        let kept = self.ring.len() / self.comps.max(1);
+        let oldest = if self.count > kept as u64 {
+            (self.count % kept.max(1) as u64) as usize
+        } else {
+            0
+        };
+        let (newer, older) = self.ring.split_at(oldest * self.comps);
+        older
+            .chunks_exact(self.comps.max(1))
+            .chain(newer.chunks_exact(self.comps.max(1)))
+    }
+
+    /// The points for the archive (None: no such clock).
+    pub fn to_section(&self, model: &Model) -> Option<Section> {
+        let period_steps = self.period_steps?;
+        let kept = self.ring.len() / self.comps.max(1);
+        let mut values = Vec::with_capacity(self.ring.len());
+        for point in self.points() {
+            for (pair, m) in point.chunks_exact(2).zip(&model.meshes) {
+                values.extend([pair[0] - m.common.half_backlash_m, pair[1]]);
+            }
+        }
+        Some(Section {
+            first_period: self.count - kept as u64,
+            period_steps,
+            record_start_step: model.settings.discard_cycles * model.grid.steps_per_mesh_period,
+            grid_step_s: model.grid_step_s(),
+            meshes: model.meshes.len(),
+            values,
+        })
+    }
+}
+
+/// The stored section at every period of one mesh (`output.section = "mesh:<id>"`; None for
+/// the default, whose points are the response's own).
+pub fn mesh_section_ring(model: &Model) -> Option<SectionRing> {
+    let s = model.section_mesh?;
+    let n = model.grid.steps_per_mesh_period;
+    // Validation and the grid make n a multiple of den.
+    let period_steps = (n / s.den.max(1)).checked_mul(s.num).filter(|&p| p > 0);
+    let points = period_steps.map_or(0, |p| {
+        model.settings.record_cycles.saturating_mul(n) / p + 1
+    });
+    Some(SectionRing::new(period_steps, points, model.meshes.len()))
+}
+
+/// Collects the section points at every T_e and the fluctuation of every component over the
+/// window.
+#[derive(Debug, Clone)]
+pub struct ResponseAccumulator {
+    period_cycles: Option<u64>,
+    record_cycles: u64,
+    /// Per component (lambda, lambda' of every mesh): count, sum and sum of squares.
+    n: f64,
+    sum: Vec<f64>,
+    sum2: Vec<f64>,
+    sections: SectionRing,
+}
+
+impl ResponseAccumulator {
+    pub fn new(model: &Model) -> Self {
+        let comps = 2 * model.meshes.len();
+        let period_cycles = model.excitation_period_cycles;
+        let points = period_cycles.map_or(0, |p| model.settings.record_cycles / p.max(1) + 1);
+        let period_steps =
+            period_cycles.and_then(|p| p.checked_mul(model.grid.steps_per_mesh_period));
+        Self {
+            period_cycles,
+            record_cycles: model.settings.record_cycles,
+            n: 0.0,
+            sum: vec![0.0; comps],
+            sum2: vec![0.0; comps],
+            sections: SectionRing::new(period_steps, points, model.meshes.len()),
+        }
+    }
+
+    /// Room for `extra_cycles` more of record (between chunks of the stepping loop).
+    pub fn reserve_record(&mut self, extra_cycles: u64) {
+        self.record_cycles += extra_cycles;
+        if let Some(p) = self.period_cycles.filter(|&p| p > 0) {
+            self.sections.grow(self.record_cycles / p + 1);
+        }
+    }
+
+    /// Is recorded grid step `k` (counted from the start of the record) a section point?
+    #[inline]
+    pub fn is_section(&self, k: u64) -> bool {
+        self.sections.is_section(k)
     }
 
     /// One recorded grid step's mesh states (for the fluctuation).
@@ -296,53 +399,17 @@ impl ResponseAccumulator {
 
     /// A section point: the mesh states at a multiple of T_e into the record.
     pub fn section(&mut self, states: &[MeshState]) {
-        if self.capacity == 0 {
-            return;
-        }
-        let values = states.iter().flat_map(|s| [s.lambda_m, s.lambda_dot_m_s]);
-        if self.ring.len() < self.capacity * self.comps {
-            self.ring.extend(values);
-        } else {
-            let at = (self.count % self.capacity as u64) as usize * self.comps;
-            for (slot, v) in self.ring[at..at + self.comps].iter_mut().zip(values) {
-                *slot = v;
-            }
-        }
-        self.count += 1;
+        self.sections.push(states);
     }
 
     /// The section points kept, oldest first: each mesh's lambda and lambda' in mesh order.
     pub fn sections(&self) -> impl Iterator<Item = &[f64]> {
-        let kept = self.ring.len() / self.comps.max(1);
-        let oldest = if self.count > kept as u64 {
-            (self.count % kept.max(1) as u64) as usize
-        } else {
-            0
-        };
-        let (newer, older) = self.ring.split_at(oldest * self.comps);
-        older
-            .chunks_exact(self.comps.max(1))
-            .chain(newer.chunks_exact(self.comps.max(1)))
+        self.sections.points()
     }
 
     /// The section points of the record, for the archive (None: no common period).
     pub fn section_points(&self, model: &Model) -> Option<Section> {
-        let period_steps = self.period_steps?;
-        let kept = self.ring.len() / self.comps.max(1);
-        let mut values = Vec::with_capacity(self.ring.len());
-        for point in self.sections() {
-            for (pair, m) in point.chunks_exact(2).zip(&model.meshes) {
-                values.extend([pair[0] - m.common.half_backlash_m, pair[1]]);
-            }
-        }
-        Some(Section {
-            first_period: self.count - kept as u64,
-            period_steps,
-            record_start_step: model.settings.discard_cycles * model.grid.steps_per_mesh_period,
-            grid_step_s: model.grid_step_s(),
-            meshes: model.meshes.len(),
-            values,
-        })
+        self.sections.to_section(model)
     }
 
     pub fn finish(&self) -> Response {
@@ -354,7 +421,7 @@ impl ResponseAccumulator {
         let residue = (kept_periods >= 1).then(|| distance(last, last - 1));
         Response {
             class: classify(kept_periods, self.needed_cycles(), distance),
-            periods: u32::try_from(self.count.saturating_sub(1)).unwrap_or(u32::MAX),
+            periods: u32::try_from(self.sections.count.saturating_sub(1)).unwrap_or(u32::MAX),
             residue,
         }
     }

@@ -82,6 +82,7 @@ pub fn compile(valid: ValidScenario) -> Compiled {
         excitation_period_cycles,
         settings: sc.solver.clone(),
         analysis: sc.analysis,
+        section_mesh: section_mesh(&sc, &topo),
         grid: Grid {
             steps_per_mesh_period: sc.solver.steps_per_mesh_period,
             choice: StepChoice::Requested,
@@ -112,12 +113,33 @@ fn stable_grid(model: &Model) -> Grid {
     if needed.is_nan() || needed <= requested as f64 || needed.is_infinite() {
         return as_asked;
     }
+    // A section at a mesh's period needs a whole number of steps per period (validation
+    // checked the steps asked for; the stable count is rounded up to it).
+    let multiple = model.section_mesh.map_or(1, |s| s.den.max(1));
+    let needed = (needed.min(u64::MAX as f64) as u64).div_ceil(multiple) * multiple;
     Grid {
-        steps_per_mesh_period: needed.min(u64::MAX as f64) as u64,
+        steps_per_mesh_period: needed,
         choice: StepChoice::Stability {
             requested,
             highest_mode_hz: omega / std::f64::consts::TAU,
         },
+    }
+}
+
+/// The stored section's mesh and its period, when `output.section` names one (validation
+/// found both).
+fn section_mesh(sc: &Scenario, topo: &crate::topology::Topology) -> Option<super::SectionMesh> {
+    match &sc.output.section {
+        crate::scenario::SectionClock::Excitation => None,
+        crate::scenario::SectionClock::Mesh(id) => {
+            let s = sc.meshes.get_index_of(id)?;
+            let r = topo.mesh_period_cycles(s)?;
+            Some(super::SectionMesh {
+                mesh: s,
+                num: r.num,
+                den: r.den,
+            })
+        }
     }
 }
 

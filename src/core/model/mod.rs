@@ -151,6 +151,8 @@ pub struct Model {
     pub settings: SolverSettings,
     /// The optional analyses asked for (`[analysis]`).
     pub analysis: crate::scenario::Analysis,
+    /// The stored section's clock when it is not T_e (`output.section = "mesh:<id>"`).
+    pub section_mesh: Option<SectionMesh>,
     /// The grid the run steps on: the scenario's steps per mesh period, or more where RK4's
     /// stability limit on the highest mode needs them.
     pub grid: Grid,
@@ -184,6 +186,15 @@ impl Grid {
             )),
         }
     }
+}
+
+/// A stored section at every period of one mesh: the mesh, and its period in reference cycles
+/// as a fraction (the grid's steps per reference period are a multiple of `den`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SectionMesh {
+    pub mesh: usize,
+    pub num: u64,
+    pub den: u64,
 }
 
 /// Why the grid has the steps it has.

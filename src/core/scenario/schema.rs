@@ -26,6 +26,59 @@ pub struct Scenario {
     /// Optional analyses that cost extra integration (absent: none).
     #[serde(default, skip_serializing_if = "Analysis::is_none")]
     pub analysis: Analysis,
+    /// What the run stores beyond its trajectory files (absent: the defaults).
+    #[serde(default, skip_serializing_if = "OutputSettings::is_default")]
+    pub output: OutputSettings,
+}
+
+/// `[output]` of a scenario.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSettings {
+    /// When the Poincaré section (`section.parquet`) samples the state.
+    #[serde(default)]
+    pub section: SectionClock,
+}
+
+impl OutputSettings {
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// When a run's stored Poincaré section samples the state: `"excitation"` (every common
+/// excitation period T_e, the points the response class is read from) or `"mesh:<id>"` (every
+/// period of that mesh: a single stage's map when the other excitations are slow or absent).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum SectionClock {
+    #[default]
+    Excitation,
+    Mesh(String),
+}
+
+const SECTION_MESH_PREFIX: &str = "mesh:";
+
+impl TryFrom<String> for SectionClock {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        match s.strip_prefix(SECTION_MESH_PREFIX) {
+            _ if s == "excitation" => Ok(SectionClock::Excitation),
+            Some(id) if !id.is_empty() => Ok(SectionClock::Mesh(id.to_string())),
+            _ => Err(format!(
+                "`{s}`: expected \"excitation\" or \"{SECTION_MESH_PREFIX}<mesh id>\""
+            )),
+        }
+    }
+}
+
+impl From<SectionClock> for String {
+    fn from(c: SectionClock) -> String {
+        match c {
+            SectionClock::Excitation => "excitation".into(),
+            SectionClock::Mesh(id) => format!("{SECTION_MESH_PREFIX}{id}"),
+        }
+    }
 }
 
 /// `[analysis]`: what a run computes beyond its response.

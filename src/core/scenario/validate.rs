@@ -43,6 +43,7 @@ pub fn validate(
         },
     };
     check_output_torque(&mut c, sc, &topology);
+    check_section(&mut c, sc, &topology);
     let meshes = super::derive::meshes(&mut c, sc, &gears, &topology);
     // A pass that gives no mesh has said why; the check below is for a pass that forgot to.
     let meshes = meshes
@@ -345,6 +346,39 @@ fn check_solver(c: &mut Checker, sc: &Scenario) {
         MAX_DEFLECTION_M,
         "m",
     );
+}
+
+/// A section at a mesh's period needs that mesh and a grid whose step divides the period.
+fn check_section(c: &mut Checker, sc: &Scenario, t: &Topology) {
+    let super::SectionClock::Mesh(id) = &sc.output.section else {
+        return;
+    };
+    let Some(s) = sc.meshes.get_index_of(id) else {
+        let known: Vec<&str> = sc.meshes.keys().map(String::as_str).collect();
+        c.fail(
+            "output.section",
+            format!("no mesh `{id}` (meshes: {})", known.join(", ")),
+        );
+        return;
+    };
+    let n = sc.solver.steps_per_mesh_period;
+    match t.mesh_period_cycles(s) {
+        Some(r) if n.is_multiple_of(r.den) => {}
+        Some(r) => c.fail(
+            "output.section",
+            format!(
+                "mesh {id}'s period is {}/{} reference cycles: a section at it needs solver.steps_per_mesh_period to be a multiple of {} (it is {n}; {} would do)",
+                r.num,
+                r.den,
+                r.den,
+                n.div_ceil(r.den) * r.den
+            ),
+        ),
+        None => c.fail(
+            "output.section",
+            format!("mesh {id}'s period is no exact multiple of the grid step"),
+        ),
+    }
 }
 
 /// A given output torque must balance the input along the free rigid rotation.

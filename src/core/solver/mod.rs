@@ -12,7 +12,7 @@ mod rk4;
 use crate::metrics::{MetricsAccumulator, RunMetrics};
 use crate::model::mesh::BreakpointCursor;
 use crate::model::{MeshState, Model, ModelError, Segment};
-use crate::response::{ResponseAccumulator, Section};
+use crate::response::{ResponseAccumulator, Section, SectionRing};
 use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
 pub use auto_record::{AUTO_RECORD_TOLERANCE, MAX_AUTO_RECORD_FACTOR};
@@ -160,6 +160,8 @@ pub struct Simulation<'m> {
     rhs_evals: u64,
     metrics: MetricsAccumulator,
     response: ResponseAccumulator,
+    /// The stored section when it is at a mesh's period (`output.section`).
+    mesh_section: Option<SectionRing>,
     rigid_start_rad: f64,
 }
 
@@ -238,6 +240,7 @@ impl<'m> Simulation<'m> {
             rhs_evals: 0,
             metrics: MetricsAccumulator::new(model),
             response: ResponseAccumulator::new(model),
+            mesh_section: crate::response::mesh_section_ring(model),
             rigid_start_rad: 0.0,
         };
         sim.rigid_start_rad = model.rigid_modal_coordinate_rad(&sim.y[..n]);
@@ -253,7 +256,10 @@ impl<'m> Simulation<'m> {
     /// The run's Poincaré section, after [`run`](Self::run): the state at every T_e of the
     /// record (None: the excitations have no common period).
     pub fn section(&self) -> Option<Section> {
-        self.response.section_points(self.model)
+        match &self.mesh_section {
+            Some(ring) => ring.to_section(self.model),
+            None => self.response.section_points(self.model),
+        }
     }
 
     /// Grid step [s]: reference mesh period / steps_per_mesh_period.
@@ -373,6 +379,9 @@ impl<'m> Simulation<'m> {
         self.metrics
             .reserve_record(cycles as f64 * self.model.reference_period_s);
         self.response.reserve_record(cycles);
+        if let Some(ring) = &mut self.mesh_section {
+            ring.reserve_steps(steps);
+        }
     }
 
     /// The stepping loop compiled for AVX2: every function of the loop is inlined into this
@@ -427,6 +436,9 @@ impl<'m> Simulation<'m> {
                 Pending::None => {}
                 Pending::RecordStart => {
                     self.response.section(&self.start_states);
+                    if let Some(ring) = self.mesh_section.as_mut() {
+                        ring.push(&self.start_states);
+                    }
                     self.emit(true, observer)?;
                 }
                 // Its section point was taken as the end of the record before.
@@ -587,8 +599,14 @@ impl<'m> Simulation<'m> {
     /// recorded sample if it is in the record.
     #[inline(always)]
     fn grid_point(&mut self, observer: &mut ErasedObserver) -> Result<(), RunError<Stopped>> {
-        if self.k_next >= self.k_record && self.response.is_section(self.k_next - self.k_record) {
-            self.response.section(&self.end_states);
+        if self.k_next >= self.k_record {
+            let k = self.k_next - self.k_record;
+            if self.response.is_section(k) {
+                self.response.section(&self.end_states);
+            }
+            if let Some(ring) = self.mesh_section.as_mut().filter(|r| r.is_section(k)) {
+                ring.push(&self.end_states);
+            }
         }
         if self.k_next >= self.k_record && self.k_next < self.k_end {
             self.emit(false, observer)?;
