@@ -8,6 +8,16 @@
 //! owns files, formats, campaigns, queries and plots. [`error`] holds the typed errors of the
 //! library surface.
 
+/// A line to standard error that never fails: `eprintln!` panics when stderr is closed or
+/// full (`geardyn ... 2>&1 | head -1`, `2>/dev/full`), and a message must never cost a run.
+#[macro_export]
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 pub mod archive;
 pub mod campaign;
 pub mod error;

@@ -1087,3 +1087,56 @@ mod properties {
         }
     }
 }
+
+/// Messages never cost a run: with stderr full (`2>/dev/full`) a campaign and a sweep still
+/// finish every run and exit 0, and `sweep -q` writes nothing to stderr.
+#[test]
+fn a_full_stderr_costs_no_run() {
+    let t = TempDir::new("stderr-full");
+    let file = common::write_campaign(t.path(), "c", SMALL);
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let dir = t.join("camp");
+    let status = Command::new(env!("CARGO_BIN_EXE_geardyn"))
+        .args([
+            "campaign",
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .current_dir(common::repo())
+        .stdout(Stdio::null())
+        .stderr(full())
+        .status()
+        .unwrap();
+    assert!(status.success(), "{status:?}");
+    let st = common::ok(&common::geardyn(&[
+        "campaign",
+        "status",
+        dir.to_str().unwrap(),
+    ]));
+    assert!(
+        st.contains("missing   0") && st.contains("failed    0"),
+        "{st}"
+    );
+    let out = common::geardyn(&[
+        "sweep",
+        "runs/examples/spur_pair.toml",
+        "--speed",
+        "1000:2000:500",
+        "-q",
+        "--out",
+        t.join("sw").to_str().unwrap(),
+    ]);
+    common::ok(&out);
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -54,7 +54,7 @@ impl Progress {
             };
         }
         let now = Instant::now();
-        eprintln!("[{name}] {} of {total} runs to do", total - already);
+        crate::errln!("[{name}] {} of {total} runs to do", total - already);
         Self {
             bar: None,
             plain: Some(Mutex::new(Plain {
@@ -84,9 +84,11 @@ impl Progress {
                 let rate =
                     (p.done - self.already) as f64 / p.started.elapsed().as_secs_f64().max(1e-9);
                 let eta = (self.total - p.done) as f64 / rate.max(1e-9);
-                eprintln!(
+                crate::errln!(
                     "{}/{} runs done, {} failed, {rate:.1} runs/s, ETA {eta:.0} s",
-                    p.done, self.total, p.failed
+                    p.done,
+                    self.total,
+                    p.failed
                 );
             }
         }

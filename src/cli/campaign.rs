@@ -175,10 +175,10 @@ pub(super) fn run_loaded(
     let (out, shard) = (&opts.out, opts.shard);
     let r = campaign::run_campaign(c, opts)?;
     for note in &r.redone {
-        eprintln!("redone: {note}");
+        geardyn::errln!("redone: {note}");
     }
     if r.busy > 0 {
-        eprintln!(
+        geardyn::errln!(
             "{} run(s) were being written by another process and were left to it",
             r.busy
         );
@@ -212,7 +212,7 @@ pub(super) fn run_loaded(
     )?;
     outln!("wrote {}/summary.parquet", out.display())?;
     if r.counts.failed > 0 {
-        eprintln!(
+        geardyn::errln!(
             "some runs failed: see the `error` column of summary.parquet or `geardyn campaign status {}`",
             out.display()
         );
@@ -253,7 +253,7 @@ fn merge(a: StatusArgs) -> anyhow::Result<ExitCode> {
         a.dir.display()
     )?;
     if !missing.is_empty() {
-        eprintln!(
+        geardyn::errln!(
             "missing runs (rerun their shards, or `geardyn campaign run` into this directory): {}",
             missing.join(" ")
         );

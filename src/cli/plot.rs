@@ -319,7 +319,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
     let marked = is_speed && !a.no_modes;
     let (modes, mesh_hz_per_rpm) = resonance_inputs(&manifest, MESH_STRAIN_MARK);
     if marked && (manifest.modes.is_empty() || mesh_hz_per_rpm.is_empty()) {
-        eprintln!(
+        geardyn::errln!(
             "note: {} stores no modes (written before geardyn stored them): no resonance marks",
             dir.display()
         );
@@ -333,7 +333,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<PathBuf> {
         vec![]
     };
     for m in &marks {
-        eprintln!("{:>9.1} {}: {}", m.speed, a.x, m.label());
+        geardyn::errln!("{:>9.1} {}: {}", m.speed, a.x, m.label());
     }
     let y_label = if ys.iter().all(|y| y.ends_with("_kv")) {
         "dynamic factor Kv [-]".to_string()

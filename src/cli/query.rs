@@ -135,7 +135,7 @@ fn emit(
             .write_all(&render_text(table, format, inline)?)?,
     }
     if format != OutputFormat::Table {
-        notes.iter().for_each(|n| eprintln!("{n}"));
+        notes.iter().for_each(|n| geardyn::errln!("{n}"));
     }
     Ok(())
 }

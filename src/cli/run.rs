@@ -67,7 +67,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         let te = facts.as_ref().and_then(|f| f.excitation_period_cycles);
         outln!("response: {}", r.describe(te))?;
         if let Some(c) = r.caution() {
-            eprintln!("warning: {c}");
+            geardyn::errln!("warning: {c}");
         }
     }
     if let Some(a) = &metrics.auto_record {
@@ -79,7 +79,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         if a.settled {
             outln!("{line} (settled)")?;
         } else {
-            eprintln!(
+            geardyn::errln!(
                 "warning: {line}, and the record reached its bound ({} x record_cycles) before it settled",
                 geardyn::solver::MAX_AUTO_RECORD_FACTOR
             );

@@ -181,8 +181,8 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             .ok_or_else(|| anyhow::anyhow!("--record-periods {periods}: too many cycles"))?;
         c = load(Some(cycles))?;
     }
-    if let Some(d) = c.chain_discard {
-        eprintln!(
+    if let Some(d) = c.chain_discard.filter(|_| !a.quiet) {
+        geardyn::errln!(
             "sweep: {} points per chain; discard {} cycles cold, {} continued, record {} (whole excitation periods of {} cycles)",
             c.axes[0].values.len(),
             d.cold,

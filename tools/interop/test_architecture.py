@@ -21,3 +21,16 @@ def test_the_physics_crate_has_no_io_dependency():
     deps = set(manifest.get("dependencies", {}))
     io = {"arrow", "parquet", "rerun", "mcap", "plotters", "clap", "prost", "indicatif", "geardyn"}
     assert not deps & io, deps & io
+
+
+def test_no_message_can_panic_on_a_closed_stderr(root):
+    """`eprintln!`/`eprint!` panic when stderr is closed or full; geardyn writes its messages
+    with `errln!` (lib.rs), which never fails."""
+    import re
+    offenders = []
+    for path in sorted((root / "src").rglob("*.rs")):
+        for k, line in enumerate(path.read_text().splitlines(), 1):
+            code = line.split("//", 1)[0]
+            if re.search(r"\beprintln!|\beprint!", code):
+                offenders.append(f"{path.relative_to(root)}:{k}")
+    assert not offenders, offenders
