@@ -598,12 +598,18 @@ fn corrupt_forged_and_linked_runs_are_redone_and_nothing_is_deleted_through_a_li
     ));
 }
 
-#[test]
-fn a_changed_output_or_a_forged_manifest_is_refused_on_resume() {
-    let t = TempDir::new("output");
+/// The small campaign written into `t` and run to completion: (its file, its directory).
+fn small_campaign_done(t: &TempDir) -> (PathBuf, PathBuf) {
     let file = common::write_campaign(t.path(), "c", SMALL);
     let dir = t.join("dir");
     ok(&campaign_run(&file, &dir, &[]));
+    (file, dir)
+}
+
+#[test]
+fn a_changed_output_or_a_forged_manifest_is_refused_on_resume() {
+    let t = TempDir::new("output");
+    let (file, dir) = small_campaign_done(&t);
     refused(
         &campaign_run(&file, &dir, &["--formats", "parquet,mcap"]),
         "was run with output",
@@ -1139,4 +1145,63 @@ fn a_full_stderr_costs_no_run() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// `--out` onto something that is no regular file writes into it, never replaces it: a device
+/// stays a device (`/dev/null` takes the output, `/dev/full` refuses it with a clear error), a
+/// symbolic link stays a link and its target gets the file; a folder is refused.
+#[test]
+fn outputs_write_into_devices_and_links_instead_of_replacing_them() {
+    use std::os::unix::fs::FileTypeExt;
+    let t = TempDir::new("out-targets");
+    let (_, dir) = small_campaign_done(&t);
+    let d = dir.to_str().unwrap();
+    let query =
+        |out: &str| common::geardyn(&["query", "peak-kv", d, "--format", "csv", "--out", out]);
+    ok(&query("/dev/null"));
+    refused(&query("/dev/full"), "No space left on device");
+    for dev in ["/dev/null", "/dev/full"] {
+        let ty = std::fs::symlink_metadata(dev).unwrap().file_type();
+        assert!(ty.is_char_device(), "{dev} is still a device");
+    }
+    let target = t.join("target.csv");
+    std::fs::write(&target, "old").unwrap();
+    let link = t.join("link.csv");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    ok(&query(link.to_str().unwrap()));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(
+        std::fs::read_to_string(&target)
+            .unwrap()
+            .starts_with("run_id,")
+    );
+    refused(&query(t.path().to_str().unwrap()), "is a folder");
+    let png = t.join("plot.png");
+    std::fs::write(t.join("real.png"), "old").unwrap();
+    std::os::unix::fs::symlink(t.join("real.png"), &png).unwrap();
+    ok(&common::geardyn(&[
+        "plot",
+        "contour",
+        d,
+        "--x",
+        "rho1",
+        "--y",
+        "rho2",
+        "--z",
+        "m1_peak_kv",
+        "--out",
+        png.to_str().unwrap(),
+    ]));
+    assert!(
+        std::fs::symlink_metadata(&png)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(common::png_size(&t.join("real.png")).0, 1200);
 }

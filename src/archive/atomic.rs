@@ -1,6 +1,9 @@
 //! Write-then-rename: a file is created under a temporary name in its destination folder and
 //! renamed over the final name only when complete, so a crash never leaves a half-written file
-//! under a name readers trust.
+//! under a name readers trust. A destination that exists and is no regular file (a device such
+//! as `/dev/null` or `/dev/stdout`, a FIFO, a symbolic link) is never replaced: the file is
+//! made under a temporary name in the system's temporary folder and then written into it in
+//! place (through a link to its target); a folder is refused.
 
 use crate::archive::dirs::owner_tag;
 use crate::error::OutputError;
@@ -31,15 +34,34 @@ fn temporary_name(dest: &Path) -> PathBuf {
 pub struct AtomicPath {
     tmp: PathBuf,
     dest: PathBuf,
+    /// The destination is no regular file: write into it instead of renaming over it.
+    in_place: bool,
     committed: bool,
 }
 
+/// Is `dest` an existing non-regular file (device, FIFO, socket, link), which must be written
+/// into, not replaced?
+fn writes_in_place(dest: &Path) -> bool {
+    std::fs::symlink_metadata(dest).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
 impl AtomicPath {
-    /// Reserve a temporary name beside `dest` without creating the file.
+    /// Reserve a temporary name beside `dest` (in the temporary folder for a destination that
+    /// is written in place) without creating the file.
     pub fn reserve(dest: &Path) -> Self {
+        let in_place = writes_in_place(dest);
+        let tmp = if in_place {
+            let name = dest.file_name().unwrap_or_default();
+            temporary_name(
+                &std::env::temp_dir().join(format!("geardyn-{}", name.to_string_lossy())),
+            )
+        } else {
+            temporary_name(dest)
+        };
         Self {
-            tmp: temporary_name(dest),
+            tmp,
             dest: dest.to_path_buf(),
+            in_place,
             committed: false,
         }
     }
@@ -60,12 +82,38 @@ impl AtomicPath {
     }
 
     fn commit_file(mut self, file: File) -> Result<(), OutputError> {
+        if std::fs::metadata(&self.dest).is_ok_and(|m| m.is_dir()) {
+            return Err(OutputError::new(
+                &self.dest,
+                "is a folder; give a file name",
+            ));
+        }
+        if self.in_place {
+            drop(file);
+            return self.copy_into_place();
+        }
         file.sync_all()
             .map_err(|e| OutputError::io(&self.dest, "cannot write", e))?;
         drop(file);
         std::fs::rename(&self.tmp, &self.dest)
             .map_err(|e| OutputError::io(&self.dest, "cannot rename into place", e))?;
         self.committed = true;
+        Ok(())
+    }
+
+    /// Write the finished file into a destination that is no regular file (the temporary file
+    /// is then removed by the drop).
+    fn copy_into_place(self) -> Result<(), OutputError> {
+        let mut from =
+            File::open(&self.tmp).map_err(|e| OutputError::io(&self.dest, "cannot reopen", e))?;
+        let mut to = std::fs::OpenOptions::new()
+            .write(true)
+            .truncate(true)
+            .open(&self.dest)
+            .map_err(|e| OutputError::io(&self.dest, "cannot open", e))?;
+        std::io::copy(&mut from, &mut to)
+            .and_then(|_| to.flush())
+            .map_err(|e| OutputError::io(&self.dest, "cannot write", e))?;
         Ok(())
     }
 }
