@@ -460,6 +460,26 @@ fn pair_table_inputs_are_refused_where_they_are_wrong() {
         &modes(&table_pair(t.path(), file), &[]),
         "must cover the path",
     );
+    // Only a plain file inside the scenario's folder is read, and nothing of another file's
+    // text is echoed (issue 19, class 2: /etc/shadow, /proc/self/environ).
+    for (named, why) in [
+        ("/etc/passwd", "no absolute path"),
+        ("../k.csv", "no `..`"),
+        ("link.csv", "symbolic link"),
+    ] {
+        std::os::unix::fs::symlink("/etc/passwd", t.join("link.csv")).ok();
+        let stiffness = format!("{{ model = \"table\", file = \"{named}\" }}");
+        let err = refused(&modes(&table_pair(t.path(), &stiffness), &[]), why);
+        assert!(!err.contains("root:"), "{err}");
+    }
+    std::fs::write(
+        t.join("k.csv"),
+        "root:x:0:0:root:/root:/bin/bash,k_N_m\n0,1\n",
+    )
+    .unwrap();
+    let err = refused(&modes(&table_pair(t.path(), file), &[]), "no column name");
+    assert!(!err.contains("root:"), "{err}");
+    std::fs::write(t.join("k.csv"), "sigma,k_N_m\n0,3e8\n1.5,3e8\n").unwrap();
     // A file and inline numbers at once.
     let both = "{ model = \"table\", file = \"k.csv\", k_N_m = [1e8, 1e8] }";
     refused(&modes(&table_pair(t.path(), both), &[]), "not both");

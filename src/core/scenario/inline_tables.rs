@@ -37,7 +37,13 @@ pub(super) fn inline(
             ));
             continue;
         };
-        let path = dir.join(&file);
+        let path = match table_path(dir, &file) {
+            Ok(p) => p,
+            Err(why) => {
+                errors.push(map.error_at(&field, why));
+                continue;
+            }
+        };
         // Read once: the numbers inlined and the digest named beside them are of one text.
         let read = pair_table::read_text(&path)
             .and_then(|text| Ok((pair_table::parse(&text)?, sha256_hex(text.as_bytes()))));
@@ -61,6 +67,38 @@ pub(super) fn inline(
     } else {
         Err(InputErrors(errors))
     }
+}
+
+/// The path of a table file named by a scenario in `dir`: relative, inside `dir` (no `..`), no
+/// symbolic link on the way, a regular file. A scenario from someone else must not read
+/// whatever file it likes (`/etc/shadow`, `/proc/self/environ`) into an error message or a
+/// run's archive.
+fn table_path(dir: &Path, file: &str) -> Result<std::path::PathBuf, String> {
+    use std::path::Component;
+    let rel = Path::new(file);
+    if file.is_empty() || !rel.components().all(|c| matches!(c, Component::Normal(_))) {
+        return Err(format!(
+            "`{file}`: a table file is named relative to the scenario's folder, inside it (no absolute path, no `..`)"
+        ));
+    }
+    let mut path = dir.to_path_buf();
+    for c in rel.components() {
+        path.push(c);
+        match std::fs::symlink_metadata(&path) {
+            Ok(m) if m.file_type().is_symlink() => {
+                return Err(format!(
+                    "`{file}`: {} is a symbolic link; a table file is read only as a plain file in the scenario's folder",
+                    path.display()
+                ));
+            }
+            Ok(_) => {}
+            Err(e) => return Err(format!("`{file}`: cannot read {}: {e}", path.display())),
+        }
+    }
+    if !path.is_file() {
+        return Err(format!("`{file}`: {} is not a file", path.display()));
+    }
+    Ok(path)
 }
 
 /// A problem inside the CSV is reported at its own line and column; one reading it at the

@@ -121,7 +121,8 @@ fn columns(
                 return Err(TableError::at(
                     at(i),
                     format!(
-                        "unknown column `{other}`: expected `{SIGMA}` or `{S_MM}`, and `{K_N_M}`"
+                        "unknown column {}: expected `{SIGMA}` or `{S_MM}`, and `{K_N_M}`",
+                        quoted_name(other)
                     ),
                 ));
             }
@@ -138,6 +139,24 @@ fn columns(
     let (unit, p) = unit.ok_or_else(|| missing("position"))?;
     let k = k.ok_or_else(|| missing(&format!("`{K_N_M}`")))?;
     Ok((unit, p, k))
+}
+
+/// Most characters of a file's own text a message quotes.
+const MAX_QUOTED: usize = 32;
+
+/// A header name as a message may quote it: a short name of letters, digits and `_` as it is
+/// (a typo the user can see), anything else described, not echoed (a scenario naming some
+/// other file must not make geardyn print that file into a terminal or a log).
+fn quoted_name(name: &str) -> String {
+    let plain = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if plain && name.len() <= MAX_QUOTED {
+        format!("`{name}`")
+    } else {
+        format!(
+            "of {} characters that is no column name",
+            name.chars().count()
+        )
+    }
 }
 
 fn number(text: &str, r: &csv::StringRecord, i: usize, name: &str) -> Result<f64, TableError> {
