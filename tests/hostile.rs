@@ -1205,3 +1205,33 @@ fn outputs_write_into_devices_and_links_instead_of_replacing_them() {
     );
     assert_eq!(common::png_size(&t.join("real.png")).0, 1200);
 }
+
+/// Issue 19, class 10: a case variant of a reserved column name is refused as an axis name
+/// (DuckDB compares column names ignoring case), and `campaign merge` of a folder that is no
+/// campaign makes nothing in it.
+#[test]
+fn reserved_names_in_any_case_and_a_merge_of_no_campaign() {
+    let t = TempDir::new("case-names");
+    for name in ["Status", "RUN_ID", "M1_PEAK_KV"] {
+        let text = SMALL.replace("name = \"rho1\"", &format!("name = \"{name}\""));
+        let file = common::write_campaign(t.path(), "c", &text);
+        refused(
+            &campaign_run(&file, &t.join("x"), &[]),
+            "compared ignoring case",
+        );
+    }
+    let empty = t.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    refused(
+        &bounded(
+            &args(&["campaign", "merge", empty.to_str().unwrap()]),
+            QUICK,
+        ),
+        "not a campaign directory",
+    );
+    assert_eq!(
+        std::fs::read_dir(&empty).unwrap().count(),
+        0,
+        "no lock file left"
+    );
+}

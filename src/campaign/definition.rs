@@ -578,15 +578,19 @@ fn build_axes(
         }
         if let Err(m) = crate::names::check(&a.name) {
             errors.push(map.error_at(&at("name"), format!("invalid axis name: {m}")));
-        } else if reserved.contains(&a.name) {
+        } else if let Some(r) = reserved.iter().find(|r| r.eq_ignore_ascii_case(&a.name)) {
+            // Case-insensitive: DuckDB's column names are, so `Status` would shadow `status`.
             errors.push(map.error_at(
                 &at("name"),
                 format!(
-                    "axis name `{}` is a column of summary.parquet already; choose another",
+                    "axis name `{}` is a column of summary.parquet already (`{r}`; column names are compared ignoring case, as DuckDB does); choose another",
                     a.name
                 ),
             ));
-        } else if defs[..i].iter().any(|b| b.name == a.name) {
+        } else if defs[..i]
+            .iter()
+            .any(|b| b.name.eq_ignore_ascii_case(&a.name))
+        {
             errors.push(map.error_at(&at("name"), format!("axis name `{}` is used twice", a.name)));
         }
         match axis_values(a) {

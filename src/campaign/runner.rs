@@ -571,6 +571,9 @@ fn finalize(
 /// Build summary.parquet and manifest.json from the per-run results of every shard.
 /// Returns the counts and the ids of the runs still missing.
 pub fn merge(dir: &Path) -> Result<(StatusCounts, Vec<String>), Error> {
+    // A directory that is no campaign is refused before anything is made in it (a lock file
+    // in `/` or `/etc`).
+    read_archive(dir)?;
     let _lock = DirLock::acquire(
         &dir.join(LOCK_FILE),
         LockMode::Shared,
