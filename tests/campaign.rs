@@ -216,6 +216,54 @@ fn failed_runs_are_recorded_and_the_campaign_goes_on() {
     );
 }
 
+/// A campaign in which no run stores a section (every run diverges) still finishes: exit 1
+/// for the failed runs, and a sections.parquet with its columns and no row (it failed the
+/// whole finalise when the table had no column).
+#[test]
+fn a_campaign_of_failed_runs_has_an_empty_sections_table() {
+    let text = format!(
+        "{HEAD}[set]\n\"solver.discard_cycles\" = 5\n\"solver.record_cycles\" = 5\n\
+         \"solver.max_deflection_m\" = 1e-9\n\
+         [[axis]]\nname = \"xi\"\nkeys = [\"meshes.m1.modification.xi\"]\nvalues = [0.3, 0.5]\n"
+    );
+    let Setup {
+        tmp: _tmp,
+        file,
+        out: dir,
+    } = setup("nosections", &text);
+    let out = geardyn(&[
+        "campaign",
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let t = geardyn::archive::read_table(&dir.join("sections.parquet")).unwrap();
+    assert_eq!(t.rows(), 0);
+    for name in [
+        "run_id",
+        "xi",
+        "period",
+        "t",
+        "m1_deflection",
+        "m4_deflection_rate",
+    ] {
+        assert!(t.column(name).is_some(), "{name}: {:?}", t.names);
+    }
+    assert!(
+        matches!(t.column("xi"), Some(geardyn::archive::Column::F64(_))),
+        "typed as summary.parquet's"
+    );
+    assert!(dir.join("campaign.rrd").is_file() && dir.join("manifest.json").is_file());
+}
+
 /// (run_id, status, error, all numeric columns but wall time) of summary.parquet.
 type Row = (String, String, Option<String>, Vec<Option<f64>>);
 

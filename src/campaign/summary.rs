@@ -10,11 +10,12 @@ use super::definition::{Axis, Campaign, RunPoint};
 use crate::archive::names::{
     META_CAMPAIGN, META_FINGERPRINT, META_MESHES, META_VERSION, SECTIONS_PARQUET, SUMMARY_PARQUET,
 };
-use crate::archive::section::{concat_sections, read_section};
+use crate::archive::section::{concat_sections, read_section, section_table};
 use crate::archive::{AxisValue, Column, RunState, RunStatus, StatusCounts, Table};
 use crate::error::OutputError;
 use crate::metrics::{RunMetrics, RunValue};
-use crate::vocab::{Column as Col, MeshMetric, PeakStat, RUN_ID, STATUS, SectionQuantity, TIME};
+use crate::response::Section;
+use crate::vocab::{Column as Col, MeshMetric, PeakStat, RUN_ID, STATUS};
 use std::path::Path;
 
 /// Column type of an axis: booleans, integers, numbers (mixed int/float) or strings.
@@ -127,7 +128,7 @@ pub fn write_sections_table(
     dir: &Path,
     states: &[(&RunPoint, RunState)],
 ) -> Result<Table, crate::error::Error> {
-    let mut points = Vec::new();
+    let mut rows = Vec::new();
     let mut sections = Vec::new();
     for (p, s) in states {
         let RunState::Done(summary) = s else { continue };
@@ -135,21 +136,26 @@ pub fn write_sections_table(
             continue;
         }
         if let Some(t) = read_section(&c.run_dir(dir, p))? {
-            points.push(*p);
+            rows.push(p.index);
             sections.push(t);
         }
     }
+    // The columns a run's section has, and their units: when no run stored one (every run
+    // failed, or the excitations have no common period) the table still has them, and no row.
+    let meshes: Vec<&str> = c.meshes.iter().map(|m| m.id.as_str()).collect();
+    let (template, section_units) = section_table(&Section::empty(meshes.len()), &meshes);
+    if sections.is_empty() {
+        sections.push(template);
+    }
+    // Typed over every point, as summary.parquet's columns are, then the runs with sections.
+    let all: Vec<&RunPoint> = c.points.iter().collect();
     let mut ident = Table::default();
-    for (name, col) in identity_columns(c, &points) {
-        ident.push(name, col);
+    for (name, col) in identity_columns(c, &all) {
+        ident.push(name, col.reordered(&rows));
     }
     let table = concat_sections(&ident, &sections, dir)?;
     let mut units: Vec<&'static str> = vec![""; ident.names.len()];
-    units.extend(
-        table.names[ident.names.len().min(table.names.len())..]
-            .iter()
-            .map(|n| section_unit(n, c)),
-    );
+    units.extend(section_units);
     let metadata = vec![
         (META_VERSION.to_string(), crate::VERSION.to_string()),
         (META_CAMPAIGN.to_string(), c.name.clone()),
@@ -163,16 +169,6 @@ pub fn write_sections_table(
         &metadata,
     )?;
     Ok(table)
-}
-
-/// The unit of a section column.
-fn section_unit(name: &str, c: &Campaign) -> &'static str {
-    let meshes: Vec<&str> = c.meshes.iter().map(|m| m.id.as_str()).collect();
-    match SectionQuantity::parse(name, &meshes) {
-        Some((_, q)) => q.unit(),
-        None if name == TIME => "s",
-        None => "",
-    }
 }
 
 /// The response class, period (in T_e) and transient residue of each run.

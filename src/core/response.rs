@@ -192,6 +192,18 @@ pub struct Section {
 }
 
 impl Section {
+    /// A section of `meshes` meshes with no point (its table has the columns and no row).
+    pub fn empty(meshes: usize) -> Self {
+        Self {
+            first_period: 0,
+            period_steps: 1,
+            record_start_step: 0,
+            grid_step_s: 0.0,
+            meshes,
+            values: Vec::new(),
+        }
+    }
+
     /// The points: (period index from the start of the record, time [s], per mesh
     /// deflection and rate).
     pub fn points(&self) -> impl Iterator<Item = (u64, f64, &[f64])> {
