@@ -228,12 +228,14 @@ fn create_sinks(
     Ok(sinks)
 }
 
-/// The stored section's clock, as the scenario spells it.
+/// The stored section's clock, spelled as the scenario's `output.section` (its serde form).
 fn model_section_clock(compiled: &Compiled) -> String {
-    match compiled.model.section_mesh {
-        Some(s) => format!("mesh:{}", compiled.model.meshes[s.mesh].common.id),
-        None => "excitation".into(),
-    }
+    use crate::scenario::SectionClock;
+    let m = &compiled.model;
+    String::from(match m.section_mesh {
+        Some(s) => SectionClock::Mesh(m.meshes[s.mesh].common.id.clone()),
+        None => SectionClock::Excitation,
+    })
 }
 
 fn dof_labels(model: &Model) -> Vec<String> {

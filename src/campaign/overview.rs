@@ -20,13 +20,7 @@ const MAX_TABLE_ROWS: usize = 500;
 
 /// The figures of a campaign: one per stage and one per mesh, stages first.
 pub fn figures(c: &Campaign, t: &Table) -> Vec<Figure> {
-    let numeric: Vec<usize> = c
-        .axes
-        .iter()
-        .enumerate()
-        .filter(|(_, a)| a.values.iter().all(|v| v.as_f64().is_some()) && a.values.len() > 1)
-        .map(|(k, _)| k)
-        .collect();
+    let numeric = numeric_axes(c);
     let stages = c.meshes.iter().map(|m| m.stage).max().unwrap_or(1);
     let mut metrics: Vec<(String, Vec<Option<f64>>)> = (1..=stages)
         .map(|stage| {
@@ -63,11 +57,9 @@ pub fn figures(c: &Campaign, t: &Table) -> Vec<Figure> {
 /// value of the other axes. None for a campaign over two or more numeric axes without a
 /// continuation axis (a diagram needs one x), or without sections.
 pub fn bifurcation_figures(c: &Campaign, sections: &Table) -> Vec<Figure> {
-    let numeric: Vec<&str> = c
-        .axes
-        .iter()
-        .filter(|a| a.values.iter().all(|v| v.as_f64().is_some()) && a.values.len() > 1)
-        .map(|a| a.name.as_str())
+    let numeric: Vec<&str> = numeric_axes(c)
+        .into_iter()
+        .map(|k| c.axes[k].name.as_str())
         .collect();
     let x = match (
         c.axes.iter().find(|a| a.continuation.is_some()),
@@ -115,6 +107,16 @@ pub fn bifurcation_figures(c: &Campaign, sections: &Table) -> Vec<Figure> {
                 marker: None,
             }))
         })
+        .collect()
+}
+
+/// The axes a figure can run over: numeric, with more than one value (their indices).
+fn numeric_axes(c: &Campaign) -> Vec<usize> {
+    c.axes
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.values.iter().all(|v| v.as_f64().is_some()) && a.values.len() > 1)
+        .map(|(k, _)| k)
         .collect()
 }
 

@@ -60,12 +60,13 @@ pub(super) fn extend_until_settled(
 
 /// Every mesh's per-cycle peak p95 so far (a mesh without a whole cycle counts as 1).
 fn p95s(sim: &Simulation) -> Vec<f64> {
+    // Sorted once for all meshes (each mesh's distribution is a sort of its cycle peaks).
+    let peaks = sim.metrics.cycle_peaks(sim.model);
     sim.model
         .meshes
         .iter()
         .map(|m| {
-            sim.metrics
-                .cycle_peaks(sim.model)
+            peaks
                 .iter()
                 .find(|c| c.id == m.common.id)
                 .map_or(1.0, |c| c.p95)

@@ -30,7 +30,7 @@ pub(super) fn run_with_twin(
     observer: &mut ErasedObserver,
 ) -> Result<Option<Lyapunov>, RunError<Stopped>> {
     let model = sim.model;
-    let metric = Metric::of(model);
+    let mut metric = Metric::of(model);
     let direction = metric.seed(model);
     let start: Vec<f64> = sim
         .y
@@ -88,6 +88,8 @@ struct Metric {
     /// K / k_ref, dense, row-major; M / k_ref on the diagonal [s^2].
     stiffness: Vec<f64>,
     mass_s2: Vec<f64>,
+    /// Scratch for the twin's difference (2 n_dof).
+    diff: Vec<f64>,
 }
 
 impl Metric {
@@ -99,6 +101,7 @@ impl Metric {
         Self {
             stiffness: (0..n * n).map(|i| k[(i / n, i % n)] / k_ref).collect(),
             mass_s2: model.mass.iter().map(|m| m / k_ref).collect(),
+            diff: Vec::with_capacity(2 * n),
         }
     }
 
@@ -129,20 +132,24 @@ impl Metric {
 
     /// The twin's distance from the run (rigid rotation taken out), and the twin moved back
     /// to [`SEPARATION_M`] along it. None, the twin untouched: no usable distance.
-    fn pull_back(&self, model: &Model, y: &[f64], twin: &mut [f64]) -> Option<f64> {
+    fn pull_back(&mut self, model: &Model, y: &[f64], twin: &mut [f64]) -> Option<f64> {
         let n = model.n_dof;
-        let mut diff: Vec<f64> = twin.iter().zip(y).map(|(t, y)| t - y).collect();
+        // The difference in a buffer kept from one interval to the next: no allocation.
+        let mut diff = std::mem::take(&mut self.diff);
+        diff.clear();
+        diff.extend(twin.iter().zip(y).map(|(t, y)| t - y));
         let (dq, dv) = diff.split_at_mut(n);
         remove_rigid(model, dq);
         remove_rigid(model, dv);
         let d = self.norm(&diff, n);
-        if !(d.is_finite() && d > 0.0) {
-            return None;
+        let usable = d.is_finite() && d > 0.0;
+        if usable {
+            for ((t, y), x) in twin.iter_mut().zip(y).zip(&diff) {
+                *t = y + x * (SEPARATION_M / d);
+            }
         }
-        for ((t, y), x) in twin.iter_mut().zip(y).zip(&diff) {
-            *t = y + x * (SEPARATION_M / d);
-        }
-        Some(d)
+        self.diff = diff;
+        usable.then_some(d)
     }
 }
 
