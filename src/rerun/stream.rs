@@ -214,6 +214,11 @@ fn finish_stream(rec: RecordingStream, path: AtomicPath) -> Result<(), OutputErr
     }
 }
 
+/// The size of a file being written (0 before it exists).
+fn file_size(path: &Path) -> u64 {
+    std::fs::metadata(path).map_or(0, |m| m.len())
+}
+
 /// How a recording's final write is going: its file's size over time.
 struct Watch<'a> {
     path: &'a AtomicPath,
@@ -225,25 +230,19 @@ struct Watch<'a> {
 impl<'a> Watch<'a> {
     fn new(path: &'a AtomicPath) -> Self {
         let now = std::time::Instant::now();
-        let mut w = Self {
+        Self {
             path,
             started: now,
-            last_size: 0,
+            last_size: file_size(path.tmp()),
             grew_at: now,
-        };
-        w.last_size = w.size();
-        w
-    }
-
-    fn size(&self) -> u64 {
-        std::fs::metadata(self.path.tmp()).map_or(0, |m| m.len())
+        }
     }
 
     /// After a slice that did not finish: Ok to wait on, or why not (`what` failed).
     fn check(&mut self, what: &str) -> Result<(), OutputError> {
         let dest = self.path.dest();
         let now = std::time::Instant::now();
-        let size = self.size();
+        let size = file_size(self.path.tmp());
         if size != self.last_size {
             (self.last_size, self.grew_at) = (size, now);
         }

@@ -321,9 +321,7 @@ impl<'m> Simulation<'m> {
                 auto_record::extend_until_settled(self, isa, observer)?
             }
         };
-        let mut metrics = self.finish(started, lyapunov);
-        metrics.auto_record = auto;
-        Ok(metrics)
+        Ok(self.finish(started, lyapunov, auto))
     }
 
     /// Step to grid index `k_stop` (the loop's entry recomputes the segments and mesh states,
@@ -343,7 +341,12 @@ impl<'m> Simulation<'m> {
     }
 
     /// The run's metrics, after the loop reached k_end.
-    fn finish(&self, started: Instant, lyapunov: Option<Lyapunov>) -> RunMetrics {
+    fn finish(
+        &self,
+        started: Instant,
+        lyapunov: Option<Lyapunov>,
+        auto_record: Option<auto_record::AutoRecord>,
+    ) -> RunMetrics {
         let (rejected, accepted) = match &self.stepper {
             Stepper::Rk4(_) => (0, self.steps),
             Stepper::Dopri5(d) => (d.rejected, d.accepted),
@@ -363,7 +366,7 @@ impl<'m> Simulation<'m> {
             response: Some(self.response.finish()),
             cycle_peaks: self.metrics.cycle_peaks(self.model),
             lyapunov,
-            auto_record: None,
+            auto_record,
         }
     }
 
