@@ -3,12 +3,13 @@
 //! whole folder is built as a new generation beside the old one and swapped in when complete,
 //! so a folder never mixes the files of two runs.
 
-use crate::archive::chain_state::ChainState;
+use crate::archive::chain_state::{ChainLinks, ChainStart, ChainState};
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::format::{Format, Precision};
 use crate::archive::names::{
-    MCAP_FILE, META_PRECISION, META_RUN_FACTS, META_SCENARIO_NAME, META_SCENARIO_TOML,
-    META_VERSION, RRD_FILE, SECTION_FILE, STATE_FILE, SUMMARY_FILE, TRAJECTORY_FILE,
+    BASE_FILE, MANIFEST_FILE, MCAP_FILE, META_PRECISION, META_RUN_FACTS, META_SCENARIO_NAME,
+    META_SCENARIO_TOML, META_VERSION, RRD_FILE, SECTION_FILE, STATE_FILE, SUMMARY_FILE,
+    TRAJECTORY_FILE,
 };
 use crate::archive::run_summary::{
     MeshFacts, OutputInfo, RunFacts, RunIdentity, RunStatus, RunSummary, ScenarioRef,
@@ -47,17 +48,10 @@ pub struct RunOptions {
     /// Store the scenario (name, fingerprint, resolved text) in the summary: standalone runs; a
     /// campaign run stores its overrides and the base's fingerprint instead.
     pub embed_scenario: bool,
-    /// Along a continuation chain: the state to start from (`q` then `v`; None for a cold
-    /// start) and whether to store the final state (`state.json`) for the next point.
+    /// Along a continuation chain (or from `--start-state`): how the run starts. Such a run
+    /// stores its final state (`state.json`) for the next point, and records both in its
+    /// summary.
     pub chain: Option<ChainStart>,
-}
-
-/// How a point of a continuation chain starts.
-#[derive(Debug, Clone, Default)]
-pub struct ChainStart {
-    /// The previous point's final state, or None: a cold start (the first point of a chain,
-    /// or the one after a failed point).
-    pub from: Option<ChainState>,
 }
 
 impl Default for RunOptions {
@@ -143,13 +137,14 @@ pub fn write_run(
         precision: opts.precision,
     };
     let sinks = create_sinks(dir, &ctx, opts)?;
-    let start =
-        match opts.chain.as_ref().and_then(|c| c.from.as_ref()) {
-            Some(state) => Some(state.start_vector(&dof_labels(model)).map_err(|e| {
-                SimError::StartState(format!("state of run {}: {e}", state.run_id))
-            })?),
-            None => None,
-        };
+    let start = match &opts.chain {
+        Some(ChainStart::State(s)) => {
+            Some(s.state.start_vector(&dof_labels(model)).map_err(|e| {
+                SimError::StartState(format!("state of run {}: {e}", s.state.run_id))
+            })?)
+        }
+        _ => None,
+    };
     let sim = Simulation::start_at(model, start.as_deref())?;
     let Simulated {
         metrics,
@@ -157,9 +152,15 @@ pub fn write_run(
         end_state,
         section,
     } = simulate_into(sim, sinks, model, opts.every.max(1) as u64)?;
-    if opts.chain.is_some() {
-        chain_state(model, identity.as_ref(), &metrics, end_state).write(dir)?;
-    }
+    let chain = match &opts.chain {
+        Some(start) => Some(ChainLinks {
+            origin: start.origin(),
+            end_state_sha256: Some(
+                chain_state(model, identity.as_ref(), &metrics, end_state).write(dir)?,
+            ),
+        }),
+        None => None,
+    };
     if let Some(section) = &section {
         let meshes: Vec<&str> = model.meshes.iter().map(|m| m.common.id.as_str()).collect();
         crate::archive::section::write_section(
@@ -193,6 +194,7 @@ pub fn write_run(
             precision: opts.precision,
         }),
         metrics: Some(metrics),
+        chain,
     };
     summary.write(dir)?;
     Ok(summary)
@@ -238,7 +240,8 @@ fn model_section_clock(compiled: &Compiled) -> String {
     })
 }
 
-fn dof_labels(model: &Model) -> Vec<String> {
+/// The labels of the model's degrees of freedom, in model order (as a chain state stores them).
+pub fn dof_labels(model: &Model) -> Vec<String> {
     (0..model.n_dof).map(|i| model.dof_label(i)).collect()
 }
 
@@ -310,12 +313,43 @@ fn check_replaceable(dir: &Path) -> Result<(), ArchiveError> {
     ))
 }
 
+/// A standalone run is never written into a campaign directory: it would replace one of its
+/// runs, or add a folder its readers (DuckDB's hive scan) take for a broken partition.
+fn check_outside_campaigns(dir: &Path) -> Result<(), ArchiveError> {
+    // The nearest folder that exists, resolved (so `..` and links name where it really is).
+    let Some(real) = dir.ancestors().find_map(|a| {
+        let a = if a.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            a
+        };
+        std::fs::canonicalize(a).ok()
+    }) else {
+        return Ok(());
+    };
+    match real
+        .ancestors()
+        .find(|a| a.join(MANIFEST_FILE).is_file() && a.join(BASE_FILE).is_file())
+    {
+        Some(campaign) => Err(ArchiveError::new(
+            dir,
+            ArchiveErrorKind::Mismatch,
+            format!(
+                "is inside the campaign directory {}: its runs are written by `geardyn campaign run`; choose an --out outside it",
+                campaign.display()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// `geardyn run`: lock `dir`, build the run as a new generation beside it and swap it in.
 pub fn run_in_folder(
     compiled: &Compiled,
     dir: &Path,
     opts: &RunOptions,
 ) -> Result<RunSummary, Error> {
+    check_outside_campaigns(dir)?;
     check_replaceable(dir)?;
     if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)

@@ -1235,3 +1235,101 @@ fn reserved_names_in_any_case_and_a_merge_of_no_campaign() {
         "no lock file left"
     );
 }
+
+/// Class 5: `run --out` anywhere inside a campaign directory is refused, and the campaign's
+/// runs stay as they were.
+#[test]
+fn a_run_is_never_written_into_a_campaign() {
+    let t = TempDir::new("run-into-campaign");
+    let (_, dir) = small_campaign_done(&t);
+    let before = std::fs::read(dir.join("runs/run_id=r00001/summary.json")).unwrap();
+    for target in [
+        dir.join("runs/run_id=r00001"),
+        dir.join("runs/junk"),
+        dir.join("runs/../runs/x"),
+        dir.join("elsewhere"),
+    ] {
+        let out = bounded(&run_args(&target, &["--formats", "none"]), QUICK);
+        let err = refused(&out, "is inside the campaign directory");
+        assert!(err.contains("--out"), "{err}");
+    }
+    assert_eq!(
+        std::fs::read(dir.join("runs/run_id=r00001/summary.json")).unwrap(),
+        before
+    );
+    assert!(!dir.join("runs/junk").exists() && !dir.join("elsewhere").exists());
+}
+
+/// Class 6: impossible gears are refused at the field to blame, naming the limit: pointed
+/// teeth, rack undercut, a tip in the mating root, a rack rounding beyond P9's, centres that
+/// are not the working centre distance apart, and a line of action of another pressure angle.
+#[test]
+fn impossible_gears_are_refused_naming_the_field_and_the_limit() {
+    let sp = common::example_path("spur_pair").display().to_string();
+    // The spur pair's centres, placed for a pair with other teeth (x = 0 keeps alpha_w).
+    let centre_for = |z1: u32| {
+        format!(
+            "gears.g2.center_m=[{}, 0.0]",
+            0.004 * (z1 + 40) as f64 / 2.0
+        )
+    };
+    let loa_44_9 = format!(
+        "meshes.m1.line_of_action_rad={}",
+        -(90.0f64 - 20.0).to_radians()
+    );
+    let cases: Vec<(Vec<String>, &str, &str)> = vec![
+        (
+            vec![
+                "gears.g1.teeth=12".into(),
+                "gears.g1.profile_shift=0.9".into(),
+                "gears.g2.profile_shift=-0.9".into(),
+                centre_for(12),
+            ],
+            "gears.g1.profile_shift",
+            "the tooth is pointed",
+        ),
+        (
+            vec!["gears.g1.teeth=15".into(), centre_for(15)],
+            "gears.g1.profile_shift",
+            "below x_min",
+        ),
+        (
+            vec!["gears.g2.dedendum_coeff=0.01".into()],
+            "gears.g2.dedendum_coeff",
+            "tip clearance",
+        ),
+        (
+            vec!["gears.g1.rack_tip_radius_coeff=0.99".into()],
+            "gears.g1.rack_tip_radius_coeff",
+            "exceeds (hf* - ha*) / (1 - sin alpha) = 0.379951",
+        ),
+        (
+            vec!["gears.g2.center_m=[0.0, 0.0]".into()],
+            "gears.g2.center_m",
+            "working centre distance of 0.120000000000 m",
+        ),
+        (
+            vec!["gears.g2.center_m=[0.5, 0.0]".into()],
+            "gears.g2.center_m",
+            "0.500000000 m apart",
+        ),
+        (
+            vec![
+                "gears.g1.pressure_angle_deg=25".into(),
+                "gears.g2.pressure_angle_deg=25".into(),
+                loa_44_9,
+            ],
+            "meshes.m1.line_of_action_rad",
+            "working pressure angle 25.000000000 deg",
+        ),
+    ];
+    for (sets, field, limit) in cases {
+        let mut a = args(&["modes", &sp]);
+        for s in &sets {
+            a.extend(args(&["--set", s]));
+        }
+        let err = refused(&bounded(&a, QUICK), limit);
+        assert!(err.contains(field), "{sets:?} should blame {field}: {err}");
+    }
+    ok(&bounded(&args(&["modes", &sp]), QUICK));
+}

@@ -483,3 +483,179 @@ fn sections_of_a_sweep_make_its_bifurcation_diagram() {
         "--record-periods",
     );
 }
+
+/// A short up-and-down sweep of the single pair into `out` (five speeds, ten chain points);
+/// returns what it printed.
+fn short_sweep(file: &Path, out: &Path) -> String {
+    let o = geardyn(&[
+        "sweep",
+        file.to_str().unwrap(),
+        "--speed",
+        "9000:11000:500",
+        "--both",
+        "--continued-discard-cycles",
+        "20",
+        "--set",
+        LOOSE_TE,
+        "--set",
+        "solver.discard_cycles=40",
+        "--set",
+        "solver.record_cycles=20",
+        "--jobs",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    ok(&o) + &String::from_utf8_lossy(&o.stderr)
+}
+
+fn run_file(dir: &Path, run: &str, file: &str) -> PathBuf {
+    dir.join(format!("runs/run_id={run}/{file}"))
+}
+
+/// A change made to an archive.
+type Damage = dyn Fn(&Path);
+
+/// Issue 19, class 4: another point's state, a missing, truncated, forged (q = 1e300) or
+/// garbage state.json each make the point that wrote it redo (the redone state is bit for bit
+/// the old one, so its successors stand), and the sweep ends as the clean archive.
+#[test]
+fn damaged_chain_states_are_redone_and_the_archive_ends_clean() {
+    let t = TempDir::new("sweep-states");
+    let file = single_pair(t.path(), "");
+    let clean = t.join("clean");
+    short_sweep(&file, &clean);
+    let damage: [(&str, &Damage); 5] = [
+        ("another point's", &|d: &Path| {
+            std::fs::copy(
+                run_file(d, "r00003", "state.json"),
+                run_file(d, "r00001", "state.json"),
+            )
+            .map(|_| ())
+            .unwrap()
+        }),
+        ("missing", &|d: &Path| {
+            std::fs::remove_file(run_file(d, "r00001", "state.json")).unwrap()
+        }),
+        ("truncated", &|d: &Path| {
+            let p = run_file(d, "r00001", "state.json");
+            let mut s: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+            s["q"].as_array_mut().unwrap().truncate(1);
+            std::fs::write(&p, s.to_string()).unwrap();
+        }),
+        ("forged", &|d: &Path| {
+            let p = run_file(d, "r00001", "state.json");
+            let mut s: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+            s["q"][0] = serde_json::json!(1e300);
+            std::fs::write(&p, s.to_string()).unwrap();
+        }),
+        ("garbage", &|d: &Path| {
+            std::fs::write(run_file(d, "r00001", "state.json"), "{{{").unwrap()
+        }),
+    ];
+    let out = t.join("damaged");
+    short_sweep(&file, &out);
+    for (what, f) in damage {
+        f(&out);
+        let err = short_sweep(&file, &out);
+        assert!(
+            err.contains("redone: ") && err.contains("run_id=r00001"),
+            "{what} state: {err}"
+        );
+        assert!(
+            err.contains("1 run now"),
+            "{what} state: only r00001 redoes: {err}"
+        );
+        assert_eq!(summary_text(&clean), summary_text(&out), "{what} state");
+        assert_same_states(&clean, &out, 10);
+    }
+}
+
+/// A changed (repaired, different) state makes its successors redo, and a continued point's
+/// `campaign scenario` says how it started and, run with `--start-state`, gives the sweep's
+/// numbers.
+#[test]
+fn a_continued_point_records_its_start_and_reproduces_alone() {
+    let t = TempDir::new("sweep-origin");
+    let file = single_pair(t.path(), "");
+    let out = t.join("s");
+    short_sweep(&file, &out);
+    let text = ok(&geardyn(&[
+        "campaign",
+        "scenario",
+        out.to_str().unwrap(),
+        "r00002",
+    ]));
+    assert!(
+        text.contains("# It started from the final state of r00001"),
+        "{text}"
+    );
+    let state = run_file(&out, "r00001", "state.json");
+    assert!(
+        text.contains(&format!("--start-state {}", state.display())),
+        "{text}"
+    );
+    let alone = t.join("p2.toml");
+    std::fs::write(&alone, &text).unwrap();
+    let rerun = t.join("p2");
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "run",
+            alone.to_str().unwrap(),
+            "--formats",
+            "none",
+            "--out",
+            rerun.to_str().unwrap(),
+        ];
+        a.extend(extra);
+        ok(&geardyn(&a));
+        let s = geardyn::archive::read_run_summary(&rerun).unwrap().unwrap();
+        s.metrics.unwrap().meshes[0].peak_kv
+    };
+    let swept = geardyn::archive::read_run_summary(&out.join("runs/run_id=r00002"))
+        .unwrap()
+        .unwrap()
+        .metrics
+        .unwrap()
+        .meshes[0]
+        .peak_kv;
+    assert_eq!(args(&["--start-state", state.to_str().unwrap()]), swept);
+    assert_ne!(
+        args(&[]),
+        swept,
+        "at rest, the point lands elsewhere: the test needs a continued state that matters"
+    );
+    // A state that differs but is consistent with its run's summary (as a repair would leave
+    // it): the successors that started from the old one redo.
+    let mut s: serde_json::Value = serde_json::from_slice(&std::fs::read(&state).unwrap()).unwrap();
+    s["v"][0] = serde_json::json!(s["v"][0].as_f64().unwrap() + 1e-3);
+    let bytes = s.to_string();
+    std::fs::write(&state, &bytes).unwrap();
+    let summary_path = run_file(&out, "r00001", "summary.json");
+    let mut sum: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&summary_path).unwrap()).unwrap();
+    sum["chain"]["end_state_sha256"] =
+        serde_json::json!(geardyn::scenario::sha256_hex(bytes.as_bytes()));
+    std::fs::write(&summary_path, sum.to_string()).unwrap();
+    let printed = short_sweep(&file, &out);
+    assert!(
+        printed.contains("run_id=r00002: it started from the final state of r00001"),
+        "{printed}"
+    );
+    assert!(
+        printed.contains("(10 ok, 0 failed, 0 missing)"),
+        "{printed}"
+    );
+    let s2 = geardyn::archive::read_run_summary(&out.join("runs/run_id=r00002"))
+        .unwrap()
+        .unwrap();
+    assert_eq!(
+        s2.chain.unwrap().origin,
+        geardyn::archive::chain_state::ChainOrigin::State {
+            run_id: "r00001".into(),
+            sha256: geardyn::scenario::sha256_hex(bytes.as_bytes())
+        }
+    );
+}

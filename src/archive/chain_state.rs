@@ -34,7 +34,83 @@ pub struct ChainState {
     pub v: Vec<f64>,
 }
 
-/// Why a stored state cannot start a model.
+/// A state as read from its file, with the file's SHA-256: what a point that starts from it
+/// records, so a resume can tell whether its predecessor still holds that state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredState {
+    pub state: ChainState,
+    pub sha256: String,
+}
+
+/// How a point of a continuation chain starts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ChainStart {
+    /// At rest (the static solution): the first point of a chain.
+    First,
+    /// At rest, because the predecessor `run_id` failed and left no state.
+    AfterFailure { run_id: String },
+    /// From a stored final state.
+    State(StoredState),
+}
+
+impl ChainStart {
+    /// What the point records of its start.
+    pub fn origin(&self) -> ChainOrigin {
+        match self {
+            ChainStart::First => ChainOrigin::First,
+            ChainStart::AfterFailure { run_id } => ChainOrigin::AfterFailure {
+                run_id: run_id.clone(),
+            },
+            ChainStart::State(s) => ChainOrigin::State {
+                run_id: s.state.run_id.clone(),
+                sha256: s.sha256.clone(),
+            },
+        }
+    }
+}
+
+/// A chain point's record of its start (in its summary), serialised as `{"kind": ...}`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ChainOrigin {
+    First,
+    AfterFailure {
+        run_id: String,
+    },
+    /// From the final state of `run_id`, read from a state.json of this SHA-256.
+    State {
+        run_id: String,
+        sha256: String,
+    },
+}
+
+impl std::fmt::Display for ChainOrigin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ChainOrigin::First => write!(f, "at rest (the first point of its chain)"),
+            ChainOrigin::AfterFailure { run_id } => {
+                write!(f, "at rest (its predecessor {run_id} failed)")
+            }
+            ChainOrigin::State { run_id, sha256 } => write!(
+                f,
+                "from the final state of {run_id} (state.json {})",
+                sha256.get(..12).unwrap_or(sha256)
+            ),
+        }
+    }
+}
+
+/// A chain point's links in its summary: how it started and, if it completed, the SHA-256 of
+/// the state.json it wrote (which its successor must find unchanged).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChainLinks {
+    pub origin: ChainOrigin,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_state_sha256: Option<String>,
+}
+
+/// Why a stored state cannot start a model, or is not the one expected.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum StateMismatch {
     #[error("it holds degrees of freedom {stored:?}, the model has {model:?}")]
@@ -44,49 +120,105 @@ pub enum StateMismatch {
     },
     #[error("{q} displacements and {v} velocities for {n} degrees of freedom")]
     Lengths { q: usize, v: usize, n: usize },
+    #[error("it is the state of run {stored}, not of {expected}")]
+    OtherRun { stored: String, expected: String },
+    #[error("its SHA-256 is {found}, the run that wrote it recorded {recorded}: it was changed")]
+    Changed { found: String, recorded: String },
+    #[error("a value is not finite")]
+    NotFinite,
 }
 
 impl ChainState {
+    /// Consistent in itself: as many displacements and velocities as degrees of freedom, all
+    /// finite.
+    fn check(&self) -> Result<(), StateMismatch> {
+        let n = self.dofs.len();
+        if n == 0 || self.q.len() != n || self.v.len() != n {
+            return Err(StateMismatch::Lengths {
+                q: self.q.len(),
+                v: self.v.len(),
+                n,
+            });
+        }
+        if self.q.iter().chain(&self.v).any(|x| !x.is_finite()) {
+            return Err(StateMismatch::NotFinite);
+        }
+        Ok(())
+    }
+
     /// `q` then `v`, as the solver takes them, if the state has the `dofs` given.
     pub fn start_vector(&self, dofs: &[String]) -> Result<Vec<f64>, StateMismatch> {
+        self.check()?;
         if self.dofs != dofs {
             return Err(StateMismatch::Dofs {
                 stored: self.dofs.clone(),
                 model: dofs.to_vec(),
             });
         }
-        if self.q.len() != dofs.len() || self.v.len() != dofs.len() {
-            return Err(StateMismatch::Lengths {
-                q: self.q.len(),
-                v: self.v.len(),
-                n: dofs.len(),
-            });
-        }
         Ok(self.q.iter().chain(&self.v).copied().collect())
     }
 
-    /// Write `dir/state.json` atomically.
-    pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
+    /// Write `dir/state.json` atomically; returns the file's SHA-256.
+    pub fn write(&self, dir: &Path) -> Result<String, OutputError> {
         let path = dir.join(STATE_FILE);
         let json = serde_json::to_vec(self).map_err(|e| OutputError::new(&path, e))?;
-        crate::archive::atomic::write(&path, &json)
+        crate::archive::atomic::write(&path, &json)?;
+        Ok(crate::scenario::sha256_hex(&json))
+    }
+}
+
+impl StoredState {
+    /// This is the state run `run_id` wrote, as its summary recorded it (`sha256`; None for a
+    /// run of an older geardyn, which recorded none).
+    pub fn check_is(&self, run_id: &str, sha256: Option<&str>) -> Result<(), StateMismatch> {
+        if self.state.run_id != run_id {
+            return Err(StateMismatch::OtherRun {
+                stored: self.state.run_id.clone(),
+                expected: run_id.into(),
+            });
+        }
+        match sha256 {
+            Some(r) if r != self.sha256 => Err(StateMismatch::Changed {
+                found: self.sha256.clone(),
+                recorded: r.into(),
+            }),
+            _ => self.state.check(),
+        }
     }
 }
 
 /// The stored state of the run in `dir`: None if there is none (a failed or cold-only run).
-pub fn read_chain_state(dir: &Path) -> Result<Option<ChainState>, ArchiveError> {
+pub fn read_chain_state(dir: &Path) -> Result<Option<StoredState>, ArchiveError> {
     let path = dir.join(STATE_FILE);
-    let meta = match std::fs::metadata(&path) {
-        Ok(m) => m,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(ArchiveError::io(&path, &e)),
-    };
-    let state: ChainState =
-        super::read_bounded_json(&path, meta.len(), MAX_STATE_BYTES, "chain state")?;
-    if state.q.iter().chain(&state.v).any(|x| !x.is_finite()) {
-        return Err(ArchiveError::invalid(&path, "a value is not finite"));
+    match std::fs::symlink_metadata(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        _ => read_state_file(&path).map(Some),
     }
-    Ok(Some(state))
+}
+
+/// A state file named on the command line (`run --start-state`): a regular file of at most
+/// `MAX_STATE_BYTES`, consistent in itself.
+pub fn read_state_file(path: &Path) -> Result<StoredState, ArchiveError> {
+    let meta = std::fs::symlink_metadata(path).map_err(|e| ArchiveError::io(path, &e))?;
+    if !meta.is_file() {
+        return Err(ArchiveError::invalid(path, "not a regular file"));
+    }
+    if meta.len() > MAX_STATE_BYTES {
+        return Err(ArchiveError::invalid(
+            path,
+            format!("{} bytes: not a geardyn chain state", meta.len()),
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| ArchiveError::io(path, &e))?;
+    let state: ChainState = serde_json::from_slice(&bytes)
+        .map_err(|e| ArchiveError::invalid(path, format!("not a geardyn chain state: {e}")))?;
+    state
+        .check()
+        .map_err(|e| ArchiveError::invalid(path, e.to_string()))?;
+    Ok(StoredState {
+        state,
+        sha256: crate::scenario::sha256_hex(&bytes),
+    })
 }
 
 /// The smallest discard count >= `discard` for which `discard + record` cycles is a whole
@@ -130,5 +262,45 @@ mod tests {
         assert_eq!(back, s);
         assert!(s.start_vector(&["g2_x".into()]).is_err());
         assert_eq!(s.start_vector(&["g1_x".into()]).unwrap().len(), 2);
+    }
+
+    #[test]
+    fn a_state_is_checked_against_the_run_that_wrote_it() {
+        let state = ChainState {
+            geardyn_version: "x".into(),
+            run_id: "r00001".into(),
+            t_end_s: 0.1,
+            cycles: 120,
+            dofs: vec!["g1_x".into(), "g1_y".into()],
+            q: vec![0.0, 1e-6],
+            v: vec![0.0, 0.0],
+        };
+        let stored = StoredState {
+            state: state.clone(),
+            sha256: "aa".into(),
+        };
+        assert_eq!(stored.check_is("r00001", Some("aa")), Ok(()));
+        assert_eq!(stored.check_is("r00001", None), Ok(()));
+        assert!(matches!(
+            stored.check_is("r00002", Some("aa")),
+            Err(StateMismatch::OtherRun { .. })
+        ));
+        assert!(matches!(
+            stored.check_is("r00001", Some("bb")),
+            Err(StateMismatch::Changed { .. })
+        ));
+        let truncated = ChainState {
+            q: vec![0.0],
+            ..state.clone()
+        };
+        assert!(matches!(
+            truncated.start_vector(&state.dofs),
+            Err(StateMismatch::Lengths { .. })
+        ));
+        let infinite = ChainState {
+            v: vec![0.0, f64::INFINITY],
+            ..state
+        };
+        assert_eq!(infinite.check(), Err(StateMismatch::NotFinite));
     }
 }

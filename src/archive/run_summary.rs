@@ -238,6 +238,10 @@ pub struct RunSummary {
     pub output: Option<OutputInfo>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metrics: Option<RunMetrics>,
+    /// A point of a continuation chain (or a run given `--start-state`): how it started and the
+    /// state it ended in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain: Option<super::chain_state::ChainLinks>,
 }
 
 /// A summary geardyn would not have written.
@@ -261,6 +265,7 @@ impl RunSummary {
             facts: None,
             output: None,
             metrics: None,
+            chain: None,
         }
     }
 

@@ -12,7 +12,7 @@ use super::definition::{Campaign, RunPoint};
 use super::progress::Progress;
 use super::shard::Shard;
 use super::summary::{counts, write_sections_table, write_summary_table};
-use crate::archive::chain_state::{ChainState, read_chain_state};
+use crate::archive::chain_state::{ChainLinks, ChainOrigin, ChainStart, read_chain_state};
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::format::Format;
 use crate::archive::manifest::{
@@ -27,7 +27,7 @@ use crate::archive::run_summary::{RunIdentity, RunSummary};
 use crate::archive::{ForeignRun, RunState};
 use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
 use crate::rerun::RecordingInfo;
-use crate::run::{ChainStart, RunOptions, write_run};
+use crate::run::{RunOptions, write_run};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -133,7 +133,7 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     }
     Ok(CampaignReport {
         counts,
-        ran: todo_count,
+        ran: workers.tally.ran.load(Ordering::Relaxed) as usize,
         busy: workers.tally.busy.load(Ordering::Relaxed) as usize,
         redone,
         wall_time_s: started.elapsed().as_secs_f64(),
@@ -141,7 +141,9 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
 }
 
 /// The runs of each chain that are not done (chains with none left dropped), and why each run
-/// with a summary that is not its own is redone.
+/// with a summary that is not its own is redone. Along a continuation chain, every point after
+/// the first one not done is a candidate too: it is checked again, just before it would run,
+/// against what its redone predecessor now holds.
 fn pending<'a>(
     c: &Campaign,
     dir: &Path,
@@ -151,13 +153,15 @@ fn pending<'a>(
     let todo = units
         .iter()
         .map(|chain| {
+            let mut broken = false;
             chain
                 .iter()
                 .copied()
                 .filter(|p| match state(c, dir, p) {
-                    RunState::Done(_) => false,
+                    RunState::Done(_) => broken && p.chain.is_some(),
                     RunState::NotDone { reason } => {
                         redone.extend(reason);
+                        broken = true;
                         true
                     }
                 })
@@ -171,6 +175,8 @@ fn pending<'a>(
 /// What the worker threads share: counts, and the stop flag a fault raises.
 #[derive(Default)]
 struct Tally {
+    /// Runs simulated (ok or failed), as opposed to found complete.
+    ran: AtomicU64,
     failed: AtomicU64,
     busy: AtomicU64,
     stop: AtomicBool,
@@ -208,6 +214,9 @@ impl Workers<'_> {
             let outcome =
                 run_point(c, self.dir, p).inspect_err(|_| t.stop.store(true, Ordering::Release))?;
             let is_failed = matches!(outcome, Outcome::Failed);
+            if matches!(outcome, Outcome::Ok | Outcome::Failed) {
+                t.ran.fetch_add(1, Ordering::Relaxed);
+            }
             let f = if is_failed {
                 t.failed.fetch_add(1, Ordering::Relaxed) + 1
             } else {
@@ -245,12 +254,86 @@ fn identity(c: &Campaign, p: &RunPoint) -> RunIdentity {
 /// forged, foreign or corrupt one makes the run "not done").
 pub(super) fn state(c: &Campaign, dir: &Path, p: &RunPoint) -> RunState {
     let expected = identity(c, p);
-    RunState::of(&c.run_dir(dir, p), |s: &RunSummary| match &s.run {
+    let run_dir = c.run_dir(dir, p);
+    let state = RunState::of(&run_dir, |s: &RunSummary| match &s.run {
         Some(id) if *id == expected => Ok(()),
         Some(id) if id.run_id != expected.run_id => Err(ForeignRun::OtherRun(id.run_id.clone())),
         Some(_) => Err(ForeignRun::OtherInputs),
         None => Err(ForeignRun::NoCampaignRun),
-    })
+    });
+    match (state, p.chain) {
+        (RunState::Done(s), Some((_, pos))) => match check_links(c, dir, p, pos, &s) {
+            Ok(()) => RunState::Done(s),
+            Err(why) => RunState::NotDone {
+                reason: Some(format!("{}: {why}", run_dir.display())),
+            },
+        },
+        (state, _) => state,
+    }
+}
+
+/// A chain point is complete only if the state it wrote is still there, unchanged, and it
+/// started from what its predecessor now holds (a repaired or redone predecessor that ends
+/// elsewhere makes it redo). Points of an older geardyn, which recorded no links, are taken
+/// as they are.
+fn check_links(
+    c: &Campaign,
+    dir: &Path,
+    p: &RunPoint,
+    pos: usize,
+    s: &RunSummary,
+) -> Result<(), String> {
+    let Some(links) = &s.chain else {
+        return Ok(());
+    };
+    if s.status == RunStatus::Ok {
+        end_state_intact(&c.run_dir(dir, p), &p.id, links)?;
+    }
+    let prev = p.index.checked_sub(1).and_then(|i| c.points.get(i));
+    let Some(prev) = prev.filter(|_| pos > 0) else {
+        return Ok(());
+    };
+    let expected = match crate::archive::read_run_summary(&c.run_dir(dir, prev)) {
+        Ok(Some(ps)) => expected_origin(prev, &ps),
+        _ => None,
+    };
+    match expected {
+        Some(e) if e == links.origin => Ok(()),
+        Some(e) => Err(format!(
+            "it started {}, its predecessor now gives a start {e}",
+            links.origin
+        )),
+        None => Err(format!("its predecessor {} is not complete", prev.id)),
+    }
+}
+
+/// The stored final state of an ok chain point is the one its summary recorded.
+fn end_state_intact(run_dir: &Path, run_id: &str, links: &ChainLinks) -> Result<(), String> {
+    let label = crate::archive::names::STATE_FILE;
+    match read_chain_state(run_dir) {
+        Ok(Some(st)) => st
+            .check_is(run_id, links.end_state_sha256.as_deref())
+            .map_err(|e| format!("{label}: {e}")),
+        Ok(None) => Err(format!("its {label} is missing")),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// The start a predecessor with summary `ps` gives its successor (None: it is not the
+/// predecessor's summary, or one of an older geardyn).
+fn expected_origin(prev: &RunPoint, ps: &RunSummary) -> Option<ChainOrigin> {
+    if ps.run.as_ref().map(|r| r.run_id.as_str()) != Some(prev.id.as_str()) {
+        return None;
+    }
+    match ps.status {
+        RunStatus::Ok => Some(ChainOrigin::State {
+            run_id: prev.id.clone(),
+            sha256: ps.chain.as_ref()?.end_state_sha256.clone()?,
+        }),
+        _ => Some(ChainOrigin::AfterFailure {
+            run_id: prev.id.clone(),
+        }),
+    }
 }
 
 /// Create the directory or check that it belongs to this campaign with these output settings,
@@ -429,22 +512,36 @@ fn run_lock_path(dir: &Path, run_dir: &Path) -> PathBuf {
     dir.join(RUN_LOCKS_DIR).join(format!("{name}.lock"))
 }
 
-/// The start of a continued point: Some(Some(state)) after a complete predecessor, Some(None)
-/// (a cold start) after a failed one, None while the predecessor is not done.
-fn previous_state(
-    c: &Campaign,
-    dir: &Path,
-    p: &RunPoint,
-) -> Result<Option<Option<ChainState>>, Error> {
+/// The start of a continued point, None while its predecessor is not done (another process
+/// is writing it). A predecessor's state is read with its fingerprint, and checked against
+/// what the predecessor's summary recorded.
+fn chain_start(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Option<ChainStart>, Error> {
     // A chain's points are consecutive in expansion order.
-    let Some(prev) = p.index.checked_sub(1).and_then(|i| c.points.get(i)) else {
-        return Ok(Some(None));
+    let prev = match p.chain {
+        Some((_, pos)) if pos > 0 => p.index.checked_sub(1).and_then(|i| c.points.get(i)),
+        _ => None,
     };
-    match state(c, dir, prev) {
-        RunState::NotDone { .. } => Ok(None),
-        RunState::Done(s) if s.status != RunStatus::Ok => Ok(Some(None)),
-        RunState::Done(_) => Ok(Some(read_chain_state(&c.run_dir(dir, prev))?)),
+    let Some(prev) = prev else {
+        return Ok(Some(ChainStart::First));
+    };
+    let s = match state(c, dir, prev) {
+        RunState::NotDone { .. } => return Ok(None),
+        RunState::Done(s) => s,
+    };
+    if s.status != RunStatus::Ok {
+        return Ok(Some(ChainStart::AfterFailure {
+            run_id: prev.id.clone(),
+        }));
     }
+    let prev_dir = c.run_dir(dir, prev);
+    let stored = read_chain_state(&prev_dir)?.ok_or_else(|| {
+        ArchiveError::invalid(&prev_dir, "a complete chain point without its state.json")
+    })?;
+    let recorded = s.chain.as_ref().and_then(|l| l.end_state_sha256.as_deref());
+    stored
+        .check_is(&prev.id, recorded)
+        .map_err(|e| ArchiveError::invalid(&prev_dir, e.to_string()))?;
+    Ok(Some(ChainStart::State(stored)))
 }
 
 /// One run: claim it, build its scenario, simulate, write it as a new generation and swap it
@@ -466,13 +563,13 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
     }
     let chain = match p.chain {
         None => None,
-        Some((_, 0)) => Some(ChainStart { from: None }),
-        Some(_) => match previous_state(c, dir, p)? {
-            Some(from) => Some(ChainStart { from }),
+        Some(_) => match chain_start(c, dir, p)? {
+            Some(start) => Some(start),
             // Its predecessor is still being written (by another process): wait for it.
             None => return Ok(Outcome::Busy),
         },
     };
+    let origin = chain.as_ref().map(ChainStart::origin);
     let ident = identity(c, p);
     let opts = RunOptions {
         every: c.output.every,
@@ -502,7 +599,14 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
             // Discard whatever the failed run wrote; its record is the summary alone.
             drop(generation);
             let generation = Generation::create(&run_dir)?;
-            RunSummary::failed(Some(ident), e.to_string()).write(generation.path())?;
+            let summary = RunSummary {
+                chain: origin.map(|origin| ChainLinks {
+                    origin,
+                    end_state_sha256: None,
+                }),
+                ..RunSummary::failed(Some(ident), e.to_string())
+            };
+            summary.write(generation.path())?;
             generation.commit()?;
             Outcome::Failed
         }

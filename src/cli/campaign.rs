@@ -132,8 +132,54 @@ fn scenario(a: ScenarioArgs) -> anyhow::Result<ExitCode> {
         )
     })?;
     let text = c.point_text(p).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(note) = chain_note(&c, &a.dir, p) {
+        outln!("{note}")?;
+    }
     outln!("{text}")?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// For a point of a continuation chain, TOML comments saying how it started (as its summary
+/// recorded it) and how to reproduce it alone: run at rest, a continued point differs.
+fn chain_note(c: &Campaign, dir: &std::path::Path, p: &campaign::RunPoint) -> Option<String> {
+    use geardyn::archive::chain_state::ChainOrigin;
+    let (_, pos) = p.chain?;
+    let run_dir = c.run_dir(dir, p);
+    let recorded = geardyn::archive::read_run_summary(&run_dir)
+        .ok()
+        .flatten()
+        .and_then(|s| s.chain)
+        .map(|l| l.origin);
+    let head = format!(
+        "# {}: point {pos} of a continuation chain{}.",
+        p.id,
+        p.direction
+            .map(|d| format!(" ({})", d.name()))
+            .unwrap_or_default()
+    );
+    let body = match (pos, recorded) {
+        (0, _) | (_, Some(ChainOrigin::First)) => {
+            "# It starts at rest, as this scenario does when run alone.".to_string()
+        }
+        (_, Some(ChainOrigin::AfterFailure { run_id })) => format!(
+            "# It started at rest, because its predecessor {run_id} failed: run alone, it is the same."
+        ),
+        (_, recorded) => {
+            let prev = &c.points[p.index - 1];
+            let state = c
+                .run_dir(dir, prev)
+                .join(geardyn::archive::names::STATE_FILE);
+            let how = recorded.map_or("will start (it has not run yet)".into(), |o| {
+                format!("started {o}")
+            });
+            format!(
+                "# It {how}, not at rest: run alone, it starts at rest and gives another result.\n\
+                 # To reproduce it: geardyn run THIS.toml --start-state {}",
+                state.display()
+            )
+        }
+    };
+    Some(format!("{head}\n{body}"))
 }
 
 fn run(a: RunArgs) -> anyhow::Result<ExitCode> {

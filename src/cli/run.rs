@@ -1,6 +1,7 @@
 use super::PrecisionArg;
 use super::{LiveArgs, ScenarioArgs, WorkArgs};
 use crate::outln;
+use geardyn::archive::chain_state::ChainStart;
 use geardyn::run::{RunOptions, default_out_dir, run_in_folder};
 use geardyn::work::Work;
 use std::path::PathBuf;
@@ -22,6 +23,11 @@ pub struct Args {
     /// Floating-point precision of the trajectory files (f32 halves Parquet and MCAP).
     #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
     precision: PrecisionArg,
+    /// Start from a stored final state (a sweep point's state.json) instead of at rest: this
+    /// reproduces a continued point (see `campaign scenario`). The run stores its own final
+    /// state beside its summary.
+    #[arg(long, value_name = "STATE_JSON")]
+    start_state: Option<PathBuf>,
     #[command(flatten)]
     live: LiveArgs,
     #[command(flatten)]
@@ -31,6 +37,11 @@ pub struct Args {
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let formats = super::parse_formats(&a.formats)?;
     let compiled = a.scenario.load()?;
+    let chain = a
+        .start_state
+        .as_deref()
+        .map(|p| start_state(p, &compiled.model))
+        .transpose()?;
     super::print_warnings(&compiled.model.warnings);
     // Part of the run's report (stdout): the steps it takes, when not the ones asked.
     if let Some(note) = compiled.model.grid.note() {
@@ -50,6 +61,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         formats: formats.clone(),
         precision: a.precision.into(),
         live: a.live.live(),
+        chain,
         ..Default::default()
     };
     let summary = run_in_folder(&compiled, &out, &opts)?;
@@ -62,9 +74,29 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         metrics.rhs_evals,
         metrics.wall_time_s * 1e3
     )?;
+    if let Some(links) = &summary.chain {
+        outln!("start: {}", links.origin)?;
+    }
     print_meshes(&metrics, facts.as_ref())?;
+    print_qualifiers(&metrics, facts.as_ref())?;
+    let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
+    let section = geardyn::archive::names::SECTION_FILE;
+    if out.join(section).is_file() {
+        files.push(section);
+    }
+    files.push(geardyn::archive::names::SUMMARY_FILE);
+    outln!("wrote {} in {}", files.join(", "), out.display())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What qualifies the run's numbers: its response class, the auto record, the Lyapunov
+/// exponent.
+fn print_qualifiers(
+    metrics: &geardyn::metrics::RunMetrics,
+    facts: Option<&geardyn::archive::run_summary::RunFacts>,
+) -> anyhow::Result<()> {
     if let Some(r) = &metrics.response {
-        let te = facts.as_ref().and_then(|f| f.excitation_period_cycles);
+        let te = facts.and_then(|f| f.excitation_period_cycles);
         outln!("response: {}", r.describe(te))?;
         if let Some(c) = r.caution() {
             geardyn::errln!("warning: {c}");
@@ -99,14 +131,21 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
             l.interval_s
         )?;
     }
-    let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
-    let section = geardyn::archive::names::SECTION_FILE;
-    if out.join(section).is_file() {
-        files.push(section);
-    }
-    files.push(geardyn::archive::names::SUMMARY_FILE);
-    outln!("wrote {} in {}", files.join(", "), out.display())?;
-    Ok(ExitCode::SUCCESS)
+    Ok(())
+}
+
+/// `--start-state`: the stored state, checked against the model before anything runs.
+fn start_state(
+    path: &std::path::Path,
+    model: &geardyn::model::Model,
+) -> anyhow::Result<ChainStart> {
+    let stored = geardyn::archive::chain_state::read_state_file(path)
+        .map_err(|e| anyhow::anyhow!("--start-state: {e}"))?;
+    stored
+        .state
+        .start_vector(&geardyn::run::dof_labels(model))
+        .map_err(|e| anyhow::anyhow!("--start-state {}: {e}", path.display()))?;
+    Ok(ChainStart::State(stored))
 }
 
 /// The run's table of mesh metrics, one row per mesh.

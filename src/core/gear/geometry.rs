@@ -61,9 +61,38 @@ impl ToothGeometry {
     /// rho_fP*: given, or the largest rounding that keeps the straight rack flank down to depth
     /// ha* m (P9).
     pub fn rack_tip_radius_coeff(&self) -> f64 {
-        self.rack_tip_radius_coeff.unwrap_or(
-            (self.dedendum_coeff - self.addendum_coeff) / (1.0 - self.pressure_angle_rad.sin()),
-        )
+        self.rack_tip_radius_coeff
+            .unwrap_or(self.max_rack_tip_radius_coeff())
+    }
+
+    /// P9: the largest rack tip rounding rho_fP* = (hf* - ha*) / (1 - sin alpha) whose arc stays
+    /// below depth ha* m: a larger one cuts the root of the gear into its working flank (the
+    /// mating tip, which reaches depth ha* m, would meet a fillet, not an involute).
+    pub fn max_rack_tip_radius_coeff(&self) -> f64 {
+        (self.dedendum_coeff - self.addendum_coeff) / (1.0 - self.pressure_angle_rad.sin())
+    }
+
+    /// G14: the smallest profile shift generated without undercut by the rack of this gear (a
+    /// tool of addendum hf* m and tip radius rho_fP* m; ISO 21771's x_min):
+    /// x_min = hf* - rho_fP* (1 - sin alpha) - z sin^2(alpha) / 2.
+    pub fn min_profile_shift(&self) -> f64 {
+        let sa = self.pressure_angle_rad.sin();
+        self.dedendum_coeff
+            - self.rack_tip_radius_coeff() * (1.0 - sa)
+            - self.teeth as f64 * sa * sa / 2.0
+    }
+
+    /// G15: the transverse tooth thickness on the circle of radius `r_m` >= r_b:
+    /// s_y = 2 r_y ((pi/2 + 2 x tan alpha) / z + inv alpha - inv alpha_y), with
+    /// cos alpha_y = r_b / r_y. Negative when the flanks have crossed below that radius.
+    pub fn tooth_thickness_at_m(&self, r_m: f64) -> f64 {
+        let alpha = self.pressure_angle_rad;
+        let alpha_y = (self.base_radius_m() / r_m).clamp(-1.0, 1.0).acos();
+        let half_angle = (std::f64::consts::FRAC_PI_2 + 2.0 * self.profile_shift * alpha.tan())
+            / self.teeth as f64
+            + inv(alpha)
+            - inv(alpha_y);
+        2.0 * r_m * half_angle
     }
 
     /// G12: mass and polar inertia of the body, a disc of outer radius r_o (the pitch radius,
@@ -130,9 +159,47 @@ pub enum CentreDistance {
     Given(f64),
 }
 
+/// Which gear of a pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Driver,
+    Driven,
+}
+
 /// Why a pair has no valid geometry.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GeometryError {
+    #[error(
+        "rack tip radius / module {given} exceeds (hf* - ha*) / (1 - sin alpha) = {max:.6}: a larger rounding cuts the root into the working flank"
+    )]
+    RackTipRadius { side: Side, given: f64, max: f64 },
+    #[error(
+        "profile shift {x} is below x_min = hf* - rho_fP* (1 - sin alpha) - z sin^2(alpha) / 2 = {x_min:.6}: the rack undercuts the tooth; give profile_shift >= {x_min:.6}"
+    )]
+    Undercut { side: Side, x: f64, x_min: f64 },
+    #[error(
+        "the tooth is pointed: its thickness at the tip circle (r_a = {tip_m:.6e} m) is {s_a_m:.4e} m < 0; reduce profile_shift or addendum_coeff"
+    )]
+    PointedTooth { side: Side, tip_m: f64, s_a_m: f64 },
+    #[error(
+        "tip clearance {clearance_m:.4e} m < 0: the tip (r_a = {tip_m:.6e} m) reaches into the mating root (r_f = {root_m:.6e} m) at centre distance {centre_m:.6e} m; increase the mating gear's dedendum_coeff or the centre distance"
+    )]
+    TipClearance {
+        /// The gear whose tip hits the other's root.
+        side: Side,
+        clearance_m: f64,
+        tip_m: f64,
+        root_m: f64,
+        centre_m: f64,
+    },
+    #[error(
+        "at centre distance {centre_m:.6e} m the tip circles meet no common line of action (s_A = {s_a_m:.4e} m is not before s_E = {s_e_m:.4e} m): the teeth do not mesh; reduce the centre distance"
+    )]
+    NoOverlap {
+        centre_m: f64,
+        s_a_m: f64,
+        s_e_m: f64,
+    },
     #[error("the gears of a pair need the same module and pressure angle (got {0})")]
     Mismatch(String),
     #[error("no working pressure angle for profile shifts x1 + x2 = {0}")]
@@ -220,10 +287,21 @@ pub fn pair(
     let (r1, r2) = (radii(g1), radii(g2));
     check_bore(g1, &r1)?;
     check_bore(g2, &r2)?;
+    // A root too shallow for the mating tip first: it also makes any rack rounding too large.
+    check_clearance(a_w, (&r1, &r2))?;
+    check_teeth(g1, &r1, Side::Driver)?;
+    check_teeth(g2, &r2, Side::Driven)?;
     let p_b = std::f64::consts::PI * m * alpha.cos();
     let t1t2 = a_w * alpha_w.sin();
     let s_e = (r1.tip_m * r1.tip_m - r1.base_m * r1.base_m).sqrt();
     let s_a = t1t2 - (r2.tip_m * r2.tip_m - r2.base_m * r2.base_m).sqrt();
+    if s_e.is_nan() || s_a.is_nan() || s_e <= s_a {
+        return Err(GeometryError::NoOverlap {
+            centre_m: a_w,
+            s_a_m: s_a,
+            s_e_m: s_e,
+        });
+    }
     if !(s_a > 0.0 && s_e < t1t2) {
         return Err(GeometryError::Interference {
             s_a_m: s_a,
@@ -299,6 +377,53 @@ fn check_bore(g: &ToothGeometry, r: &Radii) -> Result<(), GeometryError> {
         }),
         _ => Ok(()),
     }
+}
+
+/// The standard limits of one gear's teeth: a rack rounding that leaves the working flank
+/// alone, no undercut, and a tooth that is not pointed at its (possibly shortened) tip.
+fn check_teeth(g: &ToothGeometry, r: &Radii, side: Side) -> Result<(), GeometryError> {
+    // Rounding of the input: limits hold to this much (a coefficient of order 1).
+    const ROUND_OFF: f64 = 1e-12;
+    let max = g.max_rack_tip_radius_coeff();
+    if let Some(given) = g.rack_tip_radius_coeff
+        && given > max + ROUND_OFF
+    {
+        return Err(GeometryError::RackTipRadius { side, given, max });
+    }
+    let x_min = g.min_profile_shift();
+    if g.profile_shift < x_min - ROUND_OFF {
+        return Err(GeometryError::Undercut {
+            side,
+            x: g.profile_shift,
+            x_min,
+        });
+    }
+    let s_a = g.tooth_thickness_at_m(r.tip_m);
+    if s_a.is_nan() || s_a <= 0.0 {
+        return Err(GeometryError::PointedTooth {
+            side,
+            tip_m: r.tip_m,
+            s_a_m: s_a,
+        });
+    }
+    Ok(())
+}
+
+/// Each tip must clear the mating root circle: c = a_w - r_a - r_f >= 0.
+fn check_clearance(centre_m: f64, (r1, r2): (&Radii, &Radii)) -> Result<(), GeometryError> {
+    for (side, tip, root) in [(Side::Driver, r1, r2), (Side::Driven, r2, r1)] {
+        let clearance_m = centre_m - tip.tip_m - root.root_m;
+        if clearance_m.is_nan() || clearance_m < 0.0 {
+            return Err(GeometryError::TipClearance {
+                side,
+                clearance_m,
+                tip_m: tip.tip_m,
+                root_m: root.root_m,
+                centre_m,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Most tooth pairs in contact at once: eps < MAX_PAIRS (the solver keeps fixed slots).
@@ -424,12 +549,63 @@ pub(crate) mod tests {
             pair(&g1, &g2, CentreDistance::Given(0.1), true),
             Err(GeometryError::CentreDistance { .. })
         ));
-        // 6 teeth against 40 at x = 0 undercut: contact would start inside the base circle.
+        // 6 teeth at x = 0 are undercut by the rack (x_min = 1 - 6 sin^2(20 deg) / 2 = 0.649067).
         g1.teeth = 6;
         g1.bore_radius_m = Some(0.001);
+        match pair(&g1, &g2, CentreDistance::FromShifts, true) {
+            Err(GeometryError::Undercut { side, x_min, .. }) => {
+                assert_eq!(side, Side::Driver);
+                close(x_min, 0.649_067, "x_min of 6 teeth");
+            }
+            other => panic!("{other:?}"),
+        }
+        // 10 teeth at x = 0.42 (just above x_min 0.415) against 100 at x = -1: no undercut, but
+        // the driven tip reaches past T1 (s_A < 0), the interference of G7.
+        let (mut g1, mut g2) = worked_example();
+        (g1.teeth, g1.profile_shift, g1.bore_radius_m) = (10, 0.42, Some(0.001));
+        (g2.teeth, g2.profile_shift) = (100, -1.0);
         assert!(matches!(
             pair(&g1, &g2, CentreDistance::FromShifts, true),
             Err(GeometryError::Interference { .. })
+        ));
+        // 8 teeth at x = 0.6: the flanks cross below the tip circle (s_a = -0.029 m_n).
+        (g1.teeth, g1.profile_shift) = (8, 0.6);
+        (g2.teeth, g2.profile_shift) = (60, -0.8);
+        match pair(&g1, &g2, CentreDistance::FromShifts, true) {
+            Err(GeometryError::PointedTooth { side, s_a_m, .. }) => {
+                assert_eq!(side, Side::Driver);
+                close(
+                    s_a_m / g1.module_m,
+                    -0.029_460_6,
+                    "pointed tip thickness / m",
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        // A root so shallow (hf* = 0.5 < ha* = 1) that the mating tip digs into it.
+        let (mut g1, g2) = worked_example();
+        (g1.dedendum_coeff, g1.rack_tip_radius_coeff) = (0.5, Some(0.0));
+        match pair(&g1, &g2, CentreDistance::FromShifts, true) {
+            Err(GeometryError::TipClearance {
+                side, clearance_m, ..
+            }) => {
+                assert_eq!(side, Side::Driven, "the driven tip hits the driver's root");
+                close(clearance_m, -0.5 * g1.module_m, "c = (hf* - ha*) m");
+            }
+            other => panic!("{other:?}"),
+        }
+        // The P9 rounding is the largest: (1.25 - 1) / (1 - sin 20 deg) = 0.379951.
+        let (mut g1, g2) = worked_example();
+        g1.rack_tip_radius_coeff = Some(0.99);
+        match pair(&g1, &g2, CentreDistance::FromShifts, true) {
+            Err(GeometryError::RackTipRadius { max, .. }) => close(max, 0.379_951, "rho_fP* max"),
+            other => panic!("{other:?}"),
+        }
+        // Centres so far apart that the tip circles share no stretch of the line of action.
+        let (g1, g2) = worked_example();
+        assert!(matches!(
+            pair(&g1, &g2, CentreDistance::Given(0.2), true),
+            Err(GeometryError::NoOverlap { .. })
         ));
         let (mut g1, g2) = worked_example();
         g1.bore_radius_m = Some(0.036);
@@ -437,6 +613,67 @@ pub(crate) mod tests {
             pair(&g1, &g2, CentreDistance::FromShifts, true),
             Err(GeometryError::Bore { .. })
         ));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 2000, ..Default::default() })]
+
+        /// Any pair is refused or has the standard limits: teeth not pointed and not undercut,
+        /// tips clear of the mating roots, a path of contact between the base circles and a
+        /// contact ratio above 1.
+        #[test]
+        fn every_accepted_pair_is_a_possible_gear_pair(
+            z1 in 4u32..150, z2 in 4u32..300,
+            x1 in -1.5f64..1.5, x2 in -1.5f64..1.5,
+            ha in 0.3f64..1.6, hf in 0.3f64..2.0, rho in proptest::option::of(0.0f64..1.0),
+            alpha_deg in 10.0f64..35.0, stretch in proptest::option::of(0.9f64..1.2),
+        ) {
+            let (mut g1, mut g2) = worked_example();
+            for (g, z, x) in [(&mut g1, z1, x1), (&mut g2, z2, x2)] {
+                (g.teeth, g.profile_shift, g.addendum_coeff, g.dedendum_coeff) = (z, x, ha, hf);
+                g.rack_tip_radius_coeff = rho;
+                g.pressure_angle_rad = alpha_deg.to_radians();
+                g.bore_radius_m = None;
+            }
+            let a = g1.module_m * (z1 + z2) as f64 / 2.0;
+            let centre = stretch.map_or(CentreDistance::FromShifts, |k| CentreDistance::Given(k * a));
+            if let Ok(p) = pair(&g1, &g2, centre, true) {
+                for (g, r, other) in [(&g1, &p.driver, &p.driven), (&g2, &p.driven, &p.driver)] {
+                    proptest::prop_assert!(g.tooth_thickness_at_m(r.tip_m) > 0.0);
+                    proptest::prop_assert!(g.profile_shift >= g.min_profile_shift() - 1e-12);
+                    proptest::prop_assert!(p.centre_distance_m - r.tip_m - other.root_m >= 0.0);
+                }
+                proptest::prop_assert!(0.0 < p.s_a_m && p.s_a_m < p.s_e_m && p.s_e_m < p.t1t2_m);
+                proptest::prop_assert!(p.contact_ratio > 1.0 && p.contact_ratio.is_finite());
+            }
+        }
+    }
+
+    #[test]
+    fn tooth_limits_match_the_standard_formulas() {
+        let (mut g, _) = worked_example();
+        // x_min = 1 - z sin^2(alpha) / 2 with the P9 rounding: 17.1 teeth at x = 0 (the
+        // textbook limit of 17 for 20 deg).
+        g.teeth = 17;
+        let s20 = 20f64.to_radians().sin();
+        close(
+            g.min_profile_shift(),
+            1.0 - 17.0 * s20 * s20 / 2.0,
+            "x_min(17)",
+        );
+        assert!(g.min_profile_shift() > 0.0 && g.min_profile_shift() < 0.01);
+        // Tooth thickness at the pitch circle is half the pitch at x = 0 (G15 at r = m z / 2).
+        let r = g.pitch_radius_m();
+        close(
+            g.tooth_thickness_at_m(r),
+            std::f64::consts::PI * g.module_m / 2.0,
+            "s at r",
+        );
+        // At the base circle it is 2 r_b (s / d + inv alpha) (alpha_y = 0).
+        let want = 2.0
+            * g.base_radius_m()
+            * (std::f64::consts::FRAC_PI_2 / g.teeth as f64 + inv(g.pressure_angle_rad));
+        close(g.tooth_thickness_at_m(g.base_radius_m()), want, "s at r_b");
     }
 
     #[test]

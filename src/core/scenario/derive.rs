@@ -9,10 +9,12 @@
 //! scenario as before, value for value (existing scenarios give bit-identical results).
 
 use super::check::{Checker, PLAUSIBLE};
-use super::schema::{ContactModel, Gear, Mesh, ReliefSpec, Scenario, StiffnessModel};
+use super::schema::{
+    ContactModel, Gear, Mesh, ReliefSpec, RotationSense, Scenario, StiffnessModel,
+};
 use crate::gear::contact::{PairStiffness, Relief, ReliefEnd};
 use crate::gear::geometry::{
-    self, CentreDistance, MAX_PAIRS, Material, PairGeometry, ToothGeometry,
+    self, CentreDistance, GeometryError, MAX_PAIRS, Material, PairGeometry, ToothGeometry,
 };
 use crate::gear::{iso6336, pe};
 use crate::topology::Topology;
@@ -20,6 +22,11 @@ use crate::topology::Topology;
 /// A given base radius must equal the geometry's to this relative tolerance (the contract's
 /// 1e-9: a value typed with 10 digits passes, a different pressure angle does not).
 pub const BASE_RADIUS_AGREEMENT: f64 = 1e-9;
+/// Gear centres must be the working centre distance apart, and the line of action at the
+/// geometry's angle, to this (relative; rad): the contract's tolerance for a given value the
+/// geometry derives, far above the round-off of a layout computed from the geometry and far
+/// below any error that would move a force.
+const LAYOUT_AGREEMENT: f64 = 1e-6;
 /// A given contact ratio must equal the geometry's to this relative tolerance (the contract's
 /// 1e-6: the precision contact ratios are quoted with).
 pub const CONTACT_RATIO_AGREEMENT: f64 = 1e-6;
@@ -275,7 +282,7 @@ fn mesh(
     gears: &MeshGears,
     static_force_n: f64,
 ) -> Option<DerivedMesh> {
-    let (eps, geometry) = contact_geometry(c, id, m, gears.derived)?;
+    let (eps, geometry) = contact_geometry(c, id, m, gears)?;
     let mut warnings = unused_fields(id, m);
     check_modification_and_relief(c, id, m, eps);
     let stiffness = stiffness(c, id, m, eps, geometry.as_ref(), gears, static_force_n);
@@ -304,8 +311,9 @@ fn contact_geometry(
     c: &mut Checker,
     id: &str,
     m: &Mesh,
-    (g1, g2): (&DerivedGear, &DerivedGear),
+    gears: &MeshGears,
 ) -> Option<(f64, Option<PairGeometry>)> {
+    let (g1, g2) = gears.derived;
     let at = |f: &str| format!("meshes.{id}.{f}");
     if !needs_geometry(m) {
         let Some(eps) = m.contact_ratio.filter(|e| e.is_finite()) else {
@@ -323,13 +331,12 @@ fn contact_geometry(
     let p = match geometry::pair(&g1.tooth, &g2.tooth, centre, m.tip_shortening) {
         Ok(p) => p,
         Err(e) => {
-            c.fail(
-                &format!("meshes.{id}"),
-                format!("gears {} and {}: {e}", m.driver, m.driven),
-            );
+            let (path, what) = geometry_blame(id, m, &e);
+            c.fail(&path, format!("{what}: {e}"));
             return None;
         }
     };
+    check_layout(c, id, m, gears.given, &p);
     if let Some(given) = m.contact_ratio
         && (given - p.contact_ratio).abs() > CONTACT_RATIO_AGREEMENT * p.contact_ratio
     {
@@ -352,6 +359,82 @@ fn contact_geometry(
         return None;
     }
     Some((p.contact_ratio, Some(p)))
+}
+
+/// The field a geometry refusal blames, and what it is about.
+fn geometry_blame(id: &str, m: &Mesh, e: &GeometryError) -> (String, String) {
+    use geometry::Side;
+    let gear = |side: &Side| match side {
+        Side::Driver => &m.driver,
+        Side::Driven => &m.driven,
+    };
+    let other = |side: &Side| match side {
+        Side::Driver => &m.driven,
+        Side::Driven => &m.driver,
+    };
+    let field = |g: &str, f: &str| (format!("gears.{g}.{f}"), format!("in mesh {id}"));
+    match e {
+        GeometryError::RackTipRadius { side, .. } => field(gear(side), "rack_tip_radius_coeff"),
+        GeometryError::Undercut { side, .. } | GeometryError::PointedTooth { side, .. } => {
+            field(gear(side), "profile_shift")
+        }
+        GeometryError::TipClearance { side, .. } => {
+            let (path, _) = field(other(side), "dedendum_coeff");
+            (path, format!("the tip of {} in mesh {id}", gear(side)))
+        }
+        GeometryError::Bore { .. }
+        | GeometryError::Mismatch(_)
+        | GeometryError::NoWorkingAngle(_)
+        | GeometryError::CentreDistance { .. }
+        | GeometryError::NoOverlap { .. }
+        | GeometryError::Interference { .. }
+        | GeometryError::ContactRatio(_) => (
+            format!("meshes.{id}"),
+            format!("gears {} and {}", m.driver, m.driven),
+        ),
+    }
+}
+
+/// The layout must be the pair's: centres `center_m` apart by the working centre distance,
+/// and the line of action at psi = phi + sigma (90 deg - alpha_w) (MODEL.md section 1), with
+/// phi the centre line's angle and sigma -1 for a clockwise driver.
+fn check_layout(c: &mut Checker, id: &str, m: &Mesh, (g1, g2): (&Gear, &Gear), p: &PairGeometry) {
+    let [dx, dy] = [
+        g2.center_m[0] - g1.center_m[0],
+        g2.center_m[1] - g1.center_m[1],
+    ];
+    let distance_m = dx.hypot(dy);
+    let off_m = (distance_m - p.centre_distance_m).abs();
+    if off_m.is_nan() || off_m > LAYOUT_AGREEMENT * p.centre_distance_m {
+        c.fail(
+            &format!("gears.{}.center_m", m.driven),
+            format!(
+                "{} and {} are {distance_m:.9} m apart, but mesh {id} has a working centre distance of {:.12} m: place the centres that far apart",
+                m.driver, m.driven, p.centre_distance_m
+            ),
+        );
+        return;
+    }
+    let sigma = match g1.rotation {
+        RotationSense::Cw => -1.0,
+        RotationSense::Ccw => 1.0,
+    };
+    let psi = dy.atan2(dx) + sigma * (std::f64::consts::FRAC_PI_2 - p.working_pressure_angle_rad);
+    // The same direction, whatever multiple of 2 pi apart.
+    let (sin, cos) = (m.line_of_action_rad - psi).sin_cos();
+    let off_rad = sin.atan2(cos).abs();
+    if off_rad.is_nan() || off_rad > LAYOUT_AGREEMENT {
+        c.fail(
+            &format!("meshes.{id}.line_of_action_rad"),
+            format!(
+                "{} given, but the layout (centre line at {:.9} rad, a {} driver, working pressure angle {:.9} deg) gives psi = {psi:.15}",
+                m.line_of_action_rad,
+                dy.atan2(dx),
+                if sigma < 0.0 { "clockwise" } else { "counter-clockwise" },
+                p.working_pressure_angle_rad.to_degrees()
+            ),
+        );
+    }
 }
 
 /// Stiffness fields the chosen model does not read: warned, not refused, so that one scenario
@@ -804,7 +887,7 @@ mod tests {
     /// A mesh from TOML: the required fields, then `extra`.
     fn mesh(extra: &str) -> Mesh {
         let text = format!(
-            "driver = \"g1\"\ndriven = \"g2\"\nline_of_action_rad = 0.35\ndamping_Ns_m = 1e3\nhalf_backlash_m = 1e-5\n{extra}"
+            "driver = \"g1\"\ndriven = \"g2\"\nline_of_action_rad = 0.3490658503988659\ndamping_Ns_m = 1e3\nhalf_backlash_m = 1e-5\n{extra}"
         );
         toml::from_str(&text).unwrap()
     }
@@ -900,11 +983,12 @@ mod tests {
     fn a_given_contact_ratio_is_used_where_no_geometry_is() {
         let g = gear_of(&toml::from_str(GEAR).unwrap(), false);
         let given = mesh("contact_ratio = 1.6\nk_single_N_m = 3e8");
-        let (out, fields) = checked(|c| contact_geometry(c, "m1", &given, (&g, &g)));
+        let layout = laid_out();
+        let (out, fields) = checked(|c| contact_geometry(c, "m1", &given, &pair_of(&g, &layout)));
         assert_eq!((out, fields), (Some((1.6, None)), Vec::<String>::new()));
         // Not a number (validation has said so at the field too): no mesh.
         let nan = mesh("contact_ratio = nan\nk_single_N_m = 3e8");
-        let (out, fields) = checked(|c| contact_geometry(c, "m1", &nan, (&g, &g)));
+        let (out, fields) = checked(|c| contact_geometry(c, "m1", &nan, &pair_of(&g, &layout)));
         assert_eq!(
             (out, fields),
             (None, vec!["meshes.m1.contact_ratio".to_string()])
@@ -915,7 +999,8 @@ mod tests {
     fn a_given_contact_ratio_must_agree_with_the_geometry() {
         let g = gear_of(&toml::from_str(GEAR).unwrap(), true);
         let m = mesh("contact_ratio = 1.2\nstiffness = { model = \"iso6336\" }");
-        let (out, fields) = checked(|c| contact_geometry(c, "m1", &m, (&g, &g)));
+        let layout = laid_out();
+        let (out, fields) = checked(|c| contact_geometry(c, "m1", &m, &pair_of(&g, &layout)));
         let (eps, geometry) = out.expect("the geometry's contact ratio");
         assert!(eps > 1.5 && eps < 1.8 && geometry.is_some(), "{eps}");
         assert_eq!(fields, ["meshes.m1.contact_ratio"]);
@@ -992,5 +1077,23 @@ mod tests {
 
     fn gear_of(g: &Gear, uses_geometry: bool) -> DerivedGear {
         checked(|c| gear(c, "g1", g, uses_geometry)).0
+    }
+
+    /// GEAR and its copy laid out as a pair: the copy at the standard centre distance (90 mm)
+    /// straight above, where the test mesh's line of action (20 deg, a clockwise driver) is.
+    fn laid_out() -> (Gear, Gear) {
+        let g: Gear = toml::from_str(GEAR).unwrap();
+        let above = Gear {
+            center_m: [0.0, 0.09],
+            ..g.clone()
+        };
+        (g, above)
+    }
+
+    fn pair_of<'a>(d: &'a DerivedGear, given: &'a (Gear, Gear)) -> MeshGears<'a> {
+        MeshGears {
+            derived: (d, d),
+            given: (&given.0, &given.1),
+        }
     }
 }
