@@ -1333,3 +1333,40 @@ fn impossible_gears_are_refused_naming_the_field_and_the_limit() {
     }
     ok(&bounded(&args(&["modes", &sp]), QUICK));
 }
+
+/// Class 8: Dormand-Prince has a step budget. A train whose stiffest mode alone needs more
+/// steps than the budget is refused before it runs, even with `--yes`; one that runs into the
+/// budget stops there with time and place, in well under a second of work (it took over 120 s
+/// per mesh cycle before).
+#[test]
+fn dormand_prince_has_a_step_budget() {
+    let t = TempDir::new("dopri-budget");
+    let stiff = |j: &str, extra: &[&str]| {
+        let mut a = vec![
+            "--set",
+            "solver.integrator=\"dopri5\"",
+            "--set",
+            j,
+            "--formats",
+            "none",
+        ];
+        a.extend(extra);
+        bounded(&run_args(&t.join("o"), &a), QUICK)
+    };
+    let err = refused(
+        &stiff("gears.g1.polar_inertia_kgm2=1e-12", &["--yes"]),
+        "too stiff for dopri5",
+    );
+    assert!(
+        err.contains("2.4863e8 Hz") && err.contains("100 per grid step"),
+        "{err}"
+    );
+    refused(
+        &stiff("gears.g1.polar_inertia_kgm2=1e-9", &[]),
+        "too stiff: by t = ",
+    );
+    assert!(
+        !t.join("o").exists(),
+        "nothing is written by a run that stops"
+    );
+}

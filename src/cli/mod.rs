@@ -130,16 +130,14 @@ pub struct WorkArgs {
 }
 
 impl WorkArgs {
-    /// Refuse `work` beyond the limits unless --yes.
+    /// Refuse `work` that cannot finish, and work beyond the limits unless --yes.
     pub fn check(&self, work: &geardyn::work::Work) -> anyhow::Result<()> {
-        if self.yes {
-            return Ok(());
-        }
         let limits = geardyn::work::WorkLimits {
             max_steps: self.limit_steps,
             max_bytes: self.limit_bytes,
         };
-        work.check(&limits).map_err(anyhow::Error::msg)
+        work.check((!self.yes).then_some(&limits))
+            .map_err(anyhow::Error::msg)
     }
 }
 

@@ -122,6 +122,15 @@ pub fn sainsot(theta_f: f64, h_fi: f64) -> [f64; 4] {
 /// h_fi range of the polynomials in one public code (UNVERIFIED against the paper, O2).
 pub const SAINSOT_H_FI: (f64, f64) = (1.4, 7.0);
 
+/// The h_fi at which the polynomials are evaluated: a body whose bore is smaller than the fitted
+/// range's (h_fi above 7) is taken at 7. The polynomials are quadratic in h_fi and, beyond
+/// their range, fall without bound (a 0.01 mm bore gave a mesh stiffness of 19.5 N/m); a
+/// smaller bore only stiffens the body, which at h_fi = 7 is already all but solid. Below the
+/// range (a thin rim) the formula does not hold at all: validation refuses it.
+pub fn fitted_h_fi(h_fi: f64) -> f64 {
+    h_fi.min(SAINSOT_H_FI.1)
+}
+
 /// One tooth of a pair, with everything its compliance needs fixed.
 #[derive(Debug, Clone, Copy)]
 pub struct Tooth {
@@ -253,7 +262,7 @@ impl Tooth {
 
     /// P8 with the P9 definitions (or the chosen variants).
     fn foundation(&self, a1: f64) -> f64 {
-        let [l, m, p, q] = sainsot(self.theta_f, self.h_fi);
+        let [l, m, p, q] = sainsot(self.theta_f, fitted_h_fi(self.h_fi));
         let s_f = 2.0 * self.root_m * self.theta_f;
         let u_f = match self.opts.load_distance {
             LoadDistance::LoadLine => self.base_m / a1.cos() - self.root_m,
@@ -358,11 +367,12 @@ impl PairTeeth {
             let (lo, hi) = SAINSOT_H_FI;
             if !(lo..=hi).contains(&t.h_fi) {
                 out.push(format!(
-                    "{name}: root / bore radius {:.3} outside [{lo}, {hi}], where the fillet-foundation polynomials (Sainsot 2004) were fitted",
-                    t.h_fi
+                    "{name}: root / bore radius {:.3} outside [{lo}, {hi}], where the fillet-foundation polynomials (Sainsot 2004) were fitted: the foundation term is taken at {:.3}",
+                    t.h_fi,
+                    fitted_h_fi(t.h_fi)
                 ));
             }
-            let [l, m, p, q] = sainsot(t.theta_f, t.h_fi);
+            let [l, m, p, q] = sainsot(t.theta_f, fitted_h_fi(t.h_fi));
             let ranges = [
                 ("L*", l, 6.82, 6.94),
                 ("M*", m, 1.08, 3.29),
@@ -751,6 +761,34 @@ mod tests {
         });
         let k = t.at_roll_distance(p.s_c_m, &gl).stiffness_n_m();
         assert!((k / 2.35159e8 - 1.13).abs() < 0.01, "{k:.4e}");
+    }
+
+    /// Issue 19, class 7: below the fitted range's smallest bore (h_fi above 7) the foundation
+    /// is the one at h_fi = 7, whatever the bore: a 0.01 mm bore gave 19.5 N/m before, 2 mm
+    /// 8.2e7 against 3.5e8. Across the fitted range the stiffness moves by a bounded amount
+    /// (h_fi 1.5 to 7: 2.4e8 to 1.6e8 on the worked example), and continuously into the clamp.
+    #[test]
+    fn a_small_bore_takes_the_foundation_at_the_fitted_limit() {
+        let (mut g1, g2) = worked_example();
+        let root_m = g1.root_radius_m();
+        let gl = quadrature();
+        let mut k_at = |h_fi: f64| {
+            g1.bore_radius_m = Some(root_m / h_fi);
+            let p = pair(&g1, &g2, CentreDistance::FromShifts, true).unwrap();
+            let t = PairTeeth::new(&p, &g1, &g2, PeOptions::default());
+            t.at_roll_distance(p.s_c_m, &gl).stiffness_n_m()
+        };
+        let at_limit = k_at(SAINSOT_H_FI.1);
+        for h_fi in [7.5, 17.5, 3500.0] {
+            assert_eq!(k_at(h_fi), at_limit, "h_fi = {h_fi}");
+        }
+        // Continuous at the limit: 1e-6 of a change in h_fi moves k by about that much.
+        assert!((k_at(SAINSOT_H_FI.1 * (1.0 - 1e-6)) / at_limit - 1.0).abs() < 1e-5);
+        let thick_rim = k_at(1.5);
+        assert!(
+            (0.5..2.0).contains(&(at_limit / thick_rim)),
+            "{at_limit:.4e} vs {thick_rim:.4e}"
+        );
     }
 
     #[test]

@@ -564,11 +564,22 @@ fn pe_options(
     }
     let mut ok = true;
     for (gid, g) in [(&m.driver, s1), (&m.driven, s2)] {
-        if g.bore_radius_m.is_none() {
+        let at = format!("gears.{gid}.bore_radius_m");
+        let Some(bore_m) = g.bore_radius_m else {
             ok = false;
             c.fail(
-                &format!("gears.{gid}.bore_radius_m"),
+                &at,
                 format!("missing: required by meshes.{id}.stiffness.model = \"potential_energy\" (the fillet-foundation term); or set meshes.{id}.stiffness.foundation = false"),
+            );
+            continue;
+        };
+        let h_fi = tooth(g).root_radius_m() / bore_m;
+        let thinnest = pe::SAINSOT_H_FI.0;
+        if h_fi < thinnest {
+            ok = false;
+            c.fail(
+                &at,
+                format!("root / bore radius {h_fi:.3} < {thinnest}: a rim this thin is outside the fillet-foundation model of meshes.{id} (Sainsot 2004, fitted for {thinnest} to {}); give a bore of at most {:.6e} m, or set meshes.{id}.stiffness.foundation = false", pe::SAINSOT_H_FI.1, tooth(g).root_radius_m() / thinnest),
             );
         }
     }
@@ -1024,6 +1035,11 @@ mod tests {
         let off = mesh("stiffness = { model = \"potential_energy\", foundation = false }");
         let (out, fields) = checked(|c| pe_options(c, "m1", &off, (&without, &without)));
         assert!(out.is_some() && fields.is_empty());
+        // A rim thinner than the fitted range (root 41.25 mm / bore 40 mm = 1.03 < 1.4).
+        let rim: Gear = toml::from_str(&format!("{GEAR}bore_radius_m = 0.04\n")).unwrap();
+        let (out, fields) = checked(|c| pe_options(c, "m1", &m, (&with_bore, &rim)));
+        assert!(out.is_none());
+        assert_eq!(fields, ["gears.g2.bore_radius_m"]);
     }
 
     #[test]

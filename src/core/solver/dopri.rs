@@ -11,6 +11,12 @@ pub const MIN_STEP_FRACTION: f64 = 1e-9;
 pub const MIN_STEP_ULPS: f64 = 64.0;
 /// Consecutive rejected steps before giving up (a healthy run rejects one or two in a row).
 pub const MAX_CONSECUTIVE_REJECTIONS: u32 = 50;
+/// The step budget: steps (accepted and rejected) per grid step reached, plus a slack for the
+/// start. The Dong train takes 3.6 per grid step and the spur pair 6; a train whose stiffest
+/// mode needs 100 times that is too stiff for an explicit integrator at this grid, and would
+/// otherwise run for days (g1 of 1e-6 kg took over 120 s per mesh cycle).
+pub const MAX_STEPS_PER_GRID_STEP: u64 = 100;
+pub const STEP_BUDGET_SLACK: u64 = 100_000;
 
 /// Why Dormand-Prince gave up, and where.
 #[derive(Debug, Clone, Copy)]
@@ -20,6 +26,8 @@ pub struct Failure {
     /// State component with the largest scaled error of the last attempt.
     component: usize,
     rejections: Option<u32>,
+    /// The step budget ran out: the steps taken.
+    budget: Option<u64>,
 }
 
 impl Failure {
@@ -30,6 +38,14 @@ impl Failure {
         } else {
             format!("velocity of {}", model.dof_label(self.component - n))
         };
+        if let Some(steps) = self.budget {
+            return SimError::StepBudget {
+                t_s: self.t_s,
+                h_s: self.h_s,
+                steps,
+                place,
+            };
+        }
         match self.rejections {
             Some(count) => SimError::TooManyErrorTestFailures {
                 t_s: self.t_s,
@@ -130,15 +146,16 @@ impl Dopri5 {
 
     /// Integrate from t0 to t1 in place with error control. `exc0` holds the excitation at t0
     /// on entry and at t1 on return. Returns the number of right-hand-side evaluations, or why
-    /// it gave up: a step below the floor, or too many rejections in a row.
+    /// it gave up: a step below the floor, too many rejections in a row, or more steps in all
+    /// than `budget`.
     pub fn advance(
         &mut self,
         model: &Model,
         segs: &[Segment],
-        t0: f64,
-        t1: f64,
+        (t0, t1): (f64, f64),
         y: &mut [f64],
         exc0: &mut [(f64, f64)],
+        budget: u64,
     ) -> Result<u64, Failure> {
         let mut evals = 0;
         let mut t = t0;
@@ -158,7 +175,14 @@ impl Dopri5 {
                 h_s: h,
                 component: worst_at,
                 rejections,
+                budget: None,
             };
+            if self.accepted + self.rejected >= budget {
+                return Err(Failure {
+                    budget: Some(self.accepted + self.rejected),
+                    ..fail(None)
+                });
+            }
             let factor = if err == 0.0 {
                 5.0
             } else {

@@ -17,6 +17,7 @@ use crate::sample::{MeshSample, Sample};
 use crate::scenario::{IntegratorKind, StartState};
 pub use auto_record::{AUTO_RECORD_TOLERANCE, MAX_AUTO_RECORD_FACTOR};
 use dopri::Dopri5;
+pub use dopri::{MAX_STEPS_PER_GRID_STEP, STEP_BUDGET_SLACK};
 use lyapunov::Lyapunov;
 use rk4::Rk4;
 use std::time::Instant;
@@ -42,6 +43,17 @@ pub enum SimError {
         "diverged at t = {t_s:.6e} s: Dormand-Prince rejected {count} steps in a row (largest error in {place})"
     )]
     TooManyErrorTestFailures { t_s: f64, count: u32, place: String },
+    /// Dormand-Prince took more steps than its budget (`dopri::MAX_STEPS_PER_GRID_STEP`).
+    #[error(
+        "too stiff: by t = {t_s:.6e} s Dormand-Prince had taken {steps} steps (its budget is {} per grid step), the last of {h_s:.3e} s (largest error in {place}); the stiffest mode needs far shorter steps than the grid: check masses, inertias and stiffnesses, or use rk4 with a finer grid",
+        dopri::MAX_STEPS_PER_GRID_STEP
+    )]
+    StepBudget {
+        t_s: f64,
+        h_s: f64,
+        steps: u64,
+        place: String,
+    },
     #[error("{0}")]
     Model(#[from] ModelError),
     #[error("the run is too long: {0}")]
@@ -538,8 +550,19 @@ impl<'m> Simulation<'m> {
                 }
             }
             Stepper::Dopri5(dp) => {
+                let budget = self
+                    .k_next
+                    .saturating_mul(dopri::MAX_STEPS_PER_GRID_STEP)
+                    .saturating_add(dopri::STEP_BUDGET_SLACK);
                 self.rhs_evals += dp
-                    .advance(model, segs, t0, target, &mut self.y, &mut self.exc)
+                    .advance(
+                        model,
+                        segs,
+                        (t0, target),
+                        &mut self.y,
+                        &mut self.exc,
+                        budget,
+                    )
                     .map_err(|f| f.into_error(model))?;
                 rhs::mesh_states(
                     model,
