@@ -25,7 +25,7 @@ fn main() -> std::process::ExitCode {
         Err(e) if cli::is_broken_pipe(&e) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             use std::io::Write as _;
-            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            let _ = writeln!(std::io::stderr(), "error: {}", cli::error_text(&e));
             std::process::ExitCode::from(2)
         }
     }

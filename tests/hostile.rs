@@ -668,19 +668,34 @@ fn slurm_scripts_take_no_commands_from_their_values() {
         file.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-        "--tasks",
-        "2",
     ];
     for (flag, value) in [
         ("--time", "01:00:00\nrm -rf /"),
         ("--partition", "a;touch /tmp/x"),
         ("--time", "1 2"),
+        ("--time", "99:99:99"),
+        ("--tasks", "4294967296"),
+        ("--tasks", "5"),
+        ("--cpus", "0"),
     ] {
         let mut a = args(&base);
+        if flag != "--tasks" {
+            a.extend(args(&["--tasks", "2"]));
+        }
         a.push(flag.into());
         a.push(value.into());
-        refused(&bounded(&a, QUICK), flag);
+        let err = refused(&bounded(&a, QUICK), flag);
+        assert!(!err.contains("cannot be used multiple times"), "{err}");
+        assert!(err.matches(flag).count() <= 2, "said once: {err}");
+        // A refusal prepares nothing.
+        assert!(!out.exists(), "{flag} {value:?} left {}", out.display());
     }
+    let base: Vec<&str> = base.iter().copied().chain(["--tasks", "2"]).collect();
+    let injected = t.join("a b;x");
+    let mut a = args(&base);
+    a[4] = injected.clone().into();
+    refused(&bounded(&a, QUICK), "--out");
+    assert!(!injected.exists());
     // A good one prepares the directory, so `campaign run` recognises it.
     ok(&bounded(&args(&base), QUICK));
     let script = std::fs::read_to_string(out.join("slurm/array.sbatch")).unwrap();
@@ -1369,4 +1384,70 @@ fn dormand_prince_has_a_step_budget() {
         !t.join("o").exists(),
         "nothing is written by a run that stops"
     );
+}
+
+/// Class 10: a contour map names two different axes, and says at which value of a third it is
+/// drawn; `bench --repeat` and `GEARDYN_FONT` are bounded before anything is allocated or read.
+#[test]
+fn maps_name_their_third_axis_and_sizes_are_bounded() {
+    let t = TempDir::new("map-axes");
+    let three = SMALL.replace(
+        "[output]\nformats = [\"parquet\"]",
+        "[[axis]]\nname = \"rho3\"\nkeys = [\"meshes.m2.modification.rho_um\"]\nvalues = [0.0, 3.0]\n[output]\nformats = []",
+    );
+    let file = common::write_campaign(t.path(), "c", &three);
+    let dir = t.join("dir");
+    ok(&campaign_run(&file, &dir, &[]));
+    let png = t.join("map.png");
+    let map = |extra: &[&str]| {
+        let mut a = args(&[
+            "plot",
+            "contour",
+            dir.to_str().unwrap(),
+            "--z",
+            "m1_peak_kv",
+        ]);
+        a.extend(args(extra));
+        a.extend(args(&["--out", png.to_str().unwrap()]));
+        bounded(&a, QUICK)
+    };
+    refused(
+        &map(&["--x", "rho1", "--y", "rho1"]),
+        "a map needs two different axes",
+    );
+    refused(
+        &map(&["--x", "rho1", "--y", "rho2"]),
+        "axis `rho3` has 2 values (0, 3): choose the map's with --at rho3=VALUE",
+    );
+    refused(
+        &map(&["--x", "rho1", "--y", "rho2", "--at", "rho3=1"]),
+        "no run there",
+    );
+    ok(&map(&["--x", "rho1", "--y", "rho2", "--at", "rho3=3"]));
+    assert!(png.is_file());
+    refused(
+        &bounded(&args(&["bench", "--repeat", "4294967295"]), QUICK),
+        "is not in 1..=1000",
+    );
+    let mut plot = Command::new(env!("CARGO_BIN_EXE_geardyn"));
+    plot.args([
+        "plot",
+        "contour",
+        dir.to_str().unwrap(),
+        "--x",
+        "rho1",
+        "--y",
+        "rho2",
+    ])
+    .args([
+        "--z",
+        "m1_peak_kv",
+        "--at",
+        "rho3=3",
+        "--out",
+        png.to_str().unwrap(),
+    ])
+    .env("GEARDYN_FONT", "/dev/zero");
+    let out = plot.output().unwrap();
+    refused(&out, "GEARDYN_FONT=/dev/zero: not a regular file");
 }

@@ -56,30 +56,98 @@ fn directive(flag: &str, value: &str) -> Result<String, Error> {
     Ok(format!("#SBATCH --{flag}={value}\n"))
 }
 
+/// The largest array Slurm can be configured for (`MaxArraySize` at most 4000001).
+pub const MAX_TASKS: usize = 4_000_000;
+/// CPUs per task: more than any node has.
+pub const MAX_CPUS: usize = 4096;
+
+fn refuse(option: &str, message: String) -> Error {
+    InputErrors::from(InputError::whole(option, message)).into()
+}
+
+/// sbatch's time formats: `M`, `M:S`, `H:M:S`, `D-H`, `D-H:M`, `D-H:M:S`; every field after
+/// the first below its unit's bound (hours < 24 after days, minutes and seconds < 60).
+pub fn check_slurm_time(t: &str) -> Result<(), String> {
+    let (days, rest) = match t.split_once('-') {
+        Some((d, r)) => (Some(d), r),
+        None => (None, t),
+    };
+    let fields: Vec<&str> = rest.split(':').collect();
+    let number = |f: &str| {
+        (!f.is_empty() && f.len() <= 9 && f.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| f.parse::<u64>().ok())
+            .flatten()
+    };
+    let bad = || {
+        format!(
+            "`{}` is not a Slurm time (M, M:S, H:M:S, D-H, D-H:M or D-H:M:S)",
+            t.escape_debug()
+        )
+    };
+    if days.is_some_and(|d| number(d).is_none()) || fields.len() > 3 {
+        return Err(bad());
+    }
+    let values: Option<Vec<u64>> = fields.iter().map(|f| number(f)).collect();
+    let values = values.ok_or_else(bad)?;
+    // The bound of each field, by its position: after days the first field is hours.
+    let bounds: &[u64] = match (days.is_some(), values.len()) {
+        (true, n) => &[24, 60, 60][..n],
+        (false, 1) => &[u64::MAX],
+        (false, 2) => &[u64::MAX, 60],
+        (false, _) => &[u64::MAX, 60, 60],
+    };
+    if values.iter().zip(bounds).any(|(v, b)| v >= b) {
+        return Err(format!(
+            "`{t}`: a field is out of range (hours < 24 after days, minutes and seconds < 60)"
+        ));
+    }
+    Ok(())
+}
+
+/// Everything the scripts take, checked before anything is created.
+fn check_options(c: &Campaign, opts: &SlurmOptions) -> Result<(), Error> {
+    if opts.tasks == 0 || opts.tasks > MAX_TASKS.min(c.points.len()) {
+        return Err(refuse(
+            "--tasks",
+            format!(
+                "--tasks must be in 1..={} (at most one task per run, {} runs, and Slurm's largest array), got {}",
+                MAX_TASKS.min(c.points.len()),
+                c.points.len(),
+                opts.tasks
+            ),
+        ));
+    }
+    if opts.cpus == 0 || opts.cpus > MAX_CPUS {
+        return Err(refuse(
+            "--cpus",
+            format!("--cpus must be in 1..={MAX_CPUS}, got {}", opts.cpus),
+        ));
+    }
+    if let Some(t) = &opts.time {
+        directive("time", t)?;
+        check_slurm_time(t).map_err(|m| refuse("--time", m))?;
+    }
+    if let Some(p) = &opts.partition {
+        directive("partition", p)?;
+    }
+    Ok(())
+}
+
 /// Write DIR/slurm/array.sbatch and DIR/slurm/merge.sbatch, and prepare DIR as the campaign's
-/// directory (so the shards and `campaign run` recognise it).
+/// directory (so the shards and `campaign run` recognise it). Every option and path is
+/// checked first: a refusal creates nothing.
 pub fn write_scripts(
     c: &Campaign,
     campaign_file: &Path,
     opts: &SlurmOptions,
 ) -> Result<Scripts, Error> {
-    if opts.tasks == 0 || opts.cpus == 0 {
-        return Err(InputErrors::from(InputError::whole(
-            "--tasks",
-            "--tasks and --cpus must be >= 1",
-        ))
-        .into());
-    }
+    check_options(c, opts)?;
     let exe = std::env::current_exe().map_err(|e| OutputError::Binary(e.to_string()))?;
     let out = absolute(&opts.out).map_err(|e| OutputError::io(&opts.out, "cannot resolve", e))?;
     let file =
         absolute(campaign_file).map_err(|e| OutputError::io(campaign_file, "cannot resolve", e))?;
     let dir = out.join(SLURM_DIR);
     let logs = dir.join("logs");
-    std::fs::create_dir_all(&logs).map_err(|e| OutputError::io(&logs, "cannot create", e))?;
-    if !out.join(MANIFEST_FILE).exists() {
-        super::write_definition(c, &out)?;
-    }
     let mut head = String::from("#!/bin/bash\n");
     if let Some(p) = &opts.partition {
         head += &directive("partition", p)?;
@@ -108,6 +176,10 @@ pub fn write_scripts(
         quoted("campaign file path", &file.display().to_string())?,
         quoted("--out", &out.display().to_string())?,
     );
+    std::fs::create_dir_all(&logs).map_err(|e| OutputError::io(&logs, "cannot create", e))?;
+    if !out.join(MANIFEST_FILE).exists() {
+        super::write_definition(c, &out)?;
+    }
     let this = dir.join("array.sbatch").display().to_string();
     let array = format!(
         "{head}#SBATCH --job-name=geardyn-{name}\n#SBATCH --array=0-{last}\n#SBATCH --cpus-per-task={cpus}\n#SBATCH --output={logs_text}/array-%A_%a.out\n\
@@ -186,4 +258,38 @@ pub fn submit(s: &Scripts) -> Result<(String, String), SubmitError> {
     let dep = format!("--dependency=afterok:{array}");
     let merge = sbatch(&[&dep, &path(&s.merge)?])?;
     Ok((array, merge))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_slurm_time;
+
+    #[test]
+    fn slurm_times_are_sbatch_formats_with_fields_in_range() {
+        for ok in [
+            "30",
+            "30:00",
+            "02:00:00",
+            "48:00:00",
+            "1-0",
+            "1-12:30",
+            "2-23:59:59",
+        ] {
+            assert_eq!(check_slurm_time(ok), Ok(()), "{ok}");
+        }
+        for bad in [
+            "99:99:99",
+            "1:60",
+            "1-24",
+            "1-1:60:00",
+            "",
+            "-1",
+            "1:2:3:4",
+            "a",
+            "1--2",
+            "1e3",
+        ] {
+            assert!(check_slurm_time(bad).is_err(), "{bad}");
+        }
+    }
 }

@@ -19,13 +19,17 @@ pub struct Args {
     scenario: Option<PathBuf>,
     #[command(flatten)]
     set: SetArgs,
-    /// Timed repetitions of the standard run (the median is reported).
-    #[arg(long, default_value_t = 15)]
-    repeat: usize,
+    /// Timed repetitions of the standard run (the median is reported), 1 to 1000.
+    #[arg(long, default_value_t = 15, value_parser = clap::value_parser!(u16).range(1..=MAX_REPEAT))]
+    repeat: u16,
     /// Also time writing each output format (and all together) and report file sizes.
     #[arg(long)]
     formats: bool,
 }
+
+/// More repetitions than this measure nothing a median of fewer would not (and each keeps
+/// its timings in memory).
+const MAX_REPEAT: i64 = 1000;
 
 /// CPU time of this process so far, every thread, user and system [s]
 /// (CLOCK_PROCESS_CPUTIME_ID: nanosecond resolution, unlike /proc's 10 ms ticks).
@@ -58,9 +62,10 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let path = a.scenario.unwrap_or_else(reference_scenario);
     let compiled = load_model(&path, &a.set.set)?;
     let model = &compiled.model;
+    let repeat = usize::from(a.repeat);
     let _warm = geardyn::run::simulate(model)?;
     let mut last = None;
-    let (sim_s, sim_cpu_s) = timed(a.repeat, || {
+    let (sim_s, sim_cpu_s) = timed(repeat, || {
         last = Some(geardyn::run::simulate(model)?);
         Ok(())
     })?;
@@ -93,7 +98,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         a.repeat.max(1),
         1e3 * sim_cpu_s
     )?;
-    let baseline_s = isa_line(model, a.repeat)?.unwrap_or(sim_s);
+    let baseline_s = isa_line(model, repeat)?.unwrap_or(sim_s);
     let bare = rhs_time_s(model)?;
     // The evaluation is timed in baseline code, so its share is of the baseline run.
     outln!(
@@ -101,7 +106,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         100.0 * bare * m.rhs_evals as f64 / baseline_s
     )?;
     if a.formats {
-        bench_formats(&compiled, a.repeat.clamp(3, 15))?;
+        bench_formats(&compiled, repeat.clamp(3, 15))?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -78,6 +78,23 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// The error and its causes, each cause once: a typed error often prints its source in its
+/// own message (thiserror's `{0}` with `#[from]`), and `{:#}` would then print it twice.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if text.contains(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
+}
+
 /// Is this error (anywhere in its chain) a closed output pipe?
 pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
@@ -276,5 +293,26 @@ pub fn print_warnings(warnings: &[String]) {
     let mut err = std::io::stderr().lock();
     for w in warnings {
         let _ = writeln!(err, "warning: {w}");
+    }
+}
+
+#[cfg(test)]
+mod error_tests {
+    #[derive(Debug, thiserror::Error)]
+    #[error("invalid input\n{0}")]
+    struct Outer(#[from] Inner);
+    #[derive(Debug, thiserror::Error)]
+    #[error("--tasks: must be >= 1")]
+    struct Inner;
+
+    #[test]
+    fn a_cause_its_error_already_prints_is_not_printed_again() {
+        let e = anyhow::Error::from(Outer(Inner));
+        assert_eq!(
+            super::error_text(&e),
+            "invalid input\n--tasks: must be >= 1"
+        );
+        let e = anyhow::Error::from(Inner).context("spectrum");
+        assert_eq!(super::error_text(&e), "spectrum: --tasks: must be >= 1");
     }
 }

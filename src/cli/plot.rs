@@ -131,6 +131,10 @@ pub struct ContourArgs {
     /// About this many contour levels.
     #[arg(long, default_value_t = 10)]
     levels: usize,
+    /// The value of another axis to draw the map at, `AXIS=VALUE` (repeatable; needed for
+    /// every other axis with more than one value).
+    #[arg(long, value_name = "AXIS=VALUE")]
+    at: Vec<String>,
     #[command(flatten)]
     common: Common,
 }
@@ -232,20 +236,90 @@ fn campaign_tables(path: &std::path::Path) -> anyhow::Result<(PathBuf, Table, Ta
 }
 
 fn contour(a: ContourArgs) -> anyhow::Result<PathBuf> {
+    if a.x == a.y {
+        anyhow::bail!(
+            "--x and --y both name `{}`: a map needs two different axes",
+            a.x
+        );
+    }
     let (dir, table, summary) = campaign_tables(&a.campaign)?;
     let col = |n: &str| lookup([&table, &summary], &dir, n);
     let (x, y, z) = (col(&a.x)?, col(&a.y)?, col(&a.z)?);
-    let pts: Vec<(f64, f64, f64)> = (0..table.rows())
+    let (rows, at) = rows_at(&dir, &table, &a)?;
+    let pts: Vec<(f64, f64, f64)> = rows
+        .into_iter()
         .filter_map(|i| Some((x.f64(i)?, y.f64(i)?, z.f64(i).unwrap_or(f64::NAN))))
         .collect();
-    let title = a
-        .common
-        .title
-        .clone()
-        .unwrap_or_else(|| format!("{} over {} and {}", a.z, a.x, a.y));
+    let title = a.common.title.clone().unwrap_or_else(|| {
+        let at = if at.is_empty() {
+            String::new()
+        } else {
+            format!(" at {}", at.join(", "))
+        };
+        format!("{} over {} and {}{at}", a.z, a.x, a.y)
+    });
     let plot = ContourPlot::from_points(title, [a.x, a.y, a.z], &pts, a.levels)?;
     render(&a.common.out, a.common.size, &plot)?;
     Ok(a.common.out)
+}
+
+/// The rows of the map: those at the `--at` value of every other axis (each axis with more
+/// than one value must be given one), and the `axis = value` labels of the title.
+fn rows_at(
+    dir: &std::path::Path,
+    table: &Table,
+    a: &ContourArgs,
+) -> anyhow::Result<(Vec<usize>, Vec<String>)> {
+    let manifest = archive::read_manifest(dir)?;
+    let mut given: Vec<(&str, &str)> = Vec::new();
+    for s in &a.at {
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| anyhow::anyhow!("--at {s}: expected AXIS=VALUE"))?;
+        if !manifest.axes.iter().any(|ax| ax.name == k) || k == a.x || k == a.y {
+            anyhow::bail!("--at {s}: `{k}` is not one of the campaign's other axes");
+        }
+        given.push((k, v));
+    }
+    let mut rows: Vec<usize> = (0..table.rows()).collect();
+    let mut labels = Vec::new();
+    for ax in manifest
+        .axes
+        .iter()
+        .filter(|ax| ax.name != a.x && ax.name != a.y)
+    {
+        let Some(c) = table.column(&ax.name) else {
+            continue;
+        };
+        let mut values: Vec<String> = rows.iter().map(|&i| c.text(i)).collect();
+        values.sort();
+        values.dedup();
+        let pick = match given.iter().find(|(k, _)| *k == ax.name) {
+            Some((_, v)) => (*v).to_string(),
+            None if values.len() <= 1 => continue,
+            None => anyhow::bail!(
+                "the campaign's axis `{}` has {} values ({}): choose the map's with --at {}=VALUE",
+                ax.name,
+                values.len(),
+                values.join(", "),
+                ax.name
+            ),
+        };
+        let same = |i: usize| match (c.f64(i), pick.parse::<f64>()) {
+            (Some(v), Ok(p)) => (v - p).abs() <= 1e-9 * v.abs().max(1.0),
+            _ => c.text(i) == pick,
+        };
+        rows.retain(|&i| same(i));
+        if rows.is_empty() {
+            anyhow::bail!(
+                "--at {}={pick}: no run there (values: {})",
+                ax.name,
+                values.join(", ")
+            );
+        }
+        labels.push(format!("{} = {pick}", ax.name));
+    }
+    Ok((rows, labels))
 }
 
 fn spectrum(a: SpectrumArgs) -> anyhow::Result<PathBuf> {

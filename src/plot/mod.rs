@@ -26,8 +26,8 @@ pub fn ensure_font() -> Result<(), OutputError> {
     FONT.get_or_init(|| {
         let bytes: &'static [u8] = match std::env::var("GEARDYN_FONT") {
             Ok(path) if !path.is_empty() => Box::leak(
-                std::fs::read(&path)
-                    .map_err(|e| FontError::Unreadable(path, e.to_string()))?
+                read_font(std::path::Path::new(&path))
+                    .map_err(|e| FontError::Unreadable(path, e))?
                     .into_boxed_slice(),
             ),
             _ => EMBEDDED_FONT,
@@ -37,6 +37,30 @@ pub fn ensure_font() -> Result<(), OutputError> {
     })
     .clone()
     .map_err(|e| OutputError::Plot(e.to_string()))
+}
+
+/// A font file is a few megabytes (DejaVu Sans is 0.7 MB, a full CJK font about 20).
+const MAX_FONT_BYTES: u64 = 64 << 20;
+
+/// The font file's bytes: a regular file (a FIFO would block, /dev/zero never end) of at most
+/// `MAX_FONT_BYTES`, read no further than that even if it grows meanwhile.
+fn read_font(path: &std::path::Path) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    if meta.len() > MAX_FONT_BYTES {
+        return Err(format!(
+            "{} bytes: a font may be at most {MAX_FONT_BYTES}",
+            meta.len()
+        ));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_FONT_BYTES).read_to_end(&mut bytes))
+        .map_err(|e| e.to_string())?;
+    Ok(bytes)
 }
 
 /// Why the label font cannot be used (kept for every later figure of the process).
