@@ -370,10 +370,11 @@ fn kill_9_then_resume_gives_the_clean_archive() {
             .filter(|i| d.join(format!("runs/run_id=r{i:05}/summary.json")).exists())
             .count()
     };
-    let t0 = std::time::Instant::now();
-    while done(&killed) < 6 && t0.elapsed().as_secs() < 60 {
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
+    common::wait_until(
+        "6 complete runs",
+        std::time::Duration::from_secs(120),
+        || done(&killed) >= 6,
+    );
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let at_kill = done(&killed);

@@ -4,7 +4,7 @@
 
 use crate::common;
 
-use common::{TempDir, dong_dir, ok, refused, scenario_path, summary_text};
+use common::{TempDir, dong_dir, ok, refused, scenario_path, summary_text, wait_until};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -37,6 +37,20 @@ fn bounded<S: AsRef<std::ffi::OsStr>>(args: &[S], limit: Duration) -> Output {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
+}
+
+/// The generation folders (`NAME.gen-*`) of run folders in `dir`: one exists only while a run
+/// holds its folder's lock and writes.
+fn generations(dir: &Path) -> usize {
+    std::fs::read_dir(dir)
+        .map(|r| {
+            r.filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.file_name().to_string_lossy().contains(".gen-"))
+            })
+            .count()
+        })
+        .unwrap_or(0)
 }
 
 /// Every bad input here is refused before anything runs: 30 s is far more than any needs.
@@ -375,11 +389,13 @@ fn two_writers_on_one_run_folder() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let lock = t.join(".o.lock");
-    let t0 = Instant::now();
-    while !lock.exists() && t0.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    // Its generation folder exists only once it holds the lock (a lock file alone may not be
+    // locked yet).
+    wait_until(
+        "the first run's generation",
+        Duration::from_secs(60),
+        || generations(t.path()) > 0,
+    );
     let second = bounded(&run_args(&out, &["--formats", "parquet"]), QUICK);
     let err = refused(&second, "in use by another geardyn process");
     assert!(err.contains(&format!("pid {}", first.id())), "{err}");
@@ -413,23 +429,10 @@ fn a_rerun_replaces_the_whole_folder() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let gens = || {
-        std::fs::read_dir(t.path())
-            .unwrap()
-            .filter(|e| {
-                e.as_ref()
-                    .unwrap()
-                    .file_name()
-                    .to_string_lossy()
-                    .contains(".gen-")
-            })
-            .count()
-    };
-    let t0 = Instant::now();
-    while gens() == 0 && t0.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    std::thread::sleep(Duration::from_millis(100));
+    let gens = || generations(t.path());
+    wait_until("the rerun's generation", Duration::from_secs(60), || {
+        gens() > 0
+    });
     child.kill().unwrap();
     child.wait().unwrap();
     assert_eq!(
@@ -519,10 +522,12 @@ fn a_second_campaign_on_one_directory_is_refused() {
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
-    let t0 = Instant::now();
-    while !out.join("manifest.json").exists() && t0.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    // The manifest is written under the campaign lock, which is held until the end.
+    wait_until(
+        "the first campaign's manifest",
+        Duration::from_secs(60),
+        || out.join("manifest.json").exists(),
+    );
     let second = campaign_run(&file, &out, &[]);
     refused(&second, "in use by another geardyn process");
     assert!(first.wait().unwrap().success());
@@ -1450,4 +1455,34 @@ fn maps_name_their_third_axis_and_sizes_are_bounded() {
     .env("GEARDYN_FONT", "/dev/zero");
     let out = plot.output().unwrap();
     refused(&out, "GEARDYN_FONT=/dev/zero: not a regular file");
+}
+
+/// Class 10: a start that loses the race for a new campaign directory (the winner holds its
+/// lock and has written its definition, not yet its manifest) is told the directory is in use.
+#[test]
+fn a_lost_start_race_is_in_use() {
+    use geardyn::archive::dirs::{DirLock, LockMode};
+    let t = TempDir::new("start-race");
+    let file = common::write_campaign(t.path(), "c", SMALL);
+    let dir = t.join("dir");
+    std::fs::create_dir_all(dir.join("runs")).unwrap();
+    std::fs::create_dir_all(dir.join(".locks")).unwrap();
+    std::fs::copy(&file, dir.join("campaign.toml")).unwrap();
+    let winner = DirLock::acquire(
+        &dir.join(".geardyn.lock"),
+        LockMode::Exclusive,
+        "the winner",
+    )
+    .unwrap();
+    refused(
+        &campaign_run(&file, &dir, &[]),
+        "in use by another geardyn process",
+    );
+    drop(winner);
+    // A folder of someone else's files gets no lock file.
+    let foreign = t.join("mine");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("notes.txt"), "keep").unwrap();
+    refused(&campaign_run(&file, &foreign, &[]), "holds no campaign");
+    assert_eq!(std::fs::read_dir(&foreign).unwrap().count(), 1);
 }

@@ -292,10 +292,11 @@ fn killed_chain_resumes_to_the_uninterrupted_archive() {
             .filter(|i| d.join(format!("runs/run_id=r{i:05}/summary.json")).exists())
             .count()
     };
-    let t0 = std::time::Instant::now();
-    while done(&killed) < 10 && t0.elapsed().as_secs() < 60 {
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
+    common::wait_until(
+        "10 complete runs",
+        std::time::Duration::from_secs(120),
+        || done(&killed) >= 10,
+    );
     child.kill().unwrap(); // SIGKILL, mid-chain
     child.wait().unwrap();
     let at_kill = done(&killed);

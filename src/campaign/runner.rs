@@ -376,8 +376,8 @@ fn prepare_dir(
         )
         .into());
     }
-    let non_empty = std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_some());
-    if !sharded && non_empty {
+    // Checked before anything is created in it, so a wrong --out gets no lock file.
+    if !sharded && !only_a_campaign_in_the_making(dir) {
         return Err(ArchiveError::new(
             dir,
             ArchiveErrorKind::Mismatch,
@@ -385,17 +385,40 @@ fn prepare_dir(
         )
         .into());
     }
-    for sub in [RUNS_DIR, RUN_LOCKS_DIR] {
-        std::fs::create_dir_all(dir.join(sub))
-            .map_err(|e| OutputError::io(dir, "cannot create", e))?;
-    }
+    std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, "cannot create", e))?;
+    // Two starts race here: the loser is told the directory is in use.
     let lock = DirLock::acquire(
         &dir.join(LOCK_FILE),
         mode,
         &format!("campaign directory {}", dir.display()),
     )?;
+    if dir.join(MANIFEST_FILE).exists() {
+        // Prepared by another process between the check above and the lock.
+        let old = read_manifest(dir)?;
+        check_same_campaign(c, dir, &old)?;
+        return Ok((old, lock));
+    }
+    for sub in [RUNS_DIR, RUN_LOCKS_DIR] {
+        std::fs::create_dir_all(dir.join(sub))
+            .map_err(|e| OutputError::io(dir, "cannot create", e))?;
+    }
     let m = write_definition(c, dir)?;
     Ok((m, lock))
+}
+
+/// Is `dir` absent, empty, or what a campaign start leaves before its manifest (its lock,
+/// its definition, empty run folders)? Another start may be preparing it right now.
+fn only_a_campaign_in_the_making(dir: &Path) -> bool {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return true;
+    };
+    entries.flatten().all(|e| {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        let empty = || std::fs::read_dir(e.path()).is_ok_and(|mut d| d.next().is_none());
+        [LOCK_FILE, CAMPAIGN_FILE, BASE_FILE, RUN_LOCKS_DIR].contains(&name.as_ref())
+            || (name == RUNS_DIR && empty())
+    })
 }
 
 /// campaign.toml, base.toml and a fresh manifest (also what `campaign slurm` prepares).

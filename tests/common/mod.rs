@@ -282,3 +282,13 @@ pub fn png_size(path: &Path) -> (u32, u32) {
     let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
     (be(16), be(20))
 }
+
+/// Wait until `ready` holds (a state another process makes observable: a folder, a file), at
+/// most `limit` (a hang fails the test), never for a fixed time.
+pub fn wait_until(what: &str, limit: std::time::Duration, ready: impl Fn() -> bool) {
+    let t0 = std::time::Instant::now();
+    while !ready() {
+        assert!(t0.elapsed() < limit, "waited {limit:?} for {what}");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}

@@ -57,3 +57,33 @@ def wait_for_catalog(url, proc):
             if time.monotonic() > deadline:
                 raise
             time.sleep(0.5)
+
+
+def wait_for_port(port, proc):
+    """Until something accepts TCP connections on 127.0.0.1:`port` (the viewer listens), at
+    most SERVER_START_LIMIT_S; fails at once if `proc` exits."""
+    deadline = time.monotonic() + SERVER_START_LIMIT_S
+    while True:
+        if proc.poll() is not None:
+            raise AssertionError(f"exited ({proc.returncode}): {proc.stdout.read()}")
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=1):
+                return
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.1)
+
+
+def wait_until_stable(path, min_bytes, limit_s):
+    """Until `path` holds at least `min_bytes` and stops growing between two looks, at most
+    `limit_s`: a receiver has written what it was sent."""
+    deadline = time.monotonic() + limit_s
+    last = -1
+    while time.monotonic() < deadline:
+        size = path.stat().st_size if path.exists() else 0
+        if size >= min_bytes and size == last:
+            return
+        last = size
+        time.sleep(0.5)
+    raise AssertionError(f"{path}: {last} bytes after {limit_s} s")

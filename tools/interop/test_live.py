@@ -3,13 +3,12 @@
 the Parquet trajectory to the bit."""
 import os
 import signal
-import time
 
 import numpy as np
 import pyarrow.parquet as pq
 import rerun as rr
 
-from rerun_util import free_port, process_group, rerun_cli
+from rerun_util import free_port, process_group, rerun_cli, wait_for_port, wait_until_stable
 
 # The saving viewer flushes what it received within a second of the sender disconnecting.
 FLUSH_LIMIT_S = 30.0
@@ -19,15 +18,11 @@ def test_run_streams_to_a_viewer_and_still_writes_files(geardyn, tmp_path):
     port = free_port()
     live = tmp_path / "live.rrd"
     with process_group([rerun_cli(), "--port", str(port), "--save", str(live)], env=dict(os.environ, RERUN_ANALYTICS="0")) as viewer:
-        time.sleep(3)  # listening
-        assert viewer.poll() is None, viewer.stdout.read()
+        wait_for_port(port, viewer)
         out = tmp_path / "r"
         geardyn("run", "runs/dong2016/reference.toml", "--set", "solver.record_cycles=20", "--out", out,
                 "--connect", f"rerun+http://127.0.0.1:{port}/proxy")
-        deadline = time.monotonic() + FLUSH_LIMIT_S
-        while (not live.exists() or live.stat().st_size < 100_000) and time.monotonic() < deadline:
-            time.sleep(0.5)
-        time.sleep(2)
+        wait_until_stable(live, 100_000, FLUSH_LIMIT_S)
         os.killpg(viewer.pid, signal.SIGINT)
         viewer.wait(30)
     for f in ["trajectory.parquet", "run.mcap", "run.rrd", "summary.json"]:
