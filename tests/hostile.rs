@@ -850,10 +850,11 @@ fn spectra_of_bad_files_end_with_clear_errors() {
             "holds NaN at row 7",
         ),
         (
+            // A time column that is not the run's: every harmonic was read at 0 Hz.
             "tiny",
-            Box::new(|_, t| t * 1e-6),
+            Box::new(|_, t| t * 1e-3),
             Box::new(same),
-            "strongest other peaks",
+            "is not a whole number of the run's grid steps",
         ),
         (
             "nan-kv",
@@ -1485,4 +1486,87 @@ fn a_lost_start_race_is_in_use() {
     std::fs::write(foreign.join("notes.txt"), "keep").unwrap();
     refused(&campaign_run(&file, &foreign, &[]), "holds no campaign");
     assert_eq!(std::fs::read_dir(&foreign).unwrap().count(), 1);
+}
+
+/// Class 10: late or missing validation, wrong blame, links and a full stdout.
+#[test]
+fn late_checks_come_first_and_blame_the_right_field() {
+    let t = TempDir::new("late-checks");
+    let sp = common::example_path("spur_pair").display().to_string();
+    let quick = |a: &[&str]| bounded(&args(a), QUICK);
+    let err = refused(
+        &quick(&["modes", &sp, "--set", "solver.record_cycles=4000000000"]),
+        "exceeds",
+    );
+    assert!(
+        err.contains("solver.record_cycles"),
+        "blames record_cycles: {err}"
+    );
+    refused(
+        &quick(&[
+            "modes",
+            &sp,
+            "--set",
+            "meshes.m1.stiffness.model=\"table\"",
+            "--set",
+            "meshes.m1.stiffness.sigma=[-inf, inf]",
+            "--set",
+            "meshes.m1.stiffness.k_N_m=[1e8, 1e8]",
+        ]),
+        "positions must be finite",
+    );
+    refused(
+        &quick(&[
+            "sweep",
+            &sp,
+            "--speed",
+            "1000:2000:500",
+            "--set",
+            "operating.input_speed_rpm=5",
+            "--out",
+            t.join("s").to_str().unwrap(),
+        ]),
+        "--set operating.input_speed_rpm: the sweep sets the speed",
+    );
+    assert!(!t.join("s").exists());
+    refused(
+        &quick(&["ste", &sp, "--relief-sweep", "0:1e9:0.0001"]),
+        "--relief-sweep: relief sweep has",
+    );
+    let chain = format!(
+        "[campaign]\nname = \"c\"\nbase = {:?}\ncontinued_discard_cycles = 4000000000\n\
+         [[axis]]\nname = \"rpm\"\nkeys = [\"operating.input_speed_rpm\"]\nvalues = [1000.0, 2000.0]\ncontinuation = \"up\"\n",
+        sp
+    );
+    let file = t.join("chain.toml");
+    std::fs::write(&file, chain).unwrap();
+    refused(
+        &campaign_run(&file, &t.join("c"), &[]),
+        "campaign.continued_discard_cycles",
+    );
+    // A campaign's own folders are never written through a link.
+    let small = common::write_campaign(t.path(), "small", SMALL);
+    let dir = t.join("dir");
+    ok(&campaign_run(&small, &dir, &[]));
+    let elsewhere = t.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    std::fs::rename(dir.join(".locks"), t.join("old-locks")).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, dir.join(".locks")).unwrap();
+    refused(&campaign_run(&small, &dir, &[]), "is a symbolic link");
+    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+    // A report that cannot be written costs a complete run nothing.
+    let out = t.join("run");
+    let status = Command::new(env!("CARGO_BIN_EXE_geardyn"))
+        .args(run_args(&out, &["--formats", "none"]))
+        .stdout(std::fs::File::create("/dev/full").unwrap())
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    assert!(String::from_utf8_lossy(&status.stderr).contains("the run is complete in"));
+    assert!(geardyn::archive::read_run_summary(&out).unwrap().is_some());
 }

@@ -374,6 +374,17 @@ fn chain_discard(
         continued.unwrap_or(s.discard_cycles),
         "campaign.continued_discard_cycles",
     )?;
+    // The same bound as a scenario's discard_cycles + record_cycles.
+    let most = crate::scenario::PLAUSIBLE.cycles;
+    if continued.saturating_add(s.record_cycles) > most {
+        return Err(InputErrors(vec![map.error_at(
+            "campaign.continued_discard_cycles",
+            format!(
+                "{continued} (rounded to whole excitation periods) + record_cycles {} exceeds {most} cycles",
+                s.record_cycles
+            ),
+        )]));
+    }
     Ok(ChainDiscard {
         period_cycles,
         record_cycles: s.record_cycles,
@@ -520,6 +531,18 @@ fn check_keys(
         ));
     }
     let mut errors = Vec::new();
+    for o in constant {
+        let key = o.key();
+        if let Some(axis) = axes.iter().find(|a| a.keys.contains(&key)) {
+            errors.push(map.error_at(
+                "set",
+                format!(
+                    "`{key}` is set here and by axis `{}`: the axis would override it at every run; remove one",
+                    axis.name
+                ),
+            ));
+        }
+    }
     for (i, axis) in axes.iter().enumerate() {
         let sets: Vec<Override> = axis
             .keys

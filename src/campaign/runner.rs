@@ -350,6 +350,17 @@ fn prepare_dir(
     } else {
         LockMode::Exclusive
     };
+    // geardyn writes below these itself: through a link it would write somewhere else.
+    for sub in [RUNS_DIR, RUN_LOCKS_DIR, RECORDINGS_DIR] {
+        if dirs::is_symlink(&dir.join(sub)) {
+            return Err(ArchiveError::new(
+                &dir.join(sub),
+                ArchiveErrorKind::Mismatch,
+                "is a symbolic link: geardyn writes its own folders only, not through links",
+            )
+            .into());
+        }
+    }
     if dir.join(MANIFEST_FILE).exists() {
         let lock = DirLock::acquire(
             &dir.join(LOCK_FILE),
@@ -650,6 +661,12 @@ fn link_recording(dir: &Path, run_dir: &Path, run_id: &str) -> Result<(), Output
     let _ = std::fs::remove_file(&dest);
     if !src.exists() {
         return Ok(());
+    }
+    if dirs::is_symlink(&links) {
+        return Err(OutputError::new(
+            &links,
+            "is a symbolic link: geardyn writes its own folders only, not through links",
+        ));
     }
     std::fs::create_dir_all(&links).map_err(|e| OutputError::io(&links, "cannot create", e))?;
     std::fs::hard_link(&src, &dest)

@@ -331,7 +331,12 @@ fn spectrum(a: SpectrumArgs) -> anyhow::Result<PathBuf> {
         SPECTRUM_BAND_MESH_HARMONICS * excitation.mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max)
     });
     if !(max_hz > 0.0 && max_hz.is_finite()) {
-        anyhow::bail!("--max-hz must be a positive number, got {max_hz}");
+        match a.max_hz {
+            Some(_) => anyhow::bail!("--max-hz must be a positive number, got {max_hz}"),
+            None => anyhow::bail!(
+                "the run's mesh frequencies give no band to draw ({max_hz} Hz): give --max-hz"
+            ),
+        }
     }
     let title = a.common.title.clone().unwrap_or_else(|| {
         format!(

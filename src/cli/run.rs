@@ -65,8 +65,28 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         ..Default::default()
     };
     let summary = run_in_folder(&compiled, &out, &opts)?;
-    let metrics = summary.metrics.unwrap_or_default();
-    let facts = summary.facts;
+    // The run is complete on disk: a report that cannot be written (a full or closed stdout)
+    // costs it nothing.
+    match report(&compiled, &summary, &formats, &out) {
+        Err(e) if !super::is_broken_pipe(&e) => geardyn::errln!(
+            "warning: the run is complete in {}, but its report could not be written: {}",
+            out.display(),
+            super::error_text(&e)
+        ),
+        _ => {}
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The run's report on stdout: steps, start, mesh table, qualifiers, files.
+fn report(
+    compiled: &geardyn::model::Compiled,
+    summary: &geardyn::archive::RunSummary,
+    formats: &[geardyn::archive::format::Format],
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    let metrics = summary.metrics.clone().unwrap_or_default();
+    let facts = summary.facts.clone();
     outln!(
         "{}: {} steps, {} rhs evaluations, {:.1} ms",
         compiled.provenance.name,
@@ -86,7 +106,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     }
     files.push(geardyn::archive::names::SUMMARY_FILE);
     outln!("wrote {} in {}", files.join(", "), out.display())?;
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 /// What qualifies the run's numbers: its response class, the auto record, the Lyapunov

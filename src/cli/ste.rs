@@ -106,7 +106,16 @@ fn select_mesh<'a>(model: &'a Model, id: Option<&str>) -> anyhow::Result<&'a Mes
         })
 }
 
+/// The default relief sweep's points: 0 to twice the static deflection by 0.1 um, or by a
+/// thousandth of that where it is longer (high loads), so it stays far inside the bound.
+const DEFAULT_SWEEP_POINTS: f64 = 1000.0;
+
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
+    // A bad --relief-sweep is refused before the scenario is compiled or any STE computed.
+    let given = a.relief_sweep.as_deref().map(parse_sweep).transpose()?;
+    if let Some(r) = given {
+        geardyn::gear::ste::sweep_points(r).map_err(|e| anyhow::anyhow!("--relief-sweep: {e}"))?;
+    }
     let compiled = a.scenario.load()?;
     super::print_warnings(&compiled.model.warnings);
     let m = select_mesh(&compiled.model, a.mesh.as_deref())?;
@@ -134,10 +143,10 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         outln!("STE with the scenario's: {}", describe(&own))?;
     }
     let family = ReliefFamily::of_mesh(&mesh).unwrap_or_else(|| ReliefFamily::long_tips(mesh.eps));
-    let range = match &a.relief_sweep {
-        Some(s) => parse_sweep(s)?,
-        None => (0.0, 2.0 * f / k_mean, 0.1e-6),
-    };
+    let range = given.unwrap_or_else(|| {
+        let to_m = 2.0 * f / k_mean;
+        (0.0, to_m, (to_m / DEFAULT_SWEEP_POINTS).max(0.1e-6))
+    });
     let s = sweep(&bare, &family, f, range)?;
     outln!(
         "relief sweep: {}, {} to {} um by {} um ({} points)",

@@ -169,6 +169,15 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         Campaign::from_str(&text, &origin, Path::new("."))
             .map_err(|e| anyhow::anyhow!("invalid sweep\n{e}"))
     };
+    if a.set
+        .set
+        .iter()
+        .any(|o| o.key() == "operating.input_speed_rpm")
+    {
+        anyhow::bail!(
+            "--set operating.input_speed_rpm: the sweep sets the speed of every run (--speed)"
+        );
+    }
     let mut c = load(None)?;
     if let Some(periods) = a.record_periods {
         if a.set.set.iter().any(|o| o.key() == RECORD_KEY) {

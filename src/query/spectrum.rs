@@ -62,6 +62,59 @@ fn facts_of(path: &Path, stored: Option<RunFacts>) -> Result<RunFacts, Error> {
         })
 }
 
+/// The facts must describe a run (positive, finite frequencies and steps; forged ones gave
+/// "order NaN" and negative frequencies), and the time column must be the run's: its step a
+/// whole number of grid steps (every K-th step kept), its window at least one period of
+/// every mesh (a time column scaled by 1e-3 read the mean as every harmonic, at 0 Hz).
+fn check_time_base(
+    path: &Path,
+    dt: f64,
+    n: usize,
+    stored: Option<RunFacts>,
+) -> Result<RunFacts, Error> {
+    let f = facts_of(path, stored)?;
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if !positive(f.grid_step_s)
+        || !positive(f.input_shaft_hz)
+        || !positive(f.reference_period_s)
+        || !f.meshes.iter().all(|m| positive(m.mesh_hz))
+    {
+        return Err(ArchiveError::invalid(
+            path,
+            "its run facts (geardyn.run_facts) hold a frequency or step that is not a positive number: not a geardyn run",
+        )
+        .into());
+    }
+    // Grid steps are computed, not stored: 1e-6 of a step is far above their round-off.
+    let every = dt / f.grid_step_s;
+    if every < 0.5 || (every - every.round()).abs() > 1e-6 * every {
+        return Err(ArchiveError::invalid(
+            path,
+            format!(
+                "its time step {dt:.6e} s is not a whole number of the run's grid steps ({:.6e} s): the time column is not the run's",
+                f.grid_step_s
+            ),
+        )
+        .into());
+    }
+    let window_s = dt * (n - 1) as f64;
+    let slowest_hz = f
+        .meshes
+        .iter()
+        .map(|m| m.mesh_hz)
+        .fold(f64::INFINITY, f64::min);
+    if window_s * slowest_hz < 1.0 {
+        return Err(ArchiveError::invalid(
+            path,
+            format!(
+                "its window of {window_s:.6e} s is shorter than one period of the slowest mesh ({slowest_hz:.4} Hz): no line can be read"
+            ),
+        )
+        .into());
+    }
+    Ok(f)
+}
+
 /// The time step of a uniform, increasing grid, or why there is none.
 fn uniform_step(path: &Path, t: &[f64]) -> Result<f64, ArchiveError> {
     let n = t.len();
@@ -142,7 +195,7 @@ pub fn spectrum(run: &Path, opts: &Options) -> Result<SpectrumReport, Error> {
             opts.segments
         )));
     }
-    let exc = Excitation::from_facts(&facts_of(&path, data.facts.clone())?);
+    let exc = Excitation::from_facts(&check_time_base(&path, dt, n, data.facts.clone())?);
     let spectra: Vec<Spectrum> = data
         .values
         .iter()

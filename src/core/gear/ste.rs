@@ -90,12 +90,9 @@ pub enum SweepError {
 }
 
 /// Sweep the family's amount over [from, to] by step under `force_n`, then refine the minimum.
-pub fn sweep(
-    mesh: &PairMesh,
-    family: &ReliefFamily,
-    force_n: f64,
-    (from_m, to_m, step_m): (f64, f64, f64),
-) -> Result<ReliefSweep, SweepError> {
+/// The number of amounts of a relief sweep FROM:TO:STEP [m], if it is one: 0 <= FROM < TO,
+/// STEP > 0, at most `MAX_SWEEP_POINTS` (checked before any STE is computed).
+pub fn sweep_points((from_m, to_m, step_m): (f64, f64, f64)) -> Result<usize, SweepError> {
     if !(from_m >= 0.0 && to_m > from_m && step_m > 0.0 && from_m.is_finite() && to_m.is_finite()) {
         return Err(SweepError::Range {
             from_m,
@@ -107,10 +104,18 @@ pub fn sweep(
     if n.is_nan() || n > MAX_SWEEP_POINTS as f64 {
         return Err(SweepError::TooMany(n as usize));
     }
+    Ok(n as usize)
+}
+
+pub fn sweep(
+    mesh: &PairMesh,
+    family: &ReliefFamily,
+    force_n: f64,
+    (from_m, to_m, step_m): (f64, f64, f64),
+) -> Result<ReliefSweep, SweepError> {
+    let n = sweep_points((from_m, to_m, step_m))?;
     let p2p = |a: f64| family.apply(mesh, a).ste(force_n).peak_to_peak_m;
-    let amounts_m: Vec<f64> = (0..n as usize)
-        .map(|k| from_m + k as f64 * step_m)
-        .collect();
+    let amounts_m: Vec<f64> = (0..n).map(|k| from_m + k as f64 * step_m).collect();
     let values: Vec<f64> = amounts_m.iter().map(|a| p2p(*a)).collect();
     let best = values
         .iter()

@@ -841,6 +841,13 @@ fn table_values<'a>(
 
 /// Nodes must ascend strictly (NaN never ascends).
 fn check_ascending(c: &mut Checker, path: &str, sigma: &[f64]) -> Option<()> {
+    if let Some(i) = sigma.iter().position(|x| !x.is_finite()) {
+        c.fail(
+            path,
+            format!("position {i} is {}: positions must be finite", sigma[i]),
+        );
+        return None;
+    }
     let Some(w) = sigma
         .windows(2)
         .position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))

@@ -306,8 +306,13 @@ fn check_solver(c: &mut Checker, sc: &Scenario) {
     }
     match s.discard_cycles.checked_add(s.record_cycles) {
         Some(n) if n <= p.cycles => {}
+        // The larger of the two is the one to blame.
         _ => c.fail(
-            "solver.discard_cycles",
+            if s.record_cycles > s.discard_cycles {
+                "solver.record_cycles"
+            } else {
+                "solver.discard_cycles"
+            },
             format!(
                 "discard_cycles + record_cycles = {} + {} exceeds {} cycles",
                 s.discard_cycles, s.record_cycles, p.cycles
