@@ -192,12 +192,33 @@ pub fn write_run(
             rows_written: rows,
             every: opts.every.max(1),
             precision: opts.precision,
+            crc32: checksums(dir, &opts.formats)?,
         }),
         metrics: Some(metrics),
         chain,
     };
     summary.write(dir)?;
     Ok(summary)
+}
+
+/// The CRC-32 of every trajectory file and the section file written (the sinks have closed
+/// them).
+fn checksums(
+    dir: &Path,
+    formats: &[Format],
+) -> Result<indexmap::IndexMap<String, String>, OutputError> {
+    let section = Some(SECTION_FILE).filter(|s| dir.join(s).is_file());
+    formats
+        .iter()
+        .map(|f| f.file_name())
+        .chain(section)
+        .map(|name| {
+            let path = dir.join(name);
+            let crc = crate::archive::checksum::crc32_of(&path)
+                .map_err(|e| OutputError::io(&path, "cannot read back", e))?;
+            Ok((name.to_string(), crc))
+        })
+        .collect()
 }
 
 /// One sink per format asked for, each creating its file in `dir`.

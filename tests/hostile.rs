@@ -656,10 +656,11 @@ fn a_changed_output_or_a_forged_manifest_is_refused_on_resume() {
     let fp = v["fingerprint"].as_str().unwrap();
     std::fs::write(&m, text.replace(fp, "00")).unwrap();
     refused(&campaign_run(&file, &dir, &[]), "not 64 hex digits");
-    refused(
-        &bounded(&args(&["campaign", "merge", dir.to_str().unwrap()]), QUICK),
-        "not 64 hex digits",
-    );
+    // merge makes it again from the definition (which every run is checked against).
+    let merged = bounded(&args(&["campaign", "merge", dir.to_str().unwrap()]), QUICK);
+    ok(&merged);
+    assert!(String::from_utf8_lossy(&merged.stderr).contains("not 64 hex digits"));
+    ok(&campaign_run(&file, &dir, &[]));
 }
 
 #[test]
@@ -1569,4 +1570,63 @@ fn late_checks_come_first_and_blame_the_right_field() {
     );
     assert!(String::from_utf8_lossy(&status.stderr).contains("the run is complete in"));
     assert!(geardyn::archive::read_run_summary(&out).unwrap().is_some());
+}
+
+/// Class 10: a run records the CRC-32 of every file it writes, and a reader refuses a damaged
+/// one by name (one flipped byte read as garbage before).
+#[test]
+fn a_damaged_trajectory_is_refused_by_its_checksum() {
+    let t = TempDir::new("crc");
+    let run = t.join("run");
+    ok(&bounded(
+        &run_args(&run, &["--formats", "parquet"]),
+        Duration::from_secs(60),
+    ));
+    ok(&bounded(
+        &args(&["query", "spectrum", run.to_str().unwrap()]),
+        QUICK,
+    ));
+    let path = run.join("trajectory.parquet");
+    let mut bytes = std::fs::read(&path).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0xff;
+    std::fs::write(&path, bytes).unwrap();
+    refused(
+        &bounded(&args(&["query", "spectrum", run.to_str().unwrap()]), QUICK),
+        "damaged: its CRC-32 is",
+    );
+}
+
+/// Class 10: a damaged or missing manifest.json does not wedge an intact campaign: status and
+/// run say how to rebuild it, and merge rebuilds it from campaign.toml, base.toml and the runs.
+#[test]
+fn merge_rebuilds_a_lost_manifest() {
+    let t = TempDir::new("manifest");
+    let (file, dir) = small_campaign_done(&t);
+    let before = summary_text(&dir);
+    let manifest = dir.join("manifest.json");
+    for damage in ["{garbage", ""] {
+        if damage.is_empty() {
+            std::fs::remove_file(&manifest).unwrap();
+        } else {
+            std::fs::write(&manifest, damage).unwrap();
+        }
+        let hint = if damage.is_empty() {
+            refused(
+                &campaign_run(&file, &dir, &[]),
+                "campaign merge` rebuilds it",
+            )
+        } else {
+            refused(
+                &bounded(&args(&["campaign", "status", dir.to_str().unwrap()]), QUICK),
+                "campaign merge` rebuilds it",
+            )
+        };
+        assert!(hint.contains("manifest"), "{hint}");
+        let merged = bounded(&args(&["campaign", "merge", dir.to_str().unwrap()]), QUICK);
+        ok(&merged);
+        assert!(String::from_utf8_lossy(&merged.stderr).contains("manifest.json was rebuilt"));
+        assert_eq!(summary_text(&dir), before);
+        ok(&campaign_run(&file, &dir, &[]));
+    }
 }

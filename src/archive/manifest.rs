@@ -153,7 +153,12 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, ArchiveError> {
         }
     })?;
     let m: Manifest = serde_json::from_slice(&bytes)
-        .map_err(|e| ArchiveError::invalid(&path, format!("not a geardyn manifest: {e}")))?;
+        .map_err(|e| {
+            ArchiveError::invalid(
+                &path,
+                format!("not a geardyn manifest: {e} (`geardyn campaign merge` rebuilds it from campaign.toml, base.toml and the runs)"),
+            )
+        })?;
     let hex = |s: &str| s.len() == FINGERPRINT_HEX_LEN && s.bytes().all(|b| b.is_ascii_hexdigit());
     if !hex(&m.fingerprint) || !hex(&m.base_fingerprint) {
         return Err(ArchiveError::invalid(

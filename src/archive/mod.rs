@@ -4,6 +4,7 @@
 
 pub mod atomic;
 pub mod chain_state;
+pub mod checksum;
 pub mod dirs;
 pub mod format;
 pub mod manifest;

@@ -218,6 +218,10 @@ pub struct OutputInfo {
     pub rows_written: u64,
     pub every: u32,
     pub precision: crate::archive::format::Precision,
+    /// CRC-32 (IEEE, hex) of each file as written: readers verify it, so a damaged file is an
+    /// error, not garbage (parquet-rs 58 writes no page checksums of its own).
+    #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
+    pub crc32: IndexMap<String, String>,
 }
 
 /// The record.

@@ -61,6 +61,7 @@ pub fn read_section(run_dir: &Path) -> Result<Option<Table>, ArchiveError> {
     if !path.is_file() {
         return Ok(None);
     }
+    super::checksum::verify(&path)?;
     let table = read_table(&path)?;
     if table.rows() > MAX_RUN_SECTION_ROWS {
         return Err(ArchiveError::invalid(

@@ -204,6 +204,7 @@ pub fn trajectory_path(run: &Path) -> Result<PathBuf, ArchiveError> {
             "no trajectory here (run with --formats parquet to write one)",
         ));
     }
+    super::checksum::verify(&p)?;
     Ok(p)
 }
 

@@ -26,6 +26,7 @@ pub use definition::{
     spaced,
 };
 pub use runner::{
-    CampaignOptions, CampaignReport, merge, read_archive, run_campaign, status, write_definition,
+    CampaignOptions, CampaignReport, Merged, merge, read_archive, run_campaign, status,
+    write_definition,
 };
 pub use shard::Shard;

@@ -389,12 +389,12 @@ fn prepare_dir(
     }
     // Checked before anything is created in it, so a wrong --out gets no lock file.
     if !sharded && !only_a_campaign_in_the_making(dir) {
-        return Err(ArchiveError::new(
-            dir,
-            ArchiveErrorKind::Mismatch,
-            "exists, is not empty and holds no campaign; choose another --out",
-        )
-        .into());
+        let why = if dir.join(CAMPAIGN_FILE).is_file() {
+            "holds a campaign's runs but no manifest.json: `geardyn campaign merge` rebuilds it"
+        } else {
+            "exists, is not empty and holds no campaign; choose another --out"
+        };
+        return Err(ArchiveError::new(dir, ArchiveErrorKind::Mismatch, why).into());
     }
     std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, "cannot create", e))?;
     // Two starts race here: the loser is told the directory is in use.
@@ -714,21 +714,69 @@ fn finalize(
 
 /// Build summary.parquet and manifest.json from the per-run results of every shard.
 /// Returns the counts and the ids of the runs still missing.
-pub fn merge(dir: &Path) -> Result<(StatusCounts, Vec<String>), Error> {
+pub fn merge(dir: &Path) -> Result<Merged, Error> {
     // A directory that is no campaign is refused before anything is made in it (a lock file
-    // in `/` or `/etc`).
-    read_archive(dir)?;
+    // in `/` or `/etc`): it needs its definition, and a manifest or run folders.
+    if !dir.join(CAMPAIGN_FILE).is_file() {
+        read_archive(dir)?;
+    }
+    let c = Campaign::load_archived(dir)?;
+    let rebuild = match read_manifest(dir) {
+        Ok(_) => None,
+        Err(_) if !dir.join(RUNS_DIR).is_dir() => {
+            read_archive(dir)?;
+            None
+        }
+        Err(e) => Some(e.to_string()),
+    };
     let _lock = DirLock::acquire(
         &dir.join(LOCK_FILE),
         LockMode::Shared,
         &format!("campaign directory {}", dir.display()),
     )?;
-    let (m, c) = read_archive(dir)?;
+    let m = match &rebuild {
+        None => read_archive(dir)?.0,
+        Some(_) => rebuilt_manifest(&c, dir),
+    };
     let states: Vec<(&RunPoint, RunState)> =
         c.points.iter().map(|p| (p, state(&c, dir, p))).collect();
     let missing = missing_ids(&states);
     let counts = finalize(&c, dir, m, &states)?;
-    Ok((counts, missing))
+    Ok(Merged {
+        counts,
+        missing,
+        rebuilt_manifest: rebuild,
+    })
+}
+
+/// What `merge` did.
+pub struct Merged {
+    pub counts: StatusCounts,
+    /// Run ids not complete.
+    pub missing: Vec<String>,
+    /// Why the manifest was rebuilt from campaign.toml, base.toml and the runs (it was missing
+    /// or unreadable), if it was.
+    pub rebuilt_manifest: Option<String>,
+}
+
+/// A manifest made again from the definition, with the output settings the complete runs
+/// were written with (they may differ from campaign.toml's: `--formats` overrides them).
+fn rebuilt_manifest(c: &Campaign, dir: &Path) -> Manifest {
+    let mut m = new_manifest(c);
+    let written = c.points.iter().find_map(|p| {
+        crate::archive::read_run_summary(&c.run_dir(dir, p))
+            .ok()??
+            .output
+    });
+    if let Some(o) = written {
+        m.output.formats = Format::ALL
+            .into_iter()
+            .filter(|f| o.files.iter().any(|n| n == f.file_name()))
+            .collect();
+        m.output.every = o.every;
+        m.output.precision = o.precision;
+    }
+    m
 }
 
 fn missing_ids(states: &[(&RunPoint, RunState)]) -> Vec<String> {

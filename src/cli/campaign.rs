@@ -289,7 +289,16 @@ fn status(a: StatusArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn merge(a: StatusArgs) -> anyhow::Result<ExitCode> {
-    let (counts, missing) = campaign::merge(&a.dir)?;
+    let campaign::Merged {
+        counts,
+        missing,
+        rebuilt_manifest,
+    } = campaign::merge(&a.dir)?;
+    if let Some(why) = rebuilt_manifest {
+        geardyn::errln!(
+            "note: manifest.json was rebuilt from campaign.toml, base.toml and the runs ({why})"
+        );
+    }
     outln!(
         "merged {}: {} ok, {} failed, {} missing; wrote {}/summary.parquet",
         a.dir.display(),
