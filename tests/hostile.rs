@@ -1630,3 +1630,100 @@ fn merge_rebuilds_a_lost_manifest() {
         ok(&campaign_run(&file, &dir, &[]));
     }
 }
+
+/// `f` applied to summary.parquet's one batch, written back in place (metadata kept).
+fn forge_summary(
+    dir: &Path,
+    f: impl Fn(arrow::record_batch::RecordBatch) -> arrow::record_batch::RecordBatch,
+) {
+    let path = dir.join("summary.parquet");
+    let file = std::fs::File::open(&path).unwrap();
+    let builder =
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
+    let batches: Vec<_> = builder.build().unwrap().map(|b| b.unwrap()).collect();
+    let batch = arrow::compute::concat_batches(&batches[0].schema(), &batches).unwrap();
+    let forged = f(batch);
+    let mut w = parquet::arrow::ArrowWriter::try_new(
+        std::fs::File::create(&path).unwrap(),
+        forged.schema(),
+        None,
+    )
+    .unwrap();
+    w.write(&forged).unwrap();
+    w.close().unwrap();
+}
+
+/// Class 10: a forged summary table is refused, not coerced (text read as empty, NaN skipped
+/// by the optimum, a row listed twice), and a query over two campaigns says whose run the
+/// optimum is.
+#[test]
+fn forged_summary_tables_are_refused_and_optima_name_their_campaign() {
+    use arrow::record_batch::RecordBatch;
+    use std::sync::Arc;
+    let t = TempDir::new("forged-summary");
+    let (_, dir) = small_campaign_done(&t);
+    let query = |dirs: &[&Path]| {
+        let mut a = args(&["query", "peak-kv"]);
+        a.extend(dirs.iter().map(|d| d.as_os_str().to_owned()));
+        bounded(&a, QUICK)
+    };
+    let other = t.join("other");
+    let text = SMALL
+        .replace("name = \"small\"", "name = \"other\"")
+        .replace("[0.0, 6.0]\n[output]", "[0.0, 8.0]\n[output]");
+    let file = common::write_campaign(t.path(), "o", &text);
+    ok(&campaign_run(&file, &other, &[]));
+    let both = ok(&query(&[&dir, &other]));
+    assert!(
+        both.contains("optimum stage 1: run r0000") && both.contains(" of "),
+        "{both}"
+    );
+    let pristine = std::fs::read(dir.join("summary.parquet")).unwrap();
+    type Forgery = Box<dyn Fn(RecordBatch) -> RecordBatch>;
+    let forgeries: Vec<(&str, Forgery)> = vec![
+        (
+            "is listed twice",
+            Box::new(|b: RecordBatch| {
+                arrow::compute::concat_batches(&b.schema(), &[b.clone(), b]).unwrap()
+            }),
+        ),
+        (
+            "is missing or not a number",
+            Box::new(|b: RecordBatch| {
+                let k = b.schema().index_of("m1_peak_kv").unwrap();
+                let mut cols = b.columns().to_vec();
+                cols[k] =
+                    arrow::compute::cast(&cols[k], &arrow::datatypes::DataType::Utf8).unwrap();
+                let mut fields: Vec<arrow::datatypes::Field> = b
+                    .schema()
+                    .fields()
+                    .iter()
+                    .map(|f| f.as_ref().clone())
+                    .collect();
+                fields[k] = arrow::datatypes::Field::new(
+                    "m1_peak_kv",
+                    arrow::datatypes::DataType::Utf8,
+                    true,
+                );
+                RecordBatch::try_new(Arc::new(arrow::datatypes::Schema::new(fields)), cols).unwrap()
+            }),
+        ),
+        (
+            "of an ok run is",
+            Box::new(|b: RecordBatch| {
+                let k = b.schema().index_of("m1_peak_kv").unwrap();
+                let mut cols = b.columns().to_vec();
+                cols[k] = Arc::new(arrow::array::Float64Array::from(vec![
+                    f64::NAN;
+                    b.num_rows()
+                ]));
+                RecordBatch::try_new(b.schema(), cols).unwrap()
+            }),
+        ),
+    ];
+    for (why, f) in forgeries {
+        std::fs::write(dir.join("summary.parquet"), &pristine).unwrap();
+        forge_summary(&dir, f);
+        refused(&query(&[&dir]), why);
+    }
+}

@@ -105,6 +105,7 @@ fn campaign_records(dir: &Path, opts: &Options) -> Result<Vec<Record>, Error> {
             .ok_or_else(|| ArchiveError::invalid(&summary, format!("no column `{n}`")))
     };
     let (ids, status) = (col(crate::vocab::RUN_ID)?, col(crate::vocab::STATUS)?);
+    check_summary(&summary, &table, &manifest, opts.stat)?;
     let mesh_ids: Vec<String> = manifest.meshes.iter().map(|m| m.id.clone()).collect();
     let mut out = Vec::new();
     for i in 0..table.rows() {
@@ -153,6 +154,51 @@ fn campaign_records(dir: &Path, opts: &Options) -> Result<Vec<Record>, Error> {
         });
     }
     Ok(out)
+}
+
+/// summary.parquet is what geardyn writes, or refused (readers coerced a forged one silently:
+/// text became empty, NaN was skipped by the optimum, a duplicated row was listed twice): run
+/// ids and statuses are text, run ids unique, statuses `ok` or `failed`, and every peak of an
+/// ok run a finite number.
+fn check_summary(
+    path: &Path,
+    table: &Table,
+    manifest: &archive::Manifest,
+    stat: PeakStat,
+) -> Result<(), ArchiveError> {
+    let bad = |m: String| ArchiveError::invalid(path, format!("not a geardyn summary: {m}"));
+    let text = |name: &str| match table.column(name) {
+        Some(Column::Str(v)) => Ok(v),
+        _ => Err(bad(format!("column `{name}` is not text"))),
+    };
+    let (ids, status) = (text(crate::vocab::RUN_ID)?, text(crate::vocab::STATUS)?);
+    let mut seen = std::collections::HashSet::new();
+    for (i, id) in ids.iter().enumerate() {
+        let id = id.as_deref().unwrap_or("");
+        if !seen.insert(id) {
+            return Err(bad(format!(
+                "row {i}: run `{}` is listed twice",
+                id.escape_debug()
+            )));
+        }
+    }
+    for m in &manifest.meshes {
+        let name = stat.mesh_column(&m.id).name();
+        let Some(Column::F64(peaks)) = table.column(&name) else {
+            return Err(bad(format!("column `{name}` is missing or not a number")));
+        };
+        for (i, (st, p)) in status.iter().zip(peaks).enumerate() {
+            let ok = match st.as_deref() {
+                Some(s) if s == RunStatus::Ok.as_str() => true,
+                Some(s) if s == RunStatus::Failed.as_str() => false,
+                other => return Err(bad(format!("row {i}: status {other:?}"))),
+            };
+            if ok && !p.is_some_and(f64::is_finite) {
+                return Err(bad(format!("row {i}: `{name}` of an ok run is {p:?}")));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Whether to recompute the peaks from the trajectories: only the record's peak can be.
@@ -436,8 +482,14 @@ fn optimum_notes(records: &[Record], stat: PeakStat) -> Vec<String> {
                 Some((k, why)) => format!(" [{}: {why}]", k.name()),
                 None => String::new(),
             };
+            // Over several campaigns, say whose run it is.
+            let of = if records.iter().any(|o| o.source != r.source) {
+                format!(" of {}", r.source)
+            } else {
+                String::new()
+            };
             notes.push(format!(
-                "optimum stage {s}: run {} ({}): {which} {peak:.4} ({}){sample}",
+                "optimum stage {s}: run {}{of} ({}): {which} {peak:.4} ({}){sample}",
                 r.run_id,
                 if params.is_empty() {
                     r.source.clone()
