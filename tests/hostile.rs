@@ -400,6 +400,10 @@ fn two_writers_on_one_run_folder() {
     let err = refused(&second, "in use by another geardyn process");
     assert!(err.contains(&format!("pid {}", first.id())), "{err}");
     assert!(first.wait().unwrap().success());
+    assert!(
+        !t.join(".o.lock").exists(),
+        "a finished run leaves no lock file"
+    );
     let s = geardyn::archive::read_run_summary(&out).unwrap().unwrap();
     assert!(
         s.metrics.unwrap().record_start_s > 0.0,
@@ -608,6 +612,9 @@ fn small_campaign_done(t: &TempDir) -> (PathBuf, PathBuf) {
     let file = common::write_campaign(t.path(), "c", SMALL);
     let dir = t.join("dir");
     ok(&campaign_run(&file, &dir, &[]));
+    // A finished campaign holds no lock file (it held one per run, and one for itself).
+    assert_eq!(std::fs::read_dir(dir.join(".locks")).unwrap().count(), 0);
+    assert!(!dir.join(".geardyn.lock").exists());
     (file, dir)
 }
 

@@ -71,16 +71,61 @@ pub enum LockMode {
     Shared,
 }
 
-/// A held advisory lock; released when dropped.
+/// A held advisory lock; released when dropped. An exclusive lock also removes its file then
+/// (still holding it), so a finished run or campaign leaves no lock file behind; whoever
+/// opened that file meanwhile finds, once it holds the lock, that the path no longer names it,
+/// and takes a new one.
 #[derive(Debug)]
 pub struct DirLock {
-    _file: File,
+    file: Option<File>,
     pub path: PathBuf,
+    remove: bool,
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        if self.remove {
+            let _ = std::fs::remove_file(&self.path);
+        }
+        drop(self.file.take());
+    }
+}
+
+/// Attempts to take a lock whose file is removed between our open and our lock by its holder
+/// (each attempt follows a release, so more than a few means something else is wrong).
+const MAX_LOCK_ATTEMPTS: usize = 16;
+
+/// Does `path` still name the open `file` (not removed or replaced since it was opened)?
+fn names_file(path: &Path, file: &File) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::symlink_metadata(path), file.metadata()) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
 }
 
 impl DirLock {
     /// Take the lock at `path` without waiting. `what` names the thing locked in the refusal.
     pub fn acquire(path: &Path, mode: LockMode, what: &str) -> Result<Self, ArchiveError> {
+        for _ in 0..MAX_LOCK_ATTEMPTS {
+            let lock = Self::try_once(path, mode, what)?;
+            if lock.file.as_ref().is_some_and(|f| names_file(path, f)) {
+                return Ok(lock);
+            }
+            // Removed by its last holder after we opened it: not a lock anyone sees.
+            let mut stale = lock;
+            stale.remove = false;
+        }
+        Err(ArchiveError::new(
+            path,
+            ArchiveErrorKind::Locked,
+            format!(
+                "{what}: its lock file was replaced {MAX_LOCK_ATTEMPTS} times in a row while being taken"
+            ),
+        ))
+    }
+
+    fn try_once(path: &Path, mode: LockMode, what: &str) -> Result<Self, ArchiveError> {
         let mut file = OpenOptions::new()
             .read(true)
             .write(true)
@@ -127,8 +172,9 @@ impl DirLock {
             let _ = file.flush();
         }
         Ok(Self {
-            _file: file,
+            file: Some(file),
             path: path.to_path_buf(),
+            remove: mode == LockMode::Exclusive,
         })
     }
 }
@@ -320,4 +366,28 @@ mod tests {
     }
 
     const LOCK_NAME_FOR_TEST: &str = ".t.lock";
+
+    #[test]
+    fn an_exclusive_lock_leaves_no_file_and_a_stale_open_file_is_no_lock() {
+        let dir = std::env::temp_dir().join(format!("geardyn-lock-rm-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(".run.lock");
+        let held = DirLock::acquire(&path, LockMode::Exclusive, "run").unwrap();
+        // A contender that opened the file while it was held, and locks it after the release:
+        // the path no longer names its file.
+        let stale = File::open(&path).unwrap();
+        drop(held);
+        assert!(!path.exists(), "released and removed");
+        stale.try_lock().unwrap();
+        assert!(!names_file(&path, &stale));
+        drop(stale);
+        let again = DirLock::acquire(&path, LockMode::Exclusive, "run").unwrap();
+        assert!(names_file(&path, again.file.as_ref().unwrap()));
+        drop(again);
+        // Shared holders may be many: their file stays.
+        let shared = DirLock::acquire(&path, LockMode::Shared, "campaign").unwrap();
+        drop(shared);
+        assert!(path.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
