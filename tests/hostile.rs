@@ -1106,6 +1106,28 @@ mod properties {
             }
         }
 
+        /// Geometry of the spur pair (potential-energy stiffness, per-pair contact): every
+        /// mutation is refused with a message or gives modes.
+        #[test]
+        fn mutated_geometry_is_refused_or_runs(
+            field in proptest::sample::select(vec![
+                "gears.g1.teeth", "gears.g2.teeth", "gears.g1.profile_shift", "gears.g2.profile_shift",
+                "gears.g1.addendum_coeff", "gears.g2.dedendum_coeff", "gears.g1.rack_tip_radius_coeff",
+                "gears.g1.pressure_angle_deg", "gears.g1.bore_radius_m", "meshes.m1.center_distance_m",
+            ]),
+            value in proptest::sample::select(vec![
+                "0", "1", "5", "12", "17", "300", "-0.5", "0.3", "0.9", "1.6", "0.01", "0.12", "44.9",
+                "1e-5", "0.04", "nan", "-inf",
+            ]),
+        ) {
+            let sp = common::example_path("spur_pair").display().to_string();
+            let set = format!("{field}={value}");
+            let out = bounded(&args(&["modes", &sp, "--set", &set]), Duration::from_secs(60));
+            let err = String::from_utf8_lossy(&out.stderr);
+            prop_assert!(!err.contains("panicked"), "{err}");
+            prop_assert!(out.status.success() || err.starts_with("error: "), "{set}: {err}");
+        }
+
         #[test]
         fn mutated_campaigns_are_refused_or_run(name in "[a-z_./ *-]{0,12}", steps in 0u32..5, value in -2.0f64..30.0, key in 0..PATHS.len()) {
             let text = format!(

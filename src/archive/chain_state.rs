@@ -303,4 +303,45 @@ mod tests {
         };
         assert_eq!(infinite.check(), Err(StateMismatch::NotFinite));
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
+
+        /// Any edit of a valid state file is refused, or read as a state consistent in itself
+        /// whose fingerprint differs from the original's unless the bytes are the same.
+        #[test]
+        fn edited_states_are_refused_or_consistent_and_fingerprinted(
+            at in 0usize..400, byte in proptest::num::u8::ANY, cut in proptest::option::of(0usize..400),
+        ) {
+            let s = ChainState {
+                geardyn_version: "x".into(),
+                run_id: "r00001".into(),
+                t_end_s: 0.1,
+                cycles: 120,
+                dofs: vec!["g1_x".into(), "g1_theta".into()],
+                q: vec![1.5e-6, -2.25e-5],
+                v: vec![0.125, -3.0],
+            };
+            let dir = std::env::temp_dir().join(format!(
+                "geardyn-state-prop-{}-{at}-{byte}-{cut:?}",
+                std::process::id()
+            ));
+            std::fs::create_dir_all(&dir).unwrap();
+            let sha = s.write(&dir).unwrap();
+            let path = dir.join(STATE_FILE);
+            let mut bytes = std::fs::read(&path).unwrap();
+            let original = bytes.clone();
+            let i = at % bytes.len();
+            bytes[i] = byte;
+            if let Some(c) = cut {
+                bytes.truncate(c.min(bytes.len()));
+            }
+            std::fs::write(&path, &bytes).unwrap();
+            if let Ok(read) = read_state_file(&path) {
+                proptest::prop_assert!(read.state.check().is_ok());
+                proptest::prop_assert_eq!(read.sha256 == sha, bytes == original);
+            }
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+    }
 }
