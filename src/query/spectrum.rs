@@ -307,3 +307,46 @@ fn lines_report(
     ));
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The spur pair's facts (a 2 kHz mesh on a 5 us grid), with `edit` applied to their JSON.
+    fn facts(edit: impl Fn(&mut serde_json::Value)) -> RunFacts {
+        let mut v = serde_json::json!({
+            "reference_mesh": "m1", "reference_period_s": 0.0005, "grid_step_s": 5e-06,
+            "input_shaft_hz": 100.0, "output_torque_Nm": 400.0, "excitation_period_cycles": 1,
+            "meshes": {"columns": ["id", "stage", "mesh_hz", "static_force_n"],
+                       "rows": [["m1", 1, 2000.0, 5320.9]]}
+        });
+        edit(&mut v);
+        serde_json::from_value(v).unwrap()
+    }
+
+    #[test]
+    fn the_time_base_must_be_the_runs() {
+        let p = Path::new("t.parquet");
+        let check = |dt: f64, n: usize, f: RunFacts| check_time_base(p, dt, n, Some(f));
+        // 4000 samples of the grid step, or of every 3rd step: the run's.
+        assert!(check(5e-6, 4000, facts(|_| {})).is_ok());
+        assert!(check(15e-6, 1000, facts(|_| {})).is_ok());
+        // The time column scaled by 1e-3: not a whole number of grid steps.
+        let e = check(5e-9, 4000, facts(|_| {})).unwrap_err().to_string();
+        assert!(
+            e.contains("not a whole number of the run's grid steps"),
+            "{e}"
+        );
+        // Less than one mesh period (0.5 ms) in the window.
+        let e = check(5e-6, 50, facts(|_| {})).unwrap_err().to_string();
+        assert!(e.contains("shorter than one period"), "{e}");
+        // Forged facts: a negative mesh frequency, a NaN shaft frequency.
+        for forged in [
+            facts(|v| v["meshes"]["rows"][0][2] = serde_json::json!(-2000.0)),
+            facts(|v| v["input_shaft_hz"] = serde_json::json!(0.0)),
+        ] {
+            let e = check(5e-6, 4000, forged).unwrap_err().to_string();
+            assert!(e.contains("not a positive number"), "{e}");
+        }
+    }
+}
