@@ -39,14 +39,14 @@ fn bounded<S: AsRef<std::ffi::OsStr>>(args: &[S], limit: Duration) -> Output {
     }
 }
 
-/// The generation folders (`NAME.gen-*`) of run folders in `dir`: one exists only while a run
+/// The generation folders (`.NAME.gen`) of run folders in `dir`: one exists only while a run
 /// holds its folder's lock and writes.
 fn generations(dir: &Path) -> usize {
     std::fs::read_dir(dir)
         .map(|r| {
             r.filter(|e| {
                 e.as_ref()
-                    .is_ok_and(|e| e.file_name().to_string_lossy().contains(".gen-"))
+                    .is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".gen"))
             })
             .count()
         })
@@ -576,6 +576,8 @@ fn corrupt_forged_and_linked_runs_are_redone_and_nothing_is_deleted_through_a_li
             .join(format!(".run_id=r00002.gen-{host}-99999999-1")),
     )
     .unwrap();
+    // And a crashed writer's generation of a complete run, in today's naming.
+    std::fs::create_dir_all(dir.join("runs/.run_id=r00000.gen")).unwrap();
     let st = bounded(&args(&["campaign", "status", dir.to_str().unwrap()]), QUICK);
     assert!(
         String::from_utf8_lossy(&st.stdout).contains("missing   3"),
@@ -597,7 +599,9 @@ fn corrupt_forged_and_linked_runs_are_redone_and_nothing_is_deleted_through_a_li
         .unwrap()
         .chain(std::fs::read_dir(dir.join("runs")).unwrap())
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains(".tmp-") || n.contains(".gen-") || n.contains(".old-"))
+        .filter(|n| {
+            n.contains(".tmp-") || n.contains(".gen-") || n.ends_with(".gen") || n.contains(".old-")
+        })
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
     // merge works on it too.

@@ -204,6 +204,9 @@ pub fn remove_no_follow(path: &Path) -> std::io::Result<()> {
     }
 }
 
+/// The name a generation of folder NAME is built under: `.NAME.gen`.
+pub const GENERATION_SUFFIX: &str = ".gen";
+
 /// A new generation of a folder, built beside it and swapped in when complete. Dropped
 /// without [`Generation::commit`], it removes itself.
 #[derive(Debug)]
@@ -214,7 +217,9 @@ pub struct Generation {
 }
 
 impl Generation {
-    /// Create the hidden sibling `.NAME.gen-HOST-PID-NANOS` of `dest`.
+    /// Create the hidden sibling `.NAME.gen` of `dest`. The caller holds `dest`'s exclusive
+    /// lock, so a folder already there is a crashed holder's leftover: it is removed, at its
+    /// one possible name (no listing of the parent, whose size grows with a campaign).
     pub fn create(dest: &Path) -> Result<Self, OutputError> {
         let name = dest
             .file_name()
@@ -224,7 +229,11 @@ impl Generation {
             std::fs::create_dir_all(parent)
                 .map_err(|e| OutputError::io(parent, "cannot create folder", e))?;
         }
-        let tmp = dest.with_file_name(format!(".{name}.gen-{}-{}", owner_tag(), nanos()));
+        let tmp = dest.with_file_name(format!(".{name}{GENERATION_SUFFIX}"));
+        if std::fs::symlink_metadata(&tmp).is_ok() {
+            remove_no_follow(&tmp)
+                .map_err(|e| OutputError::io(&tmp, "cannot remove a leftover generation", e))?;
+        }
         std::fs::create_dir(&tmp).map_err(|e| OutputError::io(&tmp, "cannot create folder", e))?;
         Ok(Self {
             tmp,
@@ -317,7 +326,19 @@ pub fn remove_stale(dir: &Path, prefix: &str, all: bool) -> usize {
     let mut removed = 0;
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        if !name.starts_with(&format!(".{prefix}")) {
+        if !name.starts_with('.') || !name[1..].starts_with(prefix) {
+            continue;
+        }
+        // A generation names no owner: only the holder of the lock over all of them may
+        // remove it.
+        // (With a prefix `NAME.`, only NAME's own: `.NAME.b.gen` is another folder's.)
+        let own = prefix.is_empty() || name[1..] == format!("{prefix}{}", &GENERATION_SUFFIX[1..]);
+        if all
+            && own
+            && name.ends_with(GENERATION_SUFFIX)
+            && name.len() > GENERATION_SUFFIX.len() + 1
+        {
+            removed += usize::from(remove_no_follow(&e.path()).is_ok());
             continue;
         }
         let Some((host_name, pid)) = temporary_owner(&name) else {
@@ -388,6 +409,27 @@ mod tests {
         let shared = DirLock::acquire(&path, LockMode::Shared, "campaign").unwrap();
         drop(shared);
         assert!(path.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_generation_has_one_name_and_only_its_folder_removes_it() {
+        let dir = std::env::temp_dir().join(format!("geardyn-gen-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let dest = dir.join("o");
+        // A crashed writer's generation is replaced at its one name, with no listing.
+        std::fs::create_dir_all(dir.join(".o.gen/leftover")).unwrap();
+        let g = Generation::create(&dest).unwrap();
+        assert!(!g.path().join("leftover").exists());
+        g.commit().unwrap();
+        // `.o.b.gen` belongs to folder `o.b`: clearing o's leftovers leaves it.
+        std::fs::create_dir_all(dir.join(".o.b.gen")).unwrap();
+        std::fs::create_dir_all(dir.join(".o.gen")).unwrap();
+        assert_eq!(remove_stale(&dir, "o.", true), 1);
+        assert!(dir.join(".o.b.gen").exists() && !dir.join(".o.gen").exists());
+        // Without the lock over all (`all` false) a generation, which names no owner, stays.
+        assert_eq!(remove_stale(&dir, "", false), 0);
+        assert_eq!(remove_stale(&dir, "", true), 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -591,7 +591,8 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
         Err(e) if e.kind == ArchiveErrorKind::Locked => return Ok(Outcome::Busy),
         Err(e) => return Err(e.into()),
     };
-    crate::run::remove_stale_generations(&run_dir);
+    // A leftover generation of this run is removed by Generation::create, at its one name;
+    // older versions' (`.NAME.gen-HOST-PID-N`) by the clean-up at campaign start.
     if state(c, dir, p).is_done() {
         return Ok(Outcome::Done);
     }
