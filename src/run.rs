@@ -52,6 +52,9 @@ pub struct RunOptions {
     /// stores its final state (`state.json`) for the next point, and records both in its
     /// summary.
     pub chain: Option<ChainStart>,
+    /// Integration steps allowed (`--limit-steps` of a single run): the integrator stops
+    /// beyond, whatever the estimate said.
+    pub step_limit: Option<u64>,
 }
 
 impl Default for RunOptions {
@@ -66,6 +69,7 @@ impl Default for RunOptions {
             rrd_layout: crate::rerun::view::SeriesLayout::PerQuantity,
             embed_scenario: true,
             chain: None,
+            step_limit: None,
         }
     }
 }
@@ -137,15 +141,7 @@ pub fn write_run(
         precision: opts.precision,
     };
     let sinks = create_sinks(dir, &ctx, opts)?;
-    let start = match &opts.chain {
-        Some(ChainStart::State(s)) => {
-            Some(s.state.start_vector(&dof_labels(model)).map_err(|e| {
-                SimError::StartState(format!("state of run {}: {e}", s.state.run_id))
-            })?)
-        }
-        _ => None,
-    };
-    let sim = Simulation::start_at(model, start.as_deref())?;
+    let sim = start_simulation(model, opts)?;
     let Simulated {
         metrics,
         rows,
@@ -199,6 +195,23 @@ pub fn write_run(
     };
     summary.write(dir)?;
     Ok(summary)
+}
+
+/// The simulation as `opts` starts it: at rest or from a chain state, within its step limit.
+fn start_simulation<'m>(model: &'m Model, opts: &RunOptions) -> Result<Simulation<'m>, Error> {
+    let start = match &opts.chain {
+        Some(ChainStart::State(s)) => {
+            Some(s.state.start_vector(&dof_labels(model)).map_err(|e| {
+                SimError::StartState(format!("state of run {}: {e}", s.state.run_id))
+            })?)
+        }
+        _ => None,
+    };
+    let mut sim = Simulation::start_at(model, start.as_deref())?;
+    if let Some(limit) = opts.step_limit {
+        sim.set_step_limit(limit);
+    }
+    Ok(sim)
 }
 
 /// The CRC-32 of every trajectory file and the section file written (the sinks have closed

@@ -225,7 +225,9 @@ fn human_duration(s: f64) -> String {
         format!("{:.1} days", s / 86400.0)
     } else if s >= 3600.0 {
         format!("{:.1} hours", s / 3600.0)
-    } else {
+    } else if s >= 1.0 {
         format!("{:.0} s", s)
+    } else {
+        format!("{:.0} ms", s * 1e3)
     }
 }

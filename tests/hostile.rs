@@ -1420,6 +1420,15 @@ fn dormand_prince_has_a_step_budget() {
         &stiff("gears.g1.polar_inertia_kgm2=1e-9", &[]),
         "too stiff: by t = ",
     );
+    // --limit-steps holds inside the run too: the estimate (6 steps per grid step) passes it,
+    // the run (about 22 per grid step here) stops at it.
+    refused(
+        &stiff(
+            "gears.g1.polar_inertia_kgm2=1e-6",
+            &["--limit-steps", "40000"],
+        ),
+        "reached its limit of 40000 integration steps",
+    );
     assert!(
         !t.join("o").exists(),
         "nothing is written by a run that stops"

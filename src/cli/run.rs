@@ -62,6 +62,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         precision: a.precision.into(),
         live: a.live.live(),
         chain,
+        step_limit: (!a.work.yes).then_some(a.work.limit_steps),
         ..Default::default()
     };
     let summary = run_in_folder(&compiled, &out, &opts)?;

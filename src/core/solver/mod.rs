@@ -54,6 +54,11 @@ pub enum SimError {
         steps: u64,
         place: String,
     },
+    /// More integration steps than the run was allowed (`--limit-steps`).
+    #[error(
+        "stopped at t = {t_s:.6e} s: the run reached its limit of {limit} integration steps (--limit-steps; --yes lifts it)"
+    )]
+    StepLimit { t_s: f64, limit: u64 },
     #[error("{0}")]
     Model(#[from] ModelError),
     #[error("the run is too long: {0}")]
@@ -169,6 +174,9 @@ pub struct Simulation<'m> {
     /// t = 0, or the end of a record that was extended (`record = "auto"`).
     pending: Pending,
     steps: u64,
+    /// Integration steps allowed in all (`--limit-steps`): RK4's steps, Dormand-Prince's
+    /// accepted and rejected ones.
+    step_limit: u64,
     rhs_evals: u64,
     metrics: MetricsAccumulator,
     response: ResponseAccumulator,
@@ -180,6 +188,12 @@ pub struct Simulation<'m> {
 impl<'m> Simulation<'m> {
     pub fn new(model: &'m Model) -> Result<Self, SimError> {
         Self::start_at(model, None)
+    }
+
+    /// Allow at most `limit` integration steps in all; the run stops with
+    /// [`SimError::StepLimit`] beyond.
+    pub fn set_step_limit(&mut self, limit: u64) {
+        self.step_limit = limit;
     }
 
     /// A run from a given state, `q` then `v` (2 n_dof values, vibratory coordinates), at
@@ -249,6 +263,7 @@ impl<'m> Simulation<'m> {
                 Pending::None
             },
             steps: 0,
+            step_limit: u64::MAX,
             rhs_evals: 0,
             metrics: MetricsAccumulator::new(model),
             response: ResponseAccumulator::new(model),
@@ -519,6 +534,12 @@ impl<'m> Simulation<'m> {
                     Some(&self.start_states),
                 );
                 self.steps += 1;
+                if self.steps > self.step_limit {
+                    return Err(SimError::StepLimit {
+                        t_s: t0,
+                        limit: self.step_limit,
+                    });
+                }
                 rhs::mesh_states(
                     model,
                     segs,
@@ -550,20 +571,9 @@ impl<'m> Simulation<'m> {
                 }
             }
             Stepper::Dopri5(dp) => {
-                let budget = self
-                    .k_next
-                    .saturating_mul(dopri::MAX_STEPS_PER_GRID_STEP)
-                    .saturating_add(dopri::STEP_BUDGET_SLACK);
-                self.rhs_evals += dp
-                    .advance(
-                        model,
-                        segs,
-                        (t0, target),
-                        &mut self.y,
-                        &mut self.exc,
-                        budget,
-                    )
-                    .map_err(|f| f.into_error(model))?;
+                let limits = (self.k_next, self.step_limit);
+                let (y, exc) = (&mut self.y, &mut self.exc);
+                self.rhs_evals += dopri_interval(dp, model, segs, (t0, target), y, exc, limits)?;
                 rhs::mesh_states(
                     model,
                     segs,
@@ -676,6 +686,31 @@ impl<'m> Simulation<'m> {
         let t_s = self.t;
         observer(&sample).map_err(|error| RunError::Observer { t_s, error })
     }
+}
+
+/// One smooth interval with Dormand-Prince, within its step budget (grid steps reached `k_next`
+/// times `MAX_STEPS_PER_GRID_STEP`, plus the slack) and the run's `step_limit`; which of the
+/// two ran out is the error.
+fn dopri_interval(
+    dp: &mut Dopri5,
+    model: &Model,
+    segs: &[Segment],
+    interval: (f64, f64),
+    y: &mut [f64],
+    exc: &mut [(f64, f64)],
+    (k_next, step_limit): (u64, u64),
+) -> Result<u64, SimError> {
+    let budget = k_next
+        .saturating_mul(dopri::MAX_STEPS_PER_GRID_STEP)
+        .saturating_add(dopri::STEP_BUDGET_SLACK);
+    dp.advance(model, segs, interval, y, exc, budget.min(step_limit))
+        .map_err(|f| match f.into_error(model) {
+            SimError::StepBudget { t_s, steps, .. } if steps >= step_limit => SimError::StepLimit {
+                t_s,
+                limit: step_limit,
+            },
+            e => e,
+        })
 }
 
 #[cfg(test)]
