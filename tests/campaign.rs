@@ -191,6 +191,18 @@ fn failed_runs_are_recorded_and_the_campaign_goes_on() {
         rows[2]
     );
     assert!(!dir.join("runs/run_id=r00001/trajectory.parquet").exists());
+    // The failure message points to `status --failed`, which lists each failed run's error.
+    assert!(String::from_utf8_lossy(&out.stderr).contains("campaign status --failed"));
+    let listed = geardyn(&["campaign", "status", "--failed", dir.to_str().unwrap()]);
+    let listed = String::from_utf8_lossy(&listed.stdout).into_owned();
+    assert!(
+        listed.contains("failed r00001: diverged at t ="),
+        "{listed}"
+    );
+    assert!(
+        listed.contains("failed r00002: ") && listed.contains("meshes.m1.modification.xi"),
+        "{listed}"
+    );
     // runs/ holds run folders only (locks live in .locks/), so a script may list it.
     let mut names: Vec<String> = std::fs::read_dir(dir.join("runs"))
         .unwrap()

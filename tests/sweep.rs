@@ -583,6 +583,15 @@ fn a_continued_point_records_its_start_and_reproduces_alone() {
     let file = single_pair(t.path(), "");
     let out = t.join("s");
     short_sweep(&file, &out);
+    // query peak-kv keeps the direction: the two runs at each speed are told apart.
+    let table = ok(&geardyn(&["query", "peak-kv", out.to_str().unwrap()]));
+    let header = table.lines().next().unwrap();
+    assert!(header.contains("direction"), "{header}");
+    assert_eq!(
+        table.lines().filter(|l| l.contains(" down ")).count(),
+        5,
+        "{table}"
+    );
     let text = ok(&geardyn(&[
         "campaign",
         "scenario",

@@ -26,7 +26,7 @@ pub use definition::{
     spaced,
 };
 pub use runner::{
-    CampaignOptions, CampaignReport, Merged, merge, read_archive, run_campaign, status,
-    write_definition,
+    CampaignOptions, CampaignReport, Merged, failed_runs, merge, read_archive, run_campaign,
+    status, write_definition,
 };
 pub use shard::Shard;

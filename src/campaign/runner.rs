@@ -800,6 +800,20 @@ pub fn status(dir: &Path) -> Result<(Manifest, StatusCounts, Vec<String>), Error
     ))
 }
 
+/// The failed runs of a campaign directory, with the error each recorded.
+pub fn failed_runs(dir: &Path) -> Result<Vec<(String, String)>, Error> {
+    let (_, c) = read_archive(dir)?;
+    Ok(c.points
+        .iter()
+        .filter_map(|p| match state(&c, dir, p) {
+            RunState::Done(s) if s.status == RunStatus::Failed => {
+                Some((p.id.clone(), s.error.unwrap_or_default()))
+            }
+            _ => None,
+        })
+        .collect())
+}
+
 /// The manifest and the campaign stored in a campaign directory, checked against each other.
 pub fn read_archive(dir: &Path) -> Result<(Manifest, Campaign), Error> {
     let m = read_manifest(dir)?;

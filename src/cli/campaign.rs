@@ -12,7 +12,7 @@ pub enum Command {
     /// Counts of done, failed and missing runs of a campaign directory.
     Status(StatusArgs),
     /// Build summary.parquet and manifest.json from the runs of all shards.
-    Merge(StatusArgs),
+    Merge(MergeArgs),
     /// Write (and with --submit, submit) a Slurm array job, one shard per task, and a merge job.
     Slurm(SlurmArgs),
     /// Print the resolved scenario of one run (base.toml with the run's overrides).
@@ -89,6 +89,15 @@ pub struct StatusArgs {
     /// List the missing run ids.
     #[arg(long)]
     list: bool,
+    /// List the failed runs, each with its error.
+    #[arg(long)]
+    failed: bool,
+}
+
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// Campaign directory.
+    dir: PathBuf,
 }
 
 pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
@@ -259,7 +268,7 @@ pub(super) fn run_loaded(
     outln!("wrote {}/summary.parquet", out.display())?;
     if r.counts.failed > 0 {
         geardyn::errln!(
-            "some runs failed: see the `error` column of summary.parquet or `geardyn campaign status {}`",
+            "some runs failed: `geardyn campaign status --failed {}` lists them with their errors (also the `error` column of summary.parquet)",
             out.display()
         );
         return Ok(ExitCode::from(1));
@@ -281,6 +290,11 @@ fn status(a: StatusArgs) -> anyhow::Result<ExitCode> {
     if a.list && !missing.is_empty() {
         outln!("missing runs: {}", missing.join(" "))?;
     }
+    if a.failed {
+        for (id, error) in campaign::failed_runs(&a.dir)? {
+            outln!("failed {id}: {error}")?;
+        }
+    }
     Ok(if counts.missing == 0 && counts.failed == 0 {
         ExitCode::SUCCESS
     } else {
@@ -288,7 +302,7 @@ fn status(a: StatusArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-fn merge(a: StatusArgs) -> anyhow::Result<ExitCode> {
+fn merge(a: MergeArgs) -> anyhow::Result<ExitCode> {
     let campaign::Merged {
         counts,
         missing,

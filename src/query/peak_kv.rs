@@ -17,6 +17,9 @@ struct Record {
     run_id: String,
     params: IndexMap<String, ParamValue>,
     status: String,
+    /// A continuation sweep's chain direction (`up`, `down`), which tells apart the two runs
+    /// at one speed.
+    direction: Option<String>,
     /// The response class (None: an archive from before geardyn classified responses).
     response: Option<ResponseKind>,
     /// Mesh id -> (stage, peak Kv).
@@ -147,6 +150,10 @@ fn campaign_records(dir: &Path, opts: &Options) -> Result<Vec<Record>, Error> {
             run_id,
             params,
             status: status.text(i),
+            direction: table
+                .column(crate::vocab::DIRECTION)
+                .map(|c| c.text(i))
+                .filter(|d| !d.is_empty()),
             response: table
                 .column(crate::vocab::RESPONSE)
                 .and_then(|c| ResponseKind::from_name(&c.text(i))),
@@ -258,6 +265,7 @@ fn run_record(dir: &Path, opts: &Options) -> Result<Record, Error> {
         }),
         params,
         status: s.status.as_str().to_string(),
+        direction: s.run.as_ref().and_then(|r| r.direction).map(|d| d.name()),
         response: s
             .metrics
             .as_ref()
@@ -331,6 +339,12 @@ fn per_run(records: &[Record], with_source: bool, stat: PeakStat) -> Table {
     );
     for (name, col) in param_columns(records) {
         push(name, col);
+    }
+    if records.iter().any(|r| r.direction.is_some()) {
+        push(
+            Col::Direction.name(),
+            Column::Str(records.iter().map(|r| r.direction.clone()).collect()),
+        );
     }
     push(
         Col::Status.name(),
