@@ -177,3 +177,40 @@ fn ids_with_underscores_keep_their_owners() {
         "{names:?}"
     );
 }
+
+/// Every `--help` states each default once (a default in words and clap's own read twice).
+#[test]
+fn help_states_each_default_once() {
+    let commands: [&[&str]; 19] = [
+        &["run"],
+        &["modes"],
+        &["bench"],
+        &["ste"],
+        &["sweep"],
+        &["view"],
+        &["campaign", "run"],
+        &["campaign", "status"],
+        &["campaign", "merge"],
+        &["campaign", "slurm"],
+        &["campaign", "scenario"],
+        &["query", "peak-kv"],
+        &["query", "spectrum"],
+        &["query", "responses"],
+        &["plot", "series"],
+        &["plot", "contour"],
+        &["plot", "spectrum"],
+        &["plot", "sweep"],
+        &["plot", "bifurcation"],
+    ];
+    for c in commands {
+        let mut a = c.to_vec();
+        a.push("--help");
+        let help = common::ok(&geardyn(&a));
+        for line in help.lines() {
+            assert!(
+                line.matches("[default").count() <= 1,
+                "geardyn {c:?}: {line}"
+            );
+        }
+    }
+}

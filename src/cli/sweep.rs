@@ -44,10 +44,15 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// Trajectory formats per point, comma-separated [default: none, summaries only].
-    #[arg(long, value_delimiter = ',', default_value = "none")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "none",
+        hide_default_value = true
+    )]
     formats: Vec<String>,
     /// Parallel chains [default: all cores] (the points of one chain run in order).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, hide_default_value = true)]
     jobs: usize,
     /// No progress output.
     #[arg(long, short)]
