@@ -100,8 +100,10 @@ fn spectrum_reports_mesh_lines() {
         text.contains("stage 1 mesh 2475.000 Hz (order 27.000)"),
         "{text}"
     );
+    // Read at the line, not at the nearest 91.667 Hz bin (1191.667 Hz): the 27-cycle window is
+    // half the excitation period.
     assert!(
-        text.contains("stage 2 mesh 1145.833 Hz (order 12.500)"),
+        text.contains("stage 2 mesh 1145.833 Hz (order 12.500): 1x 1145.833 Hz: "),
         "{text}"
     );
     assert!(text.contains("strongest other peaks"), "{text}");

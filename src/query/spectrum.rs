@@ -216,18 +216,7 @@ pub fn spectrum(run: &Path, opts: &Options) -> Result<SpectrumReport, Error> {
             .columns
             .push(Column::F64(s.amplitude.iter().map(|&a| Some(a)).collect()));
     }
-    let mut notes = vec![format!(
-        "{}: {n} samples, dt = {:.4e} s, {} segment(s) of {:.3} Hz resolution, {:?} window; orders of the input shaft ({:.3} Hz)",
-        path.display(),
-        dt,
-        spectra[0].segments,
-        spectra[0].resolution_hz,
-        opts.window,
-        exc.input_hz
-    )];
-    for ((name, unit), s) in signals.iter().zip(&data.units).zip(&spectra) {
-        notes.extend(lines_report(name, unit, s, &exc, opts));
-    }
+    let notes = report_notes(&path, (n, dt), &signals, &data, &spectra, &exc, opts);
     Ok(SpectrumReport {
         table,
         notes,
@@ -237,9 +226,102 @@ pub fn spectrum(run: &Path, opts: &Options) -> Result<SpectrumReport, Error> {
     })
 }
 
+/// The report: a header line (samples, resolution, window), then per signal its mean, its
+/// mesh lines (fitted at their frequencies) and its strongest other peaks.
+fn report_notes(
+    path: &Path,
+    (n, dt): (usize, f64),
+    signals: &[String],
+    data: &archive::Signals,
+    spectra: &[Spectrum],
+    exc: &Excitation,
+    opts: &Options,
+) -> Vec<String> {
+    let mut notes = vec![format!(
+        "{}: {n} samples, dt = {:.4e} s, {} segment(s) of {:.3} Hz resolution, {:?} window; orders of the input shaft ({:.3} Hz)",
+        path.display(),
+        dt,
+        spectra[0].segments,
+        spectra[0].resolution_hz,
+        opts.window,
+        exc.input_hz
+    )];
+    for (((name, unit), s), x) in signals
+        .iter()
+        .zip(&data.units)
+        .zip(spectra)
+        .zip(&data.values)
+    {
+        let fitted = mesh_lines(x, dt, exc, opts.harmonics);
+        notes.extend(lines_report(name, unit, s, exc, opts, &fitted));
+    }
+    notes
+}
+
 fn bin_of(s: &Spectrum, f_hz: f64) -> Option<usize> {
     let k = (f_hz / s.resolution_hz).round();
     (k.is_finite() && k >= 0.0 && (k as usize) < s.amplitude.len()).then_some(k as usize)
+}
+
+/// Mesh harmonics fitted besides the ones reported (at least this many per stage), so that
+/// the strong higher harmonics do not leak into the fit of the reported ones.
+const FITTED_HARMONICS: usize = 8;
+
+/// (stage, harmonic) -> amplitude of every mesh harmonic, fitted together by least squares
+/// at its true frequency (`analysis::lines`): exact off the FFT's bins, for any window. Lines
+/// that cannot be resolved from a neighbour (closer than 1 / T) are left out of the fit, the
+/// higher harmonic first, and read from the FFT with a warning.
+fn mesh_lines(x: &[f64], dt: f64, exc: &Excitation, harmonics: usize) -> LineReading {
+    use crate::analysis::lines::{LineFit, fit_lines};
+    let nyquist = 0.5 / dt;
+    let mut lines: Vec<(u32, usize, f64)> = Vec::new();
+    for &(stage, fm) in &exc.mesh_hz {
+        for h in 1..=harmonics.max(FITTED_HARMONICS) {
+            let f = h as f64 * fm;
+            // One line per frequency: two stages' harmonics may coincide exactly.
+            if f < nyquist && !lines.iter().any(|l| (l.2 - f).abs() <= 1e-9 * f) {
+                lines.push((stage, h, f));
+            }
+        }
+    }
+    let mut unresolved = Vec::new();
+    // Each pass leaves out one line: bounded by their number.
+    for _ in 0..=lines.len() {
+        let freqs: Vec<f64> = lines.iter().map(|l| l.2).collect();
+        match fit_lines(x, dt, &freqs) {
+            LineFit::Amplitudes(a) => {
+                return LineReading {
+                    fitted: lines.iter().zip(a).map(|(l, a)| (l.2, a)).collect(),
+                    unresolved,
+                };
+            }
+            LineFit::Unresolved { i, j } => {
+                let drop = if lines[i].1 >= lines[j].1 { i } else { j };
+                unresolved.push((lines[drop].2, lines[i + j - drop].2));
+                lines.remove(drop);
+            }
+            LineFit::Invalid(_) => break,
+        }
+    }
+    LineReading {
+        fitted: Vec::new(),
+        unresolved,
+    }
+}
+
+/// Fitted mesh lines: (frequency, amplitude), and the pairs of lines too close to tell apart.
+struct LineReading {
+    fitted: Vec<(f64, f64)>,
+    unresolved: Vec<(f64, f64)>,
+}
+
+impl LineReading {
+    fn amplitude_at(&self, f_hz: f64) -> Option<f64> {
+        self.fitted
+            .iter()
+            .find(|(f, _)| (f - f_hz).abs() <= 1e-9 * f_hz)
+            .map(|l| l.1)
+    }
 }
 
 fn lines_report(
@@ -248,6 +330,7 @@ fn lines_report(
     s: &Spectrum,
     exc: &Excitation,
     opts: &Options,
+    fitted: &LineReading,
 ) -> Vec<String> {
     let mut out = vec![format!("{name} [{unit}]: mean {:.6}", s.amplitude[0])];
     // Bins next to a mesh harmonic are "explained"; the rest may hold other peaks.
@@ -255,11 +338,15 @@ fn lines_report(
     for &(stage, fm) in &exc.mesh_hz {
         let mut parts = Vec::new();
         for h in 1..=opts.harmonics {
-            if let Some(k) = bin_of(s, h as f64 * fm) {
-                parts.push(format!(
-                    "{h}x {:.3} Hz: {:.6}",
+            let f = h as f64 * fm;
+            match (fitted.amplitude_at(f), bin_of(s, f)) {
+                (Some(a), _) => parts.push(format!("{h}x {f:.3} Hz: {a:.6}")),
+                // Not fitted (unresolved): the FFT's nearest bin, said to be one.
+                (None, Some(k)) => parts.push(format!(
+                    "{h}x {f:.3} Hz: not resolved, FFT bin {:.3} Hz reads {:.6}",
                     s.frequency_hz[k], s.amplitude[k]
-                ));
+                )),
+                (None, None) => {}
             }
         }
         out.push(format!(
@@ -279,6 +366,12 @@ fn lines_report(
                 }
             }
         }
+    }
+    for (f, near) in &fitted.unresolved {
+        out.push(format!(
+            "  warning: the line at {f:.3} Hz is closer than 1 / T ({:.3} Hz) to the one at {near:.3} Hz: not resolved in this window",
+            s.resolution_hz
+        ));
     }
     let a = &s.amplitude;
     let mut peaks: Vec<usize> = (1..a.len().saturating_sub(1))

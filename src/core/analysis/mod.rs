@@ -1,3 +1,4 @@
 //! Analysis of recorded signals: spectra.
 
+pub mod lines;
 pub mod spectrum;
