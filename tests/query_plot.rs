@@ -418,3 +418,28 @@ fn peak_kv_takes_the_per_cycle_statistic_asked_for() {
         "--from-trajectories recomputes the record's peak",
     );
 }
+
+/// Other peaks are local maxima above a floor (bins of 1e-16 were listed as 0.000000), a
+/// harmonic beyond --harmonics is one of them (the spur pair's 4x was hidden), and amplitudes
+/// keep their significant digits.
+#[test]
+fn other_peaks_are_real_and_amplitudes_keep_their_digits() {
+    let t = TempDir::new("spectrum-peaks");
+    let run = t.join("spur");
+    ok(&geardyn(&[
+        "run",
+        common::example_path("spur_pair").to_str().unwrap(),
+        "--formats",
+        "parquet",
+        "--out",
+        run.to_str().unwrap(),
+    ]));
+    let text = ok(&geardyn(&["query", "spectrum", run.to_str().unwrap()]));
+    let peaks = text
+        .lines()
+        .find(|l| l.contains("strongest other peaks"))
+        .unwrap();
+    assert!(peaks.contains("8000.000 Hz (order 80.000)"), "{peaks}");
+    assert!(!text.contains("0.000000"), "{text}");
+    assert!(text.contains("1x 2000.000 Hz: 7.374e-4"), "{text}");
+}

@@ -258,6 +258,60 @@ fn report_notes(
     notes
 }
 
+/// The strongest local maxima of `s` above the floor that no listed harmonic explains.
+fn other_peaks(s: &Spectrum, explained: &[bool], exc: &Excitation, count: usize) -> String {
+    let a = &s.amplitude;
+    // Only local maxima above the floor: bins of round-off (1e-16) are no peaks.
+    let floor = PEAK_FLOOR * a[1..].iter().copied().fold(0.0, f64::max);
+    let mut peaks: Vec<usize> = (1..a.len().saturating_sub(1))
+        .filter(|&k| a[k] > a[k - 1] && a[k] >= a[k + 1] && !explained[k] && a[k] > floor)
+        .collect();
+    peaks.sort_by(|&x, &y| a[y].total_cmp(&a[x]));
+    let listed: Vec<String> = peaks
+        .iter()
+        .take(count)
+        .map(|&k| {
+            format!(
+                "{:.3} Hz (order {:.3}): {}",
+                s.frequency_hz[k],
+                s.frequency_hz[k] / exc.input_hz,
+                amp(a[k])
+            )
+        })
+        .collect();
+    format!(
+        "  strongest other peaks: {}",
+        if listed.is_empty() {
+            "none".into()
+        } else {
+            listed.join(", ")
+        }
+    )
+}
+
+/// A peak is listed only above this fraction of the spectrum's largest bin (the 0 Hz mean
+/// aside): 1e-6 is 120 dB down, far above the round-off of double precision.
+const PEAK_FLOOR: f64 = 1e-6;
+
+/// An amplitude with 4 significant digits whatever its scale (displacements in metres read
+/// as 0.000011 with fixed decimals).
+fn amp(x: f64) -> String {
+    significant(x, 4)
+}
+
+/// `x` with `digits` significant digits: decimals from 1e-3 to 1e4, else scientific.
+fn significant(x: f64, digits: usize) -> String {
+    let m = x.abs();
+    if m == 0.0 || !m.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e4).contains(&m) {
+        let decimals = (digits as i32 - 1 - m.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.prec$e}", prec = digits - 1)
+    }
+}
+
 fn bin_of(s: &Spectrum, f_hz: f64) -> Option<usize> {
     let k = (f_hz / s.resolution_hz).round();
     (k.is_finite() && k >= 0.0 && (k as usize) < s.amplitude.len()).then_some(k as usize)
@@ -332,7 +386,11 @@ fn lines_report(
     opts: &Options,
     fitted: &LineReading,
 ) -> Vec<String> {
-    let mut out = vec![format!("{name} [{unit}]: mean {:.6}", s.amplitude[0])];
+    // The mean is a level, read to more digits than the lines around it.
+    let mut out = vec![format!(
+        "{name} [{unit}]: mean {}",
+        significant(s.amplitude[0], 7)
+    )];
     // Bins next to a mesh harmonic are "explained"; the rest may hold other peaks.
     let mut explained = vec![false; s.amplitude.len() + 1];
     for &(stage, fm) in &exc.mesh_hz {
@@ -340,11 +398,12 @@ fn lines_report(
         for h in 1..=opts.harmonics {
             let f = h as f64 * fm;
             match (fitted.amplitude_at(f), bin_of(s, f)) {
-                (Some(a), _) => parts.push(format!("{h}x {f:.3} Hz: {a:.6}")),
+                (Some(a), _) => parts.push(format!("{h}x {f:.3} Hz: {}", amp(a))),
                 // Not fitted (unresolved): the FFT's nearest bin, said to be one.
                 (None, Some(k)) => parts.push(format!(
-                    "{h}x {f:.3} Hz: not resolved, FFT bin {:.3} Hz reads {:.6}",
-                    s.frequency_hz[k], s.amplitude[k]
+                    "{h}x {f:.3} Hz: not resolved, FFT bin {:.3} Hz reads {}",
+                    s.frequency_hz[k],
+                    amp(s.amplitude[k])
                 )),
                 (None, None) => {}
             }
@@ -354,11 +413,10 @@ fn lines_report(
             fm / exc.input_hz,
             parts.join(", ")
         ));
-        // Every harmonic inside the spectrum is explained; a bounded loop (fm > 0 and finite
-        // was checked by bin_of, and the spectrum has finitely many bins).
-        let harmonics = (s.frequency_hz.last().copied().unwrap_or(0.0) / fm).floor();
-        if fm > 0.0 && harmonics.is_finite() {
-            for h in 1..=(harmonics as usize).min(s.amplitude.len()) {
+        // The harmonics listed are explained; those beyond --harmonics stay peaks of their
+        // own (a strong 4x was hidden). A bounded loop: at most --harmonics.
+        if fm > 0.0 && fm.is_finite() {
+            for h in 1..=opts.harmonics {
                 if let Some(k) = bin_of(s, h as f64 * fm) {
                     for j in [k.saturating_sub(1), k, k + 1] {
                         explained[j] = true;
@@ -373,31 +431,7 @@ fn lines_report(
             s.resolution_hz
         ));
     }
-    let a = &s.amplitude;
-    let mut peaks: Vec<usize> = (1..a.len().saturating_sub(1))
-        .filter(|&k| a[k] > a[k - 1] && a[k] >= a[k + 1] && !explained[k])
-        .collect();
-    peaks.sort_by(|&x, &y| a[y].total_cmp(&a[x]));
-    let listed: Vec<String> = peaks
-        .iter()
-        .take(opts.peaks)
-        .map(|&k| {
-            format!(
-                "{:.3} Hz (order {:.3}): {:.6}",
-                s.frequency_hz[k],
-                s.frequency_hz[k] / exc.input_hz,
-                a[k]
-            )
-        })
-        .collect();
-    out.push(format!(
-        "  strongest other peaks: {}",
-        if listed.is_empty() {
-            "none".into()
-        } else {
-            listed.join(", ")
-        }
-    ));
+    out.push(other_peaks(s, &explained, exc, opts.peaks));
     out
 }
 
@@ -415,6 +449,17 @@ mod tests {
         });
         edit(&mut v);
         serde_json::from_value(v).unwrap()
+    }
+
+    #[test]
+    fn amplitudes_keep_four_significant_digits() {
+        assert_eq!(amp(1.051978), "1.052");
+        assert_eq!(amp(0.012164), "0.01216");
+        assert_eq!(amp(1.1e-5), "1.100e-5");
+        assert_eq!(amp(-2.5e-9), "-2.500e-9");
+        assert_eq!(amp(0.0), "0");
+        assert_eq!(amp(1234.5), "1234");
+        assert_eq!(significant(1.000302, 7), "1.000302");
     }
 
     #[test]
