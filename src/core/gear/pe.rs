@@ -766,7 +766,8 @@ mod tests {
     /// Issue 19, class 7: below the fitted range's smallest bore (h_fi above 7) the foundation
     /// is the one at h_fi = 7, whatever the bore: a 0.01 mm bore gave 19.5 N/m before, 2 mm
     /// 8.2e7 against 3.5e8. Across the fitted range the stiffness moves by a bounded amount
-    /// (h_fi 1.5 to 7: 2.4e8 to 1.6e8 on the worked example), and continuously into the clamp.
+    /// (pair stiffness at the pitch point of the worked example: 2.32e8 N/m at h_fi = 3, 1.56e8
+    /// at 7), and continuously into the clamp.
     #[test]
     fn a_small_bore_takes_the_foundation_at_the_fitted_limit() {
         let (mut g1, g2) = worked_example();
