@@ -442,4 +442,25 @@ fn other_peaks_are_real_and_amplitudes_keep_their_digits() {
     assert!(peaks.contains("8000.000 Hz (order 80.000)"), "{peaks}");
     assert!(!text.contains("0.000000"), "{text}");
     assert!(text.contains("1x 2000.000 Hz: 7.374e-4"), "{text}");
+    // Frequencies are multiples of 1 / (n dt) with the run's own step: 50 Hz is 50.0, not
+    // 50.00000000000004 (the step measured from the time column).
+    let json = ok(&geardyn(&[
+        "query",
+        "spectrum",
+        run.to_str().unwrap(),
+        "--format",
+        "json",
+    ]));
+    let rows: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(
+        rows[1]["frequency_hz"],
+        serde_json::json!(50.0),
+        "{}",
+        rows[1]
+    );
+    // A campaign folder is not a run: say which to give.
+    refused(
+        &geardyn(&["query", "spectrum", campaign().to_str().unwrap()]),
+        "is a campaign directory, not a run: give one of its runs",
+    );
 }

@@ -193,6 +193,17 @@ pub fn read_table(path: &Path) -> Result<Table, ArchiveError> {
 
 /// The trajectory file of a run given as a run folder or as the file itself.
 pub fn trajectory_path(run: &Path) -> Result<PathBuf, ArchiveError> {
+    if run.join(super::names::MANIFEST_FILE).is_file() {
+        return Err(ArchiveError::not_found(
+            run,
+            format!(
+                "is a campaign directory, not a run: give one of its runs, e.g. {}",
+                run.join(super::names::RUNS_DIR)
+                    .join(super::names::run_dir_name("r00000"))
+                    .display()
+            ),
+        ));
+    }
     let p = if run.is_dir() {
         run.join(TRAJECTORY_FILE)
     } else {

@@ -66,12 +66,14 @@ fn facts_of(path: &Path, stored: Option<RunFacts>) -> Result<RunFacts, Error> {
 /// "order NaN" and negative frequencies), and the time column must be the run's: its step a
 /// whole number of grid steps (every K-th step kept), its window at least one period of
 /// every mesh (a time column scaled by 1e-3 read the mean as every harmonic, at 0 Hz).
+/// Returns the facts and the run's exact step: K grid steps (the step measured from the time
+/// column carries its round-off into every frequency: 50.00000000000004 Hz).
 fn check_time_base(
     path: &Path,
     dt: f64,
     n: usize,
     stored: Option<RunFacts>,
-) -> Result<RunFacts, Error> {
+) -> Result<(RunFacts, f64), Error> {
     let f = facts_of(path, stored)?;
     let positive = |x: f64| x.is_finite() && x > 0.0;
     if !positive(f.grid_step_s)
@@ -112,7 +114,8 @@ fn check_time_base(
         )
         .into());
     }
-    Ok(f)
+    let exact_dt = every.round() * f.grid_step_s;
+    Ok((f, exact_dt))
 }
 
 /// The time step of a uniform, increasing grid, or why there is none.
@@ -188,14 +191,15 @@ pub fn spectrum(run: &Path, opts: &Options) -> Result<SpectrumReport, Error> {
         },
     )?;
     let n = data.t.len();
-    let dt = uniform_step(&path, &data.t)?;
+    let measured_dt = uniform_step(&path, &data.t)?;
     if opts.segments == 0 || n / opts.segments < 8 {
         return Err(bad_option(format!(
             "--segments {}: {n} samples give fewer than 8 per segment",
             opts.segments
         )));
     }
-    let exc = Excitation::from_facts(&check_time_base(&path, dt, n, data.facts.clone())?);
+    let (facts, dt) = check_time_base(&path, measured_dt, n, data.facts.clone())?;
+    let exc = Excitation::from_facts(&facts);
     let spectra: Vec<Spectrum> = data
         .values
         .iter()
