@@ -203,15 +203,8 @@ pub fn read_state_file(path: &Path) -> Result<StoredState, ArchiveError> {
     if !meta.is_file() {
         return Err(ArchiveError::invalid(path, "not a regular file"));
     }
-    if meta.len() > MAX_STATE_BYTES {
-        return Err(ArchiveError::invalid(
-            path,
-            format!("{} bytes: not a geardyn chain state", meta.len()),
-        ));
-    }
-    let bytes = std::fs::read(path).map_err(|e| ArchiveError::io(path, &e))?;
-    let state: ChainState = serde_json::from_slice(&bytes)
-        .map_err(|e| ArchiveError::invalid(path, format!("not a geardyn chain state: {e}")))?;
+    let (state, bytes): (ChainState, _) =
+        super::read_bounded_json_bytes(path, meta.len(), MAX_STATE_BYTES, "chain state")?;
     state
         .check()
         .map_err(|e| ArchiveError::invalid(path, e.to_string()))?;

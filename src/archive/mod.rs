@@ -30,6 +30,16 @@ fn read_bounded_json<T: serde::de::DeserializeOwned>(
     max: u64,
     what: &str,
 ) -> Result<T, ArchiveError> {
+    Ok(read_bounded_json_bytes(path, len, max, what)?.0)
+}
+
+/// [`read_bounded_json`], with the bytes it parsed (to fingerprint them).
+fn read_bounded_json_bytes<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    len: u64,
+    max: u64,
+    what: &str,
+) -> Result<(T, Vec<u8>), ArchiveError> {
     if len > max {
         return Err(ArchiveError::invalid(
             path,
@@ -37,8 +47,9 @@ fn read_bounded_json<T: serde::de::DeserializeOwned>(
         ));
     }
     let bytes = std::fs::read(path).map_err(|e| ArchiveError::io(path, &e))?;
-    serde_json::from_slice(&bytes)
-        .map_err(|e| ArchiveError::invalid(path, format!("not a geardyn {what}: {e}")))
+    let value = serde_json::from_slice(&bytes)
+        .map_err(|e| ArchiveError::invalid(path, format!("not a geardyn {what}: {e}")))?;
+    Ok((value, bytes))
 }
 
 /// What a path on the command line points at.

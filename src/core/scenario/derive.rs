@@ -9,9 +9,7 @@
 //! scenario as before, value for value (existing scenarios give bit-identical results).
 
 use super::check::{Checker, PLAUSIBLE};
-use super::schema::{
-    ContactModel, Gear, Mesh, ReliefSpec, RotationSense, Scenario, StiffnessModel,
-};
+use super::schema::{ContactModel, Gear, Mesh, ReliefSpec, Scenario, StiffnessModel};
 use crate::gear::contact::{PairStiffness, Relief, ReliefEnd};
 use crate::gear::geometry::{
     self, CentreDistance, GeometryError, MAX_PAIRS, Material, PairGeometry, ToothGeometry,
@@ -415,10 +413,7 @@ fn check_layout(c: &mut Checker, id: &str, m: &Mesh, (g1, g2): (&Gear, &Gear), p
         );
         return;
     }
-    let sigma = match g1.rotation {
-        RotationSense::Cw => -1.0,
-        RotationSense::Ccw => 1.0,
-    };
+    let sigma = g1.rotation.sign();
     let psi = dy.atan2(dx) + sigma * (std::f64::consts::FRAC_PI_2 - p.working_pressure_angle_rad);
     // The same direction, whatever multiple of 2 pi apart.
     let (sin, cos) = (m.line_of_action_rad - psi).sin_cos();
