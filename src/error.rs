@@ -28,9 +28,6 @@ pub enum OutputError {
     /// The result cannot go to standard output as asked.
     #[error("standard output: {0}")]
     Stdout(String),
-    /// A viewer or server to stream to could not be started or reached.
-    #[error("live view: {0}")]
-    Live(String),
     /// The geardyn binary's own path could not be found (for the Slurm scripts that call it).
     #[error("cannot locate the geardyn binary: {0}")]
     Binary(String),

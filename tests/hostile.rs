@@ -8,35 +8,13 @@ use common::{TempDir, dong_dir, ok, refused, scenario_path, summary_text, wait_u
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A command that must finish within `limit`; killed and failed if it does not.
 fn bounded<S: AsRef<std::ffi::OsStr>>(args: &[S], limit: Duration) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_geardyn"))
-        .args(args)
-        .current_dir(common::repo())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "hung: geardyn {:?} ran over {limit:?}\n{}",
-                args.iter()
-                    .map(|a| a.as_ref().to_string_lossy().into_owned())
-                    .collect::<Vec<_>>(),
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let mut c = Command::new(env!("CARGO_BIN_EXE_geardyn"));
+    c.args(args).current_dir(common::repo());
+    common::output_within(c, limit)
 }
 
 /// The generation folders (`.NAME.gen`) of run folders in `dir`: one exists only while a run

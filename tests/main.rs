@@ -9,6 +9,7 @@ mod cli_run;
 mod contact;
 mod hostile;
 mod isa;
+mod live;
 mod lyapunov;
 mod physics;
 mod query_plot;

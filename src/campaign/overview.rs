@@ -341,13 +341,19 @@ pub struct LiveOverview {
 pub const LIVE_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
 
 impl LiveOverview {
-    pub fn new(c: &Campaign, live: &crate::rerun::Live) -> Result<Self, OutputError> {
+    /// None when there is no viewer to stream to (a warning, not an error).
+    pub fn new(c: &Campaign, live: &crate::rerun::Live) -> Option<Self> {
         let rec = crate::rerun::open_live(&format!("{}_overview", c.name), live)?;
         let _ = rec.send_recording_name(format!("{} overview (live)", c.name));
-        Ok(Self {
+        Some(Self {
             rec,
             last: std::sync::Mutex::new(None),
         })
+    }
+
+    /// The last redraw reaches the viewer within the live view's bound.
+    pub fn finish(self) {
+        self.rec.finish_live();
     }
 
     /// Redraw from the complete runs in `dir` (unless drawn within [`LIVE_EVERY`] and not

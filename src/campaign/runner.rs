@@ -109,8 +109,7 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     let live = opts
         .live
         .as_ref()
-        .map(|l| super::overview::LiveOverview::new(c, l))
-        .transpose()?;
+        .and_then(|l| super::overview::LiveOverview::new(c, l));
     let workers = Workers {
         campaign: c,
         dir,
@@ -128,16 +127,18 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     } else {
         finalize(c, dir, manifest, &states)?
     };
-    if let Some(lv) = &live {
-        lv.update(c, dir, true);
-    }
-    Ok(CampaignReport {
+    let report = CampaignReport {
         counts,
         ran: workers.tally.ran.load(Ordering::Relaxed) as usize,
         busy: workers.tally.busy.load(Ordering::Relaxed) as usize,
         redone,
         wall_time_s: started.elapsed().as_secs_f64(),
-    })
+    };
+    if let Some(lv) = live {
+        lv.update(c, dir, true);
+        lv.finish();
+    }
+    Ok(report)
 }
 
 /// The runs of each chain that are not done (chains with none left dropped), and why each run

@@ -215,7 +215,7 @@ fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         resume: a.resume,
         quiet: a.quiet,
         shard,
-        live: a.live.live(),
+        live: a.live.live()?,
     };
     run_loaded(&c, &opts, &a.work)
 }

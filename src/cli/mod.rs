@@ -264,26 +264,46 @@ pub fn parse_formats(list: &[String]) -> anyhow::Result<Vec<Format>> {
     Ok(formats)
 }
 
-/// `--connect [URL]` / `--spawn`: stream the recording to a viewer while it is written.
+/// `--connect [URL]` / `--spawn`: stream the recording to a viewer while it is written. The
+/// live view is an extra: a viewer that cannot be started, reached or kept up with is a
+/// warning, and the files are written either way.
 #[derive(clap::Args, Clone)]
 pub struct LiveArgs {
     /// Stream to a running Rerun viewer or server too (default URL: rerun+http://127.0.0.1:9876/proxy).
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "")]
     pub connect: Option<String>,
-    /// Start a Rerun viewer and stream to it too.
+    /// Start a Rerun viewer and stream to it too (needs a display).
     #[arg(long, conflicts_with = "connect")]
     pub spawn: bool,
 }
 
 impl LiveArgs {
-    pub fn live(&self) -> Option<geardyn::rerun::Live> {
+    /// The live view asked for, its URL checked before anything runs.
+    pub fn live(&self) -> anyhow::Result<Option<geardyn::rerun::Live>> {
         use geardyn::rerun::Live;
         if self.spawn {
-            return Some(Live::Spawn);
+            return Ok(Some(Live::Spawn));
         }
-        self.connect
-            .as_ref()
-            .map(|u| Live::Connect((!u.is_empty()).then(|| u.clone())))
+        let Some(url) = &self.connect else {
+            return Ok(None);
+        };
+        Ok(Some(Live::connect(
+            (!url.is_empty()).then_some(url.as_str()),
+        )?))
+    }
+
+    /// The live view of a run that writes `formats`: it streams the Rerun recording, so it
+    /// needs `rrd` among them.
+    pub fn live_for(
+        &self,
+        formats: &[geardyn::archive::format::Format],
+    ) -> anyhow::Result<Option<geardyn::rerun::Live>> {
+        let live = self.live()?;
+        if live.is_some() && !formats.contains(&geardyn::archive::format::Format::Rrd) {
+            let flag = if self.spawn { "--spawn" } else { "--connect" };
+            anyhow::bail!("{flag} streams the Rerun recording: add rrd to --formats");
+        }
+        Ok(live)
     }
 }
 

@@ -36,6 +36,7 @@ pub struct Args {
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     let formats = super::parse_formats(&a.formats)?;
+    let live = a.live.live_for(&formats)?;
     let compiled = a.scenario.load()?;
     let chain = a
         .start_state
@@ -60,7 +61,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         every: a.every,
         formats: formats.clone(),
         precision: a.precision.into(),
-        live: a.live.live(),
+        live,
         chain,
         step_limit: (!a.work.yes).then_some(a.work.limit_steps),
         ..Default::default()

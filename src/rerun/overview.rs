@@ -4,7 +4,8 @@
 //! number. The figures' content is decided by `campaign::overview`.
 
 use super::blueprint::{Node, send};
-use super::stream::{Live, open_stream};
+use super::live::Live;
+use super::stream::open_stream;
 use crate::archive::atomic::AtomicPath;
 use crate::error::OutputError;
 use crate::scale::{

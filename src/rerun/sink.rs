@@ -11,7 +11,8 @@
 //! the scenario as a text document, the 3D train of [`View`](crate::rerun::view::View) with force
 //! arrows, the Kv spectra, and a default layout (blueprint).
 
-use super::stream::{Live, RecordingInfo, Stream, TIMELINE, any_values, open_stream, rerun_err};
+use super::live::Live;
+use super::stream::{RecordingInfo, Stream, TIMELINE, any_values, open_stream, rerun_err};
 use super::view::{
     DISPLACEMENT_AMPLIFICATION, POSE_EVERY, SeriesGroup, SeriesLayout, SpectraAccumulator, View,
     series_groups,

@@ -2,6 +2,7 @@
 //! temporary name and renamed when complete), to a live viewer too, or to a viewer only; how a
 //! recording names itself; typed properties.
 
+use super::live::{Live, LiveHandle};
 use crate::archive::atomic::AtomicPath;
 use crate::archive::run_summary::AxisValue;
 use crate::error::OutputError;
@@ -62,41 +63,8 @@ impl RecordingInfo {
     }
 }
 
-/// Stream to a viewer while the file is written.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Live {
-    /// A running viewer or server at this gRPC URL (default: Rerun's local proxy).
-    Connect(Option<String>),
-    /// Start a native viewer and connect to it.
-    Spawn,
-}
-
 pub(super) fn rerun_err(path: &Path) -> impl Fn(rerun::RecordingStreamError) -> OutputError + '_ {
     move |e| OutputError::chain(path, "cannot write the recording", &e)
-}
-
-/// The local viewer's gRPC proxy (Rerun's default port).
-fn default_url() -> String {
-    format!(
-        "rerun+http://127.0.0.1:{}/proxy",
-        rerun::DEFAULT_SERVER_PORT
-    )
-}
-
-/// The gRPC sink of a live view (starting a viewer first for `--spawn`).
-fn live_sink(live: &Live) -> Result<rerun::sink::GrpcSink, OutputError> {
-    let (url, flag) = match live {
-        Live::Connect(url) => (url.clone().unwrap_or_else(default_url), "--connect"),
-        Live::Spawn => {
-            rerun::spawn(&rerun::SpawnOptions::default())
-                .map_err(|e| OutputError::Live(format!("--spawn: {e}")))?;
-            (default_url(), "--spawn")
-        }
-    };
-    let parsed = url
-        .parse()
-        .map_err(|e| OutputError::Live(format!("{flag} {url}: {e}")))?;
-    Ok(rerun::sink::GrpcSink::new(parsed))
 }
 
 fn builder(recording_id: &str) -> rerun::RecordingStreamBuilder {
@@ -110,14 +78,18 @@ fn builder(recording_id: &str) -> rerun::RecordingStreamBuilder {
 /// (a full disk) that wait was seen to last for ever (a campaign on a full disk hung in a run's
 /// error path); dropped unfinished, the stream goes to a detached thread of its own, so only
 /// that thread waits and the process ends without it.
-pub struct Stream(Option<RecordingStream>);
+pub struct Stream {
+    rec: Option<RecordingStream>,
+    /// The live view's end, when the recording streams to a viewer too.
+    live: Option<LiveHandle>,
+}
 
 impl std::ops::Deref for Stream {
     type Target = RecordingStream;
 
     fn deref(&self) -> &RecordingStream {
         // Present until `finish` or `drop`, which both take the stream with self.
-        self.0
+        self.rec
             .as_ref()
             .expect("a Stream holds its recording until finished or dropped")
     }
@@ -140,23 +112,50 @@ fn drop_detached(rec: RecordingStream) -> std::sync::mpsc::Receiver<()> {
 
 impl Drop for Stream {
     fn drop(&mut self) {
-        if let Some(rec) = self.0.take() {
+        if let Some(rec) = self.rec.take() {
             let _ = drop_detached(rec);
         }
     }
 }
 
 impl Stream {
-    /// Flush and close on the normal path, then move the file into place ([`finish_stream`]).
+    fn new(rec: RecordingStream, live: Option<LiveHandle>) -> Self {
+        Self {
+            rec: Some(rec),
+            live,
+        }
+    }
+
+    /// Flush and close on the normal path, then move the file into place ([`finish_stream`]);
+    /// then give the live view, if any, its bounded time to take the rest (a warning at
+    /// worst: the file is in place first).
     pub fn finish(mut self, path: AtomicPath) -> Result<(), OutputError> {
-        match self.0.take() {
+        let done = match self.rec.take() {
             Some(rec) => finish_stream(rec, path),
             None => path.commit(),
+        };
+        if let Some(live) = self.live.take() {
+            live.finish();
+        }
+        done
+    }
+
+    /// The end of a stream to a viewer only: its last messages are sent within the live
+    /// view's bound.
+    pub fn finish_live(mut self) {
+        if let Some(rec) = self.rec.take() {
+            // The live sink's own flush never waits; this hands the batched rows to it.
+            let _ = rec.flush_with_timeout(super::live::LIVE_FLUSH_TIMEOUT);
+            let _ = drop_detached(rec);
+        }
+        if let Some(live) = self.live.take() {
+            live.finish();
         }
     }
 }
 
-/// Open a recording stream that saves to `tmp` (and streams live, if asked).
+/// Open a recording stream that saves to `tmp` (and streams live, if asked and a viewer is
+/// there: a missing viewer is a warning of [`super::live`], never an error).
 pub fn open_stream(
     tmp: &Path,
     dest: &Path,
@@ -165,20 +164,25 @@ pub fn open_stream(
 ) -> Result<Stream, OutputError> {
     let file = rerun::sink::FileSink::new(tmp)
         .map_err(|e| OutputError::new(dest, format!("cannot create: {e}")))?;
-    let rec = match live {
-        None => builder(recording_id).set_sinks((file,)),
-        Some(l) => builder(recording_id).set_sinks((file, live_sink(l)?)),
-    };
-    rec.map(|r| Stream(Some(r)))
+    let mut sinks: Vec<Box<dyn rerun::sink::LogSink>> = vec![Box::new(file)];
+    let handle = live.and_then(super::live::open).map(|(sink, handle)| {
+        sinks.push(sink);
+        handle
+    });
+    builder(recording_id)
+        .set_sinks(sinks)
+        .map(|r| Stream::new(r, handle))
         .map_err(|e| OutputError::new(dest, format!("rerun: {e}")))
 }
 
-/// A stream to a viewer only (no file): the live campaign overview.
-pub fn open_live(recording_id: &str, live: &Live) -> Result<Stream, OutputError> {
+/// A stream to a viewer only (no file): the live campaign overview. None when there is no
+/// viewer to stream to (warned about by [`super::live`]).
+pub fn open_live(recording_id: &str, live: &Live) -> Option<Stream> {
+    let (sink, handle) = super::live::open(live)?;
     builder(recording_id)
-        .set_sinks((live_sink(live)?,))
-        .map(|r| Stream(Some(r)))
-        .map_err(|e| OutputError::Live(format!("rerun: {e}")))
+        .set_sinks(vec![sink])
+        .map(|r| Stream::new(r, Some(handle)))
+        .ok()
 }
 
 /// Flush, then drop the stream (the file is complete only after the drop: it writes the rest)

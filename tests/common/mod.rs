@@ -97,6 +97,30 @@ pub fn geardyn<S: AsRef<OsStr>>(args: &[S]) -> Output {
         .unwrap()
 }
 
+/// Run `cmd` to its end, which must come within `limit` (a hang guard, not a timing: a
+/// command still running then is killed and the test fails with its stderr).
+pub fn output_within(mut cmd: Command, limit: std::time::Duration) -> Output {
+    use std::process::Stdio;
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "hung: {cmd:?} ran over {limit:?}\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.wait_with_output().unwrap()
+}
+
 /// Succeeded: its standard output.
 pub fn ok(out: &Output) -> String {
     assert!(
