@@ -131,11 +131,16 @@ fn reachable(uri: &ProxyUri, timeout: Duration) -> Result<(), String> {
         .unwrap_or_else(|_| Err(format!("no answer within {} s", timeout.as_secs())))
 }
 
-/// Why a native viewer cannot open here, if it cannot: no display to open its window on.
-fn no_display() -> Option<&'static str> {
+/// Whether a native viewer has no display to open its window on (Linux: neither X11 nor
+/// Wayland is set).
+pub fn display_missing() -> bool {
     let set = |v: &str| std::env::var_os(v).is_some_and(|s| !s.is_empty());
-    (cfg!(target_os = "linux") && !set("DISPLAY") && !set("WAYLAND_DISPLAY"))
-        .then_some("--spawn needs a display (DISPLAY and WAYLAND_DISPLAY are unset): browse the files later with `geardyn view DIR --web`")
+    cfg!(target_os = "linux") && !set("DISPLAY") && !set("WAYLAND_DISPLAY")
+}
+
+/// Why a native viewer cannot open here, if it cannot.
+fn no_display() -> Option<&'static str> {
+    display_missing().then_some("--spawn needs a display (DISPLAY and WAYLAND_DISPLAY are unset): browse the files later with `geardyn view DIR --web`")
 }
 
 /// Why `--spawn` could not start the viewer, in one line (the SDK's own text spans ten).
