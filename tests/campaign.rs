@@ -625,3 +625,69 @@ fn a_base_with_a_table_file_is_archived_with_the_table_inline() {
     .unwrap();
     common::refused(&run(), "fingerprint");
 }
+
+/// The link trees: `trajectories/run_id=<id>/trajectory.parquet` and `recordings/<id>.rrd` are
+/// the complete runs' own files (hard links: the same inode), a failed run has none, and
+/// `campaign merge` builds them again for an archive that lacks them (one written before they
+/// existed).
+#[test]
+fn the_link_trees_hold_every_complete_run_and_merge_rebuilds_them() {
+    use std::os::unix::fs::MetadataExt;
+    let text = format!(
+        "[campaign]\nname = \"links\"\nbase = \"{}\"\ncombine = \"zip\"\n\
+         [set]\n\"solver.discard_cycles\" = 20\n\"solver.record_cycles\" = 4\n\
+         [output]\nformats = [\"parquet\", \"rrd\"]\n\
+         [[axis]]\nname = \"torque\"\nkeys = [\"operating.input_torque_Nm\"]\nvalues = [150.0, 200.0, 250.0]\n\
+         [[axis]]\nname = \"bound_m\"\nkeys = [\"solver.max_deflection_m\"]\nvalues = [1e-3, 1e-12, 1e-3]\n",
+        common::example_path("spur_pair").display()
+    );
+    let s = setup("links", &text);
+    let o = geardyn(&[
+        "campaign".as_ref(),
+        "run".as_ref(),
+        s.file.as_os_str(),
+        "--out".as_ref(),
+        s.out.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "one run fails by design");
+    let check = || {
+        for (id, ok) in [("r00000", true), ("r00001", false), ("r00002", true)] {
+            let run = s.out.join("runs").join(format!("run_id={id}"));
+            let links = [
+                (
+                    s.out
+                        .join("trajectories")
+                        .join(format!("run_id={id}/trajectory.parquet")),
+                    run.join("trajectory.parquet"),
+                ),
+                (
+                    s.out.join("recordings").join(format!("{id}.rrd")),
+                    run.join("run.rrd"),
+                ),
+            ];
+            for (link, file) in links {
+                assert_eq!(link.exists(), ok, "{}", link.display());
+                if ok {
+                    let ino = |p: &Path| std::fs::metadata(p).unwrap().ino();
+                    assert_eq!(ino(&link), ino(&file), "{}", link.display());
+                }
+            }
+        }
+        // The tree holds Parquet files alone, one partition folder per complete run.
+        let parts: Vec<_> = std::fs::read_dir(s.out.join("trajectories"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(parts.len(), 2, "{parts:?}");
+    };
+    check();
+    std::fs::remove_dir_all(s.out.join("trajectories")).unwrap();
+    std::fs::remove_dir_all(s.out.join("recordings")).unwrap();
+    common::ok(&geardyn(&[
+        "campaign".as_ref(),
+        "merge".as_ref(),
+        s.out.as_os_str(),
+    ]));
+    check();
+}

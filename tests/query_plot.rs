@@ -464,3 +464,93 @@ fn other_peaks_are_real_and_amplitudes_keep_their_digits() {
         "is a campaign directory, not a run: give one of its runs",
     );
 }
+
+/// How far outside its plot area a series' stroke may reach: half the 2 px line width, rounded
+/// up, where a line runs along the area's edge.
+const STROKE_OVERHANG_PX: i32 = 2;
+
+/// A PNG's pixels as RGB rows.
+fn rgb_pixels(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb, "{}", path.display());
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// Pixels of the colours of its `n` series inside and outside every plot area (grown by the
+/// stroke's overhang) of a figure. (Only theirs: anti-aliased black text has greys of its own.)
+fn series_pixels(path: &Path, drawn: &geardyn::plot::Drawn, n: usize) -> (usize, Vec<(u32, u32)>) {
+    let colours = &geardyn::plot::LINE_COLOURS[..n];
+    let (w, h, px) = rgb_pixels(path);
+    let inside = |x: i32, y: i32| {
+        drawn.plot_areas.iter().any(|b| {
+            let o = STROKE_OVERHANG_PX;
+            x >= b.x.0 - o && x < b.x.1 + o && y >= b.y.0 - o && y < b.y.1 + o
+        })
+    };
+    let (mut n_in, mut stray) = (0, Vec::new());
+    for y in 0..h {
+        for x in 0..w {
+            let i = 3 * (y * w + x) as usize;
+            let rgb = (px[i], px[i + 1], px[i + 2]);
+            if colours.contains(&rgb) {
+                if inside(x as i32, y as i32) {
+                    n_in += 1;
+                } else {
+                    stray.push((x, y));
+                }
+            }
+        }
+    }
+    (n_in, stray)
+}
+
+/// plotters #549: a wide line's acute joints (the sharp Kv peaks of Fig. 4 at rho = 0) drew
+/// strokes out of the plot area, up through the title. No series colour may be outside the
+/// plot areas, in a Kv series, a spectrum and the STE figure; and the lines are drawn (many
+/// series pixels inside).
+#[test]
+fn no_series_line_leaves_its_plot_area() {
+    use geardyn::plot::{render, series::SeriesPlot};
+    let t = TempDir::new("qp-stray");
+    let fig4 = t.join("fig4");
+    ok(&geardyn(&[
+        "campaign".as_ref(),
+        "run".as_ref(),
+        common::dong_dir().join("fig4.toml").as_os_str(),
+        "--out".as_ref(),
+        fig4.as_os_str(),
+        "--quiet".as_ref(),
+    ]));
+    let traj = fig4.join("runs/run_id=r00000/trajectory.parquet");
+    let signals = geardyn::archive::read_signals(
+        &traj,
+        &["m1_kv".to_string(), "m2_kv".to_string()],
+        geardyn::archive::Window {
+            from_s: Some(0.2003),
+            to_s: Some(0.2053),
+        },
+    )
+    .unwrap();
+    let png = t.join("fig4.png");
+    let plot = SeriesPlot {
+        title: "Fig. 4".into(),
+        signals,
+    };
+    let drawn = render(&png, (1100, 450), &plot).unwrap();
+    assert_eq!(drawn.plot_areas.len(), 1);
+    let (n_in, stray) = series_pixels(&png, &drawn, 2);
+    assert!(
+        n_in > 5000,
+        "only {n_in} line pixels: the lines were not drawn"
+    );
+    assert!(
+        stray.is_empty(),
+        "{} stray pixels, first {:?}",
+        stray.len(),
+        &stray[..stray.len().min(5)]
+    );
+}

@@ -7,6 +7,7 @@ pub mod chain_state;
 pub mod checksum;
 pub mod dirs;
 pub mod format;
+pub mod links;
 pub mod manifest;
 pub mod names;
 pub mod run_summary;

@@ -21,6 +21,10 @@ pub const CAMPAIGN_RRD: &str = "campaign.rrd";
 pub const RUNS_DIR: &str = "runs";
 /// Hard links to every complete run's .rrd, one folder that `rerun server -d` serves.
 pub const RECORDINGS_DIR: &str = "recordings";
+/// Hard links to every complete run's trajectory, a Hive tree of Parquet files alone
+/// (`trajectories/run_id=r00042/trajectory.parquet`), which pandas, pyarrow, Polars and DuckDB
+/// each read whole with `run_id` as a column. The run folders hold other formats beside theirs.
+pub const TRAJECTORIES_DIR: &str = "trajectories";
 pub const SLURM_DIR: &str = "slurm";
 /// Advisory lock of a campaign directory (inside it) or of a run folder (beside it).
 pub const LOCK_FILE: &str = ".geardyn.lock";
@@ -32,6 +36,16 @@ pub const RUN_LOCKS_DIR: &str = ".locks";
 /// pyarrow read `run_id` as a column).
 pub fn run_dir_name(run_id: &str) -> String {
     format!("run_id={run_id}")
+}
+
+/// A run's link in [`RECORDINGS_DIR`]: `r00042.rrd` (the catalog's segment file).
+pub fn recording_link(run_id: &str) -> std::path::PathBuf {
+    format!("{run_id}.rrd").into()
+}
+
+/// A run's link in [`TRAJECTORIES_DIR`]: `run_id=r00042/trajectory.parquet`.
+pub fn trajectory_link(run_id: &str) -> std::path::PathBuf {
+    std::path::Path::new(&run_dir_name(run_id)).join(TRAJECTORY_FILE)
 }
 
 /// Key-value metadata of trajectory files (Parquet file metadata, MCAP metadata record).

@@ -15,12 +15,13 @@ use super::summary::{counts, write_sections_table, write_summary_table};
 use crate::archive::chain_state::{ChainLinks, ChainOrigin, ChainStart, read_chain_state};
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::format::Format;
+use crate::archive::links::LINK_TREES;
 use crate::archive::manifest::{
     AxisInfo, Manifest, RERUN_SDK_VERSION, StatusCounts, now_rfc3339, read_manifest,
 };
 use crate::archive::names::{
-    BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RECORDINGS_DIR, RRD_FILE, RUN_LOCKS_DIR,
-    RUNS_DIR,
+    BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RECORDINGS_DIR, RUN_LOCKS_DIR, RUNS_DIR,
+    TRAJECTORIES_DIR,
 };
 use crate::archive::run_summary::RunStatus;
 use crate::archive::run_summary::{RunIdentity, RunSummary};
@@ -352,7 +353,7 @@ fn prepare_dir(
         LockMode::Exclusive
     };
     // geardyn writes below these itself: through a link it would write somewhere else.
-    for sub in [RUNS_DIR, RUN_LOCKS_DIR, RECORDINGS_DIR] {
+    for sub in [RUNS_DIR, RUN_LOCKS_DIR, RECORDINGS_DIR, TRAJECTORIES_DIR] {
         if dirs::is_symlink(&dir.join(sub)) {
             return Err(ArchiveError::new(
                 &dir.join(sub),
@@ -538,6 +539,7 @@ fn clean_top_level(dir: &Path, mode: LockMode) {
     dirs::remove_stale(dir, "", all);
     dirs::remove_stale(&dir.join(RUNS_DIR), "", all);
     dirs::remove_stale(&dir.join(RECORDINGS_DIR), "", all);
+    dirs::remove_stale(&dir.join(TRAJECTORIES_DIR), "", all);
 }
 
 /// The lock of a run folder: `DIR/.locks/run_id=r00003.lock`, outside `runs/`, because the
@@ -647,50 +649,37 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
             Outcome::Failed
         }
     };
-    if c.output.formats.contains(&Format::Rrd) {
-        link_recording(dir, &run_dir, &p.id)?;
-    }
+    link_run(c, dir, &run_dir, &p.id)?;
     drop(lock);
     Ok(outcome)
 }
 
-/// `recordings/<run_id>.rrd`: a hard link to the run's recording, so `rerun server -d
-/// DIR/recordings` serves every complete run as one segment of one dataset.
-fn link_recording(dir: &Path, run_dir: &Path, run_id: &str) -> Result<(), OutputError> {
-    let src = run_dir.join(RRD_FILE);
-    let links = dir.join(RECORDINGS_DIR);
-    let dest = links.join(format!("{run_id}.rrd"));
-    let _ = std::fs::remove_file(&dest);
-    if !src.exists() {
-        return Ok(());
+/// Link a just-written run into every link tree of the campaign's formats.
+fn link_run(c: &Campaign, dir: &Path, run_dir: &Path, run_id: &str) -> Result<(), OutputError> {
+    for tree in LINK_TREES
+        .iter()
+        .filter(|t| c.output.formats.contains(&t.format))
+    {
+        tree.link_run(dir, run_dir, run_id)?;
     }
-    if dirs::is_symlink(&links) {
-        return Err(OutputError::new(
-            &links,
-            "is a symbolic link: geardyn writes its own folders only, not through links",
-        ));
-    }
-    std::fs::create_dir_all(&links).map_err(|e| OutputError::io(&links, "cannot create", e))?;
-    std::fs::hard_link(&src, &dest)
-        .or_else(|_| std::fs::copy(&src, &dest).map(|_| ()))
-        .map_err(|e| OutputError::io(&dest, "cannot link the recording", e))
+    Ok(())
 }
 
-/// Remove links of runs that are not complete ok runs, and add the missing ones.
-fn sync_recordings(
+/// Remove links of runs that are not complete ok runs, and add the missing ones (an archive
+/// written before a link tree existed gets it here, on resume or merge).
+fn sync_links(
     c: &Campaign,
     dir: &Path,
     states: &[(&RunPoint, RunState)],
 ) -> Result<(), OutputError> {
-    if !c.output.formats.contains(&Format::Rrd) {
-        return Ok(());
-    }
-    for (p, s) in states {
-        let dest = dir.join(RECORDINGS_DIR).join(format!("{}.rrd", p.id));
-        match s {
-            RunState::Done(_) => link_recording(dir, &c.run_dir(dir, p), &p.id)?,
-            RunState::NotDone { .. } => {
-                let _ = std::fs::remove_file(&dest);
+    for tree in LINK_TREES
+        .iter()
+        .filter(|t| c.output.formats.contains(&t.format))
+    {
+        for (p, s) in states {
+            match s {
+                RunState::Done(_) => tree.link_run(dir, &c.run_dir(dir, p), &p.id)?,
+                RunState::NotDone { .. } => tree.unlink_run(dir, &p.id),
             }
         }
     }
@@ -705,7 +694,7 @@ fn finalize(
 ) -> Result<StatusCounts, Error> {
     let table = write_summary_table(c, dir, states)?;
     let sections = write_sections_table(c, dir, states)?;
-    sync_recordings(c, dir, states)?;
+    sync_links(c, dir, states)?;
     super::overview::write_overview(c, dir, &table, &sections)?;
     let counts = counts(states.iter().map(|(_, s)| s));
     manifest.status = counts.clone();

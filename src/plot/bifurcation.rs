@@ -84,7 +84,10 @@ impl BifurcationPlot {
 }
 
 impl Figure for BifurcationPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<super::Drawn, OutputError>
     where
         DB::ErrorType: 'static,
     {
@@ -108,7 +111,7 @@ impl Figure for BifurcationPlot {
                 )
                 .map_err(draw_err)?;
         }
-        Ok(())
+        Ok(super::Drawn::of(&chart))
     }
 }
 

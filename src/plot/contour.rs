@@ -258,7 +258,10 @@ impl ContourPlot {
 }
 
 impl Figure for ContourPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<super::Drawn, OutputError>
     where
         DB::ErrorType: 'static,
     {
@@ -323,7 +326,8 @@ impl Figure for ContourPlot {
                     .map_err(e)?;
             }
         }
-        colour_bar(&bar, &self.z_name, scale)
+        colour_bar(&bar, &self.z_name, scale)?;
+        Ok(super::Drawn::of(&chart))
     }
 }
 

@@ -77,16 +77,53 @@ pub fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) 
     OutputError::Plot(format!("drawing failed: {e}"))
 }
 
-/// A figure that can draw itself on any plotters backend.
+/// A figure that can draw itself on any plotters backend, and says where its plot areas went.
 pub trait Figure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<Drawn, OutputError>
     where
         DB::ErrorType: 'static;
 }
 
+/// The pixel rectangle of a chart's plot area, where its data is drawn: columns `x.0..x.1`,
+/// rows `y.0..y.1` of the canvas.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PixelBox {
+    pub x: (i32, i32),
+    pub y: (i32, i32),
+}
+
+/// What a figure drew: the plot area of each of its charts (data only; colour bars and
+/// legends are outside them). Tests check that no series colour lands outside them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Drawn {
+    pub plot_areas: Vec<PixelBox>,
+}
+
+impl Drawn {
+    /// The figure of one chart.
+    pub fn of<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+        chart: &ChartContext<'_, DB, CT>,
+    ) -> Self {
+        Self::default().and(chart)
+    }
+
+    /// This figure and one chart more.
+    pub fn and<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+        mut self,
+        chart: &ChartContext<'_, DB, CT>,
+    ) -> Self {
+        let (x, y) = chart.plotting_area().get_pixel_range();
+        self.plot_areas.push(PixelBox {
+            x: (x.start, x.end),
+            y: (y.start, y.end),
+        });
+        self
+    }
+}
+
 /// Draw `fig` into a PNG or SVG file of `size` pixels, chosen by the extension of `out`,
-/// written under a temporary name and renamed when complete.
-pub fn render(out: &Path, size: (u32, u32), fig: &impl Figure) -> Result<(), OutputError> {
+/// written under a temporary name and renamed when complete. Returns where its plot areas are.
+pub fn render(out: &Path, size: (u32, u32), fig: &impl Figure) -> Result<Drawn, OutputError> {
     ensure_font()?;
     let ext = out
         .extension()
@@ -102,34 +139,41 @@ pub fn render(out: &Path, size: (u32, u32), fig: &impl Figure) -> Result<(), Out
         Some("png") => {
             // The bitmap backend picks its encoder from the file name: keep a .png ending.
             let tmp_png = tmp.tmp().with_extension("tmp.png");
-            let result = (|| -> Result<(), OutputError> {
+            let result = (|| -> Result<Drawn, OutputError> {
                 let root = BitMapBackend::new(&tmp_png, size).into_drawing_area();
                 root.fill(&WHITE).map_err(draw_err)?;
-                fig.draw(&root)?;
+                let drawn = fig.draw(&root)?;
                 root.present().map_err(draw_err)?;
-                Ok(())
+                Ok(drawn)
             })();
-            if let Err(e) = result {
-                let _ = std::fs::remove_file(&tmp_png);
-                return Err(located(e));
-            }
+            let drawn = match result {
+                Ok(d) => d,
+                Err(e) => {
+                    let _ = std::fs::remove_file(&tmp_png);
+                    return Err(located(e));
+                }
+            };
             std::fs::rename(&tmp_png, tmp.tmp())
                 .map_err(|e| OutputError::io(out, "cannot write", e))?;
+            tmp.commit()?;
+            Ok(drawn)
         }
         Some("svg") => {
-            let root = SVGBackend::new(tmp.tmp(), size).into_drawing_area();
-            root.fill(&WHITE).map_err(draw_err).map_err(located)?;
-            fig.draw(&root).map_err(located)?;
-            root.present().map_err(draw_err).map_err(located)?;
+            let drawn = {
+                let root = SVGBackend::new(tmp.tmp(), size).into_drawing_area();
+                root.fill(&WHITE).map_err(draw_err).map_err(located)?;
+                let drawn = fig.draw(&root).map_err(located)?;
+                root.present().map_err(draw_err).map_err(located)?;
+                drawn
+            };
+            tmp.commit()?;
+            Ok(drawn)
         }
-        _ => {
-            return Err(OutputError::new(
-                out,
-                "the file name must end in .png or .svg",
-            ));
-        }
+        _ => Err(OutputError::new(
+            out,
+            "the file name must end in .png or .svg",
+        )),
     }
-    tmp.commit()
 }
 
 /// A chart with f64 axes, as every figure here has.
@@ -193,16 +237,53 @@ where
     DB::ErrorType: 'static,
 {
     let color = line_colour(i);
+    let points = pixel_distinct(points, |p| chart.backend_coord(p));
     chart
-        .draw_series(LineSeries::new(points, color.stroke_width(2)))
+        .draw_series(segments(&points, color.stroke_width(2)))
         .map_err(draw_err)?
         .label(label)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
     Ok(())
 }
 
+/// A polyline wider than 1 px as its segments, each a path of two points. plotters draws a wide
+/// polyline as one polygon whose corners are the miters of its joints, and the inner miter of
+/// an acute joint (a sharp peak of Kv) lies far away, uncapped: the stroke then runs out of its
+/// plot area, up through the title (plotters issue #549). A two-point path has no joint.
+/// `points` must be [`pixel_distinct`]: a zero-length segment has no direction either.
+pub fn segments(
+    points: &[(f64, f64)],
+    style: ShapeStyle,
+) -> impl Iterator<Item = PathElement<(f64, f64)>> + '_ {
+    points
+        .windows(2)
+        .map(move |w| PathElement::new(vec![w[0], w[1]], style))
+}
+
+/// The points of a polyline that each land on a pixel of their own: a point on the pixel of
+/// the one before is dropped (plotters' wide-line polygon takes the direction of a
+/// zero-length segment as NaN and casts it to pixel 0). Non-finite points are dropped too.
+pub fn pixel_distinct<T: PartialEq>(
+    points: impl IntoIterator<Item = (f64, f64)>,
+    to_pixel: impl Fn(&(f64, f64)) -> T,
+) -> Vec<(f64, f64)> {
+    let mut kept: Vec<(f64, f64)> = Vec::new();
+    let mut last: Option<T> = None;
+    for p in points
+        .into_iter()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+    {
+        let px = to_pixel(&p);
+        if last.as_ref() != Some(&px) {
+            kept.push(p);
+            last = Some(px);
+        }
+    }
+    kept
+}
+
 /// Line colours with contrast on white (matplotlib's tab10 order): no pale yellow.
-const LINE_COLOURS: [(u8, u8, u8); 10] = [
+pub const LINE_COLOURS: [(u8, u8, u8); 10] = [
     (31, 119, 180),
     (214, 39, 40),
     (44, 160, 44),
@@ -248,4 +329,30 @@ where
         .draw()
         .map_err(draw_err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_on_the_pixel_before_is_dropped_and_non_finite_ones_too() {
+        // One pixel per unit: 0.2 and 0.4 land on pixel 0 with 0.0.
+        let px = |p: &(f64, f64)| (p.0.floor() as i32, p.1.floor() as i32);
+        let pts = [
+            (0.0, 0.0),
+            (0.2, 0.4),
+            (0.4, 0.1),
+            (1.0, 0.0),
+            (f64::NAN, 1.0),
+            (1.5, 0.5),
+            (2.0, f64::INFINITY),
+            (0.0, 0.0),
+        ];
+        let kept = pixel_distinct(pts, px);
+        assert_eq!(kept, vec![(0.0, 0.0), (1.0, 0.0), (0.0, 0.0)]);
+        // Two points make one segment, no joint.
+        let segs: Vec<_> = segments(&kept, BLACK.stroke_width(2)).collect();
+        assert_eq!(segs.len(), 2);
+    }
 }

@@ -1,6 +1,6 @@
 //! Time histories of trajectory columns (the paper's Fig. 4: Kv of every mesh).
 
-use super::{Figure, draw_err, draw_legend, draw_line};
+use super::{Drawn, Figure, draw_err, draw_legend, draw_line};
 use crate::archive::Signals;
 use crate::error::OutputError;
 use crate::scale::{axis_label, padded_range};
@@ -49,7 +49,7 @@ impl SeriesPlot {
 }
 
 impl Figure for SeriesPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<Drawn, OutputError>
     where
         DB::ErrorType: 'static,
     {
@@ -72,7 +72,8 @@ impl Figure for SeriesPlot {
         for (i, (label, points)) in self.lines().into_iter().enumerate() {
             draw_line(&mut chart, i, label, points)?;
         }
-        draw_legend(&mut chart)
+        draw_legend(&mut chart)?;
+        Ok(Drawn::of(&chart))
     }
 }
 

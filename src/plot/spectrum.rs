@@ -67,7 +67,10 @@ impl SpectrumPlot {
 }
 
 impl Figure for SpectrumPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<super::Drawn, OutputError>
     where
         DB::ErrorType: 'static,
     {
@@ -111,7 +114,8 @@ impl Figure for SpectrumPlot {
         for (i, (name, points)) in self.lines().into_iter().enumerate() {
             draw_line(&mut chart, i, name, points)?;
         }
-        draw_legend(&mut chart)
+        draw_legend(&mut chart)?;
+        Ok(super::Drawn::of(&chart))
     }
 }
 

@@ -55,7 +55,10 @@ impl StePlot {
 }
 
 impl Figure for StePlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<super::Drawn, OutputError>
     where
         DB::ErrorType: 'static,
     {
@@ -91,6 +94,7 @@ impl Figure for StePlot {
         // Relieved curves lie high, the unrelieved one dips low in double contact: the band
         // between them is free.
         draw_legend_at(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        let mut drawn = super::Drawn::of(&chart);
         if let Some((points, (oa, op))) = self.sweep_line() {
             let x = padded_range(points.iter().map(|p| p.0));
             let y = padded_range(points.iter().map(|p| p.1).chain([0.0]));
@@ -115,8 +119,9 @@ impl Figure for StePlot {
                 .label(format!("optimum {oa:.2} um: {op:.3} um"))
                 .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
             draw_legend(&mut chart)?;
+            drawn = drawn.and(&chart);
         }
-        Ok(())
+        Ok(drawn)
     }
 }
 

@@ -186,7 +186,10 @@ where
 }
 
 impl Figure for SweepPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), OutputError>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<super::Drawn, OutputError>
     where
         DB::ErrorType: 'static,
     {
@@ -236,14 +239,16 @@ impl Figure for SweepPlot {
         }
         for c in &self.curves {
             let style = line_colour(c.colour).stroke_width(2);
+            let points =
+                super::pixel_distinct(c.points.iter().copied(), |p| chart.backend_coord(p));
             if is_down(c) {
-                chart.draw_series(DashedLineSeries::new(c.points.iter().copied(), 8, 5, style))
+                chart.draw_series(DashedLineSeries::new(points, 8, 5, style))
             } else {
-                chart.draw_series(LineSeries::new(c.points.iter().copied(), style))
+                chart.draw_series(super::segments(&points, style))
             }
             .map_err(draw_err)?;
         }
-        Ok(())
+        Ok(super::Drawn::of(&chart))
     }
 }
 

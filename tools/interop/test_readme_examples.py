@@ -21,6 +21,10 @@ def outputs(geardyn, root, tmp_path_factory):
     return work
 
 
+def sql_blocks(root):
+    return re.findall(r"```sql\n(.*?)```", (root / "README.md").read_text(), re.S)
+
+
 def run_block(code, cwd):
     r = subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, f"README example failed:\n{code}\n{r.stderr}"
@@ -31,6 +35,36 @@ def test_file_examples_run(root, outputs):
     assert len(blocks) == 3, "Parquet, MCAP and Rerun examples"
     for code in blocks:
         run_block(code, outputs)
+
+
+def test_campaign_dataset_examples_run(root, outputs):
+    """pandas, pyarrow and Polars read the campaign's trajectories/ tree whole, with run_id."""
+    blocks = [b for b in python_blocks(root) if "out/smoke/trajectories" in b]
+    assert len(blocks) == 3, "pandas, pyarrow and Polars examples"
+    ids = [f"r{k:05}" for k in range(9)]  # the smoke campaign: 3 x 3 runs of 2700 rows
+    checks = {
+        "pd.read_parquet": "assert len(table) == 9 and table['m1_kv_max'].gt(1.0).all(), table",
+        "ds.dataset": f"assert t.num_rows == 9 * 2700 and sorted(set(t['run_id'].to_pylist())) == {ids}",
+        "pl.scan_parquet": f"assert q.collect()['run_id'].to_list() == {ids}",
+    }
+    for code in blocks:
+        [check] = [c for k, c in checks.items() if k in code]
+        run_block(code + "\n" + check + "\n", outputs)
+
+
+def test_sql_examples_run_in_duckdb(root, outputs):
+    """Every DuckDB example over the outputs the fixture makes runs and returns rows."""
+    import duckdb
+
+    blocks = [b for b in sql_blocks(root) if "out/sweep" not in b]
+    assert len(blocks) == 2, "the run's and the campaign's DuckDB examples"
+    con = duckdb.connect()
+    con.execute(f"SET file_search_path = '{outputs}'")
+    for block in blocks:
+        code = "\n".join(line for line in block.splitlines() if not line.lstrip().startswith("--"))
+        for stmt in [x for x in code.split(";") if x.strip()]:
+            rows = con.sql(stmt).fetchall()
+            assert rows, f"no rows from:\n{stmt}"
 
 
 def test_catalog_example_runs(geardyn, root, outputs):
