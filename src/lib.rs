@@ -21,6 +21,7 @@ macro_rules! errln {
 pub mod archive;
 pub mod campaign;
 pub mod error;
+pub mod palette;
 pub mod plot;
 pub mod query;
 pub mod rerun;

@@ -149,6 +149,19 @@ pub fn axis_label(name: &str, unit: &str) -> String {
 }
 
 /// A tick label: few digits, no trailing zeros.
+/// `x` with `digits` significant digits: decimals from 1e-3 to 1e4, else scientific.
+pub fn significant(x: f64, digits: usize) -> String {
+    let m = x.abs();
+    if m == 0.0 || !m.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e4).contains(&m) {
+        let decimals = (digits as i32 - 1 - m.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.prec$e}", prec = digits - 1)
+    }
+}
+
 pub fn tick_label(v: f64) -> String {
     if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
         return format!("{v:.1e}");

@@ -116,9 +116,9 @@ fn png_check(path: &Path, size: (u32, u32)) {
 
 #[test]
 fn the_smoke_map_puts_cells_and_lines_where_the_data_are() {
-    // The quick start's figure: axes [0, 6, 9] are not uniform, so the cells span the
-    // midpoints (-3..3, 3..7.5, 7.5..10.5), and every contour vertex interpolates linearly
-    // between the grid values it lies between.
+    // The quick start's figure: the axes stop at the data (0..9, no cell at negative rho),
+    // every contour vertex interpolates linearly between the grid values it lies between, and
+    // the fill's value there is the vertex's level (colours and lines agree).
     use geardyn::plot::contour::ContourPlot;
     let (table, _) = geardyn::query::peak_kv::peak_kv(
         &[campaign().to_path_buf()],
@@ -142,8 +142,7 @@ fn the_smoke_map_puts_cells_and_lines_where_the_data_are() {
     let plot = ContourPlot::from_points("t".into(), ["x".into(), "y".into(), "z".into()], &pts, 10)
         .unwrap();
     let g = plot.geometry().unwrap();
-    assert_eq!(g.x_edges, vec![-3.0, 3.0, 7.5, 10.5]);
-    assert_eq!(g.y_edges, vec![-3.0, 3.0, 7.5, 10.5]);
+    assert_eq!((g.x_range, g.y_range), ((0.0, 9.0), (0.0, 9.0)));
     let at = |xv: f64, yv: f64| pts.iter().find(|p| p.0 == xv && p.1 == yv).unwrap().2;
     for (level, parts) in &g.lines {
         for &(px, py) in parts.iter().flatten() {
@@ -174,6 +173,11 @@ fn the_smoke_map_puts_cells_and_lines_where_the_data_are() {
             assert!(
                 (value - level).abs() < 1e-9,
                 "level {level} at ({px}, {py}) reads {value}"
+            );
+            let fill = plot.value_at(px, py).unwrap();
+            assert!(
+                (fill - level).abs() < 1e-9,
+                "fill {fill} on the {level} line"
             );
         }
     }
@@ -553,4 +557,58 @@ fn no_series_line_leaves_its_plot_area() {
         stray.len(),
         &stray[..stray.len().min(5)]
     );
+    // The stage-2 panel draws m3 and m4 in their own fixed colours, not the first two.
+    let signals = geardyn::archive::read_signals(
+        &traj,
+        &["m3_kv".to_string(), "m4_kv".to_string()],
+        geardyn::archive::Window::default(),
+    )
+    .unwrap();
+    let png = t.join("stage2.png");
+    render(
+        &png,
+        (1100, 450),
+        &SeriesPlot {
+            title: "2".into(),
+            signals,
+        },
+    )
+    .unwrap();
+    let (w, h, px) = rgb_pixels(&png);
+    let count = |c: [u8; 3]| {
+        (0..(w * h) as usize)
+            .filter(|i| px[3 * i..3 * i + 3] == c)
+            .count()
+    };
+    let mesh = geardyn::palette::mesh;
+    assert!(count(mesh(2)) > 1000 && count(mesh(3)) > 1000);
+    assert_eq!((count(mesh(0)), count(mesh(1))), (0, 0));
+}
+
+/// Every mesh wears one fixed colour in every Rerun plot (Kv, force: the m1 had two)
+/// and the meshes' colours differ; the owners read back from a trajectory's stored meanings
+/// are the layout's own, so a PNG of a stored run colours m3 as the live view does.
+#[test]
+fn a_mesh_has_one_colour_everywhere_and_owners_read_back() {
+    use geardyn::rerun::view::{SeriesLayout, series_colours, series_groups};
+    use geardyn::sample::{ChannelLayout, Source};
+    let model = common::model("reference", &[]);
+    let layout = ChannelLayout::of(&model);
+    let mut colour_of_mesh: Vec<Option<geardyn::palette::Rgb>> = vec![None; model.meshes.len()];
+    for g in series_groups(&layout, SeriesLayout::PerQuantity) {
+        for (s, c) in g.sources.iter().zip(series_colours(&g.sources)) {
+            if let Source::Mesh { mesh, .. } = *s {
+                let seen = colour_of_mesh[mesh].get_or_insert(c);
+                assert_eq!(*seen, c, "{}: mesh {mesh} changes colour", g.entity);
+            }
+        }
+    }
+    let mut all: Vec<_> = colour_of_mesh.into_iter().map(Option::unwrap).collect();
+    all.sort();
+    all.dedup();
+    assert_eq!(all.len(), model.meshes.len(), "two meshes share a colour");
+    let owners =
+        geardyn::sample::owners_of_meanings(layout.channels().iter().map(|c| c.meaning.as_str()));
+    let expected: Vec<_> = layout.channels().iter().map(|c| c.source.owner()).collect();
+    assert_eq!(owners, expected);
 }

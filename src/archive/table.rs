@@ -226,6 +226,8 @@ pub struct Signals {
     pub names: Vec<String>,
     pub values: Vec<Vec<f64>>,
     pub units: Vec<String>,
+    /// The gear or mesh each column belongs to (its fixed colour), from the stored meanings.
+    pub owners: Vec<Option<crate::sample::Owner>>,
     /// The resolved scenario stored in the file.
     pub scenario_toml: Option<String>,
     /// The run's derived facts stored in the file.
@@ -271,6 +273,7 @@ pub fn read_signals(
     let mut wanted = vec![crate::vocab::TIME.to_string()];
     wanted.extend(names.iter().cloned());
     let (indices, mut units) = project(path, &builder, &wanted)?;
+    let owners = column_owners(&builder, names);
     let mask = ProjectionMask::roots(builder.parquet_schema(), indices);
     let reader = builder
         .with_projection(mask)
@@ -325,12 +328,31 @@ pub fn read_signals(
         names: names.to_vec(),
         values: columns,
         units,
+        owners,
         scenario_toml: get(META_SCENARIO_TOML),
         facts,
     })
 }
 
 /// Column indices and units of `wanted`, or an error listing what there is.
+/// The owner of each of `names`, numbered over every column of the file.
+fn column_owners(
+    builder: &ParquetRecordBatchReaderBuilder<std::fs::File>,
+    names: &[String],
+) -> Vec<Option<crate::sample::Owner>> {
+    let schema = builder.schema();
+    let meanings: Vec<&str> = schema
+        .fields()
+        .iter()
+        .map(|f| f.metadata().get("meaning").map_or("", String::as_str))
+        .collect();
+    let owners = crate::sample::owners_of_meanings(meanings);
+    names
+        .iter()
+        .map(|n| schema.index_of(n).ok().and_then(|i| owners[i]))
+        .collect()
+}
+
 fn project(
     path: &Path,
     builder: &ParquetRecordBatchReaderBuilder<std::fs::File>,

@@ -326,6 +326,7 @@ fn spectrum(a: SpectrumArgs) -> anyhow::Result<PathBuf> {
     let opts = a.input.options(3, 5);
     let report = geardyn::query::spectrum::spectrum(&a.input.run, &opts)?;
     let (spectra, units, excitation) = (report.spectra, report.units, report.excitation);
+    let owners = report.owners;
     let names: Vec<String> = report.table.names[2..].to_vec();
     let max_hz = a.max_hz.unwrap_or_else(|| {
         SPECTRUM_BAND_MESH_HARMONICS * excitation.mesh_hz.iter().map(|m| m.1).fold(0.0, f64::max)
@@ -349,6 +350,7 @@ fn spectrum(a: SpectrumArgs) -> anyhow::Result<PathBuf> {
         title,
         names,
         units,
+        owners,
         spectra,
         excitation,
         max_hz,

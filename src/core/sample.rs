@@ -225,6 +225,60 @@ pub enum Source {
     },
 }
 
+/// What a trajectory column belongs to: a gear or a mesh, by its index in the train.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Owner {
+    Gear(usize),
+    Mesh(usize),
+}
+
+impl Source {
+    /// The gear or mesh the column belongs to (none for the time).
+    pub fn owner(self) -> Option<Owner> {
+        match self {
+            Source::Time => None,
+            Source::Gear { gear, .. } => Some(Owner::Gear(gear)),
+            Source::Mesh { mesh, .. } | Source::PairForce { mesh, .. } => Some(Owner::Mesh(mesh)),
+        }
+    }
+}
+
+/// The meaning stored with a gear's column: `gear g1: ...`.
+fn gear_meaning(id: &str, what: &str) -> String {
+    format!("gear {id}: {what}")
+}
+
+/// The meaning stored with a mesh's column: `mesh m1: ...`.
+fn mesh_meaning(id: &str, what: &str) -> String {
+    format!("mesh {id}: {what}")
+}
+
+/// The owners of a trajectory's columns read back from their stored meanings (as
+/// [`ChannelLayout`] writes them): gears and meshes are numbered in the order their first
+/// column comes, which is the train's. None for a column that is neither.
+pub fn owners_of_meanings<'a>(meanings: impl IntoIterator<Item = &'a str>) -> Vec<Option<Owner>> {
+    let (mut gears, mut meshes): (Vec<&str>, Vec<&str>) = (Vec::new(), Vec::new());
+    let index = |list: &mut Vec<&'a str>, id: &'a str| match list.iter().position(|x| *x == id) {
+        Some(k) => k,
+        None => {
+            list.push(id);
+            list.len() - 1
+        }
+    };
+    meanings
+        .into_iter()
+        .map(|m| {
+            let (kind, rest) = m.split_once(' ')?;
+            let (id, _) = rest.split_once(": ")?;
+            match kind {
+                "gear" => Some(Owner::Gear(index(&mut gears, id))),
+                "mesh" => Some(Owner::Mesh(index(&mut meshes, id))),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
 /// One column of the trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Channel {
@@ -275,7 +329,7 @@ impl ChannelLayout {
                     name: vocab::trajectory_column(&g.id, quantity.name()),
                     ty: ChannelType::Float64,
                     unit: quantity.unit(),
-                    meaning: format!("gear {}: {}", g.id, quantity.meaning()),
+                    meaning: gear_meaning(&g.id, quantity.meaning()),
                     source: Source::Gear { gear, quantity },
                     owner: g.id.clone(),
                 });
@@ -287,7 +341,7 @@ impl ChannelLayout {
                     name: vocab::trajectory_column(&m.common.id, quantity.name()),
                     ty: quantity.channel_type(),
                     unit: quantity.unit(),
-                    meaning: format!("mesh {}: {}", m.common.id, quantity.meaning()),
+                    meaning: mesh_meaning(&m.common.id, quantity.meaning()),
                     source: Source::Mesh { mesh, quantity },
                     owner: m.common.id.clone(),
                 });
@@ -298,9 +352,9 @@ impl ChannelLayout {
                     name: vocab::pair_force_column(&m.common.id, slot),
                     ty: ChannelType::Float64,
                     unit: "N",
-                    meaning: format!(
-                        "mesh {}: column {slot} of {slots}: {PAIR_FORCE_MEANING}",
-                        m.common.id
+                    meaning: mesh_meaning(
+                        &m.common.id,
+                        &format!("column {slot} of {slots}: {PAIR_FORCE_MEANING}"),
                     ),
                     source: Source::PairForce { mesh, slot },
                     owner: m.common.id.clone(),

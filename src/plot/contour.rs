@@ -1,11 +1,16 @@
 //! Maps of a metric over two campaign axes (the paper's Figs. 5 and 6): a colour map of the
 //! grid with labelled contour lines (marching squares from the `contour` crate) and a colour bar.
 //!
-//! Grids are rectilinear, not necessarily uniform: each cell spans the midpoints to its
-//! neighbours, and contour vertices, which the crate gives in grid-index space, are mapped
-//! through each axis's own values (linearly between neighbouring values). A log-spaced axis is
-//! drawn on a log scale (cell edges at geometric midpoints). [`ContourPlot::geometry`] is what
-//! the figure draws, in data coordinates, and what the tests check.
+//! Grids are rectilinear, not necessarily uniform. The axes stop at the outer grid values (no
+//! cell reaches past the data, into a negative relief), and the fill is the interpolant the
+//! contour lines are drawn from: each patch between four grid points is filled in sub-cells
+//! coloured by the bilinear value at their centres, which is linear along the grid lines as
+//! marching squares is, so the colours and the lines agree on a coarse grid too. Contour
+//! vertices, which the crate gives in grid-index space, are mapped through each axis's own
+//! values. A log-spaced axis is drawn on a log scale. The smallest value (the optimum of a
+//! peak-Kv map) is marked with its value; level labels are placed where they collide with no
+//! other label and not with the marker. [`ContourPlot::geometry`] is what the figure draws, in
+//! data coordinates, and what the tests check.
 
 use super::Figure;
 use crate::error::OutputError;
@@ -14,6 +19,7 @@ use crate::scale::{
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// A contour piece in data coordinates.
 pub type Polyline = Vec<(f64, f64)>;
@@ -67,15 +73,30 @@ impl Scale {
     }
 }
 
-/// Cell edges in plot coordinates: midpoints between neighbours, half a step beyond the ends.
-pub fn cell_edges(values: &[f64], scale: Scale) -> Vec<f64> {
-    let u: Vec<f64> = values.iter().map(|&v| scale.to_plot(v)).collect();
-    let n = u.len();
-    let mut e = Vec::with_capacity(n + 1);
-    e.push(u[0] - 0.5 * (u[1] - u[0]));
-    e.extend(u.windows(2).map(|w| 0.5 * (w[0] + w[1])));
-    e.push(u[n - 1] + 0.5 * (u[n - 1] - u[n - 2]));
-    e
+/// The fill has about this many sub-cells along each axis (at least one per patch): fine
+/// enough that the colour steps are below what the eye resolves against the lines.
+pub const FILL_CELLS_PER_AXIS: usize = 200;
+
+/// One sub-cell of the fill, in data coordinates, with the value it is coloured by (None
+/// where a corner of its patch has no value: a failed run).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FillCell {
+    pub x: (f64, f64),
+    pub y: (f64, f64),
+    pub value: Option<f64>,
+}
+
+/// The sub-cell edges of the patch between `a` and `b`, `n` of them, evenly in plot
+/// coordinates, returned in data coordinates.
+fn sub_edges(a: f64, b: f64, n: usize, scale: Scale) -> Vec<f64> {
+    let (ua, ub) = (scale.to_plot(a), scale.to_plot(b));
+    (0..=n)
+        .map(|k| match k {
+            0 => a,
+            k if k == n => b,
+            k => scale.to_data(ua + (ub - ua) * k as f64 / n as f64),
+        })
+        .collect()
 }
 
 /// A fractional grid index mapped through the axis values (linear between neighbours).
@@ -90,11 +111,15 @@ pub fn index_to_data(values: &[f64], f: f64) -> f64 {
 /// What the map draws, in data coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Geometry {
-    /// Cell edges of each axis, in data coordinates.
-    pub x_edges: Vec<f64>,
-    pub y_edges: Vec<f64>,
+    /// The axes' extent: the outer grid values.
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    /// The fill, sub-cell by sub-cell.
+    pub fill: Vec<FillCell>,
     /// Per level, its contour pieces.
     pub lines: Vec<(f64, Vec<Polyline>)>,
+    /// The smallest value and where it is: (x, y, z).
+    pub optimum: Option<(f64, f64, f64)>,
 }
 
 pub struct ContourPlot {
@@ -186,15 +211,74 @@ impl ContourPlot {
         finite_range(self.z.iter().copied()).unwrap_or((0.0, 1.0))
     }
 
-    /// What the figure draws: cell edges and contour lines, in data coordinates.
+    /// What the figure draws: the extent, the fill, the contour lines and the optimum, in
+    /// data coordinates.
     pub fn geometry(&self) -> Result<Geometry, OutputError> {
-        let edges =
-            |v: &[f64], s: Scale| cell_edges(v, s).into_iter().map(|u| s.to_data(u)).collect();
+        let (nx, ny) = (self.x.len(), self.y.len());
         Ok(Geometry {
-            x_edges: edges(&self.x, self.x_scale),
-            y_edges: edges(&self.y, self.y_scale),
+            x_range: (self.x[0], self.x[nx - 1]),
+            y_range: (self.y[0], self.y[ny - 1]),
+            fill: self.fill(),
             lines: self.lines()?,
+            optimum: self.optimum(),
         })
+    }
+
+    /// The bilinear value at (x, y) inside the grid (None outside it, or where a corner of its
+    /// patch has no value). Along a grid line it is linear between the two grid values, as
+    /// the contour vertices are.
+    pub fn value_at(&self, x: f64, y: f64) -> Option<f64> {
+        let patch = |v: &[f64], a: f64| -> Option<(usize, f64)> {
+            if !(a >= v[0] && a <= v[v.len() - 1]) {
+                return None;
+            }
+            let i = v.partition_point(|b| *b <= a).clamp(1, v.len() - 1) - 1;
+            Some((i, (a - v[i]) / (v[i + 1] - v[i])))
+        };
+        let ((i, s), (j, t)) = (patch(&self.x, x)?, patch(&self.y, y)?);
+        let nx = self.x.len();
+        let z = |i: usize, j: usize| Some(self.z[j * nx + i]).filter(|v| v.is_finite());
+        let (z00, z10, z01, z11) = (z(i, j)?, z(i + 1, j)?, z(i, j + 1)?, z(i + 1, j + 1)?);
+        Some((1.0 - t) * ((1.0 - s) * z00 + s * z10) + t * ((1.0 - s) * z01 + s * z11))
+    }
+
+    /// The fill: every patch in sub-cells, [`FILL_CELLS_PER_AXIS`] in all along an axis.
+    fn fill(&self) -> Vec<FillCell> {
+        let per_patch = |n: usize| FILL_CELLS_PER_AXIS.div_ceil(n - 1).max(1);
+        let edges = |v: &[f64], s: Scale| -> Vec<f64> {
+            let k = per_patch(v.len());
+            let mut e = vec![v[0]];
+            for w in v.windows(2) {
+                e.extend(sub_edges(w[0], w[1], k, s).into_iter().skip(1));
+            }
+            e
+        };
+        let (xe, ye) = (edges(&self.x, self.x_scale), edges(&self.y, self.y_scale));
+        let mid = |s: Scale, a: f64, b: f64| s.to_data(0.5 * (s.to_plot(a) + s.to_plot(b)));
+        let mut cells = Vec::with_capacity((xe.len() - 1) * (ye.len() - 1));
+        for y in ye.windows(2) {
+            for x in xe.windows(2) {
+                let value =
+                    self.value_at(mid(self.x_scale, x[0], x[1]), mid(self.y_scale, y[0], y[1]));
+                cells.push(FillCell {
+                    x: (x[0], x[1]),
+                    y: (y[0], y[1]),
+                    value,
+                });
+            }
+        }
+        cells
+    }
+
+    /// The smallest finite value and its grid point (the first, in grid order, of equals).
+    pub fn optimum(&self) -> Option<(f64, f64, f64)> {
+        let nx = self.x.len();
+        self.z
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.is_finite())
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(k, v)| (self.x[k % nx], self.y[k / nx], *v))
     }
 
     /// Contour lines in data coordinates, per level.
@@ -268,17 +352,18 @@ impl Figure for ContourPlot {
         let e = super::draw_err;
         let (w, _) = root.dim_in_pixel();
         let (main, bar) = root.split_horizontally(w.saturating_sub(130));
-        let (nx, ny) = (self.x.len(), self.y.len());
         let (xs, ys) = (self.x_scale, self.y_scale);
-        let (xe, ye) = (cell_edges(&self.x, xs), cell_edges(&self.y, ys));
+        let g = self.geometry()?;
         let (lo, hi) = self.range();
         let tick = |s: Scale| move |u: &f64| tick_label(s.to_data(*u));
+        let (x0, x1) = (xs.to_plot(g.x_range.0), xs.to_plot(g.x_range.1));
+        let (y0, y1) = (ys.to_plot(g.y_range.0), ys.to_plot(g.y_range.1));
         let mut chart = ChartBuilder::on(&main)
             .caption(&self.title, ("sans-serif", 26))
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(70)
-            .build_cartesian_2d(xe[0]..xe[nx], ye[0]..ye[ny])
+            .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(e)?;
         chart
             .configure_mesh()
@@ -292,42 +377,187 @@ impl Figure for ContourPlot {
             .draw()
             .map_err(e)?;
         let scale = ColourScale { lo, hi };
-        chart
-            .draw_series(
-                (0..ny)
-                    .flat_map(|j| (0..nx).map(move |i| (i, j)))
-                    .map(|(i, j)| {
-                        let v = self.z[j * nx + i];
-                        let [r, g, b] = scale.rgb_or_missing(Some(v));
-                        let fill = RGBColor(r, g, b).filled();
-                        Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], fill)
-                    }),
-            )
-            .map_err(e)?;
         let to_plot = |(x, y): (f64, f64)| (xs.to_plot(x), ys.to_plot(y));
-        for (level, parts) in self.lines()? {
-            for p in &parts {
+        chart
+            .draw_series(g.fill.iter().map(|c| {
+                let [r, gr, b] = scale.rgb_or_missing(c.value);
+                let corners = [to_plot((c.x.0, c.y.0)), to_plot((c.x.1, c.y.1))];
+                Rectangle::new(corners, RGBColor(r, gr, b).filled())
+            }))
+            .map_err(e)?;
+        for (_, parts) in &g.lines {
+            for p in parts {
                 let pts: Vec<(f64, f64)> = p.iter().copied().map(to_plot).collect();
+                let pts = super::pixel_distinct(pts, |q| chart.backend_coord(q));
                 chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        pts,
-                        WHITE.stroke_width(2),
-                    )))
-                    .map_err(e)?;
-            }
-            // Label each level once, at the middle of its longest piece.
-            if let Some(p) = parts.iter().max_by_key(|p| p.len()).filter(|p| p.len() > 2) {
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        level_label(level),
-                        to_plot(p[p.len() / 2]),
-                        ("sans-serif", 15).into_font().color(&WHITE),
-                    )))
+                    .draw_series(super::segments(&pts, WHITE.stroke_width(2)))
                     .map_err(e)?;
             }
         }
+        let mut taken = Vec::new();
+        if let Some(opt) = g.optimum {
+            taken.push(self.draw_optimum(&mut chart, &main, opt)?);
+        }
+        self.draw_level_labels(&mut chart, &main, &g.lines, &mut taken)?;
         colour_bar(&bar, &self.z_name, scale)?;
         Ok(super::Drawn::of(&chart))
+    }
+}
+
+/// A box in pixels: (left, top, right, bottom).
+pub type PixelRect = (i32, i32, i32, i32);
+
+/// Whether two pixel boxes overlap.
+fn overlaps(a: PixelRect, b: PixelRect) -> bool {
+    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+}
+
+/// Room kept between a label and what is around it [px].
+const LABEL_GAP_PX: i32 = 3;
+/// Where along a contour piece (as a share of its points) a label is tried, in order.
+const LABEL_AT: [f64; 5] = [0.5, 0.3, 0.7, 0.15, 0.85];
+/// The optimum marker's radius [px].
+const OPTIMUM_PX: i32 = 6;
+
+/// One label per level, at the first of its candidate points (pixels, in order of
+/// preference) where its box (`size` of the level, centred there, grown by
+/// [`LABEL_GAP_PX`]) lies inside `area` and overlaps no box in `taken`; its box then joins
+/// `taken`. A level with no free place gets no label.
+pub fn place_labels(
+    candidates: &[(usize, Vec<(i32, i32)>)],
+    size: impl Fn(usize) -> (i32, i32),
+    taken: &mut Vec<PixelRect>,
+    area: PixelRect,
+) -> Vec<(usize, (i32, i32))> {
+    let mut placed = Vec::new();
+    for (level, points) in candidates {
+        let (w, h) = size(*level);
+        let boxed = |(x, y): (i32, i32)| {
+            let g = LABEL_GAP_PX;
+            (x - w / 2 - g, y - h / 2 - g, x + w / 2 + g, y + h / 2 + g)
+        };
+        let free = points.iter().copied().find(|&p| {
+            let b = boxed(p);
+            b.0 >= area.0
+                && b.1 >= area.1
+                && b.2 <= area.2
+                && b.3 <= area.3
+                && !taken.iter().any(|t| overlaps(*t, b))
+        });
+        if let Some(p) = free {
+            taken.push(boxed(p));
+            placed.push((*level, p));
+        }
+    }
+    placed
+}
+
+impl ContourPlot {
+    /// Mark the optimum with its value beside it (on the side with room); returns the box the
+    /// marker and its text take.
+    fn draw_optimum<DB: DrawingBackend>(
+        &self,
+        chart: &mut super::Chart<'_, DB>,
+        area: &DrawingArea<DB, Shift>,
+        (x, y, z): (f64, f64, f64),
+    ) -> Result<PixelRect, OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = super::draw_err;
+        let at = (self.x_scale.to_plot(x), self.y_scale.to_plot(y));
+        let text = format!(
+            "min {} at {}, {}",
+            crate::scale::significant(z, 4),
+            tick_label(x),
+            tick_label(y)
+        );
+        let font: TextStyle = ("sans-serif", 15).into_font().color(&BLACK);
+        let (w, h) = area.estimate_text_size(&text, &font).unwrap_or((120, 15));
+        let (w, h) = (w as i32, h as i32);
+        let (px, py) = chart.backend_coord(&at);
+        let (ax0, _) = chart.plotting_area().get_pixel_range();
+        let right = px + OPTIMUM_PX + 4 + w + 6 <= ax0.end;
+        let tx = if right {
+            px + OPTIMUM_PX + 4
+        } else {
+            px - OPTIMUM_PX - 4 - w
+        };
+        let ty = (py - h / 2).max(chart.plotting_area().get_pixel_range().1.start + 2);
+        let marker = EmptyElement::at(at)
+            + Circle::new((0, 0), OPTIMUM_PX, BLACK.filled())
+            + Circle::new((0, 0), OPTIMUM_PX, WHITE.stroke_width(2));
+        chart.draw_series(std::iter::once(marker)).map_err(e)?;
+        let back = Rectangle::new([(tx - 3, ty - 2), (tx + w + 3, ty + h + 2)], WHITE.filled());
+        // Pixel coordinates: `area` is the chart's canvas, whose origin is the backend's.
+        area.draw(&back).map_err(e)?;
+        area.draw(&Text::new(text, (tx, ty), font)).map_err(e)?;
+        let g = LABEL_GAP_PX;
+        Ok((
+            tx.min(px - OPTIMUM_PX) - g,
+            ty.min(py - OPTIMUM_PX) - g,
+            (tx + w).max(px + OPTIMUM_PX) + g,
+            (ty + h).max(py + OPTIMUM_PX) + g,
+        ))
+    }
+
+    /// Each level's label on its line where it collides with no other ([`place_labels`]).
+    fn draw_level_labels<DB: DrawingBackend>(
+        &self,
+        chart: &mut super::Chart<'_, DB>,
+        area: &DrawingArea<DB, Shift>,
+        lines: &[(f64, Vec<Polyline>)],
+        taken: &mut Vec<PixelRect>,
+    ) -> Result<(), OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let to_px = |&(x, y): &(f64, f64)| {
+            chart.backend_coord(&(self.x_scale.to_plot(x), self.y_scale.to_plot(y)))
+        };
+        let candidates: Vec<(usize, Vec<(i32, i32)>)> = lines
+            .iter()
+            .enumerate()
+            .map(|(k, (_, parts))| {
+                let mut by_length: Vec<&Polyline> = parts.iter().filter(|p| p.len() > 2).collect();
+                by_length.sort_by_key(|p| std::cmp::Reverse(p.len()));
+                let points = by_length
+                    .iter()
+                    .flat_map(|p| {
+                        LABEL_AT
+                            .iter()
+                            .map(|f| to_px(&p[((p.len() - 1) as f64 * f).round() as usize]))
+                    })
+                    .collect();
+                (k, points)
+            })
+            .collect();
+        // Dark text on a pale box: readable on every colour of the map and over its line.
+        let font: TextStyle = ("sans-serif", 15).into_font().color(&BLACK);
+        let texts: Vec<String> = lines.iter().map(|(l, _)| level_label(*l)).collect();
+        let size = |k: usize| {
+            let (w, h) = area
+                .estimate_text_size(&texts[k], &font)
+                .unwrap_or((30, 15));
+            (w as i32, h as i32)
+        };
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        let plot_box = (xr.start, yr.start, xr.end, yr.end);
+        let centred = font.pos(Pos::new(HPos::Center, VPos::Center));
+        for (k, at) in place_labels(&candidates, size, taken, plot_box) {
+            let (w, h) = size(k);
+            let back = Rectangle::new(
+                [
+                    (at.0 - w / 2 - 2, at.1 - h / 2 - 1),
+                    (at.0 + w / 2 + 2, at.1 + h / 2 + 1),
+                ],
+                WHITE.filled(),
+            );
+            area.draw(&back).map_err(super::draw_err)?;
+            area.draw(&Text::new(texts[k].clone(), at, centred.clone()))
+                .map_err(super::draw_err)?;
+        }
+        Ok(())
     }
 }
 
@@ -374,19 +604,69 @@ mod tests {
     use super::*;
 
     #[test]
-    fn edges_of_non_uniform_and_log_axes() {
+    fn sub_cells_of_linear_and_log_patches() {
         assert_eq!(
-            cell_edges(&[0.0, 6.0, 9.0], Scale::Linear),
-            vec![-3.0, 3.0, 7.5, 10.5]
+            sub_edges(6.0, 9.0, 3, Scale::Linear),
+            vec![6.0, 7.0, 8.0, 9.0]
         );
         let log = [1.0, 10.0, 100.0];
         assert_eq!(Scale::of(&log), Scale::Log);
         assert_eq!(Scale::of(&[0.0, 6.0, 9.0]), Scale::Linear);
-        let e = cell_edges(&log, Scale::Log);
+        let e = sub_edges(1.0, 10.0, 2, Scale::Log);
+        assert_eq!((e[0], e[2]), (1.0, 10.0), "the patch's own ends, exactly");
         assert!(
-            (e[1] - 0.5).abs() < 1e-12,
+            (e[1] - 10f64.sqrt()).abs() < 1e-12,
             "geometric midpoint of 1 and 10 at 10^0.5: {e:?}"
         );
+    }
+
+    #[test]
+    fn labels_take_the_first_free_place_and_never_collide() {
+        let area = (0, 0, 400, 300);
+        // The first level's preferred place is taken by the optimum marker.
+        let mut taken = vec![(90, 90, 110, 110)];
+        let candidates = vec![
+            (0, vec![(100, 100), (200, 100)]),
+            (1, vec![(200, 104), (300, 200)]),
+            (2, vec![(395, 150)]), // would stick out of the plot
+        ];
+        let placed = place_labels(&candidates, |_| (30, 14), &mut taken, area);
+        assert_eq!(placed, vec![(0, (200, 100)), (1, (300, 200))]);
+        for (i, a) in taken.iter().enumerate() {
+            for b in &taken[i + 1..] {
+                assert!(!overlaps(*a, *b), "{a:?} and {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_fill_is_the_lines_interpolant_and_stops_at_the_data() {
+        // A coarse 3 x 3 grid with a saddle: nearest-value cells would disagree with the lines
+        // by half a cell; the bilinear fill equals each line's level on it.
+        let (xs, ys) = ([0.0, 6.0, 9.0], [0.0, 5.0, 10.0]);
+        let z = |x: f64, y: f64| (x - 4.0) * (y - 6.0) + 0.1 * x;
+        let plot = map(&xs, &ys, z, 6);
+        let g = plot.geometry().unwrap();
+        assert_eq!((g.x_range, g.y_range), ((0.0, 9.0), (0.0, 10.0)));
+        assert!(
+            g.fill
+                .iter()
+                .all(|c| c.x.0 >= 0.0 && c.x.1 <= 9.0 && c.y.0 >= 0.0)
+        );
+        for (level, parts) in &g.lines {
+            for &(x, y) in parts.iter().flatten() {
+                let v = plot.value_at(x, y).unwrap();
+                assert!((v - level).abs() < ON_LEVEL, "fill {v} on the {level} line");
+            }
+        }
+        // Every sub-cell is coloured by the interpolant at its centre.
+        let c = g.fill[g.fill.len() / 2];
+        let centre = (0.5 * (c.x.0 + c.x.1), 0.5 * (c.y.0 + c.y.1));
+        assert_eq!(c.value, plot.value_at(centre.0, centre.1));
+        let (ox, oy, oz) = g.optimum.unwrap();
+        let min = plot.z.iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(oz, min);
+        assert_eq!(z(ox, oy), min);
     }
 
     #[test]
@@ -451,6 +731,6 @@ mod tests {
                 .flatten()
                 .all(|p| (p.0 - level).abs() < ON_LEVEL)
         );
-        assert_eq!(g.x_edges, vec![-3.0, 3.0, 7.5, 9.5, 12.0, 16.0]);
+        assert_eq!(g.x_range, (0.0, 14.0));
     }
 }

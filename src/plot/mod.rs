@@ -226,17 +226,16 @@ where
     Ok(chart)
 }
 
-/// Series `i` as a line in the i-th palette colour, with its legend entry.
+/// A line in `color`, with its legend entry.
 pub fn draw_line<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
-    i: usize,
+    color: RGBAColor,
     label: String,
     points: impl IntoIterator<Item = (f64, f64)>,
 ) -> Result<(), OutputError>
 where
     DB::ErrorType: 'static,
 {
-    let color = line_colour(i);
     let points = pixel_distinct(points, |p| chart.backend_coord(p));
     chart
         .draw_series(segments(&points, color.stroke_width(2)))
@@ -282,24 +281,30 @@ pub fn pixel_distinct<T: PartialEq>(
     kept
 }
 
-/// Line colours with contrast on white (matplotlib's tab10 order): no pale yellow.
-pub const LINE_COLOURS: [(u8, u8, u8); 10] = [
-    (31, 119, 180),
-    (214, 39, 40),
-    (44, 160, 44),
-    (255, 127, 14),
-    (148, 103, 189),
-    (140, 86, 75),
-    (227, 119, 194),
-    (127, 127, 127),
-    (188, 189, 34),
-    (23, 190, 207),
-];
+/// Line colours: the palette's series colours ([`crate::palette::SERIES`]).
+pub const LINE_COLOURS: [(u8, u8, u8); 10] = {
+    let p = crate::palette::SERIES;
+    let mut out = [(0, 0, 0); 10];
+    let mut i = 0;
+    while i < 10 {
+        out[i] = (p[i][0], p[i][1], p[i][2]);
+        i += 1;
+    }
+    out
+};
 
-/// The colour of line `i`.
-pub fn line_colour(i: usize) -> RGBAColor {
-    let (r, g, b) = LINE_COLOURS[i % LINE_COLOURS.len()];
+fn rgba([r, g, b]: crate::palette::Rgb) -> RGBAColor {
     RGBColor(r, g, b).to_rgba()
+}
+
+/// The colour of line `i` of a figure whose lines are not meshes or gears.
+pub fn line_colour(i: usize) -> RGBAColor {
+    rgba(crate::palette::series(i))
+}
+
+/// The colour of a line of `owner`'s (its fixed mesh or gear colour), or of line `i`.
+pub fn colour_of(owner: Option<crate::sample::Owner>, i: usize) -> RGBAColor {
+    owner.map_or_else(|| line_colour(i), |o| rgba(crate::palette::owner(o)))
 }
 
 /// The legend box, upper right.

@@ -70,7 +70,8 @@ impl Figure for SeriesPlot {
             .draw()
             .map_err(draw_err)?;
         for (i, (label, points)) in self.lines().into_iter().enumerate() {
-            draw_line(&mut chart, i, label, points)?;
+            let owner = self.signals.owners.get(i).copied().flatten();
+            draw_line(&mut chart, super::colour_of(owner, i), label, points)?;
         }
         draw_legend(&mut chart)?;
         Ok(Drawn::of(&chart))
@@ -92,6 +93,7 @@ mod tests {
                 names: vec!["m1_kv".into()],
                 values: vec![v.clone()],
                 units: vec!["1".into()],
+                owners: vec![None],
                 scenario_toml: None,
                 facts: None,
             },

@@ -15,6 +15,8 @@ pub struct SpectrumPlot {
     pub title: String,
     pub names: Vec<String>,
     pub units: Vec<String>,
+    /// The gear or mesh of each signal: its line takes that one's fixed colour.
+    pub owners: Vec<Option<crate::sample::Owner>>,
     pub spectra: Vec<Spectrum>,
     pub excitation: Excitation,
     pub max_hz: f64,
@@ -112,7 +114,8 @@ impl Figure for SpectrumPlot {
                 .map_err(draw_err)?;
         }
         for (i, (name, points)) in self.lines().into_iter().enumerate() {
-            draw_line(&mut chart, i, name, points)?;
+            let owner = self.owners.get(i).copied().flatten();
+            draw_line(&mut chart, super::colour_of(owner, i), name, points)?;
         }
         draw_legend(&mut chart)?;
         Ok(super::Drawn::of(&chart))
@@ -136,6 +139,7 @@ mod tests {
             title: "t".into(),
             names: vec!["m1_kv".into()],
             units: vec!["1".into()],
+            owners: vec![None],
             spectra: vec![s],
             excitation: Excitation {
                 mesh_hz: vec![(1, 1000.0)],
@@ -163,6 +167,7 @@ mod tests {
             title: String::new(),
             names: vec![],
             units: vec![],
+            owners: vec![],
             spectra: vec![],
             excitation: Excitation {
                 mesh_hz: vec![(1, 1e-300), (2, f64::NAN)],

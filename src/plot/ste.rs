@@ -82,14 +82,14 @@ impl Figure for StePlot {
             .map_err(draw_err)?;
         chart
             .configure_mesh()
-            .x_desc("position in the mesh cycle tt [-]")
+            .x_desc("position in the mesh cycle t / T_m [-]")
             .y_desc("static transmission error [um]")
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
             .draw()
             .map_err(draw_err)?;
         for (i, (label, points)) in lines.into_iter().enumerate() {
-            draw_line(&mut chart, i, label, points)?;
+            draw_line(&mut chart, super::line_colour(i), label, points)?;
         }
         // Relieved curves lie high, the unrelieved one dips low in double contact: the band
         // between them is free.
@@ -112,7 +112,7 @@ impl Figure for StePlot {
                 .axis_desc_style(("sans-serif", 18))
                 .draw()
                 .map_err(draw_err)?;
-            draw_line(&mut chart, 0, "p2p STE".into(), points)?;
+            draw_line(&mut chart, super::line_colour(0), "p2p STE".into(), points)?;
             chart
                 .draw_series([Circle::new((oa, op), 7, RED.filled())])
                 .map_err(draw_err)?

@@ -78,6 +78,31 @@ pub struct SweepPlot {
 }
 
 impl SweepPlot {
+    /// The legend's entries: one per colour (a quantity and group), in curve order.
+    fn legend_entries(&self) -> Vec<(String, usize)> {
+        let mut entries: Vec<(String, usize)> = Vec::new();
+        for c in &self.curves {
+            if !entries.iter().any(|e| e.1 == c.colour) {
+                entries.push((c.name.clone(), c.colour));
+            }
+        }
+        entries
+    }
+
+    /// The legend column's width: [`LEGEND_PX`] at least, wider for the longest entry (as
+    /// the label font measures it), at most half the figure.
+    fn legend_px<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> u32 {
+        let font = ("sans-serif", LEGEND_FONT_PX).into_font();
+        let widest = self
+            .legend_entries()
+            .iter()
+            .filter_map(|(name, _)| root.estimate_text_size(name, &font.clone().into()).ok())
+            .map(|(w, _)| w + LEGEND_TEXT_X_PX as u32 + LEGEND_RIGHT_PX)
+            .max()
+            .unwrap_or(0);
+        widest.max(LEGEND_PX).min(root.dim_in_pixel().0 / 2)
+    }
+
     /// One entry per quantity (its colour), then what solid and dashed mean.
     fn draw_legend<DB: DrawingBackend>(
         &self,
@@ -86,15 +111,8 @@ impl SweepPlot {
     where
         DB::ErrorType: 'static,
     {
-        let mut seen: Vec<usize> = Vec::new();
-        let mut entries: Vec<(String, usize)> = Vec::new();
-        for c in &self.curves {
-            if !seen.contains(&c.colour) {
-                seen.push(c.colour);
-                entries.push((c.name.clone(), c.colour));
-            }
-        }
-        let font = ("sans-serif", 16).into_font();
+        let entries = self.legend_entries();
+        let font = ("sans-serif", LEGEND_FONT_PX).into_font();
         let row = |k: usize| 40 + 26 * k as i32;
         for (k, (name, colour)) in entries.iter().enumerate() {
             let c = line_colour(*colour);
@@ -103,8 +121,12 @@ impl SweepPlot {
                 c.stroke_width(3),
             ))
             .map_err(draw_err)?;
-            area.draw(&Text::new(name.clone(), (48, row(k) - 8), font.clone()))
-                .map_err(draw_err)?;
+            area.draw(&Text::new(
+                name.clone(),
+                (LEGEND_TEXT_X_PX, row(k) - 8),
+                font.clone(),
+            ))
+            .map_err(draw_err)?;
         }
         if !self.curves.iter().any(is_down) {
             return Ok(());
@@ -150,8 +172,12 @@ impl SweepPlot {
 
 /// Label rows at the top of the plot, so neighbouring marks do not overlap.
 const LABEL_ROWS: usize = 4;
-/// Width of the legend column.
+/// Width of the legend column, at least.
 const LEGEND_PX: u32 = 250;
+/// The legend's text: its size, where it starts (after the line sample) and the room after it.
+const LEGEND_FONT_PX: u32 = 16;
+const LEGEND_TEXT_X_PX: i32 = 48;
+const LEGEND_RIGHT_PX: u32 = 12;
 /// Height of the secondary (mesh frequency) axis strip.
 const TOP_AXIS_PX: u32 = 70;
 
@@ -193,7 +219,7 @@ impl Figure for SweepPlot {
     where
         DB::ErrorType: 'static,
     {
-        let (root, legend) = super::titled_with_legend(root, &self.title, LEGEND_PX)?;
+        let (root, legend) = super::titled_with_legend(root, &self.title, self.legend_px(root))?;
         let x = self.x_range();
         self.draw_legend(&legend)?;
         // The secondary axis is its own strip above the plot, aligned with it (a secondary
@@ -255,6 +281,36 @@ impl Figure for SweepPlot {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_legend_column_holds_its_longest_entry() {
+        crate::plot::ensure_font().unwrap();
+        let curve = |name: &str, colour| Curve {
+            name: name.into(),
+            colour,
+            direction: None,
+            points: vec![(0.0, 1.0), (1.0, 2.0)],
+        };
+        let long = "m1_peak_kv relief_length=0.75 and more words";
+        let plot = SweepPlot {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            curves: vec![curve("short", 0), curve(long, 1)],
+            crossings: vec![],
+            mesh_hz_per_x: None,
+        };
+        let mut buf = vec![0u8; 1200 * 600 * 3];
+        let root = BitMapBackend::with_buffer(&mut buf, (1200, 600)).into_drawing_area();
+        let font: TextStyle = ("sans-serif", LEGEND_FONT_PX).into_font().into();
+        let (text_w, _) = root.estimate_text_size(long, &font).unwrap();
+        let px = plot.legend_px(&root);
+        assert!(px > LEGEND_PX, "{px}");
+        assert!(
+            px >= text_w + LEGEND_TEXT_X_PX as u32,
+            "{px} < {text_w} + the line sample"
+        );
+    }
 
     #[test]
     fn crossings_lie_where_a_harmonic_meets_a_mode() {

@@ -156,6 +156,8 @@ pub struct SpectrumReport {
     pub spectra: Vec<Spectrum>,
     /// Unit of each signal.
     pub units: Vec<String>,
+    /// The gear or mesh of each signal (its fixed colour).
+    pub owners: Vec<Option<crate::sample::Owner>>,
     pub excitation: Excitation,
 }
 
@@ -226,6 +228,7 @@ pub fn spectrum(run: &Path, opts: &Options) -> Result<SpectrumReport, Error> {
         notes,
         spectra,
         units: data.units,
+        owners: data.owners,
         excitation: exc,
     })
 }
@@ -300,20 +303,7 @@ const PEAK_FLOOR: f64 = 1e-6;
 /// An amplitude with 4 significant digits whatever its scale (displacements in metres read
 /// as 0.000011 with fixed decimals).
 fn amp(x: f64) -> String {
-    significant(x, 4)
-}
-
-/// `x` with `digits` significant digits: decimals from 1e-3 to 1e4, else scientific.
-fn significant(x: f64, digits: usize) -> String {
-    let m = x.abs();
-    if m == 0.0 || !m.is_finite() {
-        format!("{x}")
-    } else if (1e-3..1e4).contains(&m) {
-        let decimals = (digits as i32 - 1 - m.log10().floor() as i32).max(0) as usize;
-        format!("{x:.decimals$}")
-    } else {
-        format!("{x:.prec$e}", prec = digits - 1)
-    }
+    crate::scale::significant(x, 4)
 }
 
 fn bin_of(s: &Spectrum, f_hz: f64) -> Option<usize> {
@@ -393,7 +383,7 @@ fn lines_report(
     // The mean is a level, read to more digits than the lines around it.
     let mut out = vec![format!(
         "{name} [{unit}]: mean {}",
-        significant(s.amplitude[0], 7)
+        crate::scale::significant(s.amplitude[0], 7)
     )];
     // Bins next to a mesh harmonic are "explained"; the rest may hold other peaks.
     let mut explained = vec![false; s.amplitude.len() + 1];
@@ -463,7 +453,7 @@ mod tests {
         assert_eq!(amp(-2.5e-9), "-2.500e-9");
         assert_eq!(amp(0.0), "0");
         assert_eq!(amp(1234.5), "1234");
-        assert_eq!(significant(1.000302, 7), "1.000302");
+        assert_eq!(crate::scale::significant(1.000302, 7), "1.000302");
     }
 
     #[test]

@@ -149,7 +149,10 @@ pub fn sweep_curves(
     let mut columns: Vec<(String, Vec<Option<f64>>)> = Vec::new();
     for y in ys {
         columns.push((y.clone(), values_of(t, manifest, y)?));
-        if with_min {
+    }
+    // The minima after every peak, so `--min` leaves the peaks' colours as they were.
+    if with_min {
+        for y in ys {
             let min = min_column(manifest, y)?;
             columns.push((min.clone(), values_of(t, manifest, &min)?));
         }
@@ -359,6 +362,26 @@ mod tests {
                 .all(Option::is_none)
         );
         assert_eq!(column_values(&t, &m.meshes, "nothing"), None);
+    }
+
+    #[test]
+    fn min_leaves_the_peaks_colours_as_they_were() {
+        let (t, m) = (table(), manifest());
+        let ys = ["stage1_peak_kv".to_string(), "stage2_peak_kv".to_string()];
+        let colours = |with_min| -> Vec<(String, usize)> {
+            sweep_curves(&t, &m, "speed_rpm", &ys, with_min)
+                .unwrap()
+                .into_iter()
+                .map(|c| (c.label(), c.colour))
+                .collect()
+        };
+        let (plain, with_min) = (colours(false), colours(true));
+        assert_eq!(with_min[..plain.len()], plain[..]);
+        assert!(
+            with_min[plain.len()..]
+                .iter()
+                .all(|(l, _)| l.contains("_min_kv"))
+        );
     }
 
     #[test]

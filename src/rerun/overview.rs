@@ -25,16 +25,6 @@ const LEFT: f32 = 110.0;
 const TOP: f32 = 40.0;
 /// Most tick labels on a categorical (map) axis.
 const MAX_TICKS: usize = 11;
-/// Palette of the curves: one colour per series.
-const PALETTE: [[u8; 3]; 6] = [
-    [31, 119, 180],
-    [214, 39, 40],
-    [44, 160, 44],
-    [148, 103, 189],
-    [255, 127, 14],
-    [23, 190, 207],
-];
-
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
     pub name: String,
@@ -291,7 +281,9 @@ pub fn draw_curve(
     let mut dots = Points::default();
     let mut legend = Points::default();
     for (k, s) in c.series.iter().enumerate() {
-        let [r, g, b] = PALETTE[k % PALETTE.len()];
+        // Series k wears the palette's colour k: a figure of every mesh (the phase
+        // portraits) gives each mesh its fixed colour.
+        let [r, g, b] = crate::palette::series(k);
         let color = rerun::Color::from_rgb(r, g, b);
         let pts: Vec<[f32; 2]> = s.points.iter().copied().map(to_canvas).collect();
         // A curve of a few points in scene units (as thick as the axes); a trajectory of

@@ -65,7 +65,13 @@ impl RerunSink {
         for g in &groups {
             rec.log_static(
                 g.entity.as_str(),
-                &rerun::SeriesLines::new().with_names(g.names.clone()),
+                &rerun::SeriesLines::new()
+                    .with_names(g.names.clone())
+                    .with_colors(
+                        super::view::series_colours(&g.sources)
+                            .into_iter()
+                            .map(colour),
+                    ),
             )
             .map_err(&err)?;
         }
@@ -127,6 +133,7 @@ impl RerunSink {
     /// lists them) again in a second colour on top, so they can be told from the rest.
     fn log_spectrum(
         &self,
+        index: usize,
         mesh: &str,
         s: &crate::analysis::spectrum::Spectrum,
     ) -> rerun::RecordingStreamResult<()> {
@@ -139,7 +146,11 @@ impl RerunSink {
         };
         self.rec.log_static(
             format!("/spectra/{mesh}/kv"),
-            &bars(s.frequency_hz.clone(), s.amplitude.clone(), [90, 120, 170]),
+            &bars(
+                s.frequency_hz.clone(),
+                s.amplitude.clone(),
+                crate::palette::mesh(index),
+            ),
         )?;
         let marked: Vec<usize> = self
             .train
@@ -157,7 +168,7 @@ impl RerunSink {
             &bars(
                 marked.iter().map(|&k| s.frequency_hz[k]).collect(),
                 marked.iter().map(|&k| s.amplitude[k]).collect(),
-                [230, 120, 30],
+                HARMONIC_BIN_RGB,
             ),
         )
     }
@@ -186,8 +197,8 @@ impl Sink for RerunSink {
         let dest = self.path.dest().to_path_buf();
         let err = rerun_err(&dest);
         let spectra = std::mem::replace(&mut self.spectra, SpectraAccumulator::empty()).finish();
-        for (m, s) in self.train.mesh_ids.iter().zip(&spectra) {
-            self.log_spectrum(m, s).map_err(&err)?;
+        for (k, (m, s)) in self.train.mesh_ids.iter().zip(&spectra).enumerate() {
+            self.log_spectrum(k, m, s).map_err(&err)?;
         }
         super::phase::log_portraits(&self.rec, &self.phase.figure(end.section)).map_err(&err)?;
         let mut results: Vec<(String, AxisValue)> = Vec::new();
@@ -250,6 +261,43 @@ fn send_properties(
     Ok(())
 }
 
+/// The bins of the mesh harmonics, drawn over a spectrum in its mesh's colour: a light grey
+/// that no mesh wears, read on the viewer's dark background.
+const HARMONIC_BIN_RGB: crate::palette::Rgb = [225, 225, 225];
+
+/// A palette colour as Rerun's.
+fn colour([r, g, b]: crate::palette::Rgb) -> rerun::Color {
+    rerun::Color::from_rgb(r, g, b)
+}
+
+/// The gears' labels, static (not turning with their gears), each on its pitch circle at an
+/// angle of its stage's: coaxial gears of successive stages (a lay shaft's two) sit at one
+/// centre in the top view, and their labels at one point would overlap.
+fn log_gear_labels(rec: &RecordingStream, view: &View) -> rerun::RecordingStreamResult<()> {
+    let at: Vec<[f32; 3]> = view
+        .gears
+        .iter()
+        .map(|g| {
+            let a = super::view::label_angle_rad(view, g);
+            let r = g.pitch_radius_m;
+            [
+                (g.center_m[0] + r * a.cos()) as f32,
+                (g.center_m[1] + r * a.sin()) as f32,
+                g.center_m[2] as f32,
+            ]
+        })
+        .collect();
+    rec.log_static(
+        "/train/labels",
+        &rerun::Points3D::new(at)
+            .with_labels(view.gears.iter().map(|g| g.id.clone()))
+            .with_colors((0..view.gears.len()).map(|k| colour(crate::palette::gear(k))))
+            .with_radii([rerun::Radius::new_ui_points(4.0)])
+            .with_show_labels(true),
+    )?;
+    Ok(())
+}
+
 /// The 3D train: static pitch circles with one label per gear, moving poses, force arrows.
 struct Train {
     view: View,
@@ -263,7 +311,7 @@ struct Train {
 impl Train {
     fn log_static(rec: &RecordingStream, view: &View) -> rerun::RecordingStreamResult<Self> {
         rec.log_static("/train", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-        for g in &view.gears {
+        for (k, g) in view.gears.iter().enumerate() {
             let r = g.pitch_radius_m as f32;
             let circle: Vec<[f32; 3]> = (0..=96)
                 .map(|i| {
@@ -276,11 +324,11 @@ impl Train {
             rec.log_static(
                 format!("/train/{}", g.id),
                 &rerun::LineStrips3D::new([circle, spoke])
-                    .with_labels([g.id.clone(), String::new()])
-                    .with_show_labels(true),
+                    .with_colors([colour(crate::palette::gear(k))]),
             )?;
         }
-        for m in &view.meshes {
+        log_gear_labels(rec, view)?;
+        for (k, m) in view.meshes.iter().enumerate() {
             rec.log_static(
                 format!("/train/forces/{}", m.id),
                 &rerun::Arrows3D::update_fields()
@@ -289,7 +337,7 @@ impl Train {
                         m.origin_m[1] as f32,
                         m.origin_m[2] as f32,
                     ]])
-                    .with_colors([rerun::Color::from_rgb(220, 60, 40)]),
+                    .with_colors([colour(crate::palette::mesh(k))]),
             )?;
         }
         Ok(Self {

@@ -100,6 +100,30 @@ pub fn series_groups(layout: &ChannelLayout, how: SeriesLayout) -> Vec<SeriesGro
     groups
 }
 
+/// The fixed colour of each series of a group: its gear's or mesh's ([`crate::palette`]), so a
+/// mesh wears one colour in every plot; a per-pair column a lighter shade of its mesh's.
+pub fn series_colours(sources: &[Source]) -> Vec<crate::palette::Rgb> {
+    use crate::sample::Owner;
+    let slots = |mesh: usize| {
+        sources
+            .iter()
+            .filter(|s| matches!(s, Source::PairForce { mesh: m, .. } if *m == mesh))
+            .count()
+    };
+    sources
+        .iter()
+        .enumerate()
+        .map(|(i, s)| match *s {
+            Source::PairForce { mesh, slot } => crate::palette::pair(mesh, slot, slots(mesh)),
+            _ => match s.owner() {
+                Some(Owner::Gear(g)) => crate::palette::gear(g),
+                Some(Owner::Mesh(m)) => crate::palette::mesh(m),
+                None => crate::palette::series(i),
+            },
+        })
+        .collect()
+}
+
 #[derive(Debug, Clone)]
 pub struct GearView {
     pub id: String,
@@ -151,6 +175,50 @@ pub struct View {
     pub opening_window_s: (f64, f64),
     /// Stage mesh frequencies, for labels.
     pub stage_mesh_hz: Vec<(u32, f64)>,
+}
+
+/// Angle between the labels of coaxial gears of near one size on successive stage planes [rad].
+const LABEL_STAGE_TURN_RAD: f64 = 0.9;
+/// Coaxial gears whose pitch radii differ by less than this share of the larger are "of near
+/// one size": their labels on one ray would touch.
+const LABEL_RADIUS_SHARE: f64 = 0.3;
+
+/// Where on its pitch circle a gear's label goes [rad from +x]: on the side away from the
+/// scene's centre, where the view has room. Coaxial gears of different stages (a lay shaft's
+/// two, at one centre in the top view) then have their labels on one ray at their own radii;
+/// when those radii are near one size, each stage plane turns its label by
+/// [`LABEL_STAGE_TURN_RAD`].
+pub fn label_angle_rad(view: &View, gear: &GearView) -> f64 {
+    let mut planes: Vec<f64> = view.gears.iter().map(|g| g.center_m[2]).collect();
+    planes.sort_by(f64::total_cmp);
+    planes.dedup();
+    let plane = planes
+        .iter()
+        .position(|z| *z == gear.center_m[2])
+        .unwrap_or(0);
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * view.scene_radius_m;
+    let crowded = view.gears.iter().any(|g| {
+        g.center_m[2] != gear.center_m[2]
+            && near(g.center_m[0], gear.center_m[0])
+            && near(g.center_m[1], gear.center_m[1])
+            && (g.pitch_radius_m - gear.pitch_radius_m).abs()
+                < LABEL_RADIUS_SHARE * g.pitch_radius_m.max(gear.pitch_radius_m)
+    });
+    let (dx, dy) = (
+        gear.center_m[0] - view.scene_center_m[0],
+        gear.center_m[1] - view.scene_center_m[1],
+    );
+    let outward = if dx.hypot(dy) > 1e-9 * view.scene_radius_m {
+        dy.atan2(dx)
+    } else {
+        std::f64::consts::FRAC_PI_2
+    };
+    outward
+        + if crowded {
+            LABEL_STAGE_TURN_RAD * plane as f64
+        } else {
+            0.0
+        }
 }
 
 impl View {
