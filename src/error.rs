@@ -141,6 +141,10 @@ impl ArchiveError {
 pub enum Error {
     #[error("invalid input\n{0}")]
     Input(#[from] InputErrors),
+    /// A bad choice on the command line of a query or a figure (`--sort bad`), said once
+    /// with the flag to blame.
+    #[error("{0}")]
+    Usage(String),
     #[error(transparent)]
     Simulation(#[from] SimError),
     #[error(transparent)]

@@ -55,6 +55,9 @@ pub struct RunOptions {
     /// Integration steps allowed (`--limit-steps` of a single run): the integrator stops
     /// beyond, whatever the estimate said.
     pub step_limit: Option<u64>,
+    /// Show the run's progress on stderr when it is a terminal and the run lasts
+    /// ([`crate::campaign::progress::RunBar`]); a campaign shows its own bar instead.
+    pub progress: bool,
 }
 
 impl Default for RunOptions {
@@ -70,6 +73,7 @@ impl Default for RunOptions {
             embed_scenario: true,
             chain: None,
             step_limit: None,
+            progress: false,
         }
     }
 }
@@ -141,7 +145,7 @@ pub fn write_run(
         precision: opts.precision,
     };
     let sinks = create_sinks(dir, &ctx, opts)?;
-    let sim = start_simulation(model, opts)?;
+    let sim = start_simulation(model, opts, &provenance.name)?;
     let Simulated {
         metrics,
         rows,
@@ -197,8 +201,13 @@ pub fn write_run(
     Ok(summary)
 }
 
-/// The simulation as `opts` starts it: at rest or from a chain state, within its step limit.
-fn start_simulation<'m>(model: &'m Model, opts: &RunOptions) -> Result<Simulation<'m>, Error> {
+/// The simulation as `opts` starts it: at rest or from a chain state, within its step limit,
+/// with a progress bar labelled `name` if asked.
+fn start_simulation<'m>(
+    model: &'m Model,
+    opts: &RunOptions,
+    name: &str,
+) -> Result<Simulation<'m>, Error> {
     let start = match &opts.chain {
         Some(ChainStart::State(s)) => {
             Some(s.state.start_vector(&dof_labels(model)).map_err(|e| {
@@ -210,6 +219,13 @@ fn start_simulation<'m>(model: &'m Model, opts: &RunOptions) -> Result<Simulatio
     let mut sim = Simulation::start_at(model, start.as_deref())?;
     if let Some(limit) = opts.step_limit {
         sim.set_step_limit(limit);
+    }
+    if let Some(mut bar) = opts
+        .progress
+        .then(|| crate::campaign::progress::RunBar::on_terminal(name))
+        .flatten()
+    {
+        sim.set_progress(Box::new(move |share| bar.update(share)));
     }
     Ok(sim)
 }

@@ -214,3 +214,93 @@ fn help_states_each_default_once() {
         }
     }
 }
+
+/// `command` run on a pseudo-terminal (util-linux `script`), its terminal output with the
+/// escape sequences removed, split into the lines a terminal shows (at `\r` and `\n`). None
+/// where `script` is missing.
+fn on_a_terminal(command: &str, env: &[(&str, &str)]) -> Option<Vec<String>> {
+    let mut c = std::process::Command::new("script");
+    c.args(["-qec", command, "/dev/null"])
+        .stdin(std::process::Stdio::null())
+        .current_dir(common::repo());
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let out = c.output().ok()?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // CSI sequences: ESC [ parameters, then a final letter.
+    let mut plain = String::new();
+    let mut chars = text.chars();
+    while let Some(ch) = chars.next() {
+        if ch == '\u{1b}' {
+            for c in chars.by_ref() {
+                if c.is_ascii_alphabetic() {
+                    break;
+                }
+            }
+        } else {
+            plain.push(ch);
+        }
+    }
+    Some(
+        plain
+            .split(['\r', '\n'])
+            .map(|l| l.trim_end().to_string())
+            .filter(|l| !l.is_empty())
+            .collect(),
+    )
+}
+
+/// On a terminal a single run shows its progress (here from its start, the 1 s wait
+/// overridden), and a campaign its bar, every line within 80 columns and without an empty
+/// field; off a terminal neither shows a bar.
+#[test]
+fn progress_shows_on_a_terminal_within_80_columns() {
+    use geardyn::campaign::progress::{BAR_COLUMNS, RUN_BAR_AFTER_ENV};
+    let t = common::TempDir::new("cli-progress");
+    let bin = env!("CARGO_BIN_EXE_geardyn");
+    let run = format!(
+        "{bin} run runs/dong2016/reference.toml --formats none --out {}",
+        t.join("run").display()
+    );
+    let Some(lines) = on_a_terminal(&run, &[(RUN_BAR_AFTER_ENV, "0")]) else {
+        eprintln!("skipped: no `script` command for a pseudo-terminal");
+        return;
+    };
+    let bars: Vec<&String> = lines.iter().filter(|l| l.contains("% ETA")).collect();
+    assert!(bars.len() > 3, "no run progress on a terminal: {lines:?}");
+    assert!(
+        bars.iter().any(|l| l.starts_with("dong2016_reference [")),
+        "{bars:?}"
+    );
+    let campaign = format!(
+        "{bin} campaign run runs/dong2016/smoke.toml --formats none --out {}",
+        t.join("c").display()
+    );
+    let lines = on_a_terminal(&campaign, &[]).unwrap();
+    let bar: Vec<&String> = lines.iter().filter(|l| l.contains(" failed")).collect();
+    assert!(!bar.is_empty(), "no campaign bar: {lines:?}");
+    for l in lines.iter().filter(|l| l.contains('[')) {
+        assert!(
+            l.chars().count() <= BAR_COLUMNS,
+            "{} columns: {l}",
+            l.chars().count()
+        );
+        assert!(!l.contains(", ,") && !l.contains(" , "), "empty field: {l}");
+    }
+    // Off a terminal: no bar (the report and the plain campaign lines only).
+    let o = common::geardyn(&[
+        "run",
+        "runs/dong2016/reference.toml",
+        "--formats",
+        "none",
+        "--out",
+        t.join("plain").to_str().unwrap(),
+    ]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("% ETA"));
+}

@@ -259,6 +259,19 @@ fn plots_are_drawn() {
     );
 }
 
+/// A bad choice on a query's command line is said once, naming the flag, with no "invalid
+/// input" header (that is for scenario files, whose errors carry file:line:col).
+#[test]
+fn a_bad_sort_column_is_said_once() {
+    let c = campaign().to_str().unwrap();
+    let err = refused(
+        &geardyn(&["query", "peak-kv", c, "--sort", "bad"]),
+        "--sort bad: no such column",
+    );
+    assert_eq!(err.matches("--sort bad").count(), 1, "{err}");
+    assert!(!err.contains("invalid input"), "{err}");
+}
+
 #[test]
 fn bad_input_gets_clear_errors() {
     let tmp = TempDir::new("bad");

@@ -120,3 +120,62 @@ fn the_highest_mode_bounds_every_mode() {
         "{highest_hz} vs {top}"
     );
 }
+
+/// A run that reports its progress stops and resumes its loop between chunks: its results are
+/// those of the uninterrupted run bit for bit (every metric but the wall time, every recorded
+/// sample), with RK4 and with dopri5, and the reports rise to 1. Only dopri5's count of
+/// right-hand-side evaluations grows: each resumption evaluates the first stage afresh (the
+/// same value its first-same-as-last reuse held), at most once per chunk.
+#[test]
+fn progress_reports_leave_the_run_bit_identical() {
+    use geardyn::solver::Simulation;
+    for sets in [
+        vec!["solver.record_cycles=30".to_string()],
+        vec![
+            "solver.record_cycles=10".to_string(),
+            "solver.integrator=\"dopri5\"".to_string(),
+        ],
+    ] {
+        let model = common::model("reference", &sets);
+        let record = |progress: bool| {
+            let mut sim = Simulation::new(&model).unwrap();
+            let shares = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+            if progress {
+                let s = shares.clone();
+                sim.set_progress(Box::new(move |f| s.lock().unwrap().push(f)));
+            }
+            let mut kv = Vec::new();
+            let mut metrics = sim
+                .run(&mut |s: &geardyn::sample::Sample| {
+                    kv.push(s.meshes[0].kv.to_bits());
+                    Ok::<(), std::convert::Infallible>(())
+                })
+                .unwrap();
+            metrics.wall_time_s = 0.0;
+            let evals = std::mem::take(&mut metrics.rhs_evals);
+            let shares = shares.lock().unwrap().clone();
+            (format!("{metrics:?}"), kv, shares, evals)
+        };
+        let (plain, chunked) = (record(false), record(true));
+        assert_eq!(plain.0, chunked.0, "{sets:?}: metrics differ");
+        let extra = chunked.3 - plain.3;
+        let dopri = sets.iter().any(|s| s.contains("dopri5"));
+        assert!(
+            extra
+                <= if dopri {
+                    geardyn::solver::PROGRESS_CHUNKS
+                } else {
+                    0
+                },
+            "{sets:?}: {extra} more evaluations"
+        );
+        assert!(plain.1 == chunked.1, "{sets:?}: the samples differ");
+        let shares = chunked.2;
+        assert_eq!(
+            shares.len() as u64,
+            geardyn::solver::PROGRESS_CHUNKS,
+            "{sets:?}"
+        );
+        assert!(shares.windows(2).all(|w| w[0] < w[1]) && shares.last() == Some(&1.0));
+    }
+}

@@ -15,7 +15,7 @@
 
 mod definition;
 pub mod overview;
-mod progress;
+pub mod progress;
 mod runner;
 pub mod shard;
 pub mod slurm;

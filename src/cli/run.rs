@@ -64,6 +64,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
         live,
         chain,
         step_limit: (!a.work.yes).then_some(a.work.limit_steps),
+        progress: true,
         ..Default::default()
     };
     let summary = run_in_folder(&compiled, &out, &opts)?;

@@ -463,7 +463,7 @@ fn sort_by(t: &mut Table, name: &str) -> Result<(), Error> {
 
 /// A bad command-line choice, as an input error.
 fn usage(message: String) -> Error {
-    crate::scenario::InputErrors::from(crate::scenario::InputError::whole("query", message)).into()
+    Error::Usage(message)
 }
 
 /// "optimum stage 1: run r00185 (rho_stage1_um = 8, rho_stage2_um = 10): peak Kv 1.6414".

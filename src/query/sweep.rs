@@ -287,8 +287,7 @@ pub fn resonance_inputs(
 
 /// A bad choice of columns, as an input error.
 fn usage(message: String) -> Error {
-    crate::scenario::InputErrors::from(crate::scenario::InputError::whole("plot sweep", message))
-        .into()
+    Error::Usage(message)
 }
 
 #[cfg(test)]

@@ -183,7 +183,16 @@ pub struct Simulation<'m> {
     /// The stored section when it is at a mesh's period (`output.section`).
     mesh_section: Option<SectionRing>,
     rigid_start_rad: f64,
+    /// Told the share of the run done, between chunks of the loop ([`Self::set_progress`]).
+    progress: Option<Progress<'m>>,
 }
+
+/// A run's progress report: the share of its grid steps done, 0 to 1.
+pub type Progress<'a> = Box<dyn FnMut(f64) + Send + 'a>;
+
+/// A run that reports its progress is cut into this many chunks: the loop stops and resumes
+/// between them (as the Lyapunov twin's does, every mesh period), itself untouched.
+pub const PROGRESS_CHUNKS: u64 = 200;
 
 impl<'m> Simulation<'m> {
     pub fn new(model: &'m Model) -> Result<Self, SimError> {
@@ -194,6 +203,13 @@ impl<'m> Simulation<'m> {
     /// [`SimError::StepLimit`] beyond.
     pub fn set_step_limit(&mut self, limit: u64) {
         self.step_limit = limit;
+    }
+
+    /// Report the share of the run done to `report`, [`PROGRESS_CHUNKS`] times (not with the
+    /// Lyapunov estimate, whose own chunks are mesh periods, nor while `record = "auto"`
+    /// extends the record).
+    pub fn set_progress(&mut self, report: Progress<'m>) {
+        self.progress = Some(report);
     }
 
     /// A run from a given state, `q` then `v` (2 n_dof values, vibratory coordinates), at
@@ -264,6 +280,7 @@ impl<'m> Simulation<'m> {
             },
             steps: 0,
             step_limit: u64::MAX,
+            progress: None,
             rhs_evals: 0,
             metrics: MetricsAccumulator::new(model),
             response: ResponseAccumulator::new(model),
@@ -339,7 +356,7 @@ impl<'m> Simulation<'m> {
         let lyapunov = if self.model.analysis.lyapunov {
             lyapunov::run_with_twin(self, isa, observer)?
         } else {
-            self.advance_erased(isa, observer)?;
+            self.advance_reporting(isa, observer)?;
             None
         };
         let auto = match self.model.settings.record {
@@ -349,6 +366,34 @@ impl<'m> Simulation<'m> {
             }
         };
         Ok(self.finish(started, lyapunov, auto))
+    }
+
+    /// [`advance_erased`](Self::advance_erased) to `k_stop`, in [`PROGRESS_CHUNKS`] chunks
+    /// with a report after each when a progress report is set.
+    fn advance_reporting(
+        &mut self,
+        isa: Isa,
+        observer: &mut ErasedObserver,
+    ) -> Result<(), RunError<Stopped>> {
+        let Some(mut report) = self.progress.take() else {
+            return self.advance_erased(isa, observer);
+        };
+        let end = self.k_stop;
+        let chunk = (end / PROGRESS_CHUNKS).max(1);
+        let mut k = self.k_next.min(end);
+        let result = loop {
+            k = (k + chunk).min(end);
+            self.k_stop = k;
+            if let Err(e) = self.advance_erased(isa, observer) {
+                break Err(e);
+            }
+            report(k as f64 / end.max(1) as f64);
+            if k >= end {
+                break Ok(());
+            }
+        };
+        self.progress = Some(report);
+        result
     }
 
     /// Step to grid index `k_stop` (the loop's entry recomputes the segments and mesh states,
