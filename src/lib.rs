@@ -23,6 +23,7 @@ pub mod campaign;
 pub mod error;
 pub mod palette;
 pub mod plot;
+pub mod progress;
 pub mod query;
 pub mod rerun;
 pub mod run;

@@ -56,7 +56,7 @@ pub struct RunOptions {
     /// beyond, whatever the estimate said.
     pub step_limit: Option<u64>,
     /// Show the run's progress on stderr when it is a terminal and the run lasts
-    /// ([`crate::campaign::progress::RunBar`]); a campaign shows its own bar instead.
+    /// ([`crate::progress::RunBar`]); a campaign shows its own bar instead.
     pub progress: bool,
 }
 
@@ -222,7 +222,7 @@ fn start_simulation<'m>(
     }
     if let Some(mut bar) = opts
         .progress
-        .then(|| crate::campaign::progress::RunBar::on_terminal(name))
+        .then(|| crate::progress::RunBar::on_terminal(name))
         .flatten()
     {
         sim.set_progress(Box::new(move |share| bar.update(share)));

@@ -261,7 +261,7 @@ fn on_a_terminal(command: &str, env: &[(&str, &str)]) -> Option<Vec<String>> {
 /// field; off a terminal neither shows a bar.
 #[test]
 fn progress_shows_on_a_terminal_within_80_columns() {
-    use geardyn::campaign::progress::{BAR_COLUMNS, RUN_BAR_AFTER_ENV};
+    use geardyn::progress::{BAR_COLUMNS, RUN_BAR_AFTER_ENV};
     let t = common::TempDir::new("cli-progress");
     let bin = env!("CARGO_BIN_EXE_geardyn");
     let run = format!(

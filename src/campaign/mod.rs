@@ -15,7 +15,6 @@
 
 mod definition;
 pub mod overview;
-pub mod progress;
 mod runner;
 pub mod shard;
 pub mod slurm;

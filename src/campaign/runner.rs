@@ -9,7 +9,6 @@
 //! resume redoes it); only an invalid point or a divergence is recorded as a failed run.
 
 use super::definition::{Campaign, RunPoint};
-use super::progress::Progress;
 use super::shard::Shard;
 use super::summary::{counts, write_sections_table, write_summary_table};
 use crate::archive::chain_state::{ChainLinks, ChainOrigin, ChainStart, read_chain_state};
@@ -27,6 +26,7 @@ use crate::archive::run_summary::RunStatus;
 use crate::archive::run_summary::{RunIdentity, RunSummary};
 use crate::archive::{ForeignRun, RunState};
 use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
+use crate::progress::Progress;
 use crate::rerun::RecordingInfo;
 use crate::run::{RunOptions, write_run};
 use rayon::prelude::*;
