@@ -625,3 +625,33 @@ fn a_mesh_has_one_colour_everywhere_and_owners_read_back() {
     let expected: Vec<_> = layout.channels().iter().map(|c| c.source.owner()).collect();
     assert_eq!(owners, expected);
 }
+
+/// The 3D view's gear labels: on their own pitch circles, none two at one place. On the Dong
+/// train the lay shafts' coaxial gears (g2 and g3, g4 and g5) sit at one centre in the top
+/// view; their labels are still apart by more than a tenth of the smaller pitch radius.
+#[test]
+fn gear_labels_in_the_3d_view_are_apart() {
+    use geardyn::rerun::view::{View, label_angle_rad};
+    let model = common::model("reference", &[]);
+    let view = View::new(&model, 1);
+    let at: Vec<(f64, f64, f64)> = view
+        .gears
+        .iter()
+        .map(|g| {
+            let a = label_angle_rad(&view, g);
+            let r = g.pitch_radius_m;
+            (g.center_m[0] + r * a.cos(), g.center_m[1] + r * a.sin(), r)
+        })
+        .collect();
+    for (i, a) in at.iter().enumerate() {
+        for (j, b) in at.iter().enumerate().skip(i + 1) {
+            let d = (a.0 - b.0).hypot(a.1 - b.1);
+            assert!(
+                d > 0.1 * a.2.min(b.2),
+                "{} and {}: labels {d} m apart",
+                view.gears[i].id,
+                view.gears[j].id
+            );
+        }
+    }
+}
