@@ -338,9 +338,9 @@ fn check_replaceable(dir: &Path) -> Result<(), ArchiveError> {
             "exists and is not a folder",
         ));
     }
-    let entries: Vec<String> = std::fs::read_dir(dir)
+    let entries: Vec<String> = crate::archive::dirs::read_dir(dir)
         .map_err(|e| ArchiveError::io(dir, &e))?
-        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     let ours = [
         TRAJECTORY_FILE,

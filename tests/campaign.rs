@@ -691,3 +691,73 @@ fn the_link_trees_hold_every_complete_run_and_merge_rebuilds_them() {
     ]));
     check();
 }
+
+/// `geardyn bench --campaign N`: its per-run figures, parsed from its report.
+fn campaign_bench(n: u32) -> (f64, f64) {
+    let out = common::ok(&geardyn(&[
+        "bench",
+        "--campaign",
+        &n.to_string(),
+        "--jobs",
+        "2",
+    ]));
+    let per_run = |key: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("no `{key}` line in {out}"));
+        let value = line.rsplit(':').next().unwrap().trim();
+        value.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    (per_run("dir entries"), per_run("files"))
+}
+
+/// The work per run does not grow with the campaign: directory entries read per run (counted
+/// by `archive::dirs::read_dir`, the one way geardyn lists a folder) and entries left per run
+/// are the same at 100 and at 1,000 runs. Before issue 24 every run listed `runs/`: 50 and 500
+/// entries per run.
+#[test]
+fn work_per_run_does_not_grow_with_the_campaign() {
+    let (entries_100, files_100) = campaign_bench(100);
+    let (entries_1000, files_1000) = campaign_bench(1000);
+    // A campaign start lists its few top-level folders once: at most a couple of entries per
+    // run in all, and no more at 1,000 runs than at 100.
+    assert!(
+        entries_100 <= 2.0 && entries_1000 <= entries_100 + 0.01,
+        "{entries_100} -> {entries_1000}"
+    );
+    // A summary-only run leaves its folder, its summary and its section, and no lock file.
+    assert!(
+        files_100 <= 3.1 && files_1000 <= files_100 + 0.01,
+        "{files_100} -> {files_1000}"
+    );
+}
+
+/// Every listing of a folder goes through `archive::dirs::read_dir`, so the counter above sees
+/// it: no other `fs::read_dir` in the library or the command line (the benchmark's own count of
+/// what a campaign left is not geardyn's work).
+#[test]
+fn every_folder_listing_is_counted() {
+    let allowed = ["src/archive/dirs.rs", "src/cli/bench_campaign.rs"];
+    let mut stack = vec![common::repo().join("src")];
+    let mut offenders = Vec::new();
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let rel = p
+                    .strip_prefix(common::repo())
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned();
+                let text = std::fs::read_to_string(&p).unwrap();
+                if !allowed.contains(&rel.as_str()) && text.contains("fs::read_dir(") {
+                    offenders.push(rel);
+                }
+            }
+        }
+    }
+    assert!(offenders.is_empty(), "uncounted listings in {offenders:?}");
+}

@@ -316,15 +316,32 @@ fn temporary_owner(name: &str) -> Option<(&str, u32)> {
     Some((&rest[..host_len], fields[at].parse().ok()?))
 }
 
+/// Directory entries this process has read through [`read_dir`]: the instrument that shows a
+/// campaign's work per run does not grow with the campaign (`geardyn bench --campaign`).
+static DIR_ENTRIES_READ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Directory entries read so far by this process (every listing geardyn makes goes through
+/// [`read_dir`]).
+pub fn dir_entries_read() -> u64 {
+    DIR_ENTRIES_READ.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// `std::fs::read_dir`, each entry counted in [`dir_entries_read`].
+pub fn read_dir(dir: &Path) -> std::io::Result<impl Iterator<Item = std::fs::DirEntry>> {
+    Ok(std::fs::read_dir(dir)?.flatten().inspect(|_| {
+        DIR_ENTRIES_READ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }))
+}
+
 /// Remove temporaries in `dir` whose name starts with `.PREFIX` (every temporary if `prefix`
 /// is empty): those of dead processes on this host, and all of them if `all` (the caller holds
 /// the lock that covers them). Returns how many were removed.
 pub fn remove_stale(dir: &Path, prefix: &str, all: bool) -> usize {
-    let Ok(entries) = std::fs::read_dir(dir) else {
+    let Ok(entries) = read_dir(dir) else {
         return 0;
     };
     let mut removed = 0;
-    for e in entries.flatten() {
+    for e in entries {
         let name = e.file_name().to_string_lossy().into_owned();
         if !name.starts_with('.') || !name[1..].starts_with(prefix) {
             continue;

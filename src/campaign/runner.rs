@@ -422,13 +422,13 @@ fn prepare_dir(
 /// Is `dir` absent, empty, or what a campaign start leaves before its manifest (its lock,
 /// its definition, empty run folders)? Another start may be preparing it right now.
 fn only_a_campaign_in_the_making(dir: &Path) -> bool {
-    let Ok(entries) = std::fs::read_dir(dir) else {
+    let Ok(mut entries) = dirs::read_dir(dir) else {
         return true;
     };
-    entries.flatten().all(|e| {
+    entries.all(|e| {
         let name = e.file_name();
         let name = name.to_string_lossy();
-        let empty = || std::fs::read_dir(e.path()).is_ok_and(|mut d| d.next().is_none());
+        let empty = || dirs::read_dir(&e.path()).is_ok_and(|mut d| d.next().is_none());
         [LOCK_FILE, CAMPAIGN_FILE, BASE_FILE, RUN_LOCKS_DIR].contains(&name.as_ref())
             || (name == RUNS_DIR && empty())
     })

@@ -25,7 +25,18 @@ pub struct Args {
     /// Also time writing each output format (and all together) and report file sizes.
     #[arg(long)]
     formats: bool,
+    /// Instead, run a campaign of N short summary-only runs (of SCENARIO, default the spur
+    /// pair example) and report its cost per run beyond the simulations: CPU, wall, files,
+    /// system calls, directory entries read.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_CAMPAIGN_RUNS))]
+    campaign: Option<u32>,
+    /// Parallel runs of --campaign (0: all cores).
+    #[arg(long, default_value_t = 2, requires = "campaign")]
+    jobs: usize,
 }
+
+/// The largest --campaign: a million runs, the upper case.
+const MAX_CAMPAIGN_RUNS: i64 = 1_000_000;
 
 /// More repetitions than this measure nothing a median of fewer would not (and each keeps
 /// its timings in memory).
@@ -48,7 +59,10 @@ fn cpu_time_s() -> f64 {
 
 /// Median wall time and median CPU time of `f` over `n` repetitions (medians: this machine's
 /// neighbours make single runs vary by 2x; the median of 10 is stable to about 10 %).
-fn timed(n: usize, mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<(f64, f64)> {
+pub(super) fn timed(
+    n: usize,
+    mut f: impl FnMut() -> anyhow::Result<()>,
+) -> anyhow::Result<(f64, f64)> {
     let (mut wall, mut cpu) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for _ in 0..n.max(1) {
         let (w, c) = once(&mut f)?;
@@ -59,6 +73,10 @@ fn timed(n: usize, mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<
 }
 
 pub fn main(a: Args) -> anyhow::Result<ExitCode> {
+    if let Some(n) = a.campaign {
+        super::bench_campaign::main(n, a.jobs, a.scenario)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let path = a.scenario.unwrap_or_else(reference_scenario);
     let compiled = load_model(&path, &a.set.set)?;
     let model = &compiled.model;
@@ -170,7 +188,7 @@ fn rhs_time_s(model: &Model) -> anyhow::Result<f64> {
 }
 
 /// Wall and CPU time of one call of `f`.
-fn once(f: impl FnOnce() -> anyhow::Result<()>) -> anyhow::Result<(f64, f64)> {
+pub(super) fn once(f: impl FnOnce() -> anyhow::Result<()>) -> anyhow::Result<(f64, f64)> {
     let (t0, c0) = (Instant::now(), cpu_time_s());
     f()?;
     Ok((t0.elapsed().as_secs_f64(), cpu_time_s() - c0))

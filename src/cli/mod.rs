@@ -3,6 +3,7 @@
 //! | head`) ends the program cleanly, as in ripgrep.
 
 mod bench;
+mod bench_campaign;
 mod campaign;
 mod modes;
 mod plot;
