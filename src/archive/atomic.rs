@@ -92,8 +92,10 @@ impl AtomicPath {
             drop(file);
             return self.copy_into_place();
         }
-        file.sync_all()
-            .map_err(|e| OutputError::io(&self.dest, "cannot write", e))?;
+        if !crate::archive::dirs::fsync_deferred() {
+            file.sync_all()
+                .map_err(|e| OutputError::io(&self.dest, "cannot write", e))?;
+        }
         drop(file);
         std::fs::rename(&self.tmp, &self.dest)
             .map_err(|e| OutputError::io(&self.dest, "cannot rename into place", e))?;

@@ -14,7 +14,15 @@ const CHUNK_BYTES: usize = 1 << 20;
 pub fn crc32_of(path: &Path) -> std::io::Result<String> {
     let mut file = std::fs::File::open(path)?;
     let mut hasher = crc32fast::Hasher::new();
-    let mut buf = vec![0u8; CHUNK_BYTES];
+    // No bigger than the file: a summary-only run's section is a few kilobytes, and zeroing a
+    // whole chunk for it was a sixth of such a run's instructions.
+    let len = file.metadata()?.len();
+    let mut buf = vec![
+        0u8;
+        usize::try_from(len)
+            .unwrap_or(CHUNK_BYTES)
+            .clamp(1, CHUNK_BYTES)
+    ];
     loop {
         let n = file.read(&mut buf)?;
         if n == 0 {

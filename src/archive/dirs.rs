@@ -291,8 +291,75 @@ impl Drop for Generation {
     }
 }
 
-/// Make renames in `dir` durable (best effort: not every filesystem supports it).
+/// Open scopes of deferred syncing in this process ([`DeferredSync`]).
+static DEFERRING: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Whether commits skip their fsyncs because a [`DeferredSync`] will sync them together.
+pub fn fsync_deferred() -> bool {
+    DEFERRING.load(std::sync::atomic::Ordering::Relaxed) > 0
+}
+
+/// A campaign's runs made durable together instead of file by file. A killed process loses
+/// nothing either way (its writes are in the kernel's cache); against a power loss, a commit
+/// alone makes each file and rename durable with an fsync, three per summary-only run (a
+/// third of such a run's wall time, measured by `geardyn bench --campaign`). While this scope
+/// is open, commits skip them and the whole filesystem is synced (`syncfs`) at most every
+/// [`SYNC_EVERY`] and when the scope closes, before the campaign's summary is written. A power
+/// loss then costs at most the runs of the last interval: resume finds them torn (an
+/// unreadable summary, a file whose CRC-32 differs) or missing, and redoes them.
+pub struct DeferredSync {
+    dir: PathBuf,
+    last: std::sync::Mutex<std::time::Instant>,
+}
+
+/// The longest a campaign's runs stay unsynced.
+pub const SYNC_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
+
+impl DeferredSync {
+    pub fn new(dir: &Path) -> Self {
+        DEFERRING.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Self {
+            dir: dir.to_path_buf(),
+            last: std::sync::Mutex::new(std::time::Instant::now()),
+        }
+    }
+
+    /// After a run: sync if the last sync is [`SYNC_EVERY`] old.
+    pub fn after_run(&self) {
+        let Ok(mut last) = self.last.lock() else {
+            return;
+        };
+        if last.elapsed() >= SYNC_EVERY {
+            sync_filesystem(&self.dir);
+            *last = std::time::Instant::now();
+        }
+    }
+}
+
+impl Drop for DeferredSync {
+    fn drop(&mut self) {
+        sync_filesystem(&self.dir);
+        DEFERRING.fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// Flush the filesystem holding `dir` to its disk (best effort).
+fn sync_filesystem(dir: &Path) {
+    use std::os::fd::AsRawFd;
+    if let Ok(f) = File::open(dir) {
+        // SAFETY: syncfs only reads the descriptor, which `f` keeps open for the call.
+        unsafe {
+            libc::syncfs(f.as_raw_fd());
+        }
+    }
+}
+
+/// Make renames in `dir` durable (best effort: not every filesystem supports it); skipped
+/// while a [`DeferredSync`] will sync them.
 pub fn sync_dir(dir: Option<&Path>) {
+    if fsync_deferred() {
+        return;
+    }
     if let Some(d) = dir.filter(|d| !d.as_os_str().is_empty())
         && let Ok(f) = File::open(d)
     {

@@ -111,14 +111,22 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
         .live
         .as_ref()
         .and_then(|l| super::overview::LiveOverview::new(c, l));
+    let sync = dirs::DeferredSync::new(dir);
     let workers = Workers {
         campaign: c,
         dir,
         progress: &progress,
         live: live.as_ref(),
+        sync: &sync,
         tally: Tally::default(),
     };
     let result = workers.run(&todo, opts.jobs);
+    let (ran, busy) = (
+        workers.tally.ran.load(Ordering::Relaxed) as usize,
+        workers.tally.busy.load(Ordering::Relaxed) as usize,
+    );
+    // Every run durable before the summary that lists them (and before a fault is reported).
+    drop(sync);
     progress.finish();
     // A fault (disk full, permissions) is not a run failure: stop and say so.
     result?;
@@ -130,8 +138,8 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     };
     let report = CampaignReport {
         counts,
-        ran: workers.tally.ran.load(Ordering::Relaxed) as usize,
-        busy: workers.tally.busy.load(Ordering::Relaxed) as usize,
+        ran,
+        busy,
         redone,
         wall_time_s: started.elapsed().as_secs_f64(),
     };
@@ -190,6 +198,8 @@ struct Workers<'a> {
     dir: &'a Path,
     progress: &'a Progress,
     live: Option<&'a super::overview::LiveOverview>,
+    /// The runs' files are synced together ([`dirs::DeferredSync`]).
+    sync: &'a dirs::DeferredSync,
     tally: Tally,
 }
 
@@ -231,6 +241,7 @@ impl Workers<'_> {
                     return Ok(());
                 }
             }
+            self.sync.after_run();
             self.progress.run_done(f, is_failed);
             if let Some(lv) = self.live {
                 lv.update(c, self.dir, false);

@@ -481,13 +481,45 @@ impl ChebyshevTable {
     }
 }
 
-/// The PE pair stiffness of a pair over its path, tabulated.
+/// Tables this process keeps: the last fitted, by their exact inputs.
+const TABLE_CACHE_SIZE: usize = 16;
+
+/// A fitted table and its warnings.
+type Fitted = (ChebyshevTable, Vec<String>);
+
+/// The PE pair stiffness of a pair over its path, tabulated. A table is fitted once per set
+/// of inputs in a process: a campaign over the load or the speed keeps its geometry, and the
+/// fit (256 stiffness integrals) was an eighth of each short run's instructions. The inputs
+/// are matched exactly (by their shortest round-trip text, which tells -0.0 from 0.0), so a
+/// cached table is the table the fit gives, bit for bit.
 pub fn table(
     pair: &PairGeometry,
     g1: &ToothGeometry,
     g2: &ToothGeometry,
     opts: PeOptions,
-) -> (ChebyshevTable, Vec<String>) {
+) -> Fitted {
+    static FITTED: std::sync::Mutex<Vec<(String, Fitted)>> = std::sync::Mutex::new(Vec::new());
+    let key = format!("{pair:?} {g1:?} {g2:?} {opts:?}");
+    let lookup =
+        |list: &Vec<(String, Fitted)>| list.iter().find(|(k, _)| *k == key).map(|(_, f)| f.clone());
+    if let Some(hit) = FITTED.lock().ok().and_then(|l| lookup(&l)) {
+        return hit;
+    }
+    let fitted = fit_table(pair, g1, g2, opts);
+    if let Ok(mut list) = FITTED.lock() {
+        list.insert(0, (key, fitted.clone()));
+        list.truncate(TABLE_CACHE_SIZE);
+    }
+    fitted
+}
+
+/// [`table`]'s fit itself.
+fn fit_table(
+    pair: &PairGeometry,
+    g1: &ToothGeometry,
+    g2: &ToothGeometry,
+    opts: PeOptions,
+) -> Fitted {
     let teeth = PairTeeth::new(pair, g1, g2, opts);
     let gl = quadrature();
     (
@@ -505,6 +537,26 @@ pub fn quadrature() -> GaussLegendre {
 mod tests {
     use super::*;
     use crate::gear::geometry::{CentreDistance, pair, tests::worked_example};
+
+    #[test]
+    fn a_kept_table_is_the_fitted_one_and_other_inputs_get_their_own() {
+        let (g1, g2) = worked_example();
+        let p = pair(&g1, &g2, CentreDistance::FromShifts, true).unwrap();
+        let fresh = fit_table(&p, &g1, &g2, PeOptions::default());
+        let (first, second) = (
+            table(&p, &g1, &g2, PeOptions::default()),
+            table(&p, &g1, &g2, PeOptions::default()),
+        );
+        assert_eq!(first, fresh);
+        assert_eq!(second, fresh);
+        let mut wider = p;
+        wider.face_width_m *= 1.5;
+        let other = table(&wider, &g1, &g2, PeOptions::default());
+        assert!(
+            other.0.coeffs[0] > 1.4 * fresh.0.coeffs[0],
+            "a wider face is stiffer"
+        );
+    }
 
     fn example(opts: PeOptions) -> (PairGeometry, PairTeeth) {
         let (g1, g2) = worked_example();
