@@ -442,6 +442,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn deferred_sync_scopes_nest_and_commits_still_land() {
+        let dir = std::env::temp_dir().join(format!("geardyn-defer-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let outer = DeferredSync::new(&dir);
+        assert!(fsync_deferred());
+        let inner = DeferredSync::new(&dir);
+        crate::archive::atomic::write(&dir.join("a"), b"x").unwrap();
+        drop(inner);
+        assert!(fsync_deferred(), "the outer scope still defers");
+        outer.after_run();
+        drop(outer);
+        assert_eq!(std::fs::read(dir.join("a")).unwrap(), b"x");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn temporary_names_parse() {
         assert_eq!(temporary_owner(".x.tmp-box-12-34-5"), Some(("box", 12)));
         assert_eq!(
