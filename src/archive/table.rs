@@ -234,6 +234,9 @@ pub struct Signals {
     pub facts: Option<RunFacts>,
 }
 
+/// Tables of less data than this are written uncompressed.
+const SMALL_TABLE_BYTES: usize = 64 << 10;
+
 /// A time window [from, to) seconds; None = open.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Window {
@@ -464,6 +467,17 @@ pub fn write_table(
     let batch = arrow::record_batch::RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| OutputError::new(path, e))?;
     let props = crate::archive::format::parquet_writer_properties(&schema, metadata, 1 << 20);
+    let props = if batch.get_array_memory_size() < SMALL_TABLE_BYTES {
+        // A zstd context costs more to make than such a table gains from it (creating one for
+        // each summary-only run's section and again to read it back was an eighth of a
+        // campaign's time under perf).
+        props
+            .into_builder()
+            .set_compression(parquet::basic::Compression::UNCOMPRESSED)
+            .build()
+    } else {
+        props
+    };
     let (guard, file) = crate::archive::atomic::AtomicFile::create(path)?;
     let err = |e: parquet::errors::ParquetError| {
         OutputError::new(path, format!("cannot write Parquet: {e}"))
@@ -471,4 +485,40 @@ pub fn write_table(
     let mut w = parquet::arrow::ArrowWriter::try_new(file, schema, Some(props)).map_err(err)?;
     w.write(&batch).map_err(err)?;
     guard.commit(w.into_inner().map_err(err)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The codec of the first column chunk of a Parquet file.
+    fn codec(path: &Path) -> parquet::basic::Compression {
+        let f = std::fs::File::open(path).unwrap();
+        let r = parquet::file::reader::SerializedFileReader::new(f).unwrap();
+        use parquet::file::reader::FileReader;
+        r.metadata().row_group(0).column(0).compression()
+    }
+
+    #[test]
+    fn small_tables_go_uncompressed_and_large_ones_zstd() {
+        let dir = std::env::temp_dir().join(format!("geardyn-codec-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let table = |rows: usize| Table {
+            names: vec!["x".into()],
+            columns: vec![Column::F64((0..rows).map(|i| Some(i as f64)).collect())],
+            metadata: Vec::new(),
+        };
+        for (rows, zstd) in [(100, false), (100_000, true)] {
+            let p = dir.join(format!("{rows}.parquet"));
+            write_table(&p, &table(rows), &[], |_| false, &[]).unwrap();
+            let c = codec(&p);
+            assert_eq!(
+                matches!(c, parquet::basic::Compression::ZSTD(_)),
+                zstd,
+                "{rows}: {c:?}"
+            );
+            assert_eq!(read_table(&p).unwrap().rows(), rows);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
