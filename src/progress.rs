@@ -37,12 +37,7 @@ impl Progress {
             };
         }
         if std::io::stderr().is_terminal() {
-            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-            bar.set_style(
-                ProgressStyle::with_template(CAMPAIGN_TEMPLATE)
-                    .expect("valid template")
-                    .progress_chars("=> "),
-            );
+            let bar = stderr_bar(total, CAMPAIGN_TEMPLATE);
             bar.set_prefix(fit_name(name, CAMPAIGN_NAME_COLUMNS));
             bar.set_position(already);
             bar.set_message(campaign_message(0, None));
@@ -145,23 +140,24 @@ impl RunBar {
     /// The share of the run done, 0 to 1.
     pub fn update(&mut self, share: f64) {
         if self.bar.is_none() && self.started.elapsed() >= self.after {
-            let bar =
-                ProgressBar::with_draw_target(Some(RUN_BAR_STEPS), ProgressDrawTarget::stderr())
-                    .with_style(
-                        ProgressStyle::with_template(RUN_TEMPLATE)
-                            .expect("valid template")
-                            .progress_chars("=> "),
-                    )
-                    .with_prefix(self.name.clone())
-                    .with_finish(indicatif::ProgressFinish::AndClear);
-            bar.set_length(RUN_BAR_STEPS);
-            bar.reset_eta();
+            let bar = stderr_bar(RUN_BAR_STEPS, RUN_TEMPLATE)
+                .with_prefix(self.name.clone())
+                .with_finish(indicatif::ProgressFinish::AndClear);
             self.bar = Some(bar);
         }
         if let Some(bar) = &self.bar {
             bar.set_position((share.clamp(0.0, 1.0) * RUN_BAR_STEPS as f64) as u64);
         }
     }
+}
+
+/// A bar of `len` steps on stderr, drawn by `template` (one of the two below).
+fn stderr_bar(len: u64, template: &str) -> ProgressBar {
+    ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr()).with_style(
+        ProgressStyle::with_template(template)
+            .expect("valid template")
+            .progress_chars("=> "),
+    )
 }
 
 /// A run's line: `name [=====>     ]  42% ETA 3s`.

@@ -500,7 +500,7 @@ fn rgb_pixels(path: &Path) -> (u32, u32, Vec<u8>) {
 /// Pixels of the colours of its `n` series inside and outside every plot area (grown by the
 /// stroke's overhang) of a figure. (Only theirs: anti-aliased black text has greys of its own.)
 fn series_pixels(path: &Path, drawn: &geardyn::plot::Drawn, n: usize) -> (usize, Vec<(u32, u32)>) {
-    let colours = &geardyn::plot::LINE_COLOURS[..n];
+    let colours = &geardyn::palette::SERIES[..n];
     let (w, h, px) = rgb_pixels(path);
     let inside = |x: i32, y: i32| {
         drawn.plot_areas.iter().any(|b| {
@@ -512,7 +512,7 @@ fn series_pixels(path: &Path, drawn: &geardyn::plot::Drawn, n: usize) -> (usize,
     for y in 0..h {
         for x in 0..w {
             let i = 3 * (y * w + x) as usize;
-            let rgb = (px[i], px[i + 1], px[i + 2]);
+            let rgb = [px[i], px[i + 1], px[i + 2]];
             if colours.contains(&rgb) {
                 if inside(x as i32, y as i32) {
                     n_in += 1;

@@ -19,8 +19,7 @@ use crate::archive::manifest::{
     AxisInfo, Manifest, RERUN_SDK_VERSION, StatusCounts, now_rfc3339, read_manifest,
 };
 use crate::archive::names::{
-    BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RECORDINGS_DIR, RUN_LOCKS_DIR, RUNS_DIR,
-    TRAJECTORIES_DIR,
+    BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RUN_LOCKS_DIR, RUNS_DIR,
 };
 use crate::archive::run_summary::RunStatus;
 use crate::archive::run_summary::{RunIdentity, RunSummary};
@@ -364,7 +363,10 @@ fn prepare_dir(
         LockMode::Exclusive
     };
     // geardyn writes below these itself: through a link it would write somewhere else.
-    for sub in [RUNS_DIR, RUN_LOCKS_DIR, RECORDINGS_DIR, TRAJECTORIES_DIR] {
+    for sub in [RUNS_DIR, RUN_LOCKS_DIR]
+        .into_iter()
+        .chain(LINK_TREES.iter().map(|t| t.dir))
+    {
         if dirs::is_symlink(&dir.join(sub)) {
             return Err(ArchiveError::new(
                 &dir.join(sub),
@@ -549,8 +551,9 @@ fn clean_top_level(dir: &Path, mode: LockMode) {
     let all = mode == LockMode::Exclusive;
     dirs::remove_stale(dir, "", all);
     dirs::remove_stale(&dir.join(RUNS_DIR), "", all);
-    dirs::remove_stale(&dir.join(RECORDINGS_DIR), "", all);
-    dirs::remove_stale(&dir.join(TRAJECTORIES_DIR), "", all);
+    for tree in &LINK_TREES {
+        dirs::remove_stale(&dir.join(tree.dir), "", all);
+    }
 }
 
 /// The lock of a run folder: `DIR/.locks/run_id=r00003.lock`, outside `runs/`, because the

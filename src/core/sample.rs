@@ -243,14 +243,18 @@ impl Source {
     }
 }
 
+/// How a column's stored meaning names its owner's kind: `gear g1: ...`, `mesh m1: ...`.
+const GEAR_KIND: &str = "gear";
+const MESH_KIND: &str = "mesh";
+
 /// The meaning stored with a gear's column: `gear g1: ...`.
 fn gear_meaning(id: &str, what: &str) -> String {
-    format!("gear {id}: {what}")
+    format!("{GEAR_KIND} {id}: {what}")
 }
 
 /// The meaning stored with a mesh's column: `mesh m1: ...`.
 fn mesh_meaning(id: &str, what: &str) -> String {
-    format!("mesh {id}: {what}")
+    format!("{MESH_KIND} {id}: {what}")
 }
 
 /// The owners of a trajectory's columns read back from their stored meanings (as
@@ -271,8 +275,8 @@ pub fn owners_of_meanings<'a>(meanings: impl IntoIterator<Item = &'a str>) -> Ve
             let (kind, rest) = m.split_once(' ')?;
             let (id, _) = rest.split_once(": ")?;
             match kind {
-                "gear" => Some(Owner::Gear(index(&mut gears, id))),
-                "mesh" => Some(Owner::Mesh(index(&mut meshes, id))),
+                GEAR_KIND => Some(Owner::Gear(index(&mut gears, id))),
+                MESH_KIND => Some(Owner::Mesh(index(&mut meshes, id))),
                 _ => None,
             }
         })

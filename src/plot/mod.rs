@@ -281,18 +281,6 @@ pub fn pixel_distinct<T: PartialEq>(
     kept
 }
 
-/// Line colours: the palette's series colours ([`crate::palette::SERIES`]).
-pub const LINE_COLOURS: [(u8, u8, u8); 10] = {
-    let p = crate::palette::SERIES;
-    let mut out = [(0, 0, 0); 10];
-    let mut i = 0;
-    while i < 10 {
-        out[i] = (p[i][0], p[i][1], p[i][2]);
-        i += 1;
-    }
-    out
-};
-
 fn rgba([r, g, b]: crate::palette::Rgb) -> RGBAColor {
     RGBColor(r, g, b).to_rgba()
 }

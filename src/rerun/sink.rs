@@ -270,9 +270,8 @@ fn colour([r, g, b]: crate::palette::Rgb) -> rerun::Color {
     rerun::Color::from_rgb(r, g, b)
 }
 
-/// The gears' labels, static (not turning with their gears), each on its pitch circle at an
-/// angle of its stage's: coaxial gears of successive stages (a lay shaft's two) sit at one
-/// centre in the top view, and their labels at one point would overlap.
+/// The gears' labels, static (not turning with their gears), each on its pitch circle where
+/// [`label_angle_rad`](super::view::label_angle_rad) puts it, apart from its neighbours'.
 fn log_gear_labels(rec: &RecordingStream, view: &View) -> rerun::RecordingStreamResult<()> {
     let at: Vec<[f32; 3]> = view
         .gears

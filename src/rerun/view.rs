@@ -103,7 +103,6 @@ pub fn series_groups(layout: &ChannelLayout, how: SeriesLayout) -> Vec<SeriesGro
 /// The fixed colour of each series of a group: its gear's or mesh's ([`crate::palette`]), so a
 /// mesh wears one colour in every plot; a per-pair column a lighter shade of its mesh's.
 pub fn series_colours(sources: &[Source]) -> Vec<crate::palette::Rgb> {
-    use crate::sample::Owner;
     let slots = |mesh: usize| {
         sources
             .iter()
@@ -115,11 +114,9 @@ pub fn series_colours(sources: &[Source]) -> Vec<crate::palette::Rgb> {
         .enumerate()
         .map(|(i, s)| match *s {
             Source::PairForce { mesh, slot } => crate::palette::pair(mesh, slot, slots(mesh)),
-            _ => match s.owner() {
-                Some(Owner::Gear(g)) => crate::palette::gear(g),
-                Some(Owner::Mesh(m)) => crate::palette::mesh(m),
-                None => crate::palette::series(i),
-            },
+            _ => s
+                .owner()
+                .map_or_else(|| crate::palette::series(i), crate::palette::owner),
         })
         .collect()
 }
