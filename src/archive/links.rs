@@ -35,11 +35,21 @@ pub const LINK_TREES: [LinkTree; 2] = [
 ];
 
 impl LinkTree {
-    /// Link the run's file (removing a stale link first; none when the run has no file).
+    /// Link the run's file (removing a stale link first; none when the run has no file). A
+    /// link that already is the run's file is left as it is: the campaign's end links every
+    /// complete run again, and each run was linked when it finished.
     pub fn link_run(&self, dir: &Path, run_dir: &Path, run_id: &str) -> Result<(), OutputError> {
+        use std::os::unix::fs::MetadataExt;
         let src = run_dir.join(self.format.file_name());
         let tree = dir.join(self.dir);
         let dest = tree.join((self.link)(run_id));
+        let same_file = match (std::fs::metadata(&src), std::fs::symlink_metadata(&dest)) {
+            (Ok(a), Ok(b)) => b.is_file() && (a.dev(), a.ino()) == (b.dev(), b.ino()),
+            _ => false,
+        };
+        if same_file {
+            return Ok(());
+        }
         let _ = std::fs::remove_file(&dest);
         if !src.exists() {
             return Ok(());
