@@ -170,7 +170,51 @@ pub fn write_run(
             &crate::archive::section::section_metadata(&model_section_clock(compiled)),
         )?;
     }
-    let summary = RunSummary {
+    let crc32 = checksums(dir, &opts.formats)?;
+    let summary = ok_summary(compiled, opts, identity, metrics, rows, crc32, chain);
+    summary.write(dir)?;
+    Ok(summary)
+}
+
+/// A summary-only run with no file at all: its summary and its Poincaré section, which a
+/// campaign appends to its journal ([`crate::archive::journal`]). Not for a chain point,
+/// which stores its final state for the next (`opts.chain` must be None, `opts.formats`
+/// empty).
+pub fn summarize_run(
+    compiled: &Compiled,
+    opts: &RunOptions,
+    identity: Option<RunIdentity>,
+) -> Result<(RunSummary, Option<Section>), Error> {
+    debug_assert!(opts.formats.is_empty() && opts.chain.is_none());
+    let model = &compiled.model;
+    let sim = start_simulation(model, opts, &compiled.provenance.name)?;
+    let Simulated {
+        metrics, section, ..
+    } = simulate_into(sim, Vec::new(), model, 1)?;
+    let summary = ok_summary(
+        compiled,
+        opts,
+        identity,
+        metrics,
+        0,
+        Default::default(),
+        None,
+    );
+    Ok((summary, section))
+}
+
+/// The summary of a run that completed.
+fn ok_summary(
+    compiled: &Compiled,
+    opts: &RunOptions,
+    identity: Option<RunIdentity>,
+    metrics: RunMetrics,
+    rows: u64,
+    crc32: indexmap::IndexMap<String, String>,
+    chain: Option<ChainLinks>,
+) -> RunSummary {
+    let Compiled { model, provenance } = compiled;
+    RunSummary {
         geardyn_version: crate::VERSION.into(),
         status: RunStatus::Ok,
         error: None,
@@ -192,13 +236,11 @@ pub fn write_run(
             rows_written: rows,
             every: opts.every.max(1),
             precision: opts.precision,
-            crc32: checksums(dir, &opts.formats)?,
+            crc32,
         }),
         metrics: Some(metrics),
         chain,
-    };
-    summary.write(dir)?;
-    Ok(summary)
+    }
 }
 
 /// The simulation as `opts` starts it: at rest or from a chain state, within its step limit,

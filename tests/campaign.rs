@@ -7,7 +7,6 @@ use common::{TempDir, dong_dir, geardyn};
 use geardyn::archive::AxisValue;
 use geardyn::campaign::Campaign;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn campaign(text: &str) -> Campaign {
     Campaign::from_str(text, "test-campaign.toml", &dong_dir()).unwrap_or_else(|e| panic!("{e}"))
@@ -364,32 +363,13 @@ fn kill_9_then_resume_gives_the_clean_archive() {
         String::from_utf8_lossy(&out.stderr)
     );
 
-    let mut child = Command::new(env!("CARGO_BIN_EXE_geardyn"))
-        .args([
-            "campaign",
-            "run",
-            f,
-            "--out",
-            killed.to_str().unwrap(),
-            "--quiet",
-            "--jobs",
-            "2",
-        ])
-        .spawn()
-        .unwrap();
     let done = |d: &Path| {
         (0..40)
             .filter(|i| d.join(format!("runs/run_id=r{i:05}/summary.json")).exists())
             .count()
     };
-    common::wait_until(
-        "6 complete runs",
-        std::time::Duration::from_secs(120),
-        || done(&killed) >= 6,
-    );
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    let at_kill = done(&killed);
+    let limit = std::time::Duration::from_secs(120);
+    let at_kill = common::campaign_killed_after(&file, &killed, 6, limit, || done(&killed));
     assert!(
         at_kill < 40,
         "campaign finished before the kill; make it longer"
@@ -692,7 +672,8 @@ fn the_link_trees_hold_every_complete_run_and_merge_rebuilds_them() {
     check();
 }
 
-/// `geardyn bench --campaign N`: its per-run figures, parsed from its report.
+/// `geardyn bench --campaign N`: directory entries read per run, and files and folders left
+/// (in all), parsed from its report.
 fn campaign_bench(n: u32) -> (f64, f64) {
     let out = common::ok(&geardyn(&[
         "bench",
@@ -709,7 +690,15 @@ fn campaign_bench(n: u32) -> (f64, f64) {
         let value = line.rsplit(':').next().unwrap().trim();
         value.split_whitespace().next().unwrap().parse().unwrap()
     };
-    (per_run("dir entries"), per_run("files"))
+    let left = out
+        .lines()
+        .find_map(|l| l.strip_prefix("files"))
+        .and_then(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            Some(w.first()?.parse::<f64>().ok()? + w.get(3)?.parse::<f64>().ok()?)
+        })
+        .unwrap_or_else(|| panic!("no `files` line in {out}"));
+    (per_run("dir entries"), left)
 }
 
 /// The work per run does not grow with the campaign: directory entries read per run (counted
@@ -726,9 +715,11 @@ fn work_per_run_does_not_grow_with_the_campaign() {
         entries_100 <= 2.0 && entries_1000 <= entries_100 + 0.01,
         "{entries_100} -> {entries_1000}"
     );
-    // A summary-only run leaves its folder, its summary and its section, and no lock file.
+    // A summary-only run leaves nothing of its own: it is a line of its worker's journal. The
+    // campaign's files (definition, manifest, tables, overview, journals) do not grow with it.
+    // Before the journal: 3 entries per run (folder, summary, section).
     assert!(
-        files_100 <= 3.1 && files_1000 <= files_100 + 0.01,
+        files_1000 <= files_100 && files_100 <= 20.0,
         "{files_100} -> {files_1000}"
     );
 }
@@ -760,4 +751,167 @@ fn every_folder_listing_is_counted() {
         }
     }
     assert!(offenders.is_empty(), "uncounted listings in {offenders:?}");
+}
+
+/// The bench campaign (the spur pair, 20 + 10 cycles, summary only) with `n` runs.
+fn short_runs_campaign(n: u32) -> String {
+    let base = common::example_path("spur_pair");
+    format!(
+        "[campaign]\nname = \"short\"\nbase = {:?}\n\
+         [set]\n\"solver.discard_cycles\" = 20\n\"solver.record_cycles\" = 10\n\
+         [output]\nformats = []\n\
+         [[axis]]\nname = \"torque_Nm\"\nkeys = [\"operating.input_torque_Nm\"]\n\
+         from = 100.0\nto = 300.0\nsteps = {n}\n",
+        base.display().to_string()
+    )
+}
+
+/// Complete journal lines of a campaign directory (a torn last line is not one).
+fn journal_lines(dir: &Path) -> usize {
+    std::fs::read_dir(dir.join("journal"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| {
+            std::fs::read(e.path())
+                .map(|b| b.iter().filter(|c| **c == b'\n').count())
+                .unwrap_or(0)
+        })
+        .sum()
+}
+
+/// The one journal of a campaign run with one worker.
+fn only_journal(dir: &Path) -> PathBuf {
+    let files: Vec<PathBuf> = std::fs::read_dir(dir.join("journal"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    files.into_iter().next().unwrap()
+}
+
+/// Summary-only runs go to journals; a kill -9 in the middle of 10^4 of them loses only the
+/// runs in flight, and the resumed archive is the uninterrupted one: every summary row but
+/// the wall time, every section row.
+#[test]
+fn kill_9_of_journaled_runs_then_resume_gives_the_clean_archive() {
+    const RUNS: usize = 10_000;
+    let Setup {
+        tmp,
+        file,
+        out: clean,
+    } = setup("journal-kill", &short_runs_campaign(RUNS as u32));
+    let f = file.to_str().unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "campaign",
+            "run",
+            f,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        common::ok(&geardyn(&args))
+    };
+    run(&clean, &["--jobs", "2"]);
+    let killed = tmp.join("killed");
+    let limit = std::time::Duration::from_secs(300);
+    let at_kill =
+        common::campaign_killed_after(&file, &killed, 2000, limit, || journal_lines(&killed));
+    assert!(at_kill < RUNS, "finished before the kill; make it longer");
+    assert!(!killed.join("summary.parquet").exists());
+    run(&killed, &["--resume"]);
+    let status = common::ok(&geardyn(&["campaign", "status", killed.to_str().unwrap()]));
+    assert!(status.contains("missing   0"), "{status}");
+    assert_eq!(common::summary_text(&clean), common::summary_text(&killed));
+    assert_eq!(
+        common::sections_text(&clean),
+        common::sections_text(&killed)
+    );
+    assert_eq!(common::summary_text(&clean).len(), RUNS);
+    // No folder per run: the journals of two processes of two workers each.
+    let runs = std::fs::read_dir(killed.join("runs")).unwrap().count();
+    let journals = std::fs::read_dir(killed.join("journal")).unwrap().count();
+    assert_eq!(runs, 0);
+    assert!((2..=4).contains(&journals), "{journals} journals");
+}
+
+/// A kill leaves the journal's runs counted: status names the missing ones before the resume.
+#[test]
+fn status_counts_journaled_runs_and_a_damaged_record_is_redone() {
+    let Setup { tmp: _t, file, out } = setup("journal-damage", &short_runs_campaign(12));
+    let f = file.to_str().unwrap();
+    let d = out.to_str().unwrap();
+    common::ok(&geardyn(&[
+        "campaign", "run", f, "--out", d, "--quiet", "--jobs", "1",
+    ]));
+    let clean = common::summary_text(&out);
+    let journal = only_journal(&out);
+    // Flip a byte inside the 4th record, and tear the last one (as a kill mid-write does).
+    let text = std::fs::read(&journal).unwrap();
+    let mut lines: Vec<Vec<u8>> = text
+        .split_inclusive(|b| *b == b'\n')
+        .map(<[u8]>::to_vec)
+        .collect();
+    assert_eq!(lines.len(), 12);
+    let k = lines[3].len() / 2;
+    lines[3][k] ^= 0x04;
+    let last = lines.pop().unwrap();
+    lines.push(last[..last.len() / 3].to_vec());
+    std::fs::write(&journal, lines.concat()).unwrap();
+    // Exit 1: runs are missing.
+    let status = geardyn(&["campaign", "status", d]);
+    let status = String::from_utf8_lossy(&status.stdout);
+    assert!(status.contains("missing   2"), "{status}");
+    let out_text = geardyn(&["campaign", "run", f, "--out", d, "--jobs", "1"]);
+    let err = String::from_utf8_lossy(&out_text.stderr);
+    assert!(out_text.status.success(), "{err}");
+    assert!(err.contains("damaged record"), "the damage is said: {err}");
+    assert_eq!(common::summary_text(&out), clean);
+}
+
+/// An archive of summary-only runs in the layout of before the journal (a folder per run, with
+/// summary.json and section.parquet) still reads, merges and resumes, alone or mixed with
+/// journaled runs.
+#[test]
+fn summary_only_runs_in_folders_still_read() {
+    use geardyn::archive::journal::JournalRecord;
+    let Setup { tmp: _t, file, out } = setup("journal-old", &short_runs_campaign(8));
+    let (f, d) = (file.to_str().unwrap(), out.to_str().unwrap());
+    common::ok(&geardyn(&[
+        "campaign", "run", f, "--out", d, "--quiet", "--jobs", "1",
+    ]));
+    let (rows, sections) = (common::summary_text(&out), common::sections_text(&out));
+    // Turn runs r00000..r00004 into folders as geardyn wrote them before, and leave the others
+    // out: r00005..r00007 are to be done again.
+    let journal = only_journal(&out);
+    let text = std::fs::read_to_string(&journal).unwrap();
+    for line in text.lines() {
+        let record: JournalRecord = serde_json::from_str(&line[9..]).unwrap();
+        let id = record.summary.run.as_ref().unwrap().run_id.clone();
+        if id.as_str() >= "r00005" {
+            continue;
+        }
+        let run_dir = out.join("runs").join(format!("run_id={id}"));
+        std::fs::create_dir_all(&run_dir).unwrap();
+        if let Some(s) = &record.section {
+            let meta = geardyn::archive::section::section_metadata("excitation");
+            geardyn::archive::section::write_section(&run_dir, s, &["m1"], &meta).unwrap();
+        }
+        record.summary.write(&run_dir).unwrap();
+    }
+    std::fs::remove_dir_all(out.join("journal")).unwrap();
+    std::fs::remove_file(out.join("summary.parquet")).unwrap();
+    let status = geardyn(&["campaign", "status", d]);
+    let status = String::from_utf8_lossy(&status.stdout);
+    assert!(status.contains("missing   3"), "{status}");
+    common::ok(&geardyn(&[
+        "campaign", "run", f, "--out", d, "--quiet", "--resume",
+    ]));
+    assert_eq!(common::summary_text(&out), rows);
+    assert_eq!(common::sections_text(&out), sections);
+    common::ok(&geardyn(&["campaign", "merge", d]));
+    assert_eq!(common::summary_text(&out), rows);
+    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 5);
 }

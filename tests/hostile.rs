@@ -1064,7 +1064,7 @@ mod properties {
     ];
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 48, failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"))), ..ProptestConfig::default() })]
 
         #[test]
         fn mutated_scenarios_are_refused_or_run(p in 0..PATHS.len(), v in 0..VALUES.len(), q in 0..PATHS.len(), w in 0..VALUES.len()) {

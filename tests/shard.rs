@@ -126,12 +126,18 @@ fn slurm_array_variables_map_to_shards() {
 }
 
 /// Everything that must agree between two archives of the same campaign: summary rows without
-/// wall time, every trajectory byte, and the manifest's counts.
-/// Summary rows, (file, bytes) of every trajectory, manifest essentials.
-type Digest = (Vec<String>, Vec<(String, Vec<u8>)>, serde_json::Value);
+/// wall time, section rows, every trajectory byte, and the manifest's counts.
+/// Summary and section rows, (file, bytes) of every trajectory, manifest essentials.
+type Digest = (
+    Vec<String>,
+    Vec<String>,
+    Vec<(String, Vec<u8>)>,
+    serde_json::Value,
+);
 
 fn archive_digest(dir: &Path) -> Digest {
     let rows = common::summary_text(dir);
+    let sections = common::sections_text(dir);
     let mut files = Vec::new();
     for e in std::fs::read_dir(dir.join("runs")).unwrap() {
         let run = e.unwrap().path();
@@ -149,13 +155,21 @@ fn archive_digest(dir: &Path) -> Digest {
         serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
     (
         rows,
+        sections,
         files,
         serde_json::json!({"status": m["status"], "fingerprint": m["fingerprint"], "run_count": m["run_count"]}),
     )
 }
 
+/// With trajectory files (a folder per run) and summary only (a journal per process).
 #[test]
 fn concurrent_shards_give_the_single_process_archive() {
+    for formats in ["parquet,mcap", "none"] {
+        shards_give_the_single_process_archive(formats);
+    }
+}
+
+fn shards_give_the_single_process_archive(formats: &str) {
     let smoke = common::repo().join("runs/dong2016/smoke.toml");
     let f = smoke.to_str().unwrap();
     let tmp = TempDir::new("shards");
@@ -168,7 +182,7 @@ fn concurrent_shards_give_the_single_process_archive() {
         single.to_str().unwrap(),
         "--quiet",
         "--formats",
-        "parquet,mcap",
+        formats,
     ]);
     assert!(
         out.status.success(),
@@ -191,7 +205,7 @@ fn concurrent_shards_give_the_single_process_archive() {
                     "--jobs",
                     "1",
                     "--formats",
-                    "parquet,mcap",
+                    formats,
                     "--shard",
                     &format!("{k}/4"),
                 ])
@@ -213,7 +227,16 @@ fn concurrent_shards_give_the_single_process_archive() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(archive_digest(&single), archive_digest(&sharded));
+    let digest = archive_digest(&single);
+    assert_eq!(digest, archive_digest(&sharded), "formats {formats}");
+    assert_eq!(digest.0.len(), 9);
+    if formats == "none" {
+        assert!(!digest.1.is_empty(), "the smoke runs have sections");
+        // No folder per run: a journal per process and worker.
+        let runs = std::fs::read_dir(sharded.join("runs")).unwrap().count();
+        let journals = std::fs::read_dir(sharded.join("journal")).unwrap().count();
+        assert_eq!((runs, journals), (0, 4));
+    }
     // Both `campaign run` and `campaign merge` write the overview recording.
     for d in [&single, &sharded] {
         let rrd = d.join(geardyn::archive::names::CAMPAIGN_RRD);

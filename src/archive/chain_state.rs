@@ -298,7 +298,7 @@ mod tests {
     }
 
     proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"))), ..Default::default() })]
 
         /// Any edit of a valid state file is refused, or read as a state consistent in itself
         /// whose fingerprint differs from the original's unless the bytes are the same.

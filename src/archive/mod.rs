@@ -7,6 +7,7 @@ pub mod chain_state;
 pub mod checksum;
 pub mod dirs;
 pub mod format;
+pub mod journal;
 pub mod links;
 pub mod manifest;
 pub mod names;
@@ -93,7 +94,7 @@ pub fn classify(path: &Path) -> Result<Target, ArchiveError> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunState {
     /// Complete: its summary is readable and belongs to this point.
-    Done(Box<RunSummary>),
+    Done(std::sync::Arc<RunSummary>),
     /// To be (re)done; `reason` says why if there is something there (a corrupt or foreign
     /// summary).
     NotDone { reason: Option<String> },
@@ -120,7 +121,7 @@ impl RunState {
         match read_run_summary(dir) {
             Ok(None) => RunState::NotDone { reason: None },
             Ok(Some(s)) => match belongs(&s) {
-                Ok(()) => RunState::Done(Box::new(s)),
+                Ok(()) => RunState::Done(std::sync::Arc::new(s)),
                 Err(why) => RunState::NotDone {
                     reason: Some(format!(
                         "{}: {why}",

@@ -26,6 +26,16 @@ pub const RECORDINGS_DIR: &str = "recordings";
 /// each read whole with `run_id` as a column. The run folders hold other formats beside theirs.
 pub const TRAJECTORIES_DIR: &str = "trajectories";
 pub const SLURM_DIR: &str = "slurm";
+/// Summary-only runs' records, a journal per worker of each process ([`super::journal`]).
+pub const JOURNAL_DIR: &str = "journal";
+pub const JOURNAL_EXT: &str = "jsonl";
+
+/// A journal of worker `worker` of the process tagged `owner` (`HOST-PID`), started at
+/// `started_nanos` since the epoch (a pid is reused; a start time with it is not):
+/// `HOST-PID-NANOS-w0.jsonl`.
+pub fn journal_name(owner: &str, started_nanos: u128, worker: usize) -> String {
+    format!("{owner}-{started_nanos}-w{worker}.{JOURNAL_EXT}")
+}
 /// Advisory lock of a campaign directory (inside it) or of a run folder (beside it).
 pub const LOCK_FILE: &str = ".geardyn.lock";
 /// Hidden folder of a campaign's run locks, so `runs/` holds run folders only and a script

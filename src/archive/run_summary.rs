@@ -275,7 +275,7 @@ impl RunSummary {
 
     /// An ok run has facts, output and metrics; a failed one an error. Anything else is not a
     /// record geardyn wrote.
-    fn check(&self) -> Result<(), IncompleteSummary> {
+    pub(crate) fn check(&self) -> Result<(), IncompleteSummary> {
         match self.status {
             RunStatus::Ok
                 if self.metrics.is_none() || self.facts.is_none() || self.output.is_none() =>

@@ -10,6 +10,7 @@
 //! DIR/summary.parquet                    one row per completed run
 //! DIR/runs/run_id=r00000/summary.json    per run; its presence marks the run complete
 //! DIR/runs/run_id=r00000/trajectory.parquet  run.mcap  run.rrd
+//! DIR/journal/HOST-PID-NANOS-w0.jsonl    summary-only runs instead: a line each, per worker
 //! DIR/recordings/r00000.rrd              hard links: the campaign as one Rerun dataset
 //! ```
 
@@ -18,6 +19,7 @@ pub mod overview;
 mod runner;
 pub mod shard;
 pub mod slurm;
+pub mod store;
 pub mod summary;
 
 pub use definition::{

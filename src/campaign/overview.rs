@@ -358,7 +358,8 @@ impl LiveOverview {
 
     /// Redraw from the complete runs in `dir` (unless drawn within [`LIVE_EVERY`] and not
     /// `force`). A viewer that went away does not stop the campaign.
-    pub fn update(&self, c: &Campaign, dir: &Path, force: bool) {
+    pub fn update(&self, store: &super::store::RunStore, force: bool) {
+        let c = store.campaign;
         let Ok(mut last) = self.last.lock() else {
             return;
         };
@@ -366,11 +367,7 @@ impl LiveOverview {
             return;
         }
         *last = Some(std::time::Instant::now());
-        let states: Vec<_> = c
-            .points
-            .iter()
-            .map(|p| (p, super::runner::state(c, dir, p)))
-            .collect();
+        let states: Vec<_> = c.points.iter().map(|p| (p, store.state(p))).collect();
         let done: Vec<_> = states
             .iter()
             .filter(|(_, s)| s.is_done())

@@ -10,24 +10,25 @@
 
 use super::definition::{Campaign, RunPoint};
 use super::shard::Shard;
+use super::store::RunStore;
 use super::summary::{counts, write_sections_table, write_summary_table};
-use crate::archive::chain_state::{ChainLinks, ChainOrigin, ChainStart, read_chain_state};
+use crate::archive::RunState;
+use crate::archive::chain_state::{ChainLinks, ChainStart, read_chain_state};
 use crate::archive::dirs::{self, DirLock, Generation, LockMode};
 use crate::archive::format::Format;
+use crate::archive::journal::JournalRecord;
 use crate::archive::links::LINK_TREES;
 use crate::archive::manifest::{
     AxisInfo, Manifest, RERUN_SDK_VERSION, StatusCounts, now_rfc3339, read_manifest,
 };
 use crate::archive::names::{
-    BASE_FILE, CAMPAIGN_FILE, LOCK_FILE, MANIFEST_FILE, RUN_LOCKS_DIR, RUNS_DIR,
+    BASE_FILE, CAMPAIGN_FILE, JOURNAL_DIR, LOCK_FILE, MANIFEST_FILE, RUN_LOCKS_DIR, RUNS_DIR,
 };
-use crate::archive::run_summary::RunStatus;
-use crate::archive::run_summary::{RunIdentity, RunSummary};
-use crate::archive::{ForeignRun, RunState};
+use crate::archive::run_summary::{RunStatus, RunSummary};
 use crate::error::{ArchiveError, ArchiveErrorKind, Error, OutputError};
 use crate::progress::Progress;
 use crate::rerun::RecordingInfo;
-use crate::run::{RunOptions, write_run};
+use crate::run::{RunOptions, summarize_run, write_run};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -91,9 +92,15 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     let dir = &opts.out;
     let sharded = opts.shard != Shard::ALL;
     let (manifest, _lock) = prepare_dir(c, dir, opts.resume, sharded)?;
+    let mode = if sharded {
+        LockMode::Shared
+    } else {
+        LockMode::Exclusive
+    };
+    let store = RunStore::open(c, dir, worker_count(opts.jobs))?;
     let units = chains(c, opts.shard);
     let mine: Vec<&RunPoint> = units.iter().flatten().copied().collect();
-    let (todo, redone) = pending(c, dir, &units);
+    let (todo, redone) = pending(&store, &units);
     let todo_count: usize = todo.iter().map(Vec::len).sum();
     let name = if sharded {
         format!("{} shard {}", c.name, opts.shard)
@@ -112,8 +119,8 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
         .and_then(|l| super::overview::LiveOverview::new(c, l));
     let sync = dirs::DeferredSync::new(dir);
     let workers = Workers {
-        campaign: c,
-        dir,
+        store: &store,
+        mode,
         progress: &progress,
         live: live.as_ref(),
         sync: &sync,
@@ -129,11 +136,15 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
     progress.finish();
     // A fault (disk full, permissions) is not a run failure: stop and say so.
     result?;
-    let states: Vec<(&RunPoint, RunState)> = mine.iter().map(|p| (*p, state(c, dir, p))).collect();
+    if sharded {
+        // Another process of this shard may have done some of its runs meanwhile.
+        store.journal.refresh()?;
+    }
+    let states: Vec<(&RunPoint, RunState)> = mine.iter().map(|p| (*p, store.state(p))).collect();
     let counts = if sharded {
         counts(states.iter().map(|(_, s)| s))
     } else {
-        finalize(c, dir, manifest, &states)?
+        finalize(&store, manifest, &states)?
     };
     let report = CampaignReport {
         counts,
@@ -143,22 +154,30 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
         wall_time_s: started.elapsed().as_secs_f64(),
     };
     if let Some(lv) = live {
-        lv.update(c, dir, true);
+        lv.update(&store, true);
         lv.finish();
     }
     Ok(report)
 }
 
+/// Worker threads for `jobs` (0: one per core, as rayon makes them).
+fn worker_count(jobs: usize) -> usize {
+    match jobs {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        j => j,
+    }
+}
+
 /// The runs of each chain that are not done (chains with none left dropped), and why each run
 /// with a summary that is not its own is redone. Along a continuation chain, every point after
 /// the first one not done is a candidate too: it is checked again, just before it would run,
-/// against what its redone predecessor now holds.
+/// against what its redone predecessor now holds. A journal line that is no record is said
+/// too (its run, if it held one, is among those not done).
 fn pending<'a>(
-    c: &Campaign,
-    dir: &Path,
+    store: &RunStore,
     units: &[Vec<&'a RunPoint>],
 ) -> (Vec<Vec<&'a RunPoint>>, Vec<String>) {
-    let mut redone = Vec::new();
+    let mut redone = store.journal.notes();
     let todo = units
         .iter()
         .map(|chain| {
@@ -166,7 +185,7 @@ fn pending<'a>(
             chain
                 .iter()
                 .copied()
-                .filter(|p| match state(c, dir, p) {
+                .filter(|p| match store.state(p) {
                     RunState::Done(_) => broken && p.chain.is_some(),
                     RunState::NotDone { reason } => {
                         redone.extend(reason);
@@ -193,8 +212,10 @@ struct Tally {
 
 /// The worker threads' view of the campaign.
 struct Workers<'a> {
-    campaign: &'a Campaign,
-    dir: &'a Path,
+    store: &'a RunStore<'a>,
+    /// How this process holds the campaign: alone (no run needs a lock of its own) or shared
+    /// with the other shards.
+    mode: LockMode,
     progress: &'a Progress,
     live: Option<&'a super::overview::LiveOverview>,
     /// The runs' files are synced together ([`dirs::DeferredSync`]).
@@ -209,21 +230,23 @@ impl Workers<'_> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(jobs)
             .build()
-            .map_err(|e| OutputError::new(self.dir, format!("cannot start worker threads: {e}")))?;
+            .map_err(|e| {
+                OutputError::new(self.store.dir, format!("cannot start worker threads: {e}"))
+            })?;
         let results: Vec<Result<(), Error>> =
             pool.install(|| todo.par_iter().map(|chain| self.chain(chain)).collect());
         results.into_iter().collect()
     }
 
     fn chain(&self, chain: &[&RunPoint]) -> Result<(), Error> {
-        let (c, t) = (self.campaign, &self.tally);
+        let t = &self.tally;
         for p in chain {
             // After a fault anywhere, start nothing new: the campaign stops.
             if t.stop.load(Ordering::Acquire) {
                 return Ok(());
             }
-            let outcome =
-                run_point(c, self.dir, p).inspect_err(|_| t.stop.store(true, Ordering::Release))?;
+            let outcome = run_point(self.store, p, self.mode)
+                .inspect_err(|_| t.stop.store(true, Ordering::Release))?;
             let is_failed = matches!(outcome, Outcome::Failed);
             if matches!(outcome, Outcome::Ok | Outcome::Failed) {
                 t.ran.fetch_add(1, Ordering::Relaxed);
@@ -243,108 +266,10 @@ impl Workers<'_> {
             self.sync.after_run();
             self.progress.run_done(f, is_failed);
             if let Some(lv) = self.live {
-                lv.update(c, self.dir, false);
+                lv.update(self.store, false);
             }
         }
         Ok(())
-    }
-}
-
-/// The run identity a point's summary must carry.
-fn identity(c: &Campaign, p: &RunPoint) -> RunIdentity {
-    RunIdentity {
-        campaign: c.name.clone(),
-        run_id: p.id.clone(),
-        params: c.params(p),
-        overrides: c.overrides(p).iter().map(|o| o.to_string()).collect(),
-        base_fingerprint: c.base_fingerprint().to_string(),
-        direction: p.direction,
-    }
-}
-
-/// How far point `p` got: a summary counts only if it is readable and is this point's (a
-/// forged, foreign or corrupt one makes the run "not done").
-pub(super) fn state(c: &Campaign, dir: &Path, p: &RunPoint) -> RunState {
-    let expected = identity(c, p);
-    let run_dir = c.run_dir(dir, p);
-    let state = RunState::of(&run_dir, |s: &RunSummary| match &s.run {
-        Some(id) if *id == expected => Ok(()),
-        Some(id) if id.run_id != expected.run_id => Err(ForeignRun::OtherRun(id.run_id.clone())),
-        Some(_) => Err(ForeignRun::OtherInputs),
-        None => Err(ForeignRun::NoCampaignRun),
-    });
-    match (state, p.chain) {
-        (RunState::Done(s), Some((_, pos))) => match check_links(c, dir, p, pos, &s) {
-            Ok(()) => RunState::Done(s),
-            Err(why) => RunState::NotDone {
-                reason: Some(format!("{}: {why}", run_dir.display())),
-            },
-        },
-        (state, _) => state,
-    }
-}
-
-/// A chain point is complete only if the state it wrote is still there, unchanged, and it
-/// started from what its predecessor now holds (a repaired or redone predecessor that ends
-/// elsewhere makes it redo). Points of an older geardyn, which recorded no links, are taken
-/// as they are.
-fn check_links(
-    c: &Campaign,
-    dir: &Path,
-    p: &RunPoint,
-    pos: usize,
-    s: &RunSummary,
-) -> Result<(), String> {
-    let Some(links) = &s.chain else {
-        return Ok(());
-    };
-    if s.status == RunStatus::Ok {
-        end_state_intact(&c.run_dir(dir, p), &p.id, links)?;
-    }
-    let prev = p.index.checked_sub(1).and_then(|i| c.points.get(i));
-    let Some(prev) = prev.filter(|_| pos > 0) else {
-        return Ok(());
-    };
-    let expected = match crate::archive::read_run_summary(&c.run_dir(dir, prev)) {
-        Ok(Some(ps)) => expected_origin(prev, &ps),
-        _ => None,
-    };
-    match expected {
-        Some(e) if e == links.origin => Ok(()),
-        Some(e) => Err(format!(
-            "it started {}, its predecessor now gives a start {e}",
-            links.origin
-        )),
-        None => Err(format!("its predecessor {} is not complete", prev.id)),
-    }
-}
-
-/// The stored final state of an ok chain point is the one its summary recorded.
-fn end_state_intact(run_dir: &Path, run_id: &str, links: &ChainLinks) -> Result<(), String> {
-    let label = crate::archive::names::STATE_FILE;
-    match read_chain_state(run_dir) {
-        Ok(Some(st)) => st
-            .check_is(run_id, links.end_state_sha256.as_deref())
-            .map_err(|e| format!("{label}: {e}")),
-        Ok(None) => Err(format!("its {label} is missing")),
-        Err(e) => Err(e.to_string()),
-    }
-}
-
-/// The start a predecessor with summary `ps` gives its successor (None: it is not the
-/// predecessor's summary, or one of an older geardyn).
-fn expected_origin(prev: &RunPoint, ps: &RunSummary) -> Option<ChainOrigin> {
-    if ps.run.as_ref().map(|r| r.run_id.as_str()) != Some(prev.id.as_str()) {
-        return None;
-    }
-    match ps.status {
-        RunStatus::Ok => Some(ChainOrigin::State {
-            run_id: prev.id.clone(),
-            sha256: ps.chain.as_ref()?.end_state_sha256.clone()?,
-        }),
-        _ => Some(ChainOrigin::AfterFailure {
-            run_id: prev.id.clone(),
-        }),
     }
 }
 
@@ -566,7 +491,8 @@ fn run_lock_path(dir: &Path, run_dir: &Path) -> PathBuf {
 /// The start of a continued point, None while its predecessor is not done (another process
 /// is writing it). A predecessor's state is read with its fingerprint, and checked against
 /// what the predecessor's summary recorded.
-fn chain_start(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Option<ChainStart>, Error> {
+fn chain_start(store: &RunStore, p: &RunPoint) -> Result<Option<ChainStart>, Error> {
+    let (c, dir) = (store.campaign, store.dir);
     // A chain's points are consecutive in expansion order.
     let prev = match p.chain {
         Some((_, pos)) if pos > 0 => p.index.checked_sub(1).and_then(|i| c.points.get(i)),
@@ -575,7 +501,7 @@ fn chain_start(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Option<ChainSta
     let Some(prev) = prev else {
         return Ok(Some(ChainStart::First));
     };
-    let s = match state(c, dir, prev) {
+    let s = match store.state(prev) {
         RunState::NotDone { .. } => return Ok(None),
         RunState::Done(s) => s,
     };
@@ -595,34 +521,43 @@ fn chain_start(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Option<ChainSta
     Ok(Some(ChainStart::State(stored)))
 }
 
-/// One run: claim it, build its scenario, simulate, write it as a new generation and swap it
-/// in. A physics or input failure is recorded in the run's summary; a fault is returned.
-fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
+/// One run: claim it (when shards share the campaign), build its scenario, simulate, and
+/// record it: in the journal, or as a folder written as a new generation and swapped in. A
+/// physics or input failure is recorded as the run's summary; a fault is returned.
+fn run_point(store: &RunStore, p: &RunPoint, mode: LockMode) -> Result<Outcome, Error> {
+    let (c, dir) = (store.campaign, store.dir);
     let run_dir = c.run_dir(dir, p);
-    let lock = match DirLock::acquire(
-        &run_lock_path(dir, &run_dir),
-        LockMode::Exclusive,
-        &format!("run {}", p.id),
-    ) {
-        Ok(l) => l,
-        Err(e) if e.kind == ArchiveErrorKind::Locked => return Ok(Outcome::Busy),
-        Err(e) => return Err(e.into()),
+    // Alone in the campaign (its exclusive lock), no run needs a lock of its own.
+    let lock = match mode {
+        LockMode::Exclusive => None,
+        LockMode::Shared => match DirLock::acquire(
+            &run_lock_path(dir, &run_dir),
+            LockMode::Exclusive,
+            &format!("run {}", p.id),
+        ) {
+            Ok(l) => Some(l),
+            Err(e) if e.kind == ArchiveErrorKind::Locked => return Ok(Outcome::Busy),
+            Err(e) => return Err(e.into()),
+        },
     };
-    // A leftover generation of this run is removed by Generation::create, at its one name;
-    // older versions' (`.NAME.gen-HOST-PID-N`) by the clean-up at campaign start.
-    if state(c, dir, p).is_done() {
-        return Ok(Outcome::Done);
+    // Another process of this shard may have done it since we looked; and a chain point
+    // after a redone one is complete if its predecessor, redone, ends where it did before.
+    if lock.is_some() || p.chain.is_some() {
+        if lock.is_some() && store.journaled(p) {
+            store.journal.refresh()?;
+        }
+        if store.state(p).is_done() {
+            return Ok(Outcome::Done);
+        }
     }
     let chain = match p.chain {
         None => None,
-        Some(_) => match chain_start(c, dir, p)? {
+        Some(_) => match chain_start(store, p)? {
             Some(start) => Some(start),
             // Its predecessor is still being written (by another process): wait for it.
             None => return Ok(Outcome::Busy),
         },
     };
-    let origin = chain.as_ref().map(ChainStart::origin);
-    let ident = identity(c, p);
     let opts = RunOptions {
         every: c.output.every,
         formats: c.output.formats.clone(),
@@ -632,12 +567,53 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
         chain,
         ..Default::default()
     };
+    let outcome = if store.journaled(p) {
+        run_journaled(store, p, &opts)?
+    } else {
+        run_in_folder(store, p, &opts)?
+    };
+    drop(lock);
+    Ok(outcome)
+}
+
+/// A summary-only run: simulated, then one line of the worker's journal.
+fn run_journaled(store: &RunStore, p: &RunPoint, opts: &RunOptions) -> Result<Outcome, Error> {
+    let ident = store.identity(p);
+    let result = store
+        .campaign
+        .point_scenario(p)
+        .map_err(Error::from)
+        .and_then(|valid| summarize_run(&crate::model::compile(valid), opts, Some(ident.clone())));
+    let (record, outcome) = match result {
+        Ok((summary, section)) => (JournalRecord { summary, section }, Outcome::Ok),
+        Err(e) if e.is_fault() => return Err(e),
+        Err(e) => (
+            JournalRecord {
+                summary: RunSummary::failed(Some(ident), e.to_string()),
+                section: None,
+            },
+            Outcome::Failed,
+        ),
+    };
+    store.journal.append(record)?;
+    Ok(outcome)
+}
+
+/// A run with files: written as a new generation of its folder, swapped in whole, and linked
+/// into the campaign's link trees.
+fn run_in_folder(store: &RunStore, p: &RunPoint, opts: &RunOptions) -> Result<Outcome, Error> {
+    let (c, dir) = (store.campaign, store.dir);
+    let run_dir = c.run_dir(dir, p);
+    let ident = store.identity(p);
+    let origin = opts.chain.as_ref().map(ChainStart::origin);
+    // A leftover generation of this run is removed by Generation::create, at its one name;
+    // older versions' (`.NAME.gen-HOST-PID-N`) by the clean-up at campaign start.
     let generation = Generation::create(&run_dir)?;
     let result = c.point_scenario(p).map_err(Error::from).and_then(|valid| {
         write_run(
             &crate::model::compile(valid),
             generation.path(),
-            &opts,
+            opts,
             Some(ident.clone()),
         )
     });
@@ -664,7 +640,6 @@ fn run_point(c: &Campaign, dir: &Path, p: &RunPoint) -> Result<Outcome, Error> {
         }
     };
     link_run(c, dir, &run_dir, &p.id)?;
-    drop(lock);
     Ok(outcome)
 }
 
@@ -701,13 +676,13 @@ fn sync_links(
 }
 
 fn finalize(
-    c: &Campaign,
-    dir: &Path,
+    store: &RunStore,
     mut manifest: Manifest,
     states: &[(&RunPoint, RunState)],
 ) -> Result<StatusCounts, Error> {
+    let (c, dir) = (store.campaign, store.dir);
     let table = write_summary_table(c, dir, states)?;
-    let sections = write_sections_table(c, dir, states)?;
+    let sections = write_sections_table(store, states)?;
     sync_links(c, dir, states)?;
     super::overview::write_overview(c, dir, &table, &sections)?;
     let counts = counts(states.iter().map(|(_, s)| s));
@@ -728,7 +703,7 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
     let c = Campaign::load_archived(dir)?;
     let rebuild = match read_manifest(dir) {
         Ok(_) => None,
-        Err(_) if !dir.join(RUNS_DIR).is_dir() => {
+        Err(_) if !dir.join(RUNS_DIR).is_dir() && !dir.join(JOURNAL_DIR).is_dir() => {
             read_archive(dir)?;
             None
         }
@@ -739,14 +714,14 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
         LockMode::Shared,
         &format!("campaign directory {}", dir.display()),
     )?;
+    let store = RunStore::open(&c, dir, 1)?;
+    let states: Vec<(&RunPoint, RunState)> = c.points.iter().map(|p| (p, store.state(p))).collect();
     let m = match &rebuild {
         None => read_archive(dir)?.0,
-        Some(_) => rebuilt_manifest(&c, dir),
+        Some(_) => rebuilt_manifest(&c, &states),
     };
-    let states: Vec<(&RunPoint, RunState)> =
-        c.points.iter().map(|p| (p, state(&c, dir, p))).collect();
     let missing = missing_ids(&states);
-    let counts = finalize(&c, dir, m, &states)?;
+    let counts = finalize(&store, m, &states)?;
     Ok(Merged {
         counts,
         missing,
@@ -766,12 +741,11 @@ pub struct Merged {
 
 /// A manifest made again from the definition, with the output settings the complete runs
 /// were written with (they may differ from campaign.toml's: `--formats` overrides them).
-fn rebuilt_manifest(c: &Campaign, dir: &Path) -> Manifest {
+fn rebuilt_manifest(c: &Campaign, states: &[(&RunPoint, RunState)]) -> Manifest {
     let mut m = new_manifest(c);
-    let written = c.points.iter().find_map(|p| {
-        crate::archive::read_run_summary(&c.run_dir(dir, p))
-            .ok()??
-            .output
+    let written = states.iter().find_map(|(_, s)| match s {
+        RunState::Done(s) => s.output.clone(),
+        RunState::NotDone { .. } => None,
     });
     if let Some(o) = written {
         m.output.formats = Format::ALL
@@ -795,8 +769,8 @@ fn missing_ids(states: &[(&RunPoint, RunState)]) -> Vec<String> {
 /// Counts of done, failed and missing runs of a campaign directory.
 pub fn status(dir: &Path) -> Result<(Manifest, StatusCounts, Vec<String>), Error> {
     let (m, c) = read_archive(dir)?;
-    let states: Vec<(&RunPoint, RunState)> =
-        c.points.iter().map(|p| (p, state(&c, dir, p))).collect();
+    let store = RunStore::open(&c, dir, 1)?;
+    let states: Vec<(&RunPoint, RunState)> = c.points.iter().map(|p| (p, store.state(p))).collect();
     Ok((
         m,
         counts(states.iter().map(|(_, s)| s)),
@@ -807,11 +781,12 @@ pub fn status(dir: &Path) -> Result<(Manifest, StatusCounts, Vec<String>), Error
 /// The failed runs of a campaign directory, with the error each recorded.
 pub fn failed_runs(dir: &Path) -> Result<Vec<(String, String)>, Error> {
     let (_, c) = read_archive(dir)?;
+    let store = RunStore::open(&c, dir, 1)?;
     Ok(c.points
         .iter()
-        .filter_map(|p| match state(&c, dir, p) {
+        .filter_map(|p| match store.state(p) {
             RunState::Done(s) if s.status == RunStatus::Failed => {
-                Some((p.id.clone(), s.error.unwrap_or_default()))
+                Some((p.id.clone(), s.error.clone().unwrap_or_default()))
             }
             _ => None,
         })

@@ -10,7 +10,7 @@ use super::definition::{Axis, Campaign, RunPoint};
 use crate::archive::names::{
     META_CAMPAIGN, META_FINGERPRINT, META_MESHES, META_VERSION, SECTIONS_PARQUET, SUMMARY_PARQUET,
 };
-use crate::archive::section::{concat_sections, read_section, section_table};
+use crate::archive::section::{concat_sections, section_table};
 use crate::archive::{AxisValue, Column, RunState, RunStatus, StatusCounts, Table};
 use crate::error::OutputError;
 use crate::metrics::{RunMetrics, RunValue};
@@ -124,10 +124,10 @@ fn identity_columns(c: &Campaign, points: &[&RunPoint]) -> Vec<(String, Column)>
 /// its identity columns (DuckDB: `SELECT speed, m1_deflection FROM 'sections.parquet'`).
 /// Returns the table (the campaign overview draws it).
 pub fn write_sections_table(
-    c: &Campaign,
-    dir: &Path,
+    store: &super::store::RunStore,
     states: &[(&RunPoint, RunState)],
 ) -> Result<Table, crate::error::Error> {
+    let (c, dir) = (store.campaign, store.dir);
     let mut rows = Vec::new();
     let mut sections = Vec::new();
     for (p, s) in states {
@@ -135,7 +135,7 @@ pub fn write_sections_table(
         if summary.status != RunStatus::Ok {
             continue;
         }
-        if let Some(t) = read_section(&c.run_dir(dir, p))? {
+        if let Some(t) = store.section(p)? {
             rows.push(p.index);
             sections.push(t);
         }

@@ -1,6 +1,6 @@
 //! `geardyn bench --campaign N`: the cost of a campaign of N short summary-only runs beyond
-//! their simulations. Runs the campaign in a scratch folder (removed after), then the same
-//! simulation alone, and reports per run: the CPU and wall time beyond the simulation, the
+//! their simulations. Runs the campaign in a scratch folder (removed after) and reports per
+//! run: the CPU and wall time beyond the simulations (as the runs timed them), the
 //! files and folders the campaign leaves, the read and write system calls (Linux's
 //! /proc/self/io) and the directory entries geardyn read. A benchmark: it asserts nothing.
 
@@ -11,8 +11,6 @@ use std::path::{Path, PathBuf};
 /// Cycles of each run: short runs, where the per-run overhead shows.
 const DISCARD_CYCLES: u32 = 20;
 const RECORD_CYCLES: u32 = 10;
-/// The simulation alone is timed this many times (the median is reported).
-const SIM_REPEAT: usize = 20;
 /// The default base: the spur pair example (a run of a millisecond or two).
 const DEFAULT_BASE: &str = "runs/examples/spur_pair.toml";
 
@@ -56,23 +54,18 @@ fn count_entries(dir: &Path) -> (u64, u64) {
     (files, folders)
 }
 
-/// Median wall and CPU time of the simulation alone, at the campaign's middle torque.
-fn simulation_alone(base: &Path) -> anyhow::Result<(f64, f64)> {
-    let sets = [
-        format!("solver.discard_cycles={DISCARD_CYCLES}"),
-        format!("solver.record_cycles={RECORD_CYCLES}"),
-        "operating.input_torque_Nm=200.0".to_string(),
-    ];
-    let sets = sets
-        .iter()
-        .map(|s| s.parse())
-        .collect::<Result<Vec<geardyn::scenario::Override>, _>>()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let compiled = super::load_model(base, &sets)?;
-    super::bench::timed(SIM_REPEAT, || {
-        geardyn::run::simulate(&compiled.model)?;
-        Ok(())
-    })
+/// The simulations' own time in the campaign: the sum of its runs' `wall_time_s` (each
+/// run's solver, timed by the solver), read back from summary.parquet. Measured inside the
+/// campaign, it is paired with it: a simulation timed alone, at one point and at another
+/// moment, differed from the campaign's mean by 20 % and more (another torque takes other
+/// steps; this machine's neighbours change its speed).
+fn simulation_time_s(out: &Path) -> anyhow::Result<f64> {
+    let t = geardyn::archive::read_table(&out.join(geardyn::archive::names::SUMMARY_PARQUET))?;
+    let name = geardyn::vocab::Column::Run(geardyn::vocab::RunMetric::WallTimeS).name();
+    let col = t
+        .column(&name)
+        .ok_or_else(|| anyhow::anyhow!("summary.parquet has no {name} column"))?;
+    Ok((0..col.len()).filter_map(|i| col.f64(i)).sum())
 }
 
 pub fn main(n: u32, jobs: usize, scenario: Option<PathBuf>) -> anyhow::Result<()> {
@@ -97,8 +90,9 @@ pub fn main(n: u32, jobs: usize, scenario: Option<PathBuf>) -> anyhow::Result<()
     let entries = geardyn::archive::dirs::dir_entries_read() - entries0;
     let calls = calls0.zip(syscalls()).map(|(a, b)| (b.0 - a.0, b.1 - a.1));
     let (files, folders) = count_entries(&opts.out);
+    let sim = simulation_time_s(&opts.out);
     let _ = std::fs::remove_dir_all(&scratch);
-    let (sim_wall_s, sim_cpu_s) = simulation_alone(&base)?;
+    let sim_s = sim? / f64::from(n);
     let workers = match jobs {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         j => j,
@@ -114,15 +108,14 @@ pub fn main(n: u32, jobs: usize, scenario: Option<PathBuf>) -> anyhow::Result<()
         f64::from(n) / wall_s
     )?;
     outln!(
-        "CPU             {:.3} ms per run; the simulation alone {:.3} ms CPU, {:.3} ms wall (median of {SIM_REPEAT})",
+        "CPU             {:.3} ms per run; its simulation {:.3} ms (the runs' own wall_time_s)",
         ms(per(cpu_s)),
-        ms(sim_cpu_s),
-        ms(sim_wall_s)
+        ms(sim_s)
     )?;
     outln!(
         "overhead        {:.3} ms CPU per run beyond the simulation; {:.3} ms wall per run and worker",
-        ms(per(cpu_s) - sim_cpu_s),
-        ms(per(wall_s * workers) - sim_wall_s)
+        ms(per(cpu_s) - sim_s),
+        ms(per(wall_s * workers) - sim_s)
     )?;
     outln!(
         "files           {files} files and {folders} folders left: {:.2} per run",

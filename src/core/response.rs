@@ -177,7 +177,7 @@ impl Response {
 
 /// A run's Poincaré section: the state at every T_e of the record (the last
 /// [`MAX_SECTIONS`] points), as the archive stores it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Section {
     /// Index of the first point kept, in periods T_e from the start of the record.
     pub first_period: u64,
@@ -219,6 +219,30 @@ impl Section {
 
     pub fn len(&self) -> usize {
         self.values.len() / (2 * self.meshes.max(1))
+    }
+
+    /// Is this a section a run of `meshes` meshes keeps (read back from an archive)?
+    pub fn check(&self, meshes: usize) -> Result<(), String> {
+        let per_point = 2 * meshes.max(1);
+        if self.meshes != meshes {
+            return Err(format!("{} meshes, the campaign has {meshes}", self.meshes));
+        }
+        if !self.values.len().is_multiple_of(per_point) {
+            return Err(format!(
+                "{} values: not whole points of {per_point}",
+                self.values.len()
+            ));
+        }
+        if self.len() as u64 > MAX_SECTIONS {
+            return Err(format!(
+                "{} points, more than a run keeps ({MAX_SECTIONS})",
+                self.len()
+            ));
+        }
+        if self.period_steps == 0 || !(self.grid_step_s.is_finite() && self.grid_step_s >= 0.0) {
+            return Err("no clock (zero steps per period, or a step that is no time)".into());
+        }
+        Ok(())
     }
 
     pub fn is_empty(&self) -> bool {

@@ -251,7 +251,16 @@ pub fn summary_rows(dir: &Path) -> geardyn::archive::Table {
 
 /// summary.parquet's rows as text, without the wall time (which differs between runs).
 pub fn summary_text(dir: &Path) -> Vec<String> {
-    let t = summary_rows(dir);
+    table_text(&summary_rows(dir))
+}
+
+/// The rows of a campaign's sections.parquet as text.
+pub fn sections_text(dir: &Path) -> Vec<String> {
+    table_text(&geardyn::archive::read_table(&dir.join("sections.parquet")).unwrap())
+}
+
+/// The rows of a table as text, without the wall time (which differs between any two runs).
+pub fn table_text(t: &geardyn::archive::Table) -> Vec<String> {
     (0..t.rows())
         .map(|i| {
             t.names
@@ -305,6 +314,32 @@ pub fn png_size(path: &Path) -> (u32, u32) {
     );
     let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
     (be(16), be(20))
+}
+
+/// Start `geardyn campaign run FILE --out OUT --quiet --jobs 2`, kill it with SIGKILL as soon
+/// as `done()` (the runs it completed, as the archive shows them) reaches `at_least` (waiting
+/// at most `limit`; see [`wait_until`]), and return `done()` after the kill.
+pub fn campaign_killed_after(
+    file: &Path,
+    out: &Path,
+    at_least: usize,
+    limit: std::time::Duration,
+    done: impl Fn() -> usize,
+) -> usize {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_geardyn"))
+        .args(["campaign", "run"])
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--jobs", "2"])
+        .spawn()
+        .unwrap();
+    wait_until(&format!("{at_least} complete runs"), limit, || {
+        done() >= at_least
+    });
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    done()
 }
 
 /// Wait until `ready` holds (a state another process makes observable: a folder, a file), at

@@ -616,7 +616,7 @@ pub(crate) mod tests {
     }
 
     proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig { cases: 2000, ..Default::default() })]
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 2000, failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"))), ..Default::default() })]
 
         /// Any pair is refused or has the standard limits: teeth not pointed and not undercut,
         /// tips clear of the mating roots, a path of contact between the base circles and a
