@@ -33,8 +33,8 @@ pub mod work;
 
 // The physics layer, re-exported under its own names: `geardyn::model` is `geardyn_core::model`.
 pub use geardyn_core::{
-    analysis, gear, metrics, model, names, response, rows, sample, scenario, solver, topology,
-    vocab,
+    analysis, gear, load_sharing, metrics, model, names, response, rows, sample, scenario, solver,
+    topology, vocab,
 };
 
 pub use error::{Error, Result};

@@ -478,9 +478,9 @@ fn run_summaries_stay_small_and_the_scenario_is_recoverable() {
     for i in 0..9 {
         let run = out.join(format!("runs/run_id=r{i:05}"));
         let size = std::fs::metadata(run.join("summary.json")).unwrap().len();
-        // About 2.4 kB: the response class and residue brought it from 2030 to 2110 bytes, the
-        // per-cycle peaks table (4 meshes) to 2430.
-        assert!(size <= 2560, "r{i:05}: summary.json is {size} bytes");
+        // About 2.9 kB: the response class and residue brought it from 2030 to 2110 bytes, the
+        // per-cycle peaks table (4 meshes) to 2430, the load-sharing table (4 meshes) to 2900.
+        assert!(size <= 3072, "r{i:05}: summary.json is {size} bytes");
         // The run's scenario is base.toml with the run's overrides: the command that prints it
         // gives exactly the text stored in the trajectory's metadata.
         let text = common::ok(&geardyn(&[

@@ -10,6 +10,7 @@ mod contact;
 mod hostile;
 mod isa;
 mod live;
+mod load_sharing;
 mod lyapunov;
 mod physics;
 mod query_plot;

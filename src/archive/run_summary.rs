@@ -2,7 +2,7 @@
 //! run) and read back by one reader, [`read_run_summary`], everywhere (runner, merge, status,
 //! query).
 //!
-//! In a campaign the record stays small (under 2 KB for the Dong train): it holds the run's
+//! In a campaign the record stays small (under 3 KB for the Dong train): it holds the run's
 //! overrides and axis values and the fingerprint of `base.toml`, not the resolved scenario,
 //! which is `base.toml` with those overrides applied (`geardyn campaign scenario DIR RUN`).
 

@@ -15,7 +15,7 @@ use crate::archive::{AxisValue, Column, RunState, RunStatus, StatusCounts, Table
 use crate::error::OutputError;
 use crate::metrics::{RunMetrics, RunValue};
 use crate::response::Section;
-use crate::vocab::{Column as Col, MeshMetric, PeakStat, RUN_ID, STATUS};
+use crate::vocab::{Column as Col, LscStat, MeshMetric, PeakStat, RUN_ID, STATUS};
 use std::path::Path;
 
 /// Column type of an axis: booleans, integers, numbers (mixed int/float) or strings.
@@ -243,6 +243,20 @@ fn metric_columns(
                 .map(|r| r.and_then(|r| r.cycle_peaks_of(m)).map(|c| c.get(stat)))
                 .collect();
             out.push((stat.mesh_column(m).name(), Column::F64(col), "1"));
+        }
+        // Only a mesh of a stage shared by parallel branches has a load-sharing coefficient.
+        let shares = |r: &RunMetrics| r.load_sharing.iter().any(|l| l.id == *m);
+        if metrics.iter().flatten().any(|r| shares(r)) {
+            for stat in LscStat::ALL {
+                let col = metrics
+                    .iter()
+                    .map(|r| {
+                        r.and_then(|r| r.load_sharing.iter().find(|l| l.id == *m))
+                            .and_then(|l| l.get(stat))
+                    })
+                    .collect();
+                out.push((stat.mesh_column(m).name(), Column::F64(col), "1"));
+            }
         }
     }
     let fields: Vec<Option<[_; 7]>> = metrics.iter().map(|r| r.map(RunMetrics::fields)).collect();

@@ -101,6 +101,7 @@ fn report(
         outln!("start: {}", links.origin)?;
     }
     print_meshes(&metrics, facts.as_ref())?;
+    print_load_sharing(&metrics)?;
     print_qualifiers(&metrics, facts.as_ref())?;
     let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
     let section = geardyn::archive::names::SECTION_FILE;
@@ -109,6 +110,55 @@ fn report(
     }
     files.push(geardyn::archive::names::SUMMARY_FILE);
     outln!("wrote {} in {}", files.join(", "), out.display())?;
+    Ok(())
+}
+
+/// The load-sharing coefficients of the meshes of stages shared by parallel branches (none
+/// printed for a train without).
+fn print_load_sharing(metrics: &geardyn::metrics::RunMetrics) -> anyhow::Result<()> {
+    if metrics.load_sharing.is_empty() {
+        return Ok(());
+    }
+    let repeats = metrics
+        .response
+        .as_ref()
+        .is_none_or(|r| r.class.kind().caution().is_none());
+    outln!(
+        "load sharing (LSC: the branch's load over its equal share): static, mean over the record, max and min over the record's windows of a mesh period{}",
+        if repeats {
+            ""
+        } else {
+            " (extremes of a response that does not repeat: levels, not results)"
+        }
+    )?;
+    // The summary's column names (its `load_sharing` table), the mesh's id as "mesh".
+    let names = <geardyn::load_sharing::MeshLoadSharing as geardyn::rows::Row>::columns();
+    let name = |k: usize| if k == 0 { "mesh" } else { names[k] };
+    outln!(
+        "{:<6} {:>5} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8}",
+        name(0),
+        name(1),
+        name(2),
+        name(3),
+        name(4),
+        name(5),
+        name(6),
+        name(7)
+    )?;
+    let cell = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4}"));
+    for l in &metrics.load_sharing {
+        outln!(
+            "{:<6} {:>5} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8}",
+            l.id,
+            l.stage,
+            l.branches,
+            cell(l.static_lsc),
+            cell(l.mean_lsc),
+            cell(l.max_lsc),
+            cell(l.min_lsc),
+            l.windows
+        )?;
+    }
     Ok(())
 }
 

@@ -11,6 +11,7 @@
 
 pub mod analysis;
 pub mod gear;
+pub mod load_sharing;
 pub mod metrics;
 pub mod model;
 pub mod names;

@@ -116,6 +116,8 @@ impl RunMetrics {
             lyapunov: _,
             // Told by record_start_s and record_end_s.
             auto_record: _,
+            // Per mesh: its own columns (the summary's <mesh>_lsc_*).
+            load_sharing: _,
         } = self;
         let count = |v: u64| RunValue::Count(v);
         RunMetric::ALL.map(|m| {
@@ -186,6 +188,11 @@ pub struct RunMetrics {
     /// The largest Lyapunov exponent (`[analysis] lyapunov = true` only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lyapunov: Option<Lyapunov>,
+    /// Per mesh of a stage shared by parallel branches: its load-sharing coefficients
+    /// ([`crate::load_sharing`]; absent for a train without branches, and before geardyn
+    /// reported them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty", with = "crate::rows")]
+    pub load_sharing: Vec<crate::load_sharing::MeshLoadSharing>,
 }
 
 /// The largest Lyapunov exponent of the record, and how far it converged
@@ -241,6 +248,7 @@ struct Acc {
 pub struct MetricsAccumulator {
     acc: Vec<Acc>,
     cycles: Vec<CycleTracker>,
+    load_sharing: crate::load_sharing::LoadSharingTracker,
     static_force: Vec<f64>,
     duration: f64,
 }
@@ -365,6 +373,7 @@ impl crate::rows::Row for CyclePeaks {
 impl MetricsAccumulator {
     pub fn new(model: &Model) -> Self {
         Self {
+            load_sharing: crate::load_sharing::LoadSharingTracker::new(model),
             acc: vec![
                 Acc {
                     peak: f64::NEG_INFINITY,
@@ -428,6 +437,7 @@ impl MetricsAccumulator {
     #[inline]
     pub fn interval(&mut self, dt: f64, start: &[MeshState], end: &[MeshState]) {
         self.duration += dt;
+        self.load_sharing.interval(dt, start, end);
         for (((a, s), e), f0) in self
             .acc
             .iter_mut()
@@ -442,6 +452,20 @@ impl MetricsAccumulator {
             a.separated_dt += half * (flag(s, SEPARATED) + flag(e, SEPARATED));
             a.back_dt += half * (flag(s, BACK_SIDE) + flag(e, BACK_SIDE));
         }
+    }
+
+    /// The load sharing of every mesh of a branch set (none for a train without one): static
+    /// (solved here) and over the record, whose mesh metrics are `meshes`.
+    pub fn load_sharing(
+        &self,
+        model: &Model,
+        meshes: &[MeshMetrics],
+    ) -> Vec<crate::load_sharing::MeshLoadSharing> {
+        let stages: Vec<u32> = model.meshes.iter().map(|m| m.common.stage).collect();
+        let sets = crate::load_sharing::branch_sets(&stages);
+        let statics = crate::load_sharing::static_lsc(model, &sets);
+        let mean_force: Vec<f64> = meshes.iter().map(|m| m.mean_force_n).collect();
+        self.load_sharing.finish(model, &statics, &mean_force)
     }
 
     /// The per-cycle peak distribution of every mesh that had a whole cycle in the record.

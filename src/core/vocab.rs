@@ -119,6 +119,43 @@ impl MeshMetric {
 }
 
 /// Which statistic of a mesh's peak Kv: the record's peak (today's `peak_kv`), or the median or
+/// A load-sharing coefficient of a branch mesh ([`crate::load_sharing`]): from the static
+/// solution, from the record's mean forces, or the largest and smallest over its windows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LscStat {
+    Static,
+    Mean,
+    Max,
+    Min,
+}
+
+impl LscStat {
+    pub const ALL: [LscStat; 4] = [LscStat::Static, LscStat::Mean, LscStat::Max, LscStat::Min];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LscStat::Static => "static",
+            LscStat::Mean => "mean",
+            LscStat::Max => "max",
+            LscStat::Min => "min",
+        }
+    }
+
+    /// Its column of mesh `mesh`: `<mesh>_lsc_<stat>`.
+    pub fn mesh_column(self, mesh: &str) -> Column {
+        Column::MeshLsc {
+            mesh: mesh.to_string(),
+            stat: self,
+        }
+    }
+}
+
+/// `lsc_<stat>`, the part of a column name after the mesh.
+fn lsc_stat_name(stat: LscStat) -> String {
+    format!("lsc_{}", stat.name())
+}
+
 /// 95th percentile of its per-cycle peaks (which settle when the response does not repeat).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -262,6 +299,11 @@ pub enum Column {
         stage: u32,
         stat: PeakStat,
     },
+    /// `<mesh>_lsc_<stat>`: a load-sharing coefficient of a branch mesh.
+    MeshLsc {
+        mesh: String,
+        stat: LscStat,
+    },
     Run(RunMetric),
     /// `best_<column>`: the smallest value of a group of runs.
     Best(Box<Column>),
@@ -310,6 +352,7 @@ impl Column {
                 owned(&format!("{STAGE_PREFIX}{stage}"), metric.name())
             }
             Column::MeshPeak { mesh, stat } => owned(mesh, &peak_stat_name(*stat)),
+            Column::MeshLsc { mesh, stat } => owned(mesh, &lsc_stat_name(*stat)),
             Column::StagePeak { stage, stat } => {
                 owned(&format!("{STAGE_PREFIX}{stage}"), &peak_stat_name(*stat))
             }
@@ -345,6 +388,9 @@ impl Column {
                     stat,
                 });
             }
+            if let Some(stat) = LscStat::ALL.into_iter().find(|s| lsc_stat_name(*s) == what) {
+                return Some(stat.mesh_column(mesh));
+            }
         }
         let rest = name.strip_prefix(STAGE_PREFIX)?;
         let (digits, what) = rest.split_once('_')?;
@@ -369,7 +415,7 @@ impl Column {
                 metric,
             }),
             Column::Best(c) => c.with_metric(metric).map(|c| Column::Best(Box::new(c))),
-            Column::MeshPeak { .. } | Column::StagePeak { .. } => None,
+            Column::MeshPeak { .. } | Column::StagePeak { .. } | Column::MeshLsc { .. } => None,
             Column::RunId
             | Column::Status
             | Column::Error
@@ -394,6 +440,7 @@ pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
     for m in meshes {
         columns.extend(MeshMetric::ALL.map(|metric| Column::mesh(m, metric)));
         columns.extend(PeakStat::ALL.map(|stat| stat.mesh_column(m)));
+        columns.extend(LscStat::ALL.map(|stat| stat.mesh_column(m)));
     }
     for &stage in stages {
         columns.extend(
@@ -545,7 +592,12 @@ mod tests {
         ];
         for m in meshes {
             all.extend(MeshMetric::ALL.map(|metric| Column::mesh(m, metric)));
+            all.extend(LscStat::ALL.map(|stat| stat.mesh_column(m)));
         }
+        assert_eq!(
+            LscStat::Mean.mesh_column("m1_ring").name(),
+            "m1_ring_lsc_mean"
+        );
         all.push(Column::Best(Box::new(Column::mesh(
             "m1_ring",
             MeshMetric::PeakKv,

@@ -284,6 +284,24 @@ impl Model {
         Err(ModelError::StaticActiveSet(STATIC_ACTIVE_SET_ITERATIONS))
     }
 
+    /// The mesh forces [N] of the static state `q` (from [`Self::static_solution`]), each
+    /// from its linearised law as the static solve took it: k (G q) - offset, with the pairs
+    /// touching at q for a per-pair mesh.
+    pub fn static_mesh_forces_n(&self, q: &[f64]) -> Vec<f64> {
+        let segs: Vec<Segment> = self.meshes.iter().map(|m| m.segment_at(0.0)).collect();
+        let exc: Vec<(f64, f64)> = self.meshes.iter().map(|m| m.excitation(0.0)).collect();
+        let active = self.touching_pairs(&segs, &exc, q);
+        self.meshes
+            .iter()
+            .enumerate()
+            .map(|(s, m)| {
+                let (k, offset) = self.static_terms(m, &segs[s], exc[s], &active[s]);
+                let gq: f64 = (0..6).map(|a| m.common.coef[a] * q[m.common.dofs[a]]).sum();
+                k * gq - offset
+            })
+            .collect()
+    }
+
     /// Per mesh: stiffness and force offset of the linearised law. A whole-mesh law: k_mean
     /// and k_mean b; a per-pair mesh: its active pairs' terms.
     fn static_terms(

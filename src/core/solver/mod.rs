@@ -423,8 +423,10 @@ impl<'m> Simulation<'m> {
             Stepper::Rk4(_) => (0, self.steps),
             Stepper::Dopri5(d) => (d.rejected, d.accepted),
         };
+        let meshes = self.metrics.finish(self.model);
         RunMetrics {
-            meshes: self.metrics.finish(self.model),
+            load_sharing: self.metrics.load_sharing(self.model, &meshes),
+            meshes,
             steps: accepted,
             rejected_steps: rejected,
             rhs_evals: self.rhs_evals,
