@@ -169,3 +169,120 @@ fn summary_tables_carry_the_coefficients_of_branch_meshes_only() {
         t.names
     );
 }
+
+/// The symmetric variant, nearly torsional only: supports and shaft bending at `k` N/m (a
+/// scenario takes at most 1e13), so rotations deflect and translations only by k_mesh / k.
+fn torsional_symmetric(k: f64, extra: &[&str]) -> geardyn::model::Model {
+    let mut sets = vec![
+        format!("gears.*.support.kx_N_m={k:e}"),
+        format!("gears.*.support.ky_N_m={k:e}"),
+        format!("shafts.*.kb_N_m={k:e}"),
+    ];
+    sets.extend(s(extra));
+    model("symmetric", &sets)
+}
+
+#[test]
+fn a_clocking_error_winds_the_loop_up_as_the_closed_form_says() {
+    // Branch A is mesh 1 (k1), the lay shaft s23 in torsion (kt) and mesh 3 (k3) in series;
+    // branch B its mirror. Gear 3 clocked by delta on s23 lengthens loop A by r3 delta at
+    // mesh 3. Statically (rigid supports, mean stiffness) gear 2 passes F1 r2 through the
+    // shaft to gear 3, so F3 = F1 r2 / r3, and branch A's compliance seen at mesh 1 is
+    //     C = r3 / (r2 k1) + r2 r3 / kt + r2 / (r3 k3)    [m/N],
+    // giving F1 C = Phi + r3 delta and F2 C = Phi (Phi the loop windup, the same for both);
+    // with F1 + F2 = T1 / r1 (gear 1's balance),
+    //     LSC_1 = 2 F1 r1 / T1 = 1 + r3 delta r1 / (C T1).
+    // Supports of 1e13 N/m against meshes of 4e8 leave a compliance that moves LSC - 1 by
+    // 2.5e-5 of itself; it goes as 1/k, so the rigid limit is extrapolated from k and k / 2
+    // (Richardson: 2 L(k) - L(k/2), left with O(1/k^2)) and meets the closed form to 1e-6.
+    let delta = 2e-4;
+    let clocked = format!("shafts.s23.clocking_error_rad={delta}");
+    let sets = geardyn::load_sharing::branch_sets(&[1, 1, 2, 2]);
+    let lsc_at = |k: f64, extra: &[&str]| {
+        geardyn::load_sharing::static_lsc(&torsional_symmetric(k, extra), &sets)
+    };
+    let m = torsional_symmetric(1e13, &[&clocked]);
+    let r = |g: usize| m.gears[g].base_radius_m;
+    let (k1, k3) = (m.meshes[0].k_mean_n_m(), m.meshes[2].k_mean_n_m());
+    let sc = geardyn::scenario::load(&common::scenario_path("symmetric"), &[]).unwrap();
+    let kt = sc.scenario().shafts["s23"].kt_Nm_rad;
+    let t1 = sc.scenario().operating.input_torque_Nm;
+    let c = r(2) / (r(1) * k1) + r(1) * r(2) / kt + r(1) / (r(2) * k3);
+    let want = 1.0 + r(2) * delta * r(0) / (c * t1);
+    let stat = lsc_at(1e13, &[&clocked]);
+    let got = stat[0].unwrap();
+    let rigid = 2.0 * got - lsc_at(5e12, &[&clocked])[0].unwrap();
+    assert!(
+        ((rigid - 1.0) / (want - 1.0) - 1.0).abs() < 1e-6,
+        "LSC_1 {got} at 1e13 N/m, {rigid} extrapolated, closed form {want}"
+    );
+    assert!(
+        ((got - 1.0) / (want - 1.0) - 1.0).abs() < 5e-5,
+        "and at 1e13 itself"
+    );
+    // The same share passes to stage 2 (F3 = F1 r2 / r3 on equal lay shafts), and it is
+    // linear in small errors: half the error, half the imbalance.
+    assert!((stat[2].unwrap() - got).abs() < 1e-9);
+    let half = format!("shafts.s23.clocking_error_rad={}", delta / 2.0);
+    let got_half = lsc_at(1e13, &[&half])[0].unwrap();
+    assert!(
+        ((got - 1.0) / (got_half - 1.0) - 2.0).abs() < 1e-9,
+        "{got} {got_half}"
+    );
+    // The teeth of gear 3 arrive delta z3 / 2 pi of a mesh period early.
+    let phase = |m: &geardyn::model::Model| m.meshes[2].common.phase;
+    let z3 = f64::from(m.gears[2].teeth);
+    let p0 = phase(&torsional_symmetric(1e13, &[]));
+    assert!((phase(&m) - p0 - delta * z3 / std::f64::consts::TAU).abs() < 1e-15);
+}
+
+/// Every value of every column of a table, as bits.
+fn bits(t: &geardyn::archive::Table) -> Vec<Vec<Option<u64>>> {
+    (0..t.columns.len())
+        .map(|c| {
+            (0..t.rows())
+                .map(|i| t.columns[c].f64(i).map(f64::to_bits))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn no_clocking_error_leaves_the_run_bit_identical_and_half_a_pitch_is_refused() {
+    let tmp = TempDir::new("clocking");
+    let sc = common::scenario_path("calibrated");
+    let run = |dir: &str, extra: &[&str]| {
+        let out = tmp.join(dir);
+        let mut args = vec!["run".to_string(), sc.display().to_string(), "--out".into()];
+        args.push(out.display().to_string());
+        args.extend(["--formats", "parquet", "--set", "solver.record_cycles=10"].map(String::from));
+        for e in extra {
+            args.extend(["--set".to_string(), e.to_string()]);
+        }
+        common::ok(&geardyn(&args));
+        geardyn::archive::read_table(&out.join("trajectory.parquet")).unwrap()
+    };
+    // Every column of every row, to the bit (the files differ only in the scenario text their
+    // metadata keeps, which names the --set). Without the field, the file is byte for byte
+    // what geardyn wrote before clocking errors existed (checked against that build).
+    let plain = run("plain", &[]);
+    let zero = run("zero", &["shafts.s23.clocking_error_rad=0.0"]);
+    assert!(
+        bits(&plain) == bits(&zero),
+        "an explicit zero changes nothing"
+    );
+    let off = run("off", &["shafts.s23.clocking_error_rad=1e-4"]);
+    assert!(bits(&plain) != bits(&off));
+    // Gear 3 has 25 teeth: half a pitch is pi / 25 = 0.125664 rad.
+    let out = geardyn(&[
+        "run",
+        sc.to_str().unwrap(),
+        "--set",
+        "shafts.s23.clocking_error_rad=0.13",
+    ]);
+    let err = common::refused(&out, "clocking");
+    assert!(
+        err.contains("shafts.s23.clocking_error_rad") && err.contains("tooth off"),
+        "{err}"
+    );
+}

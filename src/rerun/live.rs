@@ -293,7 +293,12 @@ impl LiveHandle {
             Err(_) => Err(format!("the viewer at {} took no data {within}", self.url)),
             Ok(()) => match reply_rx.recv_deadline(deadline) {
                 Ok(Ok(())) => Ok(()),
-                Ok(Err(e)) => Err(format!("the stream to {} failed ({e})", self.url)),
+                // The forwarding thread's own flush has the same bound: whichever ends first,
+                // the recording did not get through within it (a timeout or a broken stream).
+                Ok(Err(e)) => Err(format!(
+                    "the stream to {} did not complete {within} ({e})",
+                    self.url
+                )),
                 Err(_) => Err(format!(
                     "the viewer at {} did not take the recording {within}",
                     self.url

@@ -211,6 +211,43 @@ fn structure(sc: &Scenario, n_dof: usize) -> Structure {
     st
 }
 
+/// Each gear's clocking error [rad, in its running sense]: the sum of those of the shafts
+/// that hold it as their second gear.
+fn clocking_rad(sc: &Scenario) -> Vec<f64> {
+    sc.gears
+        .keys()
+        .map(|id| {
+            sc.shafts
+                .values()
+                .filter(|s| s.gears[1] == *id)
+                .map(|s| s.clocking_error_rad)
+                .sum()
+        })
+        .collect()
+}
+
+/// What clocking errors do to a mesh: gear g turned by delta_g brings its teeth delta_g z_g /
+/// 2 pi of a mesh period early (phase), and moves lambda by G_s's theta coefficient of g times
+/// delta_g (+r_b for the driver, -r_b for the driven: eq. 2 with theta_g + delta_g). Returns
+/// (phase shift, lambda offset [m]).
+fn clocking_shift(
+    clocking: &[f64],
+    (i, j): (usize, usize),
+    coef: &[f64; 6],
+    gears: &[GearInfo],
+) -> (f64, f64) {
+    let mut phase = 0.0;
+    let mut offset = 0.0;
+    for (g, c) in [(i, coef[2]), (j, coef[5])] {
+        let delta = clocking[g];
+        if delta != 0.0 {
+            phase += delta * f64::from(gears[g].teeth) / std::f64::consts::TAU;
+            offset += c * delta;
+        }
+    }
+    (phase, offset)
+}
+
 fn mesh_models(
     sc: &Scenario,
     topo: &Topology,
@@ -218,6 +255,7 @@ fn mesh_models(
     gears: &[GearInfo],
 ) -> Vec<MeshModel> {
     let static_force = topo.static_forces_n(sc.operating.input_torque_Nm);
+    let clocking = clocking_rad(sc);
     sc.meshes
         .iter()
         .zip(&derived.meshes)
@@ -225,6 +263,7 @@ fn mesh_models(
         .map(|(s, ((id, m), dm))| {
             let (i, j) = topo.mesh_gears[s];
             let (dofs, coef) = mesh_coupling(m.line_of_action_rad, (i, j), gears);
+            let (phase_shift, assembly_offset_m) = clocking_shift(&clocking, (i, j), &coef, gears);
             let eps = dm.contact_ratio;
             let period_s = std::f64::consts::TAU / (gears[i].teeth as f64 * gears[i].speed_rad_s);
             let law = force_law(&dm.law, m, eps, period_s);
@@ -246,7 +285,12 @@ fn mesh_models(
                 dofs,
                 coef,
                 period_s,
-                phase: m.phase,
+                // Nothing added without an error: the phase stays the given one bit for bit.
+                phase: if phase_shift == 0.0 {
+                    m.phase
+                } else {
+                    m.phase + phase_shift
+                },
                 contact_ratio: eps,
                 damping_ns_m: m.damping_Ns_m,
                 half_backlash_m: m.half_backlash_m,
@@ -254,6 +298,7 @@ fn mesh_models(
                 te_phase_rad: m.te_phase_rad,
                 static_force_n: static_force[s],
                 runout: [runout_term(i, 1.0), runout_term(j, -1.0)],
+                assembly_offset_m,
                 breakpoints: law.breakpoints(eps),
             };
             MeshModel { common, law }

@@ -81,6 +81,8 @@ pub struct MeshCommon {
     /// Nominal static force, the Kv denominator (MODEL.md section 5).
     pub static_force_n: f64,
     pub runout: [RunoutTerm; 2],
+    /// A constant part of lambda from assembly errors (a gear clocked off on its shaft) [m].
+    pub assembly_offset_m: f64,
     /// Breakpoints of k and g within one period, as fractions tt in [0, 1), ascending.
     pub breakpoints: Vec<f64>,
 }
@@ -159,9 +161,11 @@ impl MeshCommon {
         sum
     }
 
-    /// The excitation as harmonic terms: the transmission error at the mesh frequency and each
-    /// gear's run-out at its rotation rate (inactive terms have zero amplitudes).
-    pub fn harmonics(&self) -> [Harmonic; 3] {
+    /// The excitation as harmonic terms: the transmission error at the mesh frequency, each
+    /// gear's run-out at its rotation rate, and the assembly offset as a term of frequency 0
+    /// (inactive terms have zero amplitudes, and are skipped: a model without them computes
+    /// what it did before, bit for bit).
+    pub fn harmonics(&self) -> [Harmonic; 4] {
         let w = std::f64::consts::TAU / self.period_s;
         let te = Harmonic {
             sin_coef_m: -self.te_amplitude_m,
@@ -175,7 +179,18 @@ impl MeshCommon {
             omega_rad_s: r.omega_rad_s,
             phase_rad: r.phase_rad,
         };
-        [te, runout(&self.runout[0]), runout(&self.runout[1])]
+        let assembly = Harmonic {
+            sin_coef_m: 0.0,
+            cos_coef_m: self.assembly_offset_m,
+            omega_rad_s: 0.0,
+            phase_rad: 0.0,
+        };
+        [
+            te,
+            runout(&self.runout[0]),
+            runout(&self.runout[1]),
+            assembly,
+        ]
     }
 
     /// eq. (2): lambda and its rate for displacements q, velocities v and the excitation.

@@ -313,9 +313,12 @@ impl Model {
     ) -> (f64, f64) {
         match &m.law {
             ForceLaw::PerPair(l) => l.static_terms(&m.common, seg, exc, active),
-            ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => {
-                (m.k_mean_n_m(), m.k_mean_n_m() * m.common.half_backlash_m)
-            }
+            // The assembly offset is the excitation's constant part: it shifts the static
+            // deflection (the zero-mean terms do not enter the mean-stiffness solve).
+            ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => (
+                m.k_mean_n_m(),
+                m.k_mean_n_m() * (m.common.half_backlash_m - m.common.assembly_offset_m),
+            ),
         }
     }
 

@@ -224,6 +224,15 @@ pub struct Shaft {
     pub ct_Nms_rad: f64,
     pub cb_Ns_m: f64,
     pub cte_Ns_m: f64,
+    /// Assembly error: the second gear of `gears` is fixed on the shaft turned by this angle
+    /// from its nominal clocking, in its own running sense [rad]. It shifts that gear's meshes
+    /// in phase and in deflection (the loop winds up: load sharing, MODEL.md section 2).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub clocking_error_rad: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -222,6 +222,30 @@ fn check_shafts(c: &mut Checker, sc: &Scenario) {
         c.range(&at("ct_Nms_rad"), s.ct_Nms_rad, p.damping, "N m s/rad");
         c.range(&at("cb_Ns_m"), s.cb_Ns_m, p.damping, "N s/m");
         c.range(&at("cte_Ns_m"), s.cte_Ns_m, p.damping, "N s/m");
+        check_clocking(c, sc, id, s);
+    }
+}
+
+/// A clocking error is a fraction of a pitch of the gear it turns: half a pitch or more is a
+/// tooth off (another assembly), not an error.
+fn check_clocking(c: &mut Checker, sc: &Scenario, id: &str, s: &crate::scenario::schema::Shaft) {
+    let at = format!("shafts.{id}.clocking_error_rad");
+    let delta = s.clocking_error_rad;
+    if !c.finite(&at, delta) || delta == 0.0 {
+        return;
+    }
+    let Some(gear) = sc.gears.get(&s.gears[1]) else {
+        return;
+    };
+    let half_pitch_rad = std::f64::consts::PI / f64::from(gear.teeth.max(1));
+    if delta.abs() >= half_pitch_rad {
+        c.fail(
+            &at,
+            format!(
+                "{delta} rad turns gear {} ({} teeth) by half a pitch ({half_pitch_rad:.6} rad) or more: that is a tooth off, another assembly, not a clocking error",
+                s.gears[1], gear.teeth
+            ),
+        );
     }
 }
 
