@@ -286,3 +286,83 @@ fn no_clocking_error_leaves_the_run_bit_identical_and_half_a_pitch_is_refused() 
         "{err}"
     );
 }
+
+/// `geardyn share`: the number after `prefix` in its report.
+fn reported(out: &str, prefix: &str) -> f64 {
+    let line = out
+        .lines()
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("{out}"));
+    line[prefix.len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn share_finds_the_clocking_that_equalises_the_branches() {
+    let tmp = TempDir::new("share");
+    let share = |name: &str, scan: &str, plot: Option<&std::path::Path>| {
+        let mut args = vec![
+            "share".to_string(),
+            common::scenario_path(name).display().to_string(),
+            "--clocking".into(),
+            scan.into(),
+        ];
+        if let Some(p) = plot {
+            args.extend(["--plot".to_string(), p.display().to_string()]);
+        }
+        common::ok(&geardyn(&args))
+    };
+    // The symmetric variant shares equally unclocked.
+    let out = share("symmetric", "s23=-2e-4:2e-4:1e-4", None);
+    let at = reported(&out, "equal static sharing of stage 1 at");
+    assert!(at.abs() < 1e-6, "{out}");
+    // The calibrated set needs gear 3 turned back: the static coefficient there is 1 (it is
+    // linear in the error, so the interpolation between scan points is exact).
+    let png = tmp.join("share.png");
+    let out = share("calibrated", "s23=-1e-3:1e-3:1e-4", Some(&png));
+    let at_mrad = reported(&out, "equal static sharing of stage 1 at");
+    assert!((-0.8..-0.7).contains(&at_mrad), "{out}");
+    let m = model(
+        "calibrated",
+        &[format!(
+            "shafts.s23.clocking_error_rad={:e}",
+            at_mrad * 1e-3
+        )],
+    );
+    let l =
+        geardyn::load_sharing::static_lsc(&m, &geardyn::load_sharing::branch_sets(&[1, 1, 2, 2]));
+    // The report prints 4 decimals of mrad: 5e-8 rad of clocking, 4e-6 of the coefficient.
+    assert!((l[0].unwrap() - 1.0).abs() < 1e-5, "{l:?}");
+    assert!(
+        out.contains("every coefficient stays at most 1.05"),
+        "{out}"
+    );
+    assert!(common::png_size(&png).0 > 0);
+    // Refusals, before anything is computed.
+    for (args, what) in [
+        (vec!["--clocking", "nope=0:1e-4:1e-4"], "nope"),
+        (vec!["--clocking", "s23=0:1e-4"], "--clocking"),
+        (vec!["--plot", "x.png"], "--clocking"),
+        (vec!["--limit", "0.9"], "--limit"),
+    ] {
+        let mut a = vec!["share", "runs/dong2016/calibrated.toml"];
+        a.extend(args);
+        let o = common::output_within(
+            {
+                let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_geardyn"));
+                c.args(&a).current_dir(common::repo());
+                c
+            },
+            std::time::Duration::from_secs(60),
+        );
+        let err = common::refused(&o, what);
+        assert!(err.contains(what), "{a:?}: {err}");
+    }
+    let pair = common::example_path("spur_pair");
+    let o = geardyn(&["share", pair.to_str().unwrap()]);
+    assert!(common::refused(&o, "branches").contains("no stage has parallel branches"));
+}

@@ -71,4 +71,8 @@ for m in m1 m3; do
     --title "Section points of ${m} over speed, calibrated set, rho = 0 (up filled, down rings)"
 done
 "$bin" query responses out/bifurcation | tee "$figs/bifurcation_responses.txt"
+
+# Load sharing over the clocking of lay shaft s23 (README.md, "Load sharing").
+"$bin" share runs/dong2016/calibrated.toml --clocking s23=-1e-3:1e-3:1e-4 --plot "$figs/share_clocking.png" \
+  | tee "$figs/share_clocking.txt"
 echo "figures in $figs"

@@ -9,6 +9,7 @@ mod modes;
 mod plot;
 mod query;
 mod run;
+mod share;
 mod ste;
 mod sweep;
 mod view;
@@ -63,6 +64,9 @@ enum Command {
     Ste(ste::Args),
     /// Speed sweep with continuation (up, down or both) into a campaign directory.
     Sweep(sweep::Args),
+    /// Static load sharing between parallel branches, and over a shaft's clocking error: the
+    /// clocking that equalises them and the band that keeps a limit.
+    Share(share::Args),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -76,6 +80,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::View(a) => view::main(a),
         Command::Ste(a) => ste::main(a),
         Command::Sweep(a) => sweep::main(a),
+        Command::Share(a) => share::main(a),
     }
 }
 

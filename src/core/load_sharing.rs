@@ -22,7 +22,7 @@
 //!   from the forces integrated over it (an instantaneous ratio is meaningless when a branch
 //!   is in free flight, and the mesh-phase stiffness swing is not a load-sharing error).
 
-use crate::model::{MeshState, Model};
+use crate::model::{MeshState, Model, ModelError, StaticLoad};
 use serde::{Deserialize, Serialize};
 
 /// A window in which the set carries less than this share of its nominal load on average is
@@ -194,7 +194,7 @@ pub fn static_lsc(model: &Model, sets: &[BranchSet]) -> Vec<Option<f64>> {
     let Ok(q) = model.static_solution() else {
         return out;
     };
-    let forces = model.static_mesh_forces_n(&q);
+    let forces = model.static_mesh_forces_n(StaticLoad::Mean, &q);
     let nominal: Vec<f64> = model
         .meshes
         .iter()
@@ -208,6 +208,60 @@ pub fn static_lsc(model: &Model, sets: &[BranchSet]) -> Vec<Option<f64>> {
         }
     }
     out
+}
+
+/// Instants of a quasi-static scan per reference mesh cycle, and at most in all.
+pub const QUASI_STATIC_PER_CYCLE: u64 = 32;
+pub const MAX_QUASI_STATIC_INSTANTS: u64 = 4096;
+
+/// The quasi-static load sharing over the excitation period: the static state at each of
+/// `instants` instants (every law with its stiffness, gap and excitation there), and each
+/// branch mesh's smallest and largest coefficient over them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuasiStatic {
+    pub instants: u64,
+    /// The span scanned [s]: the common period of the excitations (T_e), or as many
+    /// reference cycles as [`MAX_QUASI_STATIC_INSTANTS`] allows.
+    pub span_s: f64,
+    /// Per mesh (None outside a branch set): (min, max).
+    pub range: Vec<Option<(f64, f64)>>,
+}
+
+/// The quasi-static load sharing of `model`'s branch sets.
+pub fn quasi_static(model: &Model, sets: &[BranchSet]) -> Result<QuasiStatic, ModelError> {
+    let cycles = model
+        .excitation_period_cycles
+        .unwrap_or(1)
+        .clamp(1, MAX_QUASI_STATIC_INSTANTS / QUASI_STATIC_PER_CYCLE);
+    let instants = cycles * QUASI_STATIC_PER_CYCLE;
+    let span_s = cycles as f64 * model.reference_period_s;
+    let nominal: Vec<f64> = model
+        .meshes
+        .iter()
+        .map(|m| m.common.static_force_n)
+        .collect();
+    let mut range: Vec<Option<(f64, f64)>> = vec![None; model.meshes.len()];
+    for i in 0..instants {
+        let load = StaticLoad::At {
+            t_s: span_s * i as f64 / instants as f64,
+        };
+        let q = model.static_solution_for(load)?;
+        let forces = model.static_mesh_forces_n(load, &q);
+        for set in sets {
+            let Some(c) = coefficients(set, &forces, &nominal, 0.0) else {
+                continue;
+            };
+            for (&s, lsc) in set.meshes.iter().zip(c) {
+                let r = range[s].get_or_insert((lsc, lsc));
+                *r = (r.0.min(lsc), r.1.max(lsc));
+            }
+        }
+    }
+    Ok(QuasiStatic {
+        instants,
+        span_s,
+        range,
+    })
 }
 
 /// The dynamic load sharing of a record, window by window, allocated once (the stepping

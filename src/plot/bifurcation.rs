@@ -69,15 +69,9 @@ impl BifurcationPlot {
     where
         DB::ErrorType: 'static,
     {
-        let font = ("sans-serif", 16).into_font();
         for (k, (label, colour, ring)) in self.styles().into_iter().enumerate() {
-            let y = 40 + 26 * k as i32;
-            let c = line_colour(colour);
-            let style = if ring { c.stroke_width(2) } else { c.filled() };
-            area.draw(&Circle::new((20, y), 5, style))
-                .map_err(draw_err)?;
-            area.draw(&Text::new(label, (36, y - 8), font.clone()))
-                .map_err(draw_err)?;
+            let colour = line_colour(colour);
+            super::legend_row(area, k, &super::Swatch::Dot { colour, ring }, &label, 36)?;
         }
         Ok(())
     }

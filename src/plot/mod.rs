@@ -6,6 +6,7 @@
 pub mod bifurcation;
 pub mod contour;
 pub mod series;
+pub mod share;
 pub mod spectrum;
 pub mod ste;
 pub mod sweep;
@@ -293,6 +294,79 @@ pub fn line_colour(i: usize) -> RGBAColor {
 /// The colour of a line of `owner`'s (its fixed mesh or gear colour), or of line `i`.
 pub fn colour_of(owner: Option<crate::sample::Owner>, i: usize) -> RGBAColor {
     owner.map_or_else(|| line_colour(i), |o| rgba(crate::palette::owner(o)))
+}
+
+/// What a row of a legend column shows before its label.
+pub enum Swatch {
+    /// A line, solid or dashed (three dashes), `width` px wide.
+    Line {
+        colour: RGBAColor,
+        dashed: bool,
+        width: u32,
+    },
+    /// A dot, filled or a ring.
+    Dot { colour: RGBAColor, ring: bool },
+    /// A filled patch (a shaded band of the chart).
+    Band(RGBAColor),
+}
+
+/// Row `k` of a legend column beside the plot (see [`titled_with_legend`]): the swatch from
+/// x = 10 px to 8 px short of `text_x` (a dot 16 px short), the label at `text_x`, rows 26 px
+/// apart from y = 40.
+pub fn legend_row<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    k: usize,
+    swatch: &Swatch,
+    label: &str,
+    text_x: i32,
+) -> Result<(), OutputError>
+where
+    DB::ErrorType: 'static,
+{
+    let y = 40 + 26 * k as i32;
+    let end = text_x - 8;
+    match swatch {
+        Swatch::Line {
+            colour,
+            dashed: false,
+            width,
+        } => area.draw(&PathElement::new(
+            [(10, y), (end, y)],
+            colour.stroke_width(*width),
+        )),
+        Swatch::Line {
+            colour,
+            dashed: true,
+            width,
+        } => (0..3).try_for_each(|seg| {
+            let x0 = 10 + seg * (end - 10 + 4) / 3;
+            let x1 = x0 + (end - 10 - 8) / 3;
+            area.draw(&PathElement::new(
+                [(x0, y), (x1, y)],
+                colour.stroke_width(*width),
+            ))
+        }),
+        Swatch::Dot { colour, ring } => {
+            let style = if *ring {
+                colour.stroke_width(2)
+            } else {
+                colour.filled()
+            };
+            area.draw(&Circle::new((end - 8, y), 5, style))
+        }
+        Swatch::Band(colour) => area.draw(&Rectangle::new(
+            [(10, y - 7), (end, y + 7)],
+            colour.filled(),
+        )),
+    }
+    .map_err(draw_err)?;
+    area.draw(&Text::new(
+        label,
+        (text_x, y - 8),
+        ("sans-serif", 16).into_font(),
+    ))
+    .map_err(draw_err)?;
+    Ok(())
 }
 
 /// The legend box, upper right.

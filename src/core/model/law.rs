@@ -280,13 +280,14 @@ impl PerPairLaw {
         out
     }
 
-    /// The active-set terms of the static solve at t = 0 (CONTACT.md section 4): the active
-    /// pairs' sum of k_j, and sum k_j (b + delta_j) minus K_a e(0) (the excitation shifts
-    /// lambda off G q).
+    /// The active-set terms of the static solve at instant t (t = 0 for the start state,
+    /// CONTACT.md section 4): the active pairs' sum of k_j, and sum k_j (b + delta_j) minus
+    /// K_a e(t) (the excitation shifts lambda off G q).
     pub(super) fn static_terms(
         &self,
         c: &MeshCommon,
         seg: &Segment,
+        t: f64,
         exc: (f64, f64),
         active: &[bool],
     ) -> (f64, f64) {
@@ -299,26 +300,27 @@ impl PerPairLaw {
         {
             let (k, d) = seg
                 .pairs
-                .pair_at(j, 0.0, self.pairs.table.as_ref(), c.period_s);
+                .pair_at(j, t, self.pairs.table.as_ref(), c.period_s);
             k_a += k;
             offset += k * (c.half_backlash_m + d);
         }
         (k_a, offset - k_a * exc.0)
     }
 
-    /// Which pairs touch at deflection lambda (t = 0); all of them if none would (the static
-    /// load has to go somewhere: the next solve moves it into contact).
+    /// Which pairs touch at deflection lambda (at instant t); all of them if none would (the
+    /// static load has to go somewhere: the next solve moves it into contact).
     pub(super) fn touching_at(
         &self,
         c: &MeshCommon,
         seg: &Segment,
+        t: f64,
         lambda: f64,
     ) -> [bool; MAX_PAIRS] {
         let mut on = [true; MAX_PAIRS];
         for (j, flag) in on.iter_mut().enumerate().take(seg.pairs.n) {
             let (_, d) = seg
                 .pairs
-                .pair_at(j, 0.0, self.pairs.table.as_ref(), c.period_s);
+                .pair_at(j, t, self.pairs.table.as_ref(), c.period_s);
             *flag = touches(lambda - c.half_backlash_m, d);
         }
         if !on[..seg.pairs.n].iter().any(|x| *x) {

@@ -108,6 +108,26 @@ pub struct GearInfo {
     pub runout_m: f64,
 }
 
+/// How a static solve takes the meshes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StaticLoad {
+    /// The start state (MODEL.md section 3): whole-mesh laws at their mean stiffness and the
+    /// excitation's constant part; per-pair meshes with their law at t = 0.
+    Mean,
+    /// Quasi-static at instant t: every law with its stiffness, gap and excitation at t (the
+    /// static transmission's state when the train turns slowly through that position).
+    At { t_s: f64 },
+}
+
+impl StaticLoad {
+    pub fn time_s(self) -> f64 {
+        match self {
+            StaticLoad::Mean => 0.0,
+            StaticLoad::At { t_s } => t_s,
+        }
+    }
+}
+
 /// A numerical failure of a model-level solve.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
@@ -261,11 +281,16 @@ impl Model {
     /// t = 0 (CONTACT.md section 4): the pairs that touch are found by iterating the active set
     /// from all pairs touching, each solve exact for its set (the force is piecewise linear).
     pub fn static_solution(&self) -> Result<Vec<f64>, ModelError> {
-        let segs: Vec<Segment> = self.meshes.iter().map(|m| m.segment_at(0.0)).collect();
-        let exc: Vec<(f64, f64)> = self.meshes.iter().map(|m| m.excitation(0.0)).collect();
+        self.static_solution_for(StaticLoad::Mean)
+    }
+
+    /// The static solution as `load` takes the meshes (the start state, or the quasi-static
+    /// state at an instant).
+    pub fn static_solution_for(&self, load: StaticLoad) -> Result<Vec<f64>, ModelError> {
+        let (segs, exc) = self.static_inputs(load);
         // Which pairs of each per-pair mesh touch: all, to begin with.
         let mut active: Vec<[bool; MAX_PAIRS]> = vec![[true; MAX_PAIRS]; self.meshes.len()];
-        let mut q = self.static_solve(&segs, &exc, &active)?;
+        let mut q = self.static_solve(load, &segs, &exc, &active)?;
         let any_per_pair = self.meshes.iter().any(|m| match m.law {
             ForceLaw::PerPair(_) => true,
             ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => false,
@@ -274,12 +299,12 @@ impl Model {
             return Ok(q);
         }
         for _ in 0..STATIC_ACTIVE_SET_ITERATIONS {
-            let next = self.touching_pairs(&segs, &exc, &q);
+            let next = self.touching_pairs(load.time_s(), &segs, &exc, &q);
             if next == active {
                 return Ok(q);
             }
             active = next;
-            q = self.static_solve(&segs, &exc, &active)?;
+            q = self.static_solve(load, &segs, &exc, &active)?;
         }
         Err(ModelError::StaticActiveSet(STATIC_ACTIVE_SET_ITERATIONS))
     }
@@ -287,35 +312,51 @@ impl Model {
     /// The mesh forces [N] of the static state `q` (from [`Self::static_solution`]), each
     /// from its linearised law as the static solve took it: k (G q) - offset, with the pairs
     /// touching at q for a per-pair mesh.
-    pub fn static_mesh_forces_n(&self, q: &[f64]) -> Vec<f64> {
-        let segs: Vec<Segment> = self.meshes.iter().map(|m| m.segment_at(0.0)).collect();
-        let exc: Vec<(f64, f64)> = self.meshes.iter().map(|m| m.excitation(0.0)).collect();
-        let active = self.touching_pairs(&segs, &exc, q);
+    pub fn static_mesh_forces_n(&self, load: StaticLoad, q: &[f64]) -> Vec<f64> {
+        let (segs, exc) = self.static_inputs(load);
+        let active = self.touching_pairs(load.time_s(), &segs, &exc, q);
         self.meshes
             .iter()
             .enumerate()
             .map(|(s, m)| {
-                let (k, offset) = self.static_terms(m, &segs[s], exc[s], &active[s]);
+                let (k, offset) = self.static_terms(load, m, &segs[s], exc[s], &active[s]);
                 let gq: f64 = (0..6).map(|a| m.common.coef[a] * q[m.common.dofs[a]]).sum();
                 k * gq - offset
             })
             .collect()
     }
 
+    /// Each mesh's segment and excitation at the instant of `load`.
+    fn static_inputs(&self, load: StaticLoad) -> (Vec<Segment>, Vec<(f64, f64)>) {
+        let t = load.time_s();
+        let segs = self.meshes.iter().map(|m| m.segment_at(t)).collect();
+        let exc = self.meshes.iter().map(|m| m.excitation(t)).collect();
+        (segs, exc)
+    }
+
     /// Per mesh: stiffness and force offset of the linearised law. A whole-mesh law: k_mean
-    /// and k_mean b; a per-pair mesh: its active pairs' terms.
+    /// and k_mean b (the start state), or its stiffness and gap at the instant; a per-pair
+    /// mesh: its active pairs' terms.
     fn static_terms(
         &self,
+        load: StaticLoad,
         m: &MeshModel,
         seg: &Segment,
         exc: (f64, f64),
         active: &[bool],
     ) -> (f64, f64) {
-        match &m.law {
-            ForceLaw::PerPair(l) => l.static_terms(&m.common, seg, exc, active),
+        match (&m.law, load) {
+            (ForceLaw::PerPair(l), _) => l.static_terms(&m.common, seg, load.time_s(), exc, active),
+            (ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_), StaticLoad::At { t_s }) => {
+                // The law's spring and gap at t, read in drive-side contact (lambda past b + g).
+                let c = &m.common;
+                let probe = c.half_backlash_m + seg.gap_m(t_s) + 1.0;
+                let st = m.law.state(c, seg, t_s, probe, 0.0);
+                (st.k_n_m, st.k_n_m * (c.half_backlash_m + st.g_m - exc.0))
+            }
             // The assembly offset is the excitation's constant part: it shifts the static
             // deflection (the zero-mean terms do not enter the mean-stiffness solve).
-            ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => (
+            (ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_), StaticLoad::Mean) => (
                 m.k_mean_n_m(),
                 m.k_mean_n_m() * (m.common.half_backlash_m - m.common.assembly_offset_m),
             ),
@@ -324,12 +365,13 @@ impl Model {
 
     fn static_solve(
         &self,
+        load: StaticLoad,
         segs: &[Segment],
         exc: &[(f64, f64)],
         active: &[[bool; MAX_PAIRS]],
     ) -> Result<Vec<f64>, ModelError> {
         let terms: Vec<(f64, f64)> = (0..self.meshes.len())
-            .map(|s| self.static_terms(&self.meshes[s], &segs[s], exc[s], &active[s]))
+            .map(|s| self.static_terms(load, &self.meshes[s], &segs[s], exc[s], &active[s]))
             .collect();
         let mut index = 0;
         let (mut k, _) = self.dense_linearised(|_| {
@@ -352,9 +394,10 @@ impl Model {
         Ok(q.as_slice().to_vec())
     }
 
-    /// The pairs that touch at q (t = 0), per mesh (all, for a whole-mesh law).
+    /// The pairs that touch at q (at instant t), per mesh (all, for a whole-mesh law).
     fn touching_pairs(
         &self,
+        t: f64,
         segs: &[Segment],
         exc: &[(f64, f64)],
         q: &[f64],
@@ -365,8 +408,8 @@ impl Model {
             .enumerate()
             .map(|(s, m)| match &m.law {
                 ForceLaw::PerPair(l) => {
-                    let lambda = m.state(&segs[s], 0.0, exc[s], q, &zero).lambda_m;
-                    l.touching_at(&m.common, &segs[s], lambda)
+                    let lambda = m.state(&segs[s], t, exc[s], q, &zero).lambda_m;
+                    l.touching_at(&m.common, &segs[s], t, lambda)
                 }
                 ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => [true; MAX_PAIRS],
             })
