@@ -366,3 +366,48 @@ fn share_finds_the_clocking_that_equalises_the_branches() {
     let o = geardyn(&["share", pair.to_str().unwrap()]);
     assert!(common::refused(&o, "branches").contains("no stage has parallel branches"));
 }
+
+#[test]
+fn a_centre_error_moves_each_mesh_by_its_projection_on_the_line_of_action() {
+    // Gear 1's seat off by (3, -4) um: meshes 1 and 2, which it drives, move by d . n_s
+    // (G_s's x and y coefficients of the driver are cos psi and sin psi); the others not.
+    let d = "gears.g1.center_error_um=[3.0, -4.0]";
+    let m = model("calibrated", &s(&[d]));
+    for mesh in &m.meshes {
+        let c = &mesh.common;
+        let want = if c.driver == 0 {
+            1e-6 * (3.0 * c.coef[0] - 4.0 * c.coef[1])
+        } else {
+            0.0
+        };
+        assert!((c.assembly_offset_m - want).abs() < 1e-20, "{}", c.id);
+    }
+    // It shifts the static sharing linearly: twice the error, twice the change.
+    let sets = geardyn::load_sharing::branch_sets(&[1, 1, 2, 2]);
+    let lsc = |sets_given: &[&str]| {
+        geardyn::load_sharing::static_lsc(&model("calibrated", &s(sets_given)), &sets)[0].unwrap()
+    };
+    let (l0, l1) = (lsc(&[]), lsc(&[d]));
+    let l2 = lsc(&["gears.g1.center_error_um=[6.0, -8.0]"]);
+    assert!(
+        l1 != l0 && ((l2 - l0) / (l1 - l0) - 2.0).abs() < 1e-9,
+        "{l0} {l1} {l2}"
+    );
+    // The seats of one shaft move together: g3 alone is refused, naming both fields.
+    let out = geardyn(&[
+        "run",
+        common::scenario_path("calibrated").to_str().unwrap(),
+        "--set",
+        "gears.g3.center_error_um=[2.0, 0.0]",
+    ]);
+    let err = common::refused(&out, "seats move together");
+    assert!(
+        err.contains("gears.g3.center_error_um") && err.contains("gears.g2.center_error_um"),
+        "{err}"
+    );
+    let both = [
+        "gears.g2.center_error_um=[2.0, 0.0]",
+        "gears.g3.center_error_um=[2.0, 0.0]",
+    ];
+    assert!(lsc(&both) != l0);
+}

@@ -248,6 +248,18 @@ fn clocking_shift(
     (phase, offset)
 }
 
+/// The deflection change of mesh (i, j) from its gears' centre errors: (d_i - d_j) . n_s
+/// (eq. 2's run-out term, held constant) [m]; exactly 0 without errors.
+fn center_offset_m(sc: &Scenario, (i, j): (usize, usize), line_of_action_rad: f64) -> f64 {
+    let d = |g: usize| sc.gears[g].center_error_um;
+    let (di, dj) = (d(i), d(j));
+    if di == [0.0; 2] && dj == [0.0; 2] {
+        return 0.0;
+    }
+    let (sin, cos) = line_of_action_rad.sin_cos();
+    1e-6 * ((di[0] - dj[0]) * cos + (di[1] - dj[1]) * sin)
+}
+
 fn mesh_models(
     sc: &Scenario,
     topo: &Topology,
@@ -263,7 +275,9 @@ fn mesh_models(
         .map(|(s, ((id, m), dm))| {
             let (i, j) = topo.mesh_gears[s];
             let (dofs, coef) = mesh_coupling(m.line_of_action_rad, (i, j), gears);
-            let (phase_shift, assembly_offset_m) = clocking_shift(&clocking, (i, j), &coef, gears);
+            let (phase_shift, clocking_offset_m) = clocking_shift(&clocking, (i, j), &coef, gears);
+            let assembly_offset_m =
+                clocking_offset_m + center_offset_m(sc, (i, j), m.line_of_action_rad);
             let eps = dm.contact_ratio;
             let period_s = std::f64::consts::TAU / (gears[i].teeth as f64 * gears[i].speed_rad_s);
             let law = force_law(&dm.law, m, eps, period_s);

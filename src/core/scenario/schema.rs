@@ -148,6 +148,11 @@ pub struct Gear {
     pub runout_m: f64,
     #[serde(default)]
     pub runout_phase_rad: f64,
+    /// Assembly error: where the gear's bearing seat is, off its nominal centre, in the
+    /// global frame [um]. Each of its meshes' deflections moves by its projection on the line
+    /// of action (eq. 2's (e_i - e_j) . n_s, held constant). Gears on one shaft move together.
+    #[serde(default, skip_serializing_if = "is_zero_pair")]
+    pub center_error_um: [f64; 2],
     pub support: Support,
     /// Tooth geometry (CONTACT.md section 6); defaults: 20 deg, x = 0, ha* = 1, hf* = 1.25.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -233,6 +238,10 @@ pub struct Shaft {
 
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
+}
+
+fn is_zero_pair(x: &[f64; 2]) -> bool {
+    x[0] == 0.0 && x[1] == 0.0
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -189,6 +189,15 @@ fn check_gears(c: &mut Checker, sc: &Scenario) {
         }
         c.range(&at("runout_m"), g.runout_m, p.small_length_m, "m");
         c.finite(&at("runout_phase_rad"), g.runout_phase_rad);
+        for (k, v) in g.center_error_um.iter().enumerate() {
+            let (lo, hi) = p.small_length_m;
+            c.range(
+                &at("center_error_um"),
+                v.abs() * 1e-6,
+                (lo, hi),
+                &format!("m (coordinate {k}, given in um)"),
+            );
+        }
         let s = &g.support;
         for (f, v) in [
             ("kx_N_m", s.kx_N_m),
@@ -223,6 +232,18 @@ fn check_shafts(c: &mut Checker, sc: &Scenario) {
         c.range(&at("cb_Ns_m"), s.cb_Ns_m, p.damping, "N s/m");
         c.range(&at("cte_Ns_m"), s.cte_Ns_m, p.damping, "N s/m");
         check_clocking(c, sc, id, s);
+        let [a, b] = &s.gears;
+        if let (Some(ga), Some(gb)) = (sc.gears.get(a), sc.gears.get(b))
+            && ga.center_error_um != gb.center_error_um
+        {
+            c.fail(
+                &format!("gears.{b}.center_error_um"),
+                format!(
+                    "{:?} um, but gears.{a}.center_error_um is {:?} um: gears {a} and {b} are on shaft {id}, whose seats move together; give both the same",
+                    gb.center_error_um, ga.center_error_um
+                ),
+            );
+        }
     }
 }
 
