@@ -28,6 +28,6 @@ pub use definition::{
 };
 pub use runner::{
     CampaignOptions, CampaignReport, Merged, failed_runs, merge, read_archive, run_campaign,
-    status, write_definition,
+    status, worker_count, write_definition,
 };
 pub use shard::Shard;

@@ -161,7 +161,7 @@ pub fn run_campaign(c: &Campaign, opts: &CampaignOptions) -> Result<CampaignRepo
 }
 
 /// Worker threads for `jobs` (0: one per core, as rayon makes them).
-fn worker_count(jobs: usize) -> usize {
+pub fn worker_count(jobs: usize) -> usize {
     match jobs {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         j => j,

@@ -40,11 +40,12 @@ impl<'a> RunStore<'a> {
     /// forged, foreign or corrupt one makes the run "not done"). A journal record that is the
     /// point's wins over a folder (the folder is of an older geardyn).
     pub fn state(&self, p: &RunPoint) -> RunState {
-        if let Some(e) = self.journal_entry(p) {
+        let expected = self.identity(p);
+        if let Some(e) = self.journal_entry(p, &expected) {
             return RunState::Done(e.summary);
         }
         let run_dir = self.campaign.run_dir(self.dir, p);
-        let state = RunState::of(&run_dir, |s| belongs(&self.identity(p), s));
+        let state = RunState::of(&run_dir, |s| belongs(&expected, s));
         let state = match (state, p.chain) {
             (RunState::Done(s), Some((_, pos))) => match self.check_links(p, pos, &s) {
                 Ok(()) => RunState::Done(s),
@@ -56,7 +57,7 @@ impl<'a> RunStore<'a> {
         };
         match state {
             RunState::NotDone { reason: None } => RunState::NotDone {
-                reason: self.foreign_record(p),
+                reason: self.foreign_record(p, &expected),
             },
             state => state,
         }
@@ -75,29 +76,27 @@ impl<'a> RunStore<'a> {
         }
     }
 
-    /// The newest journal record that is point `p`'s.
-    fn journal_entry(&self, p: &RunPoint) -> Option<Entry> {
-        let expected = self.identity(p);
+    /// The newest journal record that is point `p`'s (whose identity is `expected`).
+    fn journal_entry(&self, p: &RunPoint, expected: &RunIdentity) -> Option<Entry> {
         self.journal
             .entries(&p.id)
             .into_iter()
             .rev()
-            .find(|e| belongs(&expected, &e.summary).is_ok())
+            .find(|e| belongs(expected, &e.summary).is_ok())
     }
 
     /// Why a journal holds records of `p`'s id that are not `p`'s, if it does.
-    fn foreign_record(&self, p: &RunPoint) -> Option<String> {
-        let expected = self.identity(p);
+    fn foreign_record(&self, p: &RunPoint, expected: &RunIdentity) -> Option<String> {
         let entries = self.journal.entries(&p.id);
         let e = entries.last()?;
-        let why = belongs(&expected, &e.summary).err()?;
+        let why = belongs(expected, &e.summary).err()?;
         Some(format!("a journal record of run {}: {why}", p.id))
     }
 
     /// The section table of complete point `p` (none: a failed run, a run of a version that
     /// kept none, or excitations without a common period).
     pub fn section(&self, p: &RunPoint) -> Result<Option<Table>, ArchiveError> {
-        if let Some(e) = self.journal_entry(p) {
+        if let Some(e) = self.journal_entry(p, &self.identity(p)) {
             let meshes: Vec<&str> = self.campaign.meshes.iter().map(|m| m.id.as_str()).collect();
             return Ok(e.section.map(|s| section_table(&s, &meshes).0));
         }

@@ -93,10 +93,7 @@ pub fn main(n: u32, jobs: usize, scenario: Option<PathBuf>) -> anyhow::Result<()
     let sim = simulation_time_s(&opts.out);
     let _ = std::fs::remove_dir_all(&scratch);
     let sim_s = sim? / f64::from(n);
-    let workers = match jobs {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        j => j,
-    } as f64;
+    let workers = geardyn::campaign::worker_count(jobs) as f64;
     let per = |x: f64| x / f64::from(n);
     let ms = |s: f64| 1e3 * s;
     outln!(

@@ -5,7 +5,7 @@
 
 use super::ScenarioArgs;
 use crate::outln;
-use geardyn::load_sharing::{BranchSet, QuasiStatic, branch_sets, quasi_static, static_lsc};
+use geardyn::load_sharing::{BranchSet, QuasiStatic, branch_sets_of, quasi_static, static_lsc};
 use geardyn::model::Model;
 use geardyn::scenario::Override;
 use std::path::PathBuf;
@@ -98,8 +98,7 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     }
     let compiled = a.scenario.load()?;
     let model = &compiled.model;
-    let stages: Vec<u32> = model.meshes.iter().map(|m| m.common.stage).collect();
-    let sets = branch_sets(&stages);
+    let sets = branch_sets_of(model);
     if sets.is_empty() {
         anyhow::bail!(
             "{}: no stage has parallel branches (two meshes or more): there is no load to share",

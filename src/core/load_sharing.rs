@@ -57,14 +57,37 @@ pub fn branch_sets(stages: &[u32]) -> Vec<BranchSet> {
     out
 }
 
+/// The branch sets of `model`'s meshes ([`branch_sets`] of their stages).
+pub fn branch_sets_of(model: &Model) -> Vec<BranchSet> {
+    let stages: Vec<u32> = model.meshes.iter().map(|m| m.common.stage).collect();
+    branch_sets(&stages)
+}
+
 /// LSC of each mesh of `set` from per-mesh loads `load` (forces, or forces integrated over a
 /// window) and nominal forces; None when the set carries nothing on average (below
 /// `floor` in units of the nominal force).
 fn coefficients(set: &BranchSet, load: &[f64], nominal: &[f64], floor: f64) -> Option<Vec<f64>> {
+    let mut out = Vec::with_capacity(set.meshes.len());
+    coefficients_into(set, load, nominal, floor, &mut out).then_some(out)
+}
+
+/// [`coefficients`] into `out` (cleared first; allocation-free once it has room): false, and
+/// `out` empty, when the set carries nothing on average.
+fn coefficients_into(
+    set: &BranchSet,
+    load: &[f64],
+    nominal: &[f64],
+    floor: f64,
+    out: &mut Vec<f64>,
+) -> bool {
+    out.clear();
     let share = |s: usize| load[s] / nominal[s];
     let mean = set.meshes.iter().map(|&s| share(s)).sum::<f64>() / set.meshes.len() as f64;
-    (mean > floor && mean.is_finite())
-        .then(|| set.meshes.iter().map(|&s| share(s) / mean).collect())
+    let carries = mean > floor && mean.is_finite();
+    if carries {
+        out.extend(set.meshes.iter().map(|&s| share(s) / mean));
+    }
+    carries
 }
 
 /// The load sharing of one mesh of a branch set.
@@ -286,8 +309,7 @@ pub struct LoadSharingTracker {
 
 impl LoadSharingTracker {
     pub fn new(model: &Model) -> Self {
-        let stages: Vec<u32> = model.meshes.iter().map(|m| m.common.stage).collect();
-        let sets = branch_sets(&stages);
+        let sets = branch_sets_of(model);
         let window_s = sets
             .iter()
             .map(|b| model.meshes[b.meshes[0]].common.period_s)
@@ -360,20 +382,7 @@ impl LoadSharingTracker {
     fn close_window(&mut self, k: usize) {
         let floor = MIN_WINDOW_LOAD_SHARE * self.window_s[k];
         let set = &self.sets[k];
-        let n = set.meshes.len() as f64;
-        let mean = set
-            .meshes
-            .iter()
-            .map(|&s| self.impulse[s] / self.nominal[s])
-            .sum::<f64>()
-            / n;
-        if mean > floor && mean.is_finite() {
-            self.scratch.clear();
-            self.scratch.extend(
-                set.meshes
-                    .iter()
-                    .map(|&s| self.impulse[s] / self.nominal[s] / mean),
-            );
+        if coefficients_into(set, &self.impulse, &self.nominal, floor, &mut self.scratch) {
             for (&s, &lsc) in set.meshes.iter().zip(&self.scratch) {
                 self.max[s] = self.max[s].max(lsc);
                 self.min[s] = self.min[s].min(lsc);
@@ -388,15 +397,11 @@ impl LoadSharingTracker {
         self.into_s[k] = 0.0;
     }
 
-    /// Every mesh of a branch set, with its static LSC (`statics`, per mesh) and its mean LSC
+    /// Every mesh of a branch set, with its static LSC (solved here) and its mean LSC
     /// from the record's mean forces (`mean_force_n`, per mesh). The unfinished last window
     /// is left out.
-    pub fn finish(
-        &self,
-        model: &Model,
-        statics: &[Option<f64>],
-        mean_force_n: &[f64],
-    ) -> Vec<MeshLoadSharing> {
+    pub fn finish(&self, model: &Model, mean_force_n: &[f64]) -> Vec<MeshLoadSharing> {
+        let statics = static_lsc(model, &self.sets);
         let mut out = Vec::new();
         for (k, set) in self.sets.iter().enumerate() {
             let means = coefficients(set, mean_force_n, &self.nominal, 0.0);

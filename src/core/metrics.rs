@@ -461,11 +461,8 @@ impl MetricsAccumulator {
         model: &Model,
         meshes: &[MeshMetrics],
     ) -> Vec<crate::load_sharing::MeshLoadSharing> {
-        let stages: Vec<u32> = model.meshes.iter().map(|m| m.common.stage).collect();
-        let sets = crate::load_sharing::branch_sets(&stages);
-        let statics = crate::load_sharing::static_lsc(model, &sets);
         let mean_force: Vec<f64> = meshes.iter().map(|m| m.mean_force_n).collect();
-        self.load_sharing.finish(model, &statics, &mean_force)
+        self.load_sharing.finish(model, &mean_force)
     }
 
     /// The per-cycle peak distribution of every mesh that had a whole cycle in the record.

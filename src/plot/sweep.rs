@@ -111,44 +111,25 @@ impl SweepPlot {
     where
         DB::ErrorType: 'static,
     {
+        // The legend rows' font is LEGEND_FONT_PX and their text starts at LEGEND_TEXT_X_PX:
+        // what legend_px measures.
         let entries = self.legend_entries();
-        let font = ("sans-serif", LEGEND_FONT_PX).into_font();
-        let row = |k: usize| 40 + 26 * k as i32;
+        let line = |colour, dashed, width| super::Swatch::Line {
+            colour,
+            dashed,
+            width,
+        };
         for (k, (name, colour)) in entries.iter().enumerate() {
-            let c = line_colour(*colour);
-            area.draw(&PathElement::new(
-                vec![(10, row(k)), (40, row(k))],
-                c.stroke_width(3),
-            ))
-            .map_err(draw_err)?;
-            area.draw(&Text::new(
-                name.clone(),
-                (LEGEND_TEXT_X_PX, row(k) - 8),
-                font.clone(),
-            ))
-            .map_err(draw_err)?;
+            let swatch = line(line_colour(*colour), false, 3);
+            super::legend_row(area, k, &swatch, name, LEGEND_TEXT_X_PX)?;
         }
         if !self.curves.iter().any(is_down) {
             return Ok(());
         }
         let k = entries.len() + 1;
-        area.draw(&PathElement::new(
-            vec![(10, row(k)), (40, row(k))],
-            BLACK.stroke_width(2),
-        ))
-        .map_err(draw_err)?;
-        area.draw(&Text::new("up", (48, row(k) - 8), font.clone()))
-            .map_err(draw_err)?;
-        for seg in 0..3 {
-            let x0 = 10 + 11 * seg;
-            area.draw(&PathElement::new(
-                vec![(x0, row(k + 1)), (x0 + 7, row(k + 1))],
-                BLACK.stroke_width(2),
-            ))
-            .map_err(draw_err)?;
-        }
-        area.draw(&Text::new("down", (48, row(k + 1) - 8), font))
-            .map_err(draw_err)?;
+        let black = BLACK.to_rgba();
+        super::legend_row(area, k, &line(black, false, 2), "up", LEGEND_TEXT_X_PX)?;
+        super::legend_row(area, k + 1, &line(black, true, 2), "down", LEGEND_TEXT_X_PX)?;
         Ok(())
     }
 
