@@ -21,3 +21,4 @@ mod schemas;
 mod shard;
 mod stability;
 mod sweep;
+mod tolerance;

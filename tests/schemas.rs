@@ -195,5 +195,7 @@ fn readme_scenario_example_uses_real_field_names() {
         &common::repo().join("runs/dong2016"),
     );
     let c = c.unwrap_or_else(|e| panic!("README campaign example: {e}"));
-    assert_eq!(c.points.len(), 21);
+    // 21 values of rho x 1,000 draws of the random axis.
+    assert_eq!(c.points.len(), 21 * 1000);
+    assert!(c.axes[1].is_random());
 }

@@ -566,7 +566,7 @@ fn damaged_chain_states_are_redone_and_the_archive_ends_clean() {
             "{what} state: {err}"
         );
         assert!(
-            err.contains("1 run now"),
+            err.contains("this call ran 1 in"),
             "{what} state: only r00001 redoes: {err}"
         );
         assert_eq!(summary_text(&clean), summary_text(&out), "{what} state");

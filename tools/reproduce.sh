@@ -3,9 +3,10 @@
 #
 #   tools/reproduce.sh            # quick start: the smoke campaign (3 x 3 rho grid) -> out/smoke,
 #                                 # its summary, the optimum per stage and figures in out/smoke/figures
-#   tools/reproduce.sh --paper    # Figs. 4-6 of Dong et al. (2016), the speed sweep and the bifurcation
-#                                 # diagrams: campaigns fig4, fig4_window, fig5, fig6, speed, bifurcation -> out/,
-#                                 # figures -> runs/dong2016/figures (the reproduction report, runs/dong2016/README.md)
+#   tools/reproduce.sh --paper    # Figs. 4-6 of Dong et al. (2016), the speed sweep, the bifurcation
+#                                 # diagrams and load sharing: campaigns fig4, fig4_window, fig5, fig6,
+#                                 # speed, bifurcation, tolerance -> out/, figures -> runs/dong2016/figures
+#                                 # (the reproduction report, runs/dong2016/README.md)
 #
 # CARGO_TARGET_DIR is honoured; the first build compiles the dependencies (10-15 min on 2 cores).
 set -euo pipefail
@@ -75,4 +76,11 @@ done
 # Load sharing over the clocking of lay shaft s23 (README.md, "Load sharing").
 "$bin" share runs/dong2016/calibrated.toml --clocking s23=-1e-3:1e-3:1e-4 --plot "$figs/share_clocking.png" \
   | tee "$figs/share_clocking.txt"
+# The tolerance campaign: 1,000 draws of clocking and seat errors (README.md, "Tolerance campaigns").
+"$bin" campaign run runs/dong2016/tolerance.toml --out out/tolerance
+for m in stage1_lsc_max stage1_lsc_static; do
+  "$bin" query quantiles out/tolerance --metric "$m" --q 0.05,0.5,0.95,0.99 --above 1.05
+done | tee "$figs/tolerance_quantiles.txt"
+"$bin" plot distribution out/tolerance --metric stage1_lsc_max --limit 1.05 --out "$figs/tolerance_lsc.png" \
+  --size 1200x600 --title "Largest stage-1 LSC over a mesh period, 1,000 assemblies (calibrated set, 4000 rpm)"
 echo "figures in $figs"

@@ -80,6 +80,29 @@ pub struct AxisInfo {
     pub values: Vec<AxisValue>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub continuation: Option<Continuation>,
+    /// A random axis: how its values were drawn (they are `values`, stored as drawn).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random: Option<RandomAxis>,
+}
+
+/// The distribution a random axis draws from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Distribution {
+    /// Gaussian with this mean and standard deviation (`std` > 0).
+    Normal { mean: f64, std: f64 },
+    /// Uniform on [from, to) (`from` < `to`).
+    Uniform { from: f64, to: f64 },
+}
+
+/// A random axis: `samples` draws from `distribution`, reproducible from `seed` (and the axis
+/// name, which picks the generator's stream: two axes with one seed draw independently).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomAxis {
+    pub distribution: Distribution,
+    pub samples: u32,
+    pub seed: u64,
 }
 
 /// Mesh ids and stages of the base scenario (query reads them; it compiles no model).

@@ -15,7 +15,7 @@ pub mod run_summary;
 pub mod section;
 pub mod table;
 
-pub use manifest::{Manifest, StatusCounts, read_manifest};
+pub use manifest::{Distribution, Manifest, RandomAxis, StatusCounts, read_manifest};
 pub use run_summary::{AxisValue, RunStatus, RunSummary, read_run_summary};
 pub use table::{
     Column, Signals, Table, Window, read_signals, read_table, trajectory_columns, trajectory_path,

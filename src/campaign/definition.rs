@@ -2,11 +2,11 @@
 //! ids. Checked as strictly as scenarios, before anything runs: keys against the base, names
 //! against the name rules and the summary's own columns, sizes against bounds.
 
-use crate::archive::AxisValue;
 use crate::archive::format::{Format, Precision};
 pub use crate::archive::manifest::{Combine, Continuation, Direction};
 use crate::archive::manifest::{MeshInfo, OutputSettings};
 use crate::archive::names::{BASE_FILE, CAMPAIGN_FILE, RUNS_DIR, run_dir_name};
+use crate::archive::{AxisValue, Distribution, RandomAxis};
 use crate::scenario::{self, Base, InputError, InputErrors, Override, SourceMap, ValidScenario};
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
@@ -69,6 +69,31 @@ struct AxisFile {
     #[serde(default)]
     spacing: Spacing,
     continuation: Option<Continuation>,
+    /// `"random"`: `samples` draws from `distribution`, with `seed`.
+    kind: Option<AxisKind>,
+    distribution: Option<DistributionName>,
+    mean: Option<f64>,
+    std: Option<f64>,
+    samples: Option<u32>,
+    seed: Option<u64>,
+}
+
+/// How an axis gets its values: given (`values`, or `from`/`to`/`steps`; the default) or drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum AxisKind {
+    Given,
+    Random,
+}
+
+/// A random axis's distribution by name; its parameters are the axis's other fields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum DistributionName {
+    /// `mean` and `std`.
+    Normal,
+    /// `from` and `to`.
+    Uniform,
 }
 
 /// Output settings of a campaign.
@@ -120,6 +145,16 @@ pub struct Axis {
     pub values: Vec<AxisValue>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub continuation: Option<Continuation>,
+    /// A random axis: how `values` were drawn. Random axes are drawn together: the campaign's
+    /// random axes share one sample count and their i-th values make one draw.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub random: Option<RandomAxis>,
+}
+
+impl Axis {
+    pub fn is_random(&self) -> bool {
+        self.random.is_some()
+    }
 }
 
 /// One run of the campaign.
@@ -467,9 +502,28 @@ fn check_header(file: &CampaignFile, map: &SourceMap, errors: &mut Vec<InputErro
 
 /// Refuse a grid whose run count overflows the bound, before anything is expanded.
 fn check_run_count(axes: &[Axis], combine: Combine, map: &SourceMap, errors: &mut Vec<InputError>) {
+    let random: Vec<&Axis> = axes.iter().filter(|a| a.is_random()).collect();
+    if random
+        .windows(2)
+        .any(|w| w[0].values.len() != w[1].values.len())
+    {
+        let lens: Vec<String> = random
+            .iter()
+            .map(|a| format!("{} has {}", a.name, a.values.len()))
+            .collect();
+        errors.push(map.error_at(
+            "axis",
+            format!(
+                "random axes are drawn together (draw i takes the i-th value of each) and need equal `samples`: {}",
+                lens.join(", ")
+            ),
+        ));
+    }
     let count = match combine {
         Combine::Grid => axes
             .iter()
+            .filter(|a| !a.is_random())
+            .chain(random.first().copied())
             .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64)),
         Combine::Zip => Some(axes.first().map_or(1, |a| a.values.len() as u64)),
     };
@@ -544,10 +598,16 @@ fn check_keys(
         }
     }
     for (i, axis) in axes.iter().enumerate() {
-        let sets: Vec<Override> = axis
-            .keys
+        // After the constants, as at run time: an axis may set an element of an array that
+        // [set] gives (`gears.g3.center_error_um.0` after `center_error_um = [0, 0]`).
+        let sets: Vec<Override> = constant
             .iter()
-            .map(|k| Override::new(k, axis.values[0].to_toml_edit()))
+            .cloned()
+            .chain(
+                axis.keys
+                    .iter()
+                    .map(|k| Override::new(k, axis.values[0].to_toml_edit())),
+            )
             .collect();
         if let Err(e) = base.check_structure(&sets) {
             let first = &e.0[0];
@@ -617,7 +677,14 @@ fn build_axes(
             errors.push(map.error_at(&at("name"), format!("axis name `{}` is used twice", a.name)));
         }
         match axis_values(a) {
-            Ok(values) if a.continuation.is_some() && !ascending(&values) => {
+            Ok((_, Some(_))) if a.continuation.is_some() => errors.push(map.error_at(
+                &at("continuation"),
+                format!(
+                    "random axis `{}` cannot be a continuation axis (its values are in no order)",
+                    a.name
+                ),
+            )),
+            Ok((values, _)) if a.continuation.is_some() && !ascending(&values) => {
                 errors.push(map.error_at(
                     &format!("axis.{i}.values"),
                     format!(
@@ -626,11 +693,12 @@ fn build_axes(
                     ),
                 ))
             }
-            Ok(values) => axes.push(Axis {
+            Ok((values, random)) => axes.push(Axis {
                 name: a.name.clone(),
                 keys: a.keys.clone(),
                 values,
                 continuation: a.continuation,
+                random,
             }),
             Err((field, m)) => errors.push(map.error_at(
                 &if field.is_empty() {
@@ -658,8 +726,113 @@ fn ascending(values: &[AxisValue]) -> bool {
     numbers.is_some_and(|n| n.windows(2).all(|w| w[1] > w[0]))
 }
 
-/// The values of one axis: a list, or `steps` values from `from` to `to`.
-fn axis_values(a: &AxisFile) -> Result<Vec<AxisValue>, (&'static str, String)> {
+type AxisValues = (Vec<AxisValue>, Option<RandomAxis>);
+
+/// The values of one axis: a list, `steps` values from `from` to `to`, or random draws.
+fn axis_values(a: &AxisFile) -> Result<AxisValues, (&'static str, String)> {
+    if a.kind == Some(AxisKind::Random) {
+        return random_values(a);
+    }
+    if let Some(field) = random_field(a) {
+        return Err((
+            field,
+            format!(
+                "`{field}` belongs to a random axis; give axis `{}` `kind = \"random\"`",
+                a.name
+            ),
+        ));
+    }
+    given_values(a).map(|v| (v, None))
+}
+
+/// The first field of a random axis that a given axis has.
+fn random_field(a: &AxisFile) -> Option<&'static str> {
+    [
+        ("distribution", a.distribution.is_some()),
+        ("mean", a.mean.is_some()),
+        ("std", a.std.is_some()),
+        ("samples", a.samples.is_some()),
+        ("seed", a.seed.is_some()),
+    ]
+    .into_iter()
+    .find_map(|(f, present)| present.then_some(f))
+}
+
+/// A random axis: its distribution from `distribution` and its parameters, then the draws.
+fn random_values(a: &AxisFile) -> Result<AxisValues, (&'static str, String)> {
+    let name = &a.name;
+    if a.values.is_some() || a.steps.is_some() {
+        let f = if a.values.is_some() {
+            "values"
+        } else {
+            "steps"
+        };
+        return Err((
+            f,
+            format!("random axis `{name}` draws its values: remove `{f}`"),
+        ));
+    }
+    let need = |v: Option<f64>, f: &'static str, d: &str| {
+        v.ok_or((f, format!("a {d} random axis needs `{f}`")))
+    };
+    let distribution = match a.distribution {
+        None => {
+            return Err((
+                "distribution",
+                format!(
+                    "random axis `{name}` needs `distribution = \"normal\"` (with `mean`, `std`) or `\"uniform\"` (with `from`, `to`)"
+                ),
+            ));
+        }
+        Some(DistributionName::Normal) => {
+            if a.from.is_some() || a.to.is_some() {
+                return Err((
+                    "from",
+                    "a normal random axis takes `mean` and `std`, not `from` and `to`".into(),
+                ));
+            }
+            Distribution::Normal {
+                mean: need(a.mean, "mean", "normal")?,
+                std: need(a.std, "std", "normal")?,
+            }
+        }
+        Some(DistributionName::Uniform) => {
+            if a.mean.is_some() || a.std.is_some() {
+                return Err((
+                    "mean",
+                    "a uniform random axis takes `from` and `to`, not `mean` and `std`".into(),
+                ));
+            }
+            Distribution::Uniform {
+                from: need(a.from, "from", "uniform")?,
+                to: need(a.to, "to", "uniform")?,
+            }
+        }
+    };
+    let samples = match a.samples {
+        Some(n) if (1..=MAX_AXIS_VALUES).contains(&n) => n,
+        _ => {
+            return Err((
+                "samples",
+                format!("random axis `{name}` needs `samples` from 1 to {MAX_AXIS_VALUES}"),
+            ));
+        }
+    };
+    let seed = a.seed.ok_or(("seed", format!("random axis `{name}` needs a `seed` (an integer >= 0): the same seed draws the same values")))?;
+    let spec = RandomAxis {
+        distribution,
+        samples,
+        seed,
+    };
+    let values = super::random::draw(name, &spec).map_err(|e| ("distribution", e.to_string()))?;
+    Ok((
+        values.into_iter().map(AxisValue::Float).collect(),
+        Some(spec),
+    ))
+}
+
+/// A given axis's values: a list, or `steps` values from `from` to `to`.
+fn given_values(a: &AxisFile) -> Result<Vec<AxisValue>, (&'static str, String)> {
     match (&a.values, a.from, a.to, a.steps) {
         (Some(v), None, None, None) => {
             let typed: Option<Vec<AxisValue>> = v.iter().map(AxisValue::from_toml).collect();
@@ -755,14 +928,21 @@ pub fn expand(axes: &[Axis], combine: Combine) -> Vec<RunPoint> {
             (0..n).map(|i| vec![i; axes.len()]).collect()
         }
         Combine::Grid => {
+            // The random axes are one dimension, at the place of the first: draw i of each.
+            let random: Vec<usize> = (0..axes.len()).filter(|&k| axes[k].is_random()).collect();
             let mut combos = vec![vec![0usize; axes.len()]];
             for &k in &order {
+                let tied: &[usize] = match random.first() {
+                    Some(&first) if k == first => &random,
+                    Some(_) if axes[k].is_random() => continue,
+                    _ => std::slice::from_ref(&k),
+                };
                 combos = combos
                     .into_iter()
                     .flat_map(|c| {
                         (0..axes[k].values.len()).map(move |i| {
                             let mut c = c.clone();
-                            c[k] = i;
+                            tied.iter().for_each(|&t| c[t] = i);
                             c
                         })
                     })
@@ -845,6 +1025,7 @@ mod tests {
             keys: vec![],
             values: (0..n as i64).map(AxisValue::Int).collect(),
             continuation,
+            random: None,
         }
     }
 
@@ -855,6 +1036,34 @@ mod tests {
         assert_eq!(p[4].values, vec![AxisValue::Int(1), AxisValue::Int(1)]);
         assert_eq!(p[5].id, "r00005");
         assert!(p.iter().all(|x| x.chain.is_none()));
+    }
+
+    #[test]
+    fn random_axes_are_one_dimension_of_the_grid() {
+        let random = |name: &str, n: usize| Axis {
+            random: Some(RandomAxis {
+                distribution: Distribution::Uniform { from: 0.0, to: 1.0 },
+                samples: n as u32,
+                seed: 1,
+            }),
+            ..axis(name, n, None)
+        };
+        // fixed a (2) x draws (3 of r1 and r2 together) x fixed b (2): 12 runs, not 36.
+        let axes = [
+            axis("a", 2, None),
+            random("r1", 3),
+            axis("b", 2, None),
+            random("r2", 3),
+        ];
+        let p = expand(&axes, Combine::Grid);
+        assert_eq!(p.len(), 12);
+        for x in &p {
+            assert_eq!(x.values[1], x.values[3], "draw i of every random axis");
+        }
+        // The draws vary slower than b (they sit where the first random axis is).
+        let draw = |i: usize| p[i].values[1].clone();
+        assert_eq!(draw(0), draw(1));
+        assert_ne!(draw(1), draw(2));
     }
 
     #[test]

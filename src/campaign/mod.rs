@@ -16,6 +16,7 @@
 
 mod definition;
 pub mod overview;
+pub mod random;
 mod runner;
 pub mod shard;
 pub mod slurm;

@@ -409,6 +409,7 @@ fn new_manifest(c: &Campaign) -> Manifest {
                 keys: a.keys.clone(),
                 values: a.values.clone(),
                 continuation: a.continuation,
+                random: a.random,
             })
             .collect(),
         meshes: c.meshes.clone(),

@@ -240,7 +240,7 @@ pub(super) fn run_loaded(
     }
     if shard != Shard::ALL {
         outln!(
-            "{} shard {shard}: {} ok, {} failed, {} missing; {} run now in {:.1} s (merge with `geardyn campaign merge {}`)",
+            "{} shard {shard}: {} ok, {} failed, {} missing; this call ran {} in {:.1} s (merge with `geardyn campaign merge {}`)",
             c.name,
             r.counts.ok,
             r.counts.failed,
@@ -256,7 +256,7 @@ pub(super) fn run_loaded(
         });
     }
     outln!(
-        "{}: {} runs ({} ok, {} failed, {} missing); {} run now in {:.1} s",
+        "{}: {} runs ({} ok, {} failed, {} missing); this call ran {} in {:.1} s",
         c.name,
         c.points.len(),
         r.counts.ok,

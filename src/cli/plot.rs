@@ -24,6 +24,23 @@ pub enum Command {
     /// Bifurcation diagram: the Poincaré section points of every run over one axis (one point
     /// per period of a periodic run, n of a period-n one, a cloud where it is not periodic).
     Bifurcation(BifurcationArgs),
+    /// Histogram of a metric over a campaign's random draws, one outline per point of the
+    /// fixed axes, with a limit and the fraction above it.
+    Distribution(DistributionArgs),
+}
+
+#[derive(clap::Args)]
+pub struct DistributionArgs {
+    /// Campaign directory (a campaign with random axes).
+    campaign: PathBuf,
+    /// A numeric summary column (`m1_lsc_max`), or a stage's worst branch (`stage1_lsc_max`).
+    #[arg(long)]
+    metric: String,
+    /// Mark this value and give each group's fraction above it.
+    #[arg(long)]
+    limit: Option<f64>,
+    #[command(flatten)]
+    common: Common,
 }
 
 #[derive(clap::Args)]
@@ -157,6 +174,7 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
         Command::Spectrum(a) => spectrum(a)?,
         Command::Sweep(a) => sweep(a)?,
         Command::Bifurcation(a) => bifurcation(a)?,
+        Command::Distribution(a) => distribution(a)?,
     };
     outln!("wrote {}", out.display())?;
     Ok(ExitCode::SUCCESS)
@@ -320,6 +338,28 @@ fn rows_at(
         labels.push(format!("{} = {pick}", ax.name));
     }
     Ok((rows, labels))
+}
+
+fn distribution(a: DistributionArgs) -> anyhow::Result<PathBuf> {
+    let (manifest, groups) = geardyn::query::quantiles::groups(&a.campaign, &a.metric)?;
+    let runs: usize = groups.iter().map(|g| g.values.len()).sum();
+    let title = a.common.title.clone().unwrap_or_else(|| {
+        format!(
+            "{} over {runs} random draws ({})",
+            a.metric, manifest.campaign
+        )
+    });
+    let plot = geardyn::plot::distribution::DistributionPlot {
+        title,
+        metric: a.metric,
+        groups: groups
+            .iter()
+            .map(|g| (g.label(), g.values.clone()))
+            .collect(),
+        limit: a.limit,
+    };
+    render(&a.common.out, a.common.size, &plot)?;
+    Ok(a.common.out)
 }
 
 fn spectrum(a: SpectrumArgs) -> anyhow::Result<PathBuf> {

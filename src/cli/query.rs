@@ -14,6 +14,29 @@ pub enum Command {
     /// Where the response is periodic, subharmonic or not periodic over one axis: bands of
     /// consecutive runs of one class, per continuation direction.
     Responses(ResponsesArgs),
+    /// The distribution of a metric over the random axes, per point of the fixed axes:
+    /// quantiles, and with --above the probability of exceeding a limit.
+    Quantiles(QuantilesArgs),
+}
+
+#[derive(clap::Args)]
+pub struct QuantilesArgs {
+    /// Campaign directory (a campaign with random axes).
+    campaign: PathBuf,
+    /// A numeric summary column (`m1_lsc_max`), or a stage's worst branch (`stage1_lsc_max`).
+    #[arg(long)]
+    metric: String,
+    /// Quantiles to list, in (0, 1).
+    #[arg(long, num_args = 1.., value_delimiter = ',', default_values_t = [0.05, 0.5, 0.95])]
+    q: Vec<f64>,
+    /// Also report the fraction of runs above this value, with its 95 % interval.
+    #[arg(long)]
+    above: Option<f64>,
+    #[arg(long, value_enum, default_value_t = FormatArg::Table)]
+    format: FormatArg,
+    /// Write to this file instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -161,6 +184,15 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
             let x = geardyn::query::bifurcation::one_axis(&manifest, dir, a.x.as_deref())?;
             let table = geardyn::query::bifurcation::response_bands(&summary, &axes, &x)?;
             emit(&table, a.format.into(), a.out.as_deref(), &[])?;
+        }
+        Command::Quantiles(a) => {
+            let opts = geardyn::query::quantiles::Options {
+                metric: a.metric,
+                quantiles: a.q,
+                above: a.above,
+            };
+            let (table, notes) = geardyn::query::quantiles::quantiles(&a.campaign, &opts)?;
+            emit(&table, a.format.into(), a.out.as_deref(), &notes)?;
         }
         Command::Spectrum(a) => {
             let opts = a.input.options(a.harmonics, a.peaks);

@@ -31,6 +31,50 @@ pub const PERIOD: &str = "period";
 const BEST_PREFIX: &str = "best_";
 const STAGE_PREFIX: &str = "stage";
 
+/// A column of a distribution query (`geardyn query quantiles`): a statistic of one metric
+/// over the runs of a group (the random draws at one point of the fixed axes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DistributionColumn {
+    /// Runs of the group that failed or have no value of the metric.
+    Failed,
+    /// Runs whose response is not periodic (their extremes are samples, not exact values).
+    NotPeriodic,
+    Mean,
+    Std,
+    Min,
+    Max,
+    /// The nearest-rank quantile q = permille / 1000: `p5`, `p50`, `p97_5`.
+    Quantile {
+        permille: u32,
+    },
+    /// Runs whose value exceeds the limit, and that fraction with its 95 % Wilson interval.
+    Exceeding,
+    PAbove,
+    PAboveLow,
+    PAboveHigh,
+}
+
+impl DistributionColumn {
+    pub fn name(self) -> String {
+        match self {
+            DistributionColumn::Failed => "failed".into(),
+            DistributionColumn::NotPeriodic => "not_periodic".into(),
+            DistributionColumn::Mean => "mean".into(),
+            DistributionColumn::Std => "std".into(),
+            DistributionColumn::Min => "min".into(),
+            DistributionColumn::Max => "max".into(),
+            DistributionColumn::Quantile { permille } => match permille % 10 {
+                0 => format!("p{}", permille / 10),
+                tenth => format!("p{}_{tenth}", permille / 10),
+            },
+            DistributionColumn::Exceeding => "exceeding".into(),
+            DistributionColumn::PAbove => "p_above".into(),
+            DistributionColumn::PAboveLow => "p_above_lo95".into(),
+            DistributionColumn::PAboveHigh => "p_above_hi95".into(),
+        }
+    }
+}
+
 /// The name an enum value has on disk: its serde name (`"potential_energy"`, `"up"`), so a
 /// message, a column value and a file all spell it the same way. A value that serialises to
 /// something other than a string (never an enum of unit variants) gives its Debug text.
@@ -147,6 +191,20 @@ impl LscStat {
         Column::MeshLsc {
             mesh: mesh.to_string(),
             stat: self,
+        }
+    }
+
+    /// Its column of a stage: `stage<N>_lsc_<stat>`, the worst branch's.
+    pub fn stage_column(self, stage: u32) -> Column {
+        Column::StageLsc { stage, stat: self }
+    }
+
+    /// How a stage's branch coefficients fold into the stage's: the worst branch, which is the
+    /// most loaded one except for `min`, the least loaded one's.
+    pub fn stage_fold(self) -> Fold {
+        match self {
+            LscStat::Static | LscStat::Mean | LscStat::Max => Fold::Max,
+            LscStat::Min => Fold::Min,
         }
     }
 }
@@ -304,6 +362,12 @@ pub enum Column {
         mesh: String,
         stat: LscStat,
     },
+    /// `stage<N>_lsc_<stat>`: its branches' folded by [`LscStat::stage_fold`] (queries derive
+    /// it from the mesh columns; the summary does not store it).
+    StageLsc {
+        stage: u32,
+        stat: LscStat,
+    },
     Run(RunMetric),
     /// `best_<column>`: the smallest value of a group of runs.
     Best(Box<Column>),
@@ -353,6 +417,9 @@ impl Column {
             }
             Column::MeshPeak { mesh, stat } => owned(mesh, &peak_stat_name(*stat)),
             Column::MeshLsc { mesh, stat } => owned(mesh, &lsc_stat_name(*stat)),
+            Column::StageLsc { stage, stat } => {
+                owned(&format!("{STAGE_PREFIX}{stage}"), &lsc_stat_name(*stat))
+            }
             Column::StagePeak { stage, stat } => {
                 owned(&format!("{STAGE_PREFIX}{stage}"), &peak_stat_name(*stat))
             }
@@ -401,6 +468,9 @@ impl Column {
         if let Some(stat) = peak_stat_of(what) {
             return Some(Column::StagePeak { stage, stat });
         }
+        if let Some(stat) = LscStat::ALL.into_iter().find(|s| lsc_stat_name(*s) == what) {
+            return Some(stat.stage_column(stage));
+        }
         let metric = MeshMetric::from_name(what).filter(|m| m.stage_fold().is_some())?;
         Some(Column::Stage { stage, metric })
     }
@@ -415,7 +485,10 @@ impl Column {
                 metric,
             }),
             Column::Best(c) => c.with_metric(metric).map(|c| Column::Best(Box::new(c))),
-            Column::MeshPeak { .. } | Column::StagePeak { .. } | Column::MeshLsc { .. } => None,
+            Column::MeshPeak { .. }
+            | Column::StagePeak { .. }
+            | Column::MeshLsc { .. }
+            | Column::StageLsc { .. } => None,
             Column::RunId
             | Column::Status
             | Column::Error
@@ -450,6 +523,7 @@ pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
                 .map(|metric| Column::Stage { stage, metric }),
         );
         columns.extend(PeakStat::ALL.map(|stat| stat.stage_column(stage)));
+        columns.extend(LscStat::ALL.map(|stat| stat.stage_column(stage)));
     }
     columns.extend(RunMetric::ALL.map(Column::Run));
     // The section tables' own columns.
@@ -594,6 +668,8 @@ mod tests {
             all.extend(MeshMetric::ALL.map(|metric| Column::mesh(m, metric)));
             all.extend(LscStat::ALL.map(|stat| stat.mesh_column(m)));
         }
+        all.extend(LscStat::ALL.map(|stat| stat.stage_column(3)));
+        assert_eq!(LscStat::Max.stage_column(1).name(), "stage1_lsc_max");
         assert_eq!(
             LscStat::Mean.mesh_column("m1_ring").name(),
             "m1_ring_lsc_mean"

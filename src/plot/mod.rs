@@ -5,6 +5,7 @@
 
 pub mod bifurcation;
 pub mod contour;
+pub mod distribution;
 pub mod series;
 pub mod share;
 pub mod spectrum;

@@ -244,6 +244,20 @@ pub fn write_campaign(dir: &Path, name: &str, text: &str) -> PathBuf {
     file
 }
 
+/// `geardyn campaign run FILE --out OUT --quiet EXTRA...`.
+pub fn campaign_run(file: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "campaign",
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend(extra);
+    geardyn(&args)
+}
+
 /// summary.parquet of a campaign directory.
 pub fn summary_rows(dir: &Path) -> geardyn::archive::Table {
     geardyn::archive::read_table(&dir.join("summary.parquet")).unwrap()

@@ -122,6 +122,33 @@ enum PathError {
     },
     #[error("cannot create `{0}`")]
     CannotCreate(String),
+    #[error("`{path}` is an array of {len}: `{index}` is no index of it (0 to {})", len.saturating_sub(1))]
+    BadIndex {
+        path: String,
+        index: String,
+        len: usize,
+    },
+}
+
+/// Set element `index` (a decimal position) of an array value: `center_error_um.0=20`.
+fn set_element(
+    array: &mut toml_edit::Array,
+    index: &str,
+    value: &toml_edit::Value,
+    prefix: &[String],
+) -> Result<(), PathError> {
+    let len = array.len();
+    let bad = || PathError::BadIndex {
+        path: prefix.join("."),
+        index: index.to_string(),
+        len,
+    };
+    let i: usize = index.parse().map_err(|_| bad())?;
+    let slot = array.get_mut(i).ok_or_else(bad)?;
+    let mut new = value.clone();
+    *new.decor_mut() = slot.decor().clone();
+    *slot = new;
+    Ok(())
 }
 
 /// Set `value` at `path` below `item`; returns how many leaves were set.
@@ -152,6 +179,12 @@ fn set_path(
         if rest.is_empty() {
             set_leaf(table, &key, value);
             touched.push(prefix.join("."));
+            count += 1;
+        } else if let [index] = rest
+            && let Some(array) = table.get_mut(&key).and_then(|i| i.as_array_mut())
+        {
+            set_element(array, index, value, prefix)?;
+            touched.push(format!("{}.{index}", prefix.join(".")));
             count += 1;
         } else {
             if table.get(&key).is_none() {
@@ -219,6 +252,27 @@ mod tests {
                 .message
                 .contains("is a value")
         );
+    }
+
+    #[test]
+    fn array_elements_by_index() {
+        let mut d: toml_edit::DocumentMut = "[gears.g1]\ncenter_error_um = [0.0, 0.0]\n"
+            .parse()
+            .unwrap();
+        let o: Override = "gears.g1.center_error_um.1=20.5".parse().unwrap();
+        let touched = apply_overrides(&mut d, &[o]).unwrap();
+        assert_eq!(touched, ["gears.g1.center_error_um.1"]);
+        assert!(
+            d.to_string().contains("center_error_um = [0.0, 20.5]"),
+            "{d}"
+        );
+        for bad in [
+            "gears.g1.center_error_um.2=1",
+            "gears.g1.center_error_um.x=1",
+        ] {
+            let e = apply_overrides(&mut d, &[bad.parse().unwrap()]).unwrap_err();
+            assert!(e.message.contains("is an array of 2"), "{e}");
+        }
     }
 
     #[test]
