@@ -22,3 +22,4 @@ mod shard;
 mod stability;
 mod sweep;
 mod tolerance;
+mod tooth_errors;

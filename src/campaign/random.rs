@@ -1,61 +1,23 @@
 //! The values of a random campaign axis: `samples` draws from its distribution, the same on
-//! every machine and at every resume. The generator is ChaCha8 (its output is specified, so
-//! rand_chacha promises the same stream everywhere), seeded with the axis's `seed` and put on a
-//! stream chosen by the axis name, so that two axes given one seed still draw independently.
+//! every machine and at every resume ([`geardyn_core::random`]: ChaCha8 seeded with the axis's
+//! `seed`, on a stream chosen by the axis name, so two axes given one seed draw independently).
 //! The drawn values are stored in the manifest and fingerprinted: a later build that drew
 //! otherwise would refuse to resume the archive rather than mix runs.
 
 use crate::archive::{Distribution, RandomAxis};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::Distribution as _;
-use sha2::{Digest, Sha256};
+pub use geardyn_core::random::DrawError;
 
-/// Why a distribution cannot be drawn from.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-pub enum DrawError {
-    #[error("normal: mean and std must be finite and std > 0 (got mean {mean}, std {std})")]
-    Normal { mean: f64, std: f64 },
-    #[error("uniform: from and to must be finite with from < to (got {from} and {to})")]
-    Uniform { from: f64, to: f64 },
-}
-
-/// Check a distribution's parameters (what `draw` needs).
-pub fn check(d: &Distribution) -> Result<(), DrawError> {
-    match *d {
-        Distribution::Normal { mean, std } => (mean.is_finite() && std.is_finite() && std > 0.0)
-            .then_some(())
-            .ok_or(DrawError::Normal { mean, std }),
-        Distribution::Uniform { from, to } => (from.is_finite() && to.is_finite() && from < to)
-            .then_some(())
-            .ok_or(DrawError::Uniform { from, to }),
-    }
-}
-
-/// The axis's values, in draw order.
+/// The axis's values, in draw order (the stream is the axis name's).
 pub fn draw(axis_name: &str, spec: &RandomAxis) -> Result<Vec<f64>, DrawError> {
-    check(&spec.distribution)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
-    rng.set_stream(stream_of(axis_name));
     let n = spec.samples as usize;
-    Ok(match spec.distribution {
+    match spec.distribution {
         Distribution::Normal { mean, std } => {
-            let d =
-                rand_distr::Normal::new(mean, std).map_err(|_| DrawError::Normal { mean, std })?;
-            (0..n).map(|_| d.sample(&mut rng)).collect()
+            geardyn_core::random::normal(axis_name, spec.seed, mean, std, n)
         }
         Distribution::Uniform { from, to } => {
-            let d =
-                rand_distr::Uniform::new(from, to).map_err(|_| DrawError::Uniform { from, to })?;
-            (0..n).map(|_| d.sample(&mut rng)).collect()
+            geardyn_core::random::uniform(axis_name, spec.seed, from, to, n)
         }
-    })
-}
-
-/// The generator's stream for an axis: the first 8 bytes of the SHA-256 of its name.
-fn stream_of(axis_name: &str) -> u64 {
-    let h = Sha256::digest(axis_name.as_bytes());
-    u64::from_le_bytes(h[..8].try_into().unwrap_or([0; 8]))
+    }
 }
 
 #[cfg(test)]

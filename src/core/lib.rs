@@ -15,6 +15,7 @@ pub mod load_sharing;
 pub mod metrics;
 pub mod model;
 pub mod names;
+pub mod random;
 pub mod response;
 pub mod rows;
 pub mod sample;

@@ -59,9 +59,7 @@ pub fn compile(valid: ValidScenario) -> Compiled {
     }
     let norm = rigid_mode.iter().map(|r| r * r).sum::<f64>().sqrt();
     rigid_mode.iter_mut().for_each(|r| *r /= norm);
-    // Gears with run-out excite once per revolution; the others only through their meshes.
-    let rotating = gears.iter().enumerate().filter(|(_, g)| g.runout_m > 0.0);
-    let excitation_period_cycles = topo.common_period_cycles(rotating.map(|(k, _)| k));
+    let excitation_period_cycles = topo.common_period_cycles(rotating_gears(&gears, &meshes));
     let reference_period_s = meshes[topo.reference_mesh].common.period_s;
     let model = Model {
         gears,
@@ -94,6 +92,22 @@ pub fn compile(valid: ValidScenario) -> Compiled {
         ..model
     };
     Compiled { model, provenance }
+}
+
+/// Gears with run-out or pitch errors: they excite once per revolution; the others only
+/// through their meshes.
+fn rotating_gears<'a>(
+    gears: &'a [GearInfo],
+    meshes: &'a [MeshModel],
+) -> impl Iterator<Item = usize> + 'a {
+    (0..gears.len()).filter(move |&g| {
+        let pitch = meshes.iter().any(|m| {
+            let p = &m.common.pitch;
+            (m.common.driver == g && !p.teeth_m[0].is_empty())
+                || (m.common.driven == g && !p.teeth_m[1].is_empty())
+        });
+        gears[g].runout_m > 0.0 || pitch
+    })
 }
 
 /// The scenario's steps per mesh period, or as many more as RK4 needs to keep omega h on the
@@ -268,6 +282,7 @@ fn mesh_models(
 ) -> Vec<MeshModel> {
     let static_force = topo.static_forces_n(sc.operating.input_torque_Nm);
     let clocking = clocking_rad(sc);
+    let pitch = super::tooth_errors::cumulative_pitch_m(sc);
     sc.meshes
         .iter()
         .zip(&derived.meshes)
@@ -307,12 +322,17 @@ fn mesh_models(
                 },
                 contact_ratio: eps,
                 damping_ns_m: m.damping_Ns_m,
-                half_backlash_m: m.half_backlash_m,
+                // Validated: thickness errors leave some backlash.
+                half_backlash_m: match super::tooth_errors::backlash_closing_m(sc, (i, j)) {
+                    0.0 => m.half_backlash_m,
+                    closing => m.half_backlash_m - closing,
+                },
                 te_amplitude_m: m.te_amplitude_m,
                 te_phase_rad: m.te_phase_rad,
                 static_force_n: static_force[s],
                 runout: [runout_term(i, 1.0), runout_term(j, -1.0)],
                 assembly_offset_m,
+                pitch: super::tooth_errors::mesh_pitch(&pitch, gears, &topo.mesh_gears, s),
                 breakpoints: law.breakpoints(eps),
             };
             MeshModel { common, law }

@@ -23,6 +23,33 @@ pub struct RunoutTerm {
     pub phase_rad: f64,
 }
 
+/// The pitch deviations one mesh sees: per gear (driver, driven), the cumulative deviation of
+/// each tooth along the line of action, signed for this mesh (+ driver, - driven, as eq. 2's
+/// theta terms) [m], and the tooth in contact in mesh cycle 0. Empty: no pitch errors.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PitchSteps {
+    pub teeth_m: [Vec<f64>; 2],
+    pub first_tooth: [usize; 2],
+}
+
+impl PitchSteps {
+    pub fn is_empty(&self) -> bool {
+        self.teeth_m.iter().all(Vec::is_empty)
+    }
+
+    /// The deflection offset in mesh cycle `n` (counted from t = 0, the cycle of tt = 0): the
+    /// teeth of both gears in contact then. Constant over a cycle, so it steps at tt = 0, a
+    /// breakpoint of every law.
+    pub fn at_cycle(&self, n: i64) -> f64 {
+        self.teeth_m
+            .iter()
+            .zip(self.first_tooth)
+            .filter(|(v, _)| !v.is_empty())
+            .map(|(v, first)| v[(n + first as i64).rem_euclid(v.len() as i64) as usize])
+            .sum()
+    }
+}
+
 /// One harmonic term of a mesh's excitation: e = a sin(theta) + b cos(theta), theta = w t +
 /// phase, and its rate w (a cos(theta) - b sin(theta)).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,6 +110,8 @@ pub struct MeshCommon {
     pub runout: [RunoutTerm; 2],
     /// A constant part of lambda from assembly errors (a gear clocked off on its shaft) [m].
     pub assembly_offset_m: f64,
+    /// Pitch errors: a part of lambda that steps from tooth to tooth.
+    pub pitch: PitchSteps,
     /// Breakpoints of k and g within one period, as fractions tt in [0, 1), ascending.
     pub breakpoints: Vec<f64>,
 }
@@ -116,6 +145,8 @@ pub struct Segment {
     pub t0_s: f64,
     /// Tooth pairs in the zone.
     pub n_zone: u8,
+    /// The pitch errors' part of lambda over the sub-step [m] (0 without them).
+    pub pitch_m: f64,
     /// The pairs of a pair-table mesh (empty for the rectangular wave).
     pub pairs: PairSet,
 }
@@ -149,6 +180,15 @@ impl MeshCommon {
     pub fn cycle_position(&self, t: f64) -> f64 {
         let x = t / self.period_s + self.phase;
         x - x.floor()
+    }
+
+    /// The pitch errors' part of lambda at t (inside a sub-step): that of the cycle t is in.
+    pub fn pitch_at(&self, t: f64) -> f64 {
+        if self.pitch.is_empty() {
+            return 0.0;
+        }
+        self.pitch
+            .at_cycle((t / self.period_s + self.phase).floor() as i64)
     }
 
     /// Excitation part of lambda and its rate: run-out projections minus the transmission error.
@@ -283,14 +323,18 @@ impl MeshModel {
     /// The segment containing time `t` (a time strictly inside a sub-step, never a breakpoint).
     pub fn segment_at(&self, t: f64) -> Segment {
         let tt = self.common.cycle_position(t);
-        self.law.segment_at(&self.common, tt, t)
+        let mut seg = self.law.segment_at(&self.common, tt, t);
+        seg.pitch_m = self.common.pitch_at(t);
+        seg
     }
 
     /// eq. (2) and the force law: the mesh state for displacements q, velocities v.
     #[inline(always)]
     pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
         let (lambda, lambda_dot) = self.common.deflection(exc, q, v);
-        self.law.state(&self.common, seg, t, lambda, lambda_dot)
+        // The pitch steps move both flanks of the tooth in contact: they add to lambda.
+        self.law
+            .state(&self.common, seg, t, lambda + seg.pitch_m, lambda_dot)
     }
 
     /// The force on every tooth pair of the mesh in state `st` at t, by column

@@ -7,10 +7,11 @@ mod assemble;
 pub mod law;
 pub mod mesh;
 pub mod modes;
+mod tooth_errors;
 
 pub use assemble::{Compiled, compile};
 pub use law::ForceLaw;
-pub use mesh::{MeshCommon, MeshModel, MeshState, Segment};
+pub use mesh::{MeshCommon, MeshModel, MeshState, PitchSteps, Segment};
 
 use crate::gear::geometry::MAX_PAIRS;
 use crate::scenario::SolverSettings;
@@ -346,13 +347,17 @@ impl Model {
         active: &[bool],
     ) -> (f64, f64) {
         match (&m.law, load) {
-            (ForceLaw::PerPair(l), _) => l.static_terms(&m.common, seg, load.time_s(), exc, active),
+            (ForceLaw::PerPair(l), _) => {
+                let exc = (exc.0 + seg.pitch_m, exc.1);
+                l.static_terms(&m.common, seg, load.time_s(), exc, active)
+            }
             (ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_), StaticLoad::At { t_s }) => {
                 // The law's spring and gap at t, read in drive-side contact (lambda past b + g).
                 let c = &m.common;
                 let probe = c.half_backlash_m + seg.gap_m(t_s) + 1.0;
                 let st = m.law.state(c, seg, t_s, probe, 0.0);
-                (st.k_n_m, st.k_n_m * (c.half_backlash_m + st.g_m - exc.0))
+                let exc_m = exc.0 + seg.pitch_m;
+                (st.k_n_m, st.k_n_m * (c.half_backlash_m + st.g_m - exc_m))
             }
             // The assembly offset is the excitation's constant part: it shifts the static
             // deflection (the zero-mean terms do not enter the mean-stiffness solve).

@@ -153,6 +153,16 @@ pub struct Gear {
     /// of action (eq. 2's (e_i - e_j) . n_s, held constant). Gears on one shaft move together.
     #[serde(default, skip_serializing_if = "is_zero_pair")]
     pub center_error_um: [f64; 2],
+    /// Tooth thickness error along the line of action (what a base-tangent span measurement
+    /// reads), positive for thicker teeth [um]: each of its meshes' half backlash closes by
+    /// half of it, on both flanks.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tooth_thickness_error_um: f64,
+    /// Single pitch deviations of the teeth, along the line of action: measured per tooth, or
+    /// drawn. Each mesh of the gear sees the cumulative deviation of the tooth in contact, a
+    /// step per tooth that repeats every revolution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pitch_errors: Option<PitchErrors>,
     pub support: Support,
     /// Tooth geometry (CONTACT.md section 6); defaults: 20 deg, x = 0, ha* = 1, hf* = 1.25.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -234,6 +244,18 @@ pub struct Shaft {
     /// in phase and in deflection (the loop winds up: load sharing, MODEL.md section 2).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub clocking_error_rad: f64,
+}
+
+/// A gear's single pitch deviations f_p (along the line of action: ISO 1328's f_pt on the
+/// reference circle times cos alpha_t), tooth 0 first, in the gear's running sense.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PitchErrors {
+    /// Measured: one deviation per tooth [um] (as many as the gear has teeth).
+    Values { um: Vec<f64> },
+    /// Drawn: independent normal deviations of standard deviation `std_um`, reproducible from
+    /// `seed` (on the gear id's stream, so two gears given one seed differ).
+    Normal { std_um: f64, seed: u64 },
 }
 
 fn is_zero(x: &f64) -> bool {

@@ -3,7 +3,7 @@
 
 use super::check::{Checker, PLAUSIBLE};
 use super::derive::{Derived, DerivedGear};
-use super::{InputErrors, Scenario, SourceMap};
+use super::{InputErrors, PitchErrors, Scenario, SourceMap};
 use crate::topology::{self, Edge, GearNode, Graph, Topology};
 
 /// A given output torque must balance the input to this relative tolerance: 1e-6 admits a value
@@ -26,6 +26,7 @@ pub fn validate(
     check_gears(&mut c, sc);
     check_shafts(&mut c, sc);
     check_meshes(&mut c, sc);
+    check_tooth_errors(&mut c, sc);
     check_solver(&mut c, sc);
     let gears = super::derive::gears(&mut c, sc);
     if !c.is_clean() {
@@ -267,6 +268,70 @@ fn check_clocking(c: &mut Checker, sc: &Scenario, id: &str, s: &crate::scenario:
                 s.gears[1], gear.teeth
             ),
         );
+    }
+}
+
+/// Tooth thickness and pitch errors: plausible sizes, one pitch value per tooth, and no
+/// thickness that closes a mesh's backlash (its teeth would interfere at rest).
+fn check_tooth_errors(c: &mut Checker, sc: &Scenario) {
+    let p = PLAUSIBLE;
+    let (lo, hi) = p.small_length_m;
+    for (id, g) in &sc.gears {
+        let at = |f: &str| format!("gears.{id}.{f}");
+        let t = g.tooth_thickness_error_um;
+        c.range(
+            &at("tooth_thickness_error_um"),
+            t.abs() * 1e-6,
+            (lo, hi),
+            "m (given in um)",
+        );
+        match &g.pitch_errors {
+            None => {}
+            Some(PitchErrors::Values { um }) => {
+                if um.len() != g.teeth as usize {
+                    c.fail(
+                        &at("pitch_errors.um"),
+                        format!(
+                            "{} values for a gear of {} teeth: give one per tooth",
+                            um.len(),
+                            g.teeth
+                        ),
+                    );
+                }
+                for v in um {
+                    c.range(
+                        &at("pitch_errors.um"),
+                        v.abs() * 1e-6,
+                        (lo, hi),
+                        "m (given in um)",
+                    );
+                }
+            }
+            Some(PitchErrors::Normal { std_um, .. })
+                if !(std_um.is_finite() && *std_um > 0.0 && std_um * 1e-6 <= hi) =>
+            {
+                c.fail(
+                    &at("pitch_errors.std_um"),
+                    format!("must be > 0 and at most {} um, got {std_um}", hi * 1e6),
+                );
+            }
+            Some(PitchErrors::Normal { .. }) => {}
+        }
+    }
+    for (id, m) in &sc.meshes {
+        let thickness = |g: &str| sc.gears.get(g).map_or(0.0, |g| g.tooth_thickness_error_um);
+        let closing_m = 0.5e-6 * (thickness(&m.driver) + thickness(&m.driven));
+        if closing_m > 0.0 && closing_m >= m.half_backlash_m {
+            c.fail(
+                &format!("gears.{}.tooth_thickness_error_um", m.driver),
+                format!(
+                    "with gears.{}.tooth_thickness_error_um, the teeth of mesh {id} are {:.3} um thicker in all, which closes its half backlash of {:.3} um: they would interfere at rest",
+                    m.driven,
+                    2e6 * closing_m,
+                    1e6 * m.half_backlash_m
+                ),
+            );
+        }
     }
 }
 
