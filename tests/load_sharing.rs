@@ -411,3 +411,62 @@ fn a_centre_error_moves_each_mesh_by_its_projection_on_the_line_of_action() {
     ];
     assert!(lsc(&both) != l0);
 }
+
+#[test]
+fn query_load_sharing_of_a_run_and_of_a_train_without_branches() {
+    let tmp = TempDir::new("ls-query");
+    let out = tmp.join("run");
+    let calibrated = common::dong_dir().join("calibrated.toml");
+    common::ok(&geardyn(&[
+        "run",
+        calibrated.to_str().unwrap(),
+        "--set",
+        "solver.discard_cycles=20",
+        "--set",
+        "solver.record_cycles=20",
+        "--formats",
+        "none",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let csv = common::ok(&geardyn(&[
+        "query",
+        "load-sharing",
+        out.to_str().unwrap(),
+        "--format",
+        "csv",
+    ]));
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 2, "{csv}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let table = &summary["metrics"]["load_sharing"];
+    let at = |name: &str| {
+        let k = lines[0].split(',').position(|h| h == name).unwrap();
+        lines[1].split(',').nth(k).unwrap().parse::<f64>().unwrap()
+    };
+    let static_col = table["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|c| c == "static")
+        .unwrap();
+    assert_eq!(
+        at("m1_lsc_static"),
+        table["rows"][0][static_col].as_f64().unwrap()
+    );
+    assert_eq!(at("stage2_lsc_max"), at("m3_lsc_max").max(at("m4_lsc_max")));
+    let spur = tmp.join("spur");
+    common::ok(&geardyn(&[
+        "run",
+        common::example_path("spur_pair").to_str().unwrap(),
+        "--formats",
+        "none",
+        "--out",
+        spur.to_str().unwrap(),
+    ]));
+    common::refused(
+        &geardyn(&["query", "load-sharing", spur.to_str().unwrap()]),
+        "no parallel branches",
+    );
+}

@@ -199,6 +199,20 @@ fn quantiles_and_the_distribution_plot() {
         "in (0, 1)",
     );
 
+    // The per-run table of `query load-sharing`: every branch mesh's four coefficients as the
+    // summary has them, and each stage's most loaded branch.
+    let csv = ok(&geardyn(&["query", "load-sharing", d, "--format", "csv"]));
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let col = |name: &str| rows[0].iter().position(|h| *h == name).unwrap();
+    assert_eq!(rows.len(), 17);
+    let (m1_max, m2_max) = (floats(&t, "m1_lsc_max"), floats(&t, "m2_lsc_max"));
+    for (i, row) in rows[1..].iter().enumerate() {
+        let stage1: f64 = row[col("stage1_lsc_max")].parse().unwrap();
+        assert_eq!(stage1, m1_max[i].max(m2_max[i]));
+        let static_m1: f64 = row[col("m1_lsc_static")].parse().unwrap();
+        assert_eq!(static_m1, m1[i]);
+    }
+
     let png = tmp.join("dist.png");
     let out = geardyn(&[
         "plot",

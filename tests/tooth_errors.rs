@@ -184,3 +184,36 @@ fn tooth_errors_that_make_no_sense_are_refused() {
         "would interfere at rest",
     );
 }
+
+#[test]
+fn errors_that_open_a_mesh_at_rest_are_refused_before_the_run() {
+    // 15 mrad on lay shaft s23 takes all of stage 1's load off m2 (its linear static
+    // coefficient is -0.196): a run is refused before it starts and writes nothing; `share`
+    // marks the scan point instead of printing the negative coefficient as a load.
+    let tmp = common::TempDir::new("open-at-rest");
+    let out = tmp.join("run");
+    let calibrated = common::dong_dir().join("calibrated.toml");
+    let run = common::geardyn(&[
+        "run",
+        calibrated.to_str().unwrap(),
+        "--set",
+        "shafts.s23.clocking_error_rad=0.015",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    common::refused(&run, "at rest mesh m2 carries no load");
+    assert!(!out.exists(), "nothing written");
+    let share = common::ok(&common::geardyn(&[
+        "share",
+        calibrated.to_str().unwrap(),
+        "--clocking",
+        "s23=0.005:0.015:0.01",
+    ]));
+    let rows: Vec<&str> = share.lines().filter(|l| l.contains("15.0000")).collect();
+    assert!(rows[0].ends_with("m2 open"), "{share}");
+    assert!(
+        share
+            .lines()
+            .any(|l| l.contains("5.0000") && !l.contains("open"))
+    );
+}

@@ -17,6 +17,20 @@ pub enum Command {
     /// The distribution of a metric over the random axes, per point of the fixed axes:
     /// quantiles, and with --above the probability of exceeding a limit.
     Quantiles(QuantilesArgs),
+    /// Load-sharing coefficients of every branch mesh of every run (static, mean, max, min)
+    /// and each stage's most loaded branch, with the axis values and response class.
+    LoadSharing(LoadSharingArgs),
+}
+
+#[derive(clap::Args)]
+pub struct LoadSharingArgs {
+    /// Campaign or run directory.
+    path: PathBuf,
+    #[arg(long, value_enum, default_value_t = FormatArg::Table)]
+    format: FormatArg,
+    /// Write to this file instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -184,6 +198,10 @@ pub fn main(cmd: Command) -> anyhow::Result<ExitCode> {
             let x = geardyn::query::bifurcation::one_axis(&manifest, dir, a.x.as_deref())?;
             let table = geardyn::query::bifurcation::response_bands(&summary, &axes, &x)?;
             emit(&table, a.format.into(), a.out.as_deref(), &[])?;
+        }
+        Command::LoadSharing(a) => {
+            let (table, notes) = geardyn::query::load_sharing::load_sharing(&a.path)?;
+            emit(&table, a.format.into(), a.out.as_deref(), &notes)?;
         }
         Command::Quantiles(a) => {
             let opts = geardyn::query::quantiles::Options {

@@ -67,13 +67,20 @@ fn parse_scan(text: &str) -> anyhow::Result<Scan> {
 struct Point {
     statics: Vec<Option<f64>>,
     quasi: QuasiStatic,
+    /// The mesh the errors leave without load at rest (a run there is refused), if any.
+    open: Option<String>,
 }
 
 impl Point {
     fn of(model: &Model, sets: &[BranchSet]) -> anyhow::Result<Self> {
+        let open = match model.static_start() {
+            Err(geardyn::model::ModelError::OpenAtRest { mesh, .. }) => Some(mesh),
+            _ => None,
+        };
         Ok(Self {
             statics: static_lsc(model, sets),
             quasi: quasi_static(model, sets)?,
+            open,
         })
     }
 
@@ -181,7 +188,16 @@ fn run_scan(a: &Args, scan: &Scan, model: &Model, sets: &[BranchSet]) -> anyhow:
             .iter()
             .map(|&s| format!("{:>9.4}", p.statics[s].unwrap_or(f64::NAN)))
             .collect();
-        outln!("{:>10.4} {cells} {:>9.4}", delta * 1e3, p.worst())?;
+        let open = p
+            .open
+            .as_ref()
+            .map_or(String::new(), |m| format!("  {m} open"));
+        outln!("{:>10.4} {cells} {:>9.4}{open}", delta * 1e3, p.worst())?;
+    }
+    if points.iter().any(|p| p.open.is_some()) {
+        outln!(
+            "`open`: the error leaves that mesh without load at rest; the linear coefficients there are no loads, and a run is refused"
+        )?;
     }
     let worst: Vec<f64> = points.iter().map(Point::worst).collect();
     let (optimum, band) = report_optimum(&scan.values_rad, &points, &worst, sets, a.limit)?;

@@ -1,7 +1,7 @@
 //! `geardyn query peak-kv`: peak Kv per mesh and per stage of every run, with its axis values,
 //! optionally grouped by axes, and the optimum run of each stage.
 
-use crate::archive::names::{RUNS_DIR, SUMMARY_PARQUET, run_dir_name};
+use crate::archive::names::{RUNS_DIR, run_dir_name};
 use crate::archive::{self, AxisValue, Column, RunStatus, Table, Target, Window};
 use crate::error::{ArchiveError, Error};
 use crate::response::ResponseKind;
@@ -92,14 +92,7 @@ fn stage_peaks(r: &Record) -> BTreeMap<u32, Option<f64>> {
 
 fn campaign_records(dir: &Path, opts: &Options) -> Result<Vec<Record>, Error> {
     let from_trajectories = trajectories_for(opts)?;
-    let summary = dir.join(SUMMARY_PARQUET);
-    if !summary.exists() {
-        return Err(ArchiveError::not_found(
-            dir,
-            "no summary.parquet yet (is the campaign finished? `geardyn campaign status`)",
-        )
-        .into());
-    }
+    let summary = super::finished_summary(dir)?;
     let table = archive::read_table(&summary)?;
     let manifest = archive::read_manifest(dir)?;
     let col = |n: &str| {

@@ -214,6 +214,14 @@ impl Sink for RerunSink {
                 results.push((name, AxisValue::Float(m.value(metric))));
             }
         }
+        // Branch meshes: their load-sharing coefficients, as summary.parquet names them.
+        for l in &end.metrics.load_sharing {
+            for stat in crate::vocab::LscStat::ALL {
+                if let Some(v) = l.get(stat) {
+                    results.push((stat.mesh_column(&l.id).name(), AxisValue::Float(v)));
+                }
+            }
+        }
         self.rec
             .send_property(
                 "results",

@@ -134,6 +134,13 @@ def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
     peak = table["columns"].index("peak_kv")
     for m, values in zip(MESHES, table["rows"]):
         assert values[0] == m and row[f"property:results:{m}_peak_kv"][0] == values[peak], m
+    # The branch meshes' load-sharing coefficients, as summary.json has them.
+    lsc = summary["metrics"]["load_sharing"]
+    for values in lsc["rows"]:
+        m = values[0]
+        for stat in ("static", "mean", "max", "min"):
+            v = values[lsc["columns"].index(stat)]
+            assert row[f"property:results:{m}_lsc_{stat}"][0] == v, (m, stat)
 
 
 def test_pair_forces_in_all_three_formats(geardyn, tmp_path):

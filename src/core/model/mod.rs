@@ -140,6 +140,14 @@ pub enum ModelError {
     StaticNotFinite,
     #[error("the static solution did not settle which tooth pairs touch in {0} iterations")]
     StaticActiveSet(usize),
+    #[error(
+        "at rest mesh {mesh} carries no load (static force {force_n:.1} N, nominally {nominal_n:.1} N): the assembly and tooth errors (clocking_error_rad, center_error_um, tooth_thickness_error_um) open it for good and its branch would idle; the static start assumes every mesh in contact, so reduce them"
+    )]
+    OpenAtRest {
+        mesh: String,
+        force_n: f64,
+        nominal_n: f64,
+    },
     #[error("the eigenvalue solver did not converge in {0} iterations")]
     Eigen(usize),
     #[error("modes: {n_dof} DOF exceed the {max} that a dense eigen-analysis handles")]
@@ -283,6 +291,24 @@ impl Model {
     /// from all pairs touching, each solve exact for its set (the force is piecewise linear).
     pub fn static_solution(&self) -> Result<Vec<f64>, ModelError> {
         self.static_solution_for(StaticLoad::Mean)
+    }
+
+    /// The start state: the static solution, refused if errors leave a loaded mesh open at
+    /// rest (the linear solve takes every mesh in contact, so its answer would be false).
+    pub fn static_start(&self) -> Result<Vec<f64>, ModelError> {
+        let q = self.static_solution()?;
+        let forces = self.static_mesh_forces_n(StaticLoad::Mean, &q);
+        for (m, f) in self.meshes.iter().zip(forces) {
+            let nominal_n = m.common.static_force_n;
+            if nominal_n > 0.0 && f <= 0.0 {
+                return Err(ModelError::OpenAtRest {
+                    mesh: m.common.id.clone(),
+                    force_n: f,
+                    nominal_n,
+                });
+            }
+        }
+        Ok(q)
     }
 
     /// The static solution as `load` takes the meshes (the start state, or the quasi-static

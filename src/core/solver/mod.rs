@@ -247,7 +247,7 @@ impl<'m> Simulation<'m> {
             }
             Some(given) => y.copy_from_slice(given),
             None if s.start == StartState::Static => {
-                y[..n].copy_from_slice(&model.static_solution()?);
+                y[..n].copy_from_slice(&model.static_start()?);
             }
             None => {}
         }
