@@ -39,8 +39,9 @@ fn run_writes_trajectory_and_summary() {
     let schema =
         parquet::arrow::parquet_to_arrow_schema(meta.schema_descr(), meta.key_value_metadata())
             .unwrap();
-    // t, 8 channels per gear, 7 per mesh (lambda k g force kv contact pairs).
-    assert_eq!(schema.fields().len(), 1 + 6 * 8 + 4 * 7);
+    // t, 8 channels per gear, 7 per mesh (lambda k g force kv contact pairs), and each of
+    // the four branch meshes' load-sharing coefficient.
+    assert_eq!(schema.fields().len(), 1 + 6 * 8 + 4 * 7 + 4);
     let unit = |name: &str| {
         schema
             .field_with_name(name)

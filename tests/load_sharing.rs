@@ -470,3 +470,32 @@ fn query_load_sharing_of_a_run_and_of_a_train_without_branches() {
         "no parallel branches",
     );
 }
+
+#[test]
+fn the_trajectory_holds_each_windows_coefficient() {
+    // <mesh>_lsc is the last closed window's coefficient, held: over the record its extremes
+    // are the summary's max and min to the bit, and it is NaN only before the first window.
+    let m = model("calibrated", &s(&["solver.record_cycles=30"]));
+    let r = simulate(&m);
+    let cols = common::columns(&m, &["m1_lsc", "m3_lsc"]);
+    for (col, l) in cols.iter().zip([&r.load_sharing[0], &r.load_sharing[2]]) {
+        let first = col.iter().position(|v| !v.is_nan()).unwrap();
+        assert!(col[first..].iter().all(|v| !v.is_nan()), "{}", l.id);
+        let max = col[first..]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let min = col[first..].iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(Some(max), l.max_lsc, "{}", l.id);
+        assert_eq!(Some(min), l.min_lsc, "{}", l.id);
+        // The first window is one period of the stage's first mesh: 100 steps at stage 1.
+        assert!(first >= 99, "{}: {first}", l.id);
+    }
+    // A train without branches has no such column.
+    let spur = common::example_model("spur_pair", &[]);
+    assert!(
+        geardyn::sample::ChannelLayout::of(&spur)
+            .by_name("m1_lsc")
+            .is_none()
+    );
+}

@@ -14,11 +14,13 @@ fn columns_json() -> Value {
 
 /// The concrete columns the JSON spec describes for a train, in the spec's own order: `t`,
 /// then for every gear the `<gear>_` patterns as listed, then for every mesh the `<mesh>_` ones;
-/// an owner's `<j>` patterns once per column it records (`(id, columns)`).
+/// an owner's `<j>` patterns once per column it records (`(id, columns)`), `<mesh>_lsc` for the
+/// `branch` meshes only.
 fn spec_columns(
     doc: &Value,
     gears: &[(&str, usize)],
     meshes: &[(&str, usize)],
+    branch: &[&str],
 ) -> Vec<(String, String, String, String)> {
     let spec = doc["columns"].as_array().unwrap();
     let field = |c: &Value, k: &str| c[k].as_str().unwrap().to_string();
@@ -41,6 +43,9 @@ fn spec_columns(
                 .filter(|c| c["name"].as_str().unwrap().starts_with(pattern))
             {
                 let name = field(c, "name").replace(pattern, o);
+                if name == format!("{o}_lsc") && !branch.contains(&o) {
+                    continue;
+                }
                 let names: Vec<String> = if name.contains("<j>") {
                     (0..columns)
                         .map(|j| name.replace("<j>", &j.to_string()))
@@ -80,7 +85,20 @@ fn parquet_columns_match_the_schema_file() {
             .iter()
             .map(|m| (m.common.id.as_str(), m.pair_force_columns()))
             .collect();
-        let expected = spec_columns(&doc, &gears, &meshes);
+        // A branch mesh: one of two or more of its stage.
+        let branch: Vec<&str> = model
+            .meshes
+            .iter()
+            .filter(|m| {
+                let n = model
+                    .meshes
+                    .iter()
+                    .filter(|o| o.common.stage == m.common.stage);
+                n.count() >= 2
+            })
+            .map(|m| m.common.id.as_str())
+            .collect();
+        let expected = spec_columns(&doc, &gears, &meshes, &branch);
         let layout = geardyn::sample::ChannelLayout::of(model);
         let channels = layout.channels();
         assert_eq!(channels.len(), expected.len());

@@ -302,6 +302,9 @@ pub struct LoadSharingTracker {
     impulse: Vec<f64>,
     max: Vec<f64>,
     min: Vec<f64>,
+    /// Per mesh: the coefficient of the last window closed (NaN before the first, and after an
+    /// unloaded one): the trajectory's `<mesh>_lsc`.
+    last: Vec<f64>,
     nominal: Vec<f64>,
     /// Scratch for one set's coefficients.
     scratch: Vec<f64>,
@@ -334,6 +337,7 @@ impl LoadSharingTracker {
             impulse: vec![0.0; n],
             max: vec![f64::NEG_INFINITY; n],
             min: vec![f64::INFINITY; n],
+            last: vec![f64::NAN; n],
             nominal,
             scratch: Vec::with_capacity(widest),
             sets,
@@ -386,15 +390,24 @@ impl LoadSharingTracker {
             for (&s, &lsc) in set.meshes.iter().zip(&self.scratch) {
                 self.max[s] = self.max[s].max(lsc);
                 self.min[s] = self.min[s].min(lsc);
+                self.last[s] = lsc;
             }
             self.windows[k] += 1;
         } else {
             self.unloaded[k] += 1;
+            set.meshes.iter().for_each(|&s| self.last[s] = f64::NAN);
         }
         for &s in &set.meshes {
             self.impulse[s] = 0.0;
         }
         self.into_s[k] = 0.0;
+    }
+
+    /// Mesh `s`'s coefficient over the last window closed (NaN before the first, after an
+    /// unloaded one, and for a mesh of no branch set).
+    #[inline]
+    pub fn last_window(&self, s: usize) -> f64 {
+        self.last.get(s).copied().unwrap_or(f64::NAN)
     }
 
     /// Every mesh of a branch set, with its static LSC (solved here) and its mean LSC

@@ -371,6 +371,12 @@ impl crate::rows::Row for CyclePeaks {
 }
 
 impl MetricsAccumulator {
+    /// Mesh `s`'s load-sharing coefficient over the last whole window of the record.
+    #[inline]
+    pub fn last_window_lsc(&self, s: usize) -> f64 {
+        self.load_sharing.last_window(s)
+    }
+
     pub fn new(model: &Model) -> Self {
         Self {
             load_sharing: crate::load_sharing::LoadSharingTracker::new(model),

@@ -25,6 +25,10 @@ pub struct MeshSample {
     /// Force on each tooth pair by column, when the mesh records them
     /// ([`MeshModel::pair_forces`](crate::model::MeshModel::pair_forces)); zeros otherwise.
     pub pair_force_n: [f64; MAX_PAIRS],
+    /// A branch mesh's load-sharing coefficient over the last whole window of one mesh
+    /// period of the record (NaN before the first, after an unloaded one, and for a mesh of
+    /// no branch set).
+    pub lsc: f64,
 }
 
 /// One recorded step.
@@ -191,8 +195,9 @@ impl MeshQuantity {
             kv,
             contact,
             pairs,
-            // Its own channels: Source::PairForce.
+            // Their own channels: Source::PairForce, Source::Lsc.
             pair_force_n: _,
+            lsc: _,
         } = *m;
         match self {
             MeshQuantity::Lambda => lambda_m,
@@ -223,6 +228,10 @@ pub enum Source {
         mesh: usize,
         slot: usize,
     },
+    /// The load-sharing coefficient of a branch mesh over the last window of a mesh period.
+    Lsc {
+        mesh: usize,
+    },
 }
 
 /// What a trajectory column belongs to: a gear or a mesh, by its index in the train.
@@ -238,7 +247,9 @@ impl Source {
         match self {
             Source::Time => None,
             Source::Gear { gear, .. } => Some(Owner::Gear(gear)),
-            Source::Mesh { mesh, .. } | Source::PairForce { mesh, .. } => Some(Owner::Mesh(mesh)),
+            Source::Mesh { mesh, .. }
+            | Source::PairForce { mesh, .. }
+            | Source::Lsc { mesh, .. } => Some(Owner::Mesh(mesh)),
         }
     }
 }
@@ -306,6 +317,22 @@ pub const PAIR_FORCE_MEANING: &str = "force on the tooth pairs j, j + S, j + 2S,
 /// The per-pair forces as a quantity: the recording's plot `/meshes/pair_force`.
 pub const PAIR_FORCE_QUANTITY: &str = "pair_force";
 
+/// The load-sharing coefficient as a quantity: `<mesh>_lsc`, the recording's `/meshes/lsc`.
+pub const LSC_QUANTITY: &str = "lsc";
+
+/// What a load-sharing column holds (schemas/trajectory_columns.json says the same).
+pub const LSC_MEANING: &str = "load-sharing coefficient over the last whole window of one mesh \
+    period (the forces integrated over it; 1: its equal share), held until the next window \
+    closes: the values whose extremes are the summary's lsc_max and lsc_min; NaN before the \
+    first window and after one in which the stage carried under 5 % of its nominal load";
+
+/// Is mesh `mesh` a branch mesh (its stage has two meshes or more, as
+/// [`crate::load_sharing::branch_sets`] finds them)?
+fn is_branch_mesh(meshes: &[MeshModel], mesh: usize) -> bool {
+    let stage = meshes[mesh].common.stage;
+    meshes.iter().filter(|m| m.common.stage == stage).count() >= 2
+}
+
 /// The full channel layout of a model: `t`, then per gear, then per mesh.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ChannelLayout {
@@ -347,6 +374,16 @@ impl ChannelLayout {
                     unit: quantity.unit(),
                     meaning: mesh_meaning(&m.common.id, quantity.meaning()),
                     source: Source::Mesh { mesh, quantity },
+                    owner: m.common.id.clone(),
+                });
+            }
+            if is_branch_mesh(meshes, mesh) {
+                channels.push(Channel {
+                    name: vocab::trajectory_column(&m.common.id, LSC_QUANTITY),
+                    ty: ChannelType::Float64,
+                    unit: "1",
+                    meaning: mesh_meaning(&m.common.id, LSC_MEANING),
+                    source: Source::Lsc { mesh },
                     owner: m.common.id.clone(),
                 });
             }
@@ -394,6 +431,7 @@ impl Sample<'_> {
             Source::Gear { gear, quantity } => self.gear(gear, quantity),
             Source::Mesh { mesh, quantity } => quantity.of(&self.meshes[mesh]),
             Source::PairForce { mesh, slot } => self.meshes[mesh].pair_force_n[slot],
+            Source::Lsc { mesh } => self.meshes[mesh].lsc,
         }
     }
 

@@ -5,7 +5,7 @@
 //! Ids are derived from the recording id, so the same run always writes the same blueprint.
 
 use super::view::View;
-use crate::sample::{ChannelLayout, PAIR_FORCE_QUANTITY, Source};
+use crate::sample::{ChannelLayout, LSC_QUANTITY, PAIR_FORCE_QUANTITY, Source};
 use rerun::external::re_log_types::BlueprintActivationCommand;
 use rerun::external::re_sdk_types::blueprint::archetypes as bp;
 use rerun::external::re_sdk_types::blueprint::components as bpc;
@@ -275,6 +275,19 @@ pub fn send_run_blueprint(
         plots.push(series(
             "Tooth pair forces [N]",
             &format!("/meshes/{PAIR_FORCE_QUANTITY}"),
+        ));
+    }
+    // A train with parallel branches: how they share the load, instant by instant.
+    if layout
+        .channels()
+        .iter()
+        .any(|c| matches!(c.source, Source::Lsc { .. }))
+    {
+        // Over the whole record: one value per window, so the last cycles would show one.
+        plots.push(Node::view(
+            "TimeSeries",
+            "Load sharing: LSC over each mesh period (1 = equal share)",
+            format!("/meshes/{LSC_QUANTITY}"),
         ));
     }
     plots.push(Node::view(

@@ -49,9 +49,51 @@ pub struct RerunSink {
     /// The time-series entities, and the row-major values of each since the last chunk.
     groups: Vec<SeriesGroup>,
     values: Vec<Vec<f64>>,
+    /// The load-sharing plot, logged only where a window closes (its values are held between).
+    held: Option<Held>,
     train: Train,
     phase: super::phase::PhaseAccumulator,
     rows: usize,
+}
+
+/// A series group whose values change only now and then (each window's load-sharing
+/// coefficient, held for a mesh period): a row is logged only when a value changes, so the
+/// recording pays for the windows, not for every step.
+struct Held {
+    group: SeriesGroup,
+    times: Vec<f64>,
+    values: Vec<f64>,
+    /// The last row logged (None before the first).
+    last: Option<Vec<f64>>,
+}
+
+impl Held {
+    /// The load-sharing group of `groups`, taken out (one entity of Lsc sources only).
+    fn take(groups: &mut Vec<SeriesGroup>) -> Option<Self> {
+        let k = groups.iter().position(|g| {
+            g.sources
+                .iter()
+                .all(|s| matches!(s, crate::sample::Source::Lsc { .. }))
+        })?;
+        let group = groups.remove(k);
+        Some(Self {
+            group,
+            times: Vec::new(),
+            values: Vec::new(),
+            last: None,
+        })
+    }
+
+    fn push(&mut self, s: &Sample) {
+        let row: Vec<f64> = self.group.sources.iter().map(|src| s.value(*src)).collect();
+        let same = |a: &[f64]| a.iter().zip(&row).all(|(x, y)| x.to_bits() == y.to_bits());
+        if self.last.as_deref().is_some_and(same) {
+            return;
+        }
+        self.times.push(s.t_s);
+        self.values.extend(&row);
+        self.last = Some(row);
+    }
 }
 
 impl RerunSink {
@@ -61,7 +103,7 @@ impl RerunSink {
         let err = rerun_err(path);
         let view = View::new(ctx.model, how.every);
         send_properties(&rec, ctx, how.info).map_err(&err)?;
-        let groups = series_groups(ctx.layout, how.layout);
+        let mut groups = series_groups(ctx.layout, how.layout);
         for g in &groups {
             rec.log_static(
                 g.entity.as_str(),
@@ -83,6 +125,7 @@ impl RerunSink {
         .map_err(&err)?;
         let train = Train::log_static(&rec, &view).map_err(&err)?;
         super::blueprint::send_run_blueprint(&rec, ctx.layout, &view).map_err(&err)?;
+        let held = Held::take(&mut groups);
         Ok(Self {
             path: target,
             rec,
@@ -92,6 +135,7 @@ impl RerunSink {
                 .map(|g| Vec::with_capacity(CHUNK_ROWS * g.sources.len()))
                 .collect(),
             groups,
+            held,
             times: Vec::with_capacity(CHUNK_ROWS),
             train,
             phase: super::phase::PhaseAccumulator::new(ctx.model, how.every),
@@ -107,20 +151,16 @@ impl RerunSink {
         let rows = self.times.len();
         let time = || TimeColumn::new_duration_secs(TIMELINE, self.times.iter().copied());
         let rec = &self.rec;
+        let dest = self.path.dest();
         for (g, values) in self.groups.iter().zip(self.values.iter_mut()) {
-            // The values as one Float64 array handed to Arrow without a per-value conversion
-            // (Scalars::new would wrap and re-serialise each value), then cut into rows.
-            let width = g.sources.len();
-            let array = Arc::new(Float64Array::from(std::mem::replace(
-                values,
-                Vec::with_capacity(CHUNK_ROWS * width),
-            )));
-            let column =
-                rerun::SerializedComponentBatch::new(array, rerun::Scalars::descriptor_scalars())
-                    .partitioned(std::iter::repeat_n(width, rows))
-                    .map_err(|e| OutputError::new(self.path.dest(), format!("rerun: {e}")))?;
-            rec.send_columns(g.entity.as_str(), [time()], [column])
-                .map_err(&err)?;
+            let values =
+                std::mem::replace(values, Vec::with_capacity(CHUNK_ROWS * g.sources.len()));
+            send_rows(rec, g, time(), values, rows, dest)?;
+        }
+        if let Some(h) = self.held.as_mut().filter(|h| !h.times.is_empty()) {
+            let times = TimeColumn::new_duration_secs(TIMELINE, h.times.drain(..));
+            let n = times.num_rows();
+            send_rows(rec, &h.group, times, std::mem::take(&mut h.values), n, dest)?;
         }
         self.train.flush(rec).map_err(&err)?;
         self.times.clear();
@@ -176,6 +216,9 @@ impl RerunSink {
 
 impl Sink for RerunSink {
     fn write(&mut self, s: &Sample) -> Result<(), OutputError> {
+        if let Some(h) = &mut self.held {
+            h.push(s);
+        }
         self.spectra.push(s);
         self.phase.push(s);
         self.times.push(s.t_s);
@@ -231,6 +274,26 @@ impl Sink for RerunSink {
         let Self { path, rec, .. } = *self;
         rec.finish(path)
     }
+}
+
+/// One group's rows (`rows` of its width, row-major) at `time`: one Float64 array handed to
+/// Arrow without a per-value conversion (Scalars::new would wrap and re-serialise each value),
+/// then cut into rows.
+fn send_rows(
+    rec: &RecordingStream,
+    g: &SeriesGroup,
+    time: TimeColumn,
+    values: Vec<f64>,
+    rows: usize,
+    dest: &Path,
+) -> Result<(), OutputError> {
+    let width = g.sources.len();
+    let array = Arc::new(Float64Array::from(values));
+    let column = rerun::SerializedComponentBatch::new(array, rerun::Scalars::descriptor_scalars())
+        .partitioned(std::iter::repeat_n(width, rows))
+        .map_err(|e| OutputError::new(dest, format!("rerun: {e}")))?;
+    rec.send_columns(g.entity.as_str(), [time], [column])
+        .map_err(rerun_err(dest))
 }
 
 /// Recording name and typed properties.

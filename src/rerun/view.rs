@@ -5,7 +5,7 @@
 
 use crate::analysis::spectrum::{Spectrum, Welch, Window};
 use crate::model::Model;
-use crate::sample::{ChannelLayout, PAIR_FORCE_QUANTITY, Sample, Source};
+use crate::sample::{ChannelLayout, LSC_QUANTITY, PAIR_FORCE_QUANTITY, Sample, Source};
 
 /// Axial distance between the planes of successive stages in the 3D view [m], as a multiple of
 /// the largest pitch radius (so a two-stage train reads as two layers at any size).
@@ -53,6 +53,7 @@ pub fn series_groups(layout: &ChannelLayout, how: SeriesLayout) -> Vec<SeriesGro
             Source::Gear { quantity, .. } => ("gears", quantity.name(), quantity.name()),
             Source::Mesh { quantity, .. } => ("meshes", quantity.name(), quantity.plot()),
             Source::PairForce { .. } => ("meshes", PAIR_FORCE_QUANTITY, PAIR_FORCE_QUANTITY),
+            Source::Lsc { .. } => ("meshes", LSC_QUANTITY, LSC_QUANTITY),
             Source::Time => ("", "", ""),
         };
         let (who, own) = match c.source {

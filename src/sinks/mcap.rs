@@ -41,6 +41,8 @@ pub struct McapSink {
     sequence: u32,
     gears: proto::GearStates,
     meshes: proto::MeshStates,
+    /// The branch meshes (their load-sharing channels), from the channel layout.
+    lsc_sources: Vec<usize>,
     buf: Vec<u8>,
 }
 
@@ -93,6 +95,14 @@ impl McapSink {
             sequence: 0,
             gears,
             meshes,
+            lsc_sources: crate::sample::ChannelLayout::of(ctx.model)
+                .channels()
+                .iter()
+                .filter_map(|c| match c.source {
+                    crate::sample::Source::Lsc { mesh } => Some(mesh),
+                    _ => None,
+                })
+                .collect(),
             buf: Vec::with_capacity(1024),
         })
     }
@@ -289,6 +299,8 @@ impl Sink for McapSink {
                 contact,
                 pairs,
                 pair_forces,
+                // Set below, from the layout's load-sharing sources.
+                lsc: _,
             } = msg;
             for (f, x) in pair_forces.iter_mut().zip(&st.pair_force_n) {
                 *f = *x;
@@ -300,6 +312,9 @@ impl Sink for McapSink {
             *kv = MeshQuantity::Kv.of(st);
             *contact = st.contact as i32;
             *pairs = st.pairs.max(0) as u32;
+        }
+        for &mesh in &self.lsc_sources {
+            self.meshes.meshes[mesh].lsc = Some(s.meshes[mesh].lsc);
         }
         self.put(Topic::Gears, time)?;
         self.put(Topic::Meshes, time)

@@ -65,6 +65,12 @@ def test_mcap_messages_equal_parquet(run_dir, parquet):
         for q in MESH_Q:
             got_q = [getattr(m.meshes[k], q) for m in meshes]
             assert np.array_equal(got_q, parquet[f"{me}_{q}"].to_numpy()), f"{me}_{q}"
+    # The branch meshes' load-sharing coefficient (the Dong train: every mesh is one), an
+    # optional field: NaN before the first window closes, as in Parquet.
+    for k, me in enumerate(MESHES):
+        assert all(m.meshes[k].HasField("lsc") for m in meshes), me
+        got_q = [m.meshes[k].lsc for m in meshes]
+        assert np.array_equal(got_q, parquet[f"{me}_lsc"].to_numpy(), equal_nan=True), f"{me}_lsc"
     assert meta["geardyn.scenario"]["input_torque_Nm"] == "600"
     assert meta["geardyn.scenario"]["m1.rho_um"] == "6"
     stored = pq.read_metadata(run_dir / "trajectory.parquet").metadata[b"geardyn.scenario_toml"]
@@ -97,6 +103,17 @@ def test_rrd_verifies_and_equals_parquet(run_dir, parquet):
     assert len(df) == len(parquet)
     sim_ns = df["sim_time"].astype("int64").to_numpy()
     assert np.array_equal(sim_ns, np.round(parquet["t"].to_numpy() * 1e9).astype("int64")), "sim_time timeline"
+    # The load-sharing plot, one series per branch mesh, is logged where a window's value
+    # changes (it is held between): there it equals Parquet, NaN included, and every change of
+    # the Parquet columns is a logged row.
+    lsc = df["/meshes/lsc:Scalars:scalars"]
+    logged = lsc.notna().to_numpy()
+    cells = np.stack(lsc[logged].to_numpy())
+    cols = [f"{m}_lsc" for m in MESHES]
+    assert np.array_equal(cells, parquet[cols].to_numpy()[logged], equal_nan=True), "lsc"
+    values = parquet[cols].to_numpy()
+    changed = np.r_[True, ~np.all((values[1:] == values[:-1]) | (np.isnan(values[1:]) & np.isnan(values[:-1])), axis=1)]
+    assert np.array_equal(changed, logged), "a row where a window closed, and only there"
     for q in MESH_Q:
         if q == "pairs":
             continue  # drawn in the contact plot, checked below

@@ -18,6 +18,7 @@ def expected_columns():
         cols.update({f"{g}_{q}": u for q, u in GEAR_Q.items()})
     for m in MESHES:
         cols.update({f"{m}_{q}": u for q, u in MESH_Q.items()})
+        cols[f"{m}_lsc"] = "1"  # every mesh of the Dong train is a branch mesh
     return cols
 
 

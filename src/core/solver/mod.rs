@@ -710,7 +710,9 @@ impl<'m> Simulation<'m> {
         };
         self.response.sample(states);
         let meshes = self.model.meshes.iter().zip(&self.segs);
-        for ((out, st), (m, seg)) in self.samples.iter_mut().zip(states).zip(meshes) {
+        for (s, ((out, st), (m, seg))) in
+            self.samples.iter_mut().zip(states).zip(meshes).enumerate()
+        {
             *out = MeshSample {
                 lambda_m: st.lambda_m,
                 lambda_dot_m_s: st.lambda_dot_m_s,
@@ -721,6 +723,7 @@ impl<'m> Simulation<'m> {
                 contact: st.contact,
                 pairs: st.pairs as i8,
                 pair_force_n: m.pair_forces(seg, self.t, st),
+                lsc: self.metrics.last_window_lsc(s),
             };
         }
         let n = self.model.n_dof;
