@@ -499,3 +499,39 @@ fn the_trajectory_holds_each_windows_coefficient() {
             .is_none()
     );
 }
+
+#[test]
+fn a_clocking_error_in_pitches_is_that_angle() {
+    // g3 (the second gear of s23) has z teeth: 0.01 pitch is 0.01 * 2 pi / z rad, the same
+    // model to the bit; half a pitch, or both fields at once, are refused naming the field.
+    let z = model("calibrated", &[]).gears[2].teeth;
+    let rad = 0.01 * std::f64::consts::TAU / f64::from(z);
+    let by_pitch = model("calibrated", &s(&["shafts.s23.clocking_error_pitch=0.01"]));
+    let by_rad = model(
+        "calibrated",
+        &[format!("shafts.s23.clocking_error_rad={rad:e}")],
+    );
+    assert_eq!(by_pitch.meshes, by_rad.meshes);
+    assert_ne!(by_pitch.meshes, model("calibrated", &[]).meshes);
+    let text = std::fs::read_to_string(common::dong_dir().join("calibrated.toml")).unwrap();
+    let base = geardyn::scenario::Base::parse_in(&text, "calibrated.toml", None).unwrap();
+    for (sets, want) in [
+        (&["shafts.s23.clocking_error_pitch=0.5"][..], "half a pitch"),
+        (
+            &[
+                "shafts.s23.clocking_error_pitch=0.1",
+                "shafts.s23.clocking_error_rad=1e-4",
+            ][..],
+            "give the clocking error one way",
+        ),
+    ] {
+        let e = base
+            .with_overrides(&common::overrides(&s(sets)))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(want) && e.contains("shafts.s23.clocking_error_pitch"),
+            "{e}"
+        );
+    }
+}

@@ -234,7 +234,7 @@ fn clocking_rad(sc: &Scenario) -> Vec<f64> {
             sc.shafts
                 .values()
                 .filter(|s| s.gears[1] == *id)
-                .map(|s| s.clocking_error_rad)
+                .map(|s| s.clocking_rad(sc.gears[id].teeth))
                 .sum()
         })
         .collect()

@@ -244,6 +244,21 @@ pub struct Shaft {
     /// in phase and in deflection (the loop winds up: load sharing, MODEL.md section 2).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub clocking_error_rad: f64,
+    /// The same error in pitches of that gear (0.1: a tenth of a tooth); give one of the two.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub clocking_error_pitch: f64,
+}
+
+impl Shaft {
+    /// The clocking error [rad] of its second gear of `teeth` teeth: the angle given, or the
+    /// pitches given times 2 pi / z (validation refuses both at once).
+    pub fn clocking_rad(&self, teeth: u32) -> f64 {
+        if self.clocking_error_pitch == 0.0 {
+            return self.clocking_error_rad;
+        }
+        self.clocking_error_rad
+            + self.clocking_error_pitch * std::f64::consts::TAU / f64::from(teeth.max(1))
+    }
 }
 
 /// A gear's single pitch deviations f_p (along the line of action: ISO 1328's f_pt on the

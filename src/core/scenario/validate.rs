@@ -251,13 +251,29 @@ fn check_shafts(c: &mut Checker, sc: &Scenario) {
 /// A clocking error is a fraction of a pitch of the gear it turns: half a pitch or more is a
 /// tooth off (another assembly), not an error.
 fn check_clocking(c: &mut Checker, sc: &Scenario, id: &str, s: &crate::scenario::schema::Shaft) {
-    let at = format!("shafts.{id}.clocking_error_rad");
-    let delta = s.clocking_error_rad;
-    if !c.finite(&at, delta) || delta == 0.0 {
+    let rad_at = format!("shafts.{id}.clocking_error_rad");
+    let pitch_at = format!("shafts.{id}.clocking_error_pitch");
+    if !c.finite(&rad_at, s.clocking_error_rad) || !c.finite(&pitch_at, s.clocking_error_pitch) {
+        return;
+    }
+    if s.clocking_error_rad != 0.0 && s.clocking_error_pitch != 0.0 {
+        c.fail(
+            &pitch_at,
+            format!(
+                "{} pitches, and {rad_at} is {} rad: give the clocking error one way",
+                s.clocking_error_pitch, s.clocking_error_rad
+            ),
+        );
         return;
     }
     let Some(gear) = sc.gears.get(&s.gears[1]) else {
         return;
+    };
+    let delta = s.clocking_rad(gear.teeth);
+    let at = if s.clocking_error_pitch != 0.0 {
+        pitch_at
+    } else {
+        rad_at
     };
     let half_pitch_rad = std::f64::consts::PI / f64::from(gear.teeth.max(1));
     if delta.abs() >= half_pitch_rad {
