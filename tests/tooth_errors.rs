@@ -174,6 +174,16 @@ fn tooth_errors_that_make_no_sense_are_refused() {
         "gears.g1.tooth_thickness_error_um=1e6",
         "gears.g1.tooth_thickness_error_um",
     );
+    // One tooth 9 mm ahead: a step larger than the pairs' overlap, (eps - 1) p_b = 7 mm here.
+    let mut um = vec!["0.0".to_string(); 20];
+    um[3] = "9000.0".into();
+    refuse(
+        &format!(
+            "gears.g1.pitch_errors={{kind=\"values\",um=[{}]}}",
+            um.join(",")
+        ),
+        "beyond its path of contact",
+    );
     // The pair's half backlash is b: teeth thicker by 2 b in all would interfere at rest.
     let b_um = compiled_from_str(&text, &[]).model.meshes[0]
         .common

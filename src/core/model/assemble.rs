@@ -282,7 +282,7 @@ fn mesh_models(
 ) -> Vec<MeshModel> {
     let static_force = topo.static_forces_n(sc.operating.input_torque_Nm);
     let clocking = clocking_rad(sc);
-    let pitch = super::tooth_errors::cumulative_pitch_m(sc);
+    let pitch = crate::scenario::pitch::cumulative_pitch_m(sc);
     sc.meshes
         .iter()
         .zip(&derived.meshes)

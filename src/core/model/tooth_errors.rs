@@ -3,50 +3,7 @@
 //! backlash on both flanks.
 
 use super::{GearInfo, PitchSteps};
-use crate::scenario::{PitchErrors, Scenario};
-
-/// Each gear's cumulative pitch deviations along the line of action [m], tooth 0 first
-/// (empty without pitch errors): the single deviations with their mean removed (the teeth
-/// close the circle), summed tooth by tooth, and referenced to their mean (the gear's angular
-/// datum is its mean tooth, so pitch errors leave the mean static solution as it was and a
-/// clocking error stays what it says).
-pub(super) fn cumulative_pitch_m(sc: &Scenario) -> Vec<Vec<f64>> {
-    sc.gears
-        .iter()
-        .map(|(id, g)| {
-            let single_um: Vec<f64> = match &g.pitch_errors {
-                None => return Vec::new(),
-                Some(PitchErrors::Values { um }) => um.clone(),
-                // Validation checked std_um; a draw that fails leaves the gear without errors.
-                Some(PitchErrors::Normal { std_um, seed }) => {
-                    let stream = format!("pitch_errors:{id}");
-                    crate::random::normal(&stream, *seed, 0.0, *std_um, g.teeth as usize)
-                        .unwrap_or_default()
-                }
-            };
-            cumulative(&single_um)
-                .into_iter()
-                .map(|v| 1e-6 * v)
-                .collect()
-        })
-        .collect()
-}
-
-/// Cumulative deviations of single ones: mean removed, summed, referenced to their mean.
-fn cumulative(single: &[f64]) -> Vec<f64> {
-    let n = single.len().max(1) as f64;
-    let mean = single.iter().sum::<f64>() / n;
-    let mut sum = 0.0;
-    let cum: Vec<f64> = single
-        .iter()
-        .map(|f| {
-            sum += f - mean;
-            sum
-        })
-        .collect();
-    let datum = cum.iter().sum::<f64>() / n;
-    cum.iter().map(|c| c - datum).collect()
-}
+use crate::scenario::Scenario;
 
 /// The pitch steps of mesh (i, j), signed +driver -driven. Tooth 0 of a gear is in contact in
 /// cycle 0 of its first mesh (in the order of `meshes`); at another mesh of the gear it is the
@@ -96,18 +53,6 @@ pub(super) fn backlash_closing_m(sc: &Scenario, (i, j): (usize, usize)) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn cumulative_deviations_close_the_circle_about_their_mean() {
-        let c = cumulative(&[1.0, -1.0, 2.0, 0.0]);
-        // Mean 0.5 removed: 0.5, -1.5, 1.5, -0.5; summed: 0.5, -1, 0.5, 0; mean 0 already.
-        assert_eq!(c, vec![0.5, -1.0, 0.5, 0.0]);
-        assert!(c.iter().sum::<f64>().abs() < 1e-15);
-        // One tooth off by 2 um: a step up at that tooth and down at the next.
-        let d = cumulative(&[0.0, 2.0, 0.0, 0.0]);
-        assert_eq!(d[1] - d[0], 2.0 - 0.5);
-        assert_eq!(d[2] - d[1], -0.5);
-    }
 
     #[test]
     fn a_mesh_sees_the_tooth_in_contact() {

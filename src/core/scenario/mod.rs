@@ -10,6 +10,7 @@ mod derive;
 mod inline_tables;
 mod overrides;
 pub mod pair_table;
+pub mod pitch;
 mod position;
 mod schema;
 mod validate;

@@ -2,7 +2,7 @@
 //! topology. Every error names the field and where it is.
 
 use super::check::{Checker, PLAUSIBLE};
-use super::derive::{Derived, DerivedGear};
+use super::derive::{Derived, DerivedGear, DerivedMesh};
 use super::{InputErrors, PitchErrors, Scenario, SourceMap};
 use crate::topology::{self, Edge, GearNode, Graph, Topology};
 
@@ -47,7 +47,7 @@ pub fn validate(
     check_section(&mut c, sc, &topology);
     let meshes = super::derive::meshes(&mut c, sc, &gears, &topology);
     // A pass that gives no mesh has said why; the check below is for a pass that forgot to.
-    let meshes = meshes
+    let meshes: Vec<DerivedMesh> = meshes
         .into_iter()
         .zip(sc.meshes.keys())
         .filter_map(|(m, id)| {
@@ -57,6 +57,7 @@ pub fn validate(
             m
         })
         .collect();
+    check_pitch_steps(&mut c, sc, &gears, &meshes);
     if !c.is_clean() {
         return Err(c.into_errors());
     }
@@ -345,6 +346,49 @@ fn check_tooth_errors(c: &mut Checker, sc: &Scenario) {
                     m.driven,
                     2e6 * closing_m,
                     1e6 * m.half_backlash_m
+                ),
+            );
+        }
+    }
+}
+
+/// Pitch errors whose step from one tooth to the next exceeds the overlap of a mesh's tooth
+/// pairs, (eps - 1) base pitches along the line of action, would carry a pair beyond its path
+/// of contact before the next one takes over (the steps of both gears add, in the worst case).
+fn check_pitch_steps(
+    c: &mut Checker,
+    sc: &Scenario,
+    gears: &[DerivedGear],
+    meshes: &[DerivedMesh],
+) {
+    let cum = super::pitch::cumulative_pitch_m(sc);
+    if cum.iter().all(Vec::is_empty) {
+        return;
+    }
+    let step = |g: usize| super::pitch::largest_step_m(&cum[g]);
+    for ((id, m), dm) in sc.meshes.iter().zip(meshes) {
+        let (Some(i), Some(j)) = (
+            sc.gears.get_index_of(&m.driver),
+            sc.gears.get_index_of(&m.driven),
+        ) else {
+            continue;
+        };
+        let base_pitch_m =
+            std::f64::consts::TAU * gears[i].base_radius_m / f64::from(sc.gears[i].teeth.max(1));
+        let overlap_m = (dm.contact_ratio - 1.0) * base_pitch_m;
+        let steps_m = step(i) + step(j);
+        if steps_m > overlap_m {
+            let blame = if step(i) >= step(j) {
+                &m.driver
+            } else {
+                &m.driven
+            };
+            c.fail(
+                &format!("gears.{blame}.pitch_errors"),
+                format!(
+                    "pitch steps of up to {:.2} um between neighbouring teeth (both gears of mesh {id}) exceed the overlap of its tooth pairs, (eps - 1) base pitches = {:.2} um: a pair would run beyond its path of contact before the next takes over",
+                    steps_m * 1e6,
+                    overlap_m * 1e6
                 ),
             );
         }
