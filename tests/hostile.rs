@@ -1069,7 +1069,10 @@ mod properties {
         #[test]
         fn mutated_scenarios_are_refused_or_run(p in 0..PATHS.len(), v in 0..VALUES.len(), q in 0..PATHS.len(), w in 0..VALUES.len()) {
             let t = TempDir::new("prop");
-            let mut a = run_args(&t.join("o"), &["--formats", "parquet", "--set", "solver.discard_cycles=2", "--set", "solver.record_cycles=1"]);
+            // At most 10^7 steps (about 7 s of one core): a mutation that asks for more work (0.5
+            // rpm with a stiff mesh needs 1.3e8 steps, 95 s) is refused by the work limit, as a
+            // user's would be without --yes, instead of running past the 60 s bound.
+            let mut a = run_args(&t.join("o"), &["--formats", "parquet", "--set", "solver.discard_cycles=2", "--set", "solver.record_cycles=1", "--limit-steps", "10000000"]);
             for (path, value) in [(PATHS[p], VALUES[v]), (PATHS[q], VALUES[w])] {
                 a.push("--set".into());
                 a.push(format!("{path}={value}").into());
