@@ -158,14 +158,7 @@ fn failed_runs_are_recorded_and_the_campaign_goes_on() {
         file,
         out: dir,
     } = setup("failed", &text);
-    let out = geardyn(&[
-        "campaign",
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let out = common::campaign_run(&file, &dir, &[]);
     assert_eq!(
         out.status.code(),
         Some(1),
@@ -242,14 +235,7 @@ fn a_campaign_of_failed_runs_has_an_empty_sections_table() {
         file,
         out: dir,
     } = setup("nosections", &text);
-    let out = geardyn(&[
-        "campaign",
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let out = common::campaign_run(&file, &dir, &[]);
     assert_eq!(
         out.status.code(),
         Some(1),

@@ -12,14 +12,7 @@ fn campaign() -> &'static Path {
     DIR.get_or_init(|| {
         let dir = TempDir::new("qp-smoke").keep().join("smoke");
         let smoke = common::repo().join("runs/dong2016/smoke.toml");
-        let out = geardyn(&[
-            "campaign",
-            "run",
-            smoke.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-        ]);
+        let out = common::campaign_run(&smoke, &dir, &[]);
         assert!(
             out.status.success(),
             "{}",

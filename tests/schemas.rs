@@ -85,18 +85,11 @@ fn parquet_columns_match_the_schema_file() {
             .iter()
             .map(|m| (m.common.id.as_str(), m.pair_force_columns()))
             .collect();
-        // A branch mesh: one of two or more of its stage.
-        let branch: Vec<&str> = model
-            .meshes
-            .iter()
-            .filter(|m| {
-                let n = model
-                    .meshes
-                    .iter()
-                    .filter(|o| o.common.stage == m.common.stage);
-                n.count() >= 2
-            })
-            .map(|m| m.common.id.as_str())
+        // The branch meshes, as load sharing finds them.
+        let branch: Vec<&str> = geardyn::load_sharing::branch_sets_of(model)
+            .into_iter()
+            .flat_map(|b| b.meshes)
+            .map(|s| model.meshes[s].common.id.as_str())
             .collect();
         let expected = spec_columns(&doc, &gears, &meshes, &branch);
         let layout = geardyn::sample::ChannelLayout::of(model);

@@ -315,16 +315,12 @@ fn shards_take_whole_chains_and_give_the_single_process_archive() {
     let campaign = single.join("campaign.toml");
     let sharded = t.join("sharded");
     for k in 0..3 {
-        ok(&geardyn(&[
-            "campaign",
-            "run",
-            campaign.to_str().unwrap(),
-            "--out",
-            sharded.to_str().unwrap(),
-            "--quiet",
-            "--shard",
-            &format!("{k}/3"),
-        ]));
+        let shard = format!("{k}/3");
+        ok(&common::campaign_run(
+            &campaign,
+            &sharded,
+            &["--shard", &shard],
+        ));
     }
     ok(&geardyn(&["campaign", "merge", sharded.to_str().unwrap()]));
     assert_eq!(summary_text(&single), summary_text(&sharded));

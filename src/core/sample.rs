@@ -326,13 +326,6 @@ pub const LSC_MEANING: &str = "load-sharing coefficient over the last whole wind
     closes: the values whose extremes are the summary's lsc_max and lsc_min; NaN before the \
     first window and after one in which the stage carried under 5 % of its nominal load";
 
-/// Is mesh `mesh` a branch mesh (its stage has two meshes or more, as
-/// [`crate::load_sharing::branch_sets`] finds them)?
-fn is_branch_mesh(meshes: &[MeshModel], mesh: usize) -> bool {
-    let stage = meshes[mesh].common.stage;
-    meshes.iter().filter(|m| m.common.stage == stage).count() >= 2
-}
-
 /// The full channel layout of a model: `t`, then per gear, then per mesh.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ChannelLayout {
@@ -366,6 +359,12 @@ impl ChannelLayout {
                 });
             }
         }
+        // The branch meshes, as load sharing finds them: each gets its coefficient's column.
+        let stages: Vec<u32> = meshes.iter().map(|m| m.common.stage).collect();
+        let branch: Vec<usize> = crate::load_sharing::branch_sets(&stages)
+            .into_iter()
+            .flat_map(|b| b.meshes)
+            .collect();
         for (mesh, m) in meshes.iter().enumerate() {
             for quantity in MeshQuantity::ALL {
                 channels.push(Channel {
@@ -377,7 +376,7 @@ impl ChannelLayout {
                     owner: m.common.id.clone(),
                 });
             }
-            if is_branch_mesh(meshes, mesh) {
+            if branch.contains(&mesh) {
                 channels.push(Channel {
                     name: vocab::trajectory_column(&m.common.id, LSC_QUANTITY),
                     ty: ChannelType::Float64,

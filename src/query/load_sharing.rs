@@ -87,6 +87,7 @@ fn push_coefficients(
         }
     }
     let mut stages: Vec<u32> = branches.iter().map(|(_, s)| *s).collect();
+    stages.sort_unstable();
     stages.dedup();
     for stage in stages {
         let stat = LscStat::Max;

@@ -78,11 +78,19 @@ pub fn groups(dir: &Path, metric: &str) -> Result<(Manifest, Vec<Group>), Error>
     if summary.column(DIRECTION).is_some() {
         fixed.push(DIRECTION);
     }
-    let text = |name: &str, i: usize| summary.column(name).map_or(String::new(), |c| c.text(i));
+    // Columns looked up once, not per row.
+    let fixed_cols: Vec<(&str, Option<&crate::archive::Column>)> =
+        fixed.iter().map(|&a| (a, summary.column(a))).collect();
+    let (status, response) = (summary.column(STATUS), summary.column(RESPONSE));
+    let text =
+        |c: Option<&crate::archive::Column>, i: usize| c.map_or(String::new(), |c| c.text(i));
+    let (ok, periodic) = (RunStatus::Ok.as_str(), ResponseKind::Periodic.name());
     let mut out: Vec<Group> = Vec::new();
     for (i, value) in values.iter().enumerate() {
-        let key: Vec<(String, String)> =
-            fixed.iter().map(|&a| (a.to_string(), text(a, i))).collect();
+        let key: Vec<(String, String)> = fixed_cols
+            .iter()
+            .map(|&(a, c)| (a.to_string(), text(c, i)))
+            .collect();
         let at = match out.iter().position(|g| g.key == key) {
             Some(at) => at,
             None => {
@@ -97,9 +105,9 @@ pub fn groups(dir: &Path, metric: &str) -> Result<(Manifest, Vec<Group>), Error>
         };
         let g = &mut out[at];
         match value {
-            Some(v) if text(STATUS, i) == RunStatus::Ok.as_str() => {
+            Some(v) if text(status, i) == ok => {
                 g.values.push(*v);
-                if text(RESPONSE, i) != ResponseKind::Periodic.name() {
+                if text(response, i) != periodic {
                     g.not_periodic += 1;
                 }
             }

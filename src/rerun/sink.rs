@@ -63,8 +63,9 @@ struct Held {
     group: SeriesGroup,
     times: Vec<f64>,
     values: Vec<f64>,
-    /// The last row logged (None before the first).
-    last: Option<Vec<f64>>,
+    /// The last row logged (meaningful once `logged`), reused: no allocation per sample.
+    last: Vec<f64>,
+    logged: bool,
 }
 
 impl Held {
@@ -76,23 +77,33 @@ impl Held {
                 .all(|s| matches!(s, crate::sample::Source::Lsc { .. }))
         })?;
         let group = groups.remove(k);
+        let width = group.sources.len();
         Some(Self {
             group,
             times: Vec::new(),
             values: Vec::new(),
-            last: None,
+            last: vec![0.0; width],
+            logged: false,
         })
     }
 
     fn push(&mut self, s: &Sample) {
-        let row: Vec<f64> = self.group.sources.iter().map(|src| s.value(*src)).collect();
-        let same = |a: &[f64]| a.iter().zip(&row).all(|(x, y)| x.to_bits() == y.to_bits());
-        if self.last.as_deref().is_some_and(same) {
+        let sources = &self.group.sources;
+        // Bitwise, so a NaN row equals the NaN row before it.
+        let same = self.logged
+            && sources
+                .iter()
+                .zip(&self.last)
+                .all(|(src, x)| s.value(*src).to_bits() == x.to_bits());
+        if same {
             return;
         }
+        for (src, x) in sources.iter().zip(self.last.iter_mut()) {
+            *x = s.value(*src);
+        }
         self.times.push(s.t_s);
-        self.values.extend(&row);
-        self.last = Some(row);
+        self.values.extend(&self.last);
+        self.logged = true;
     }
 }
 

@@ -8,6 +8,7 @@ use super::{Dof, GearInfo, Grid, MAX_OMEGA_H, Model, StepChoice, Structure, dof_
 use crate::gear::contact::{PairMesh, PairStiffness, Relief};
 use crate::scenario::IntegratorKind;
 use crate::scenario::Mesh;
+use crate::scenario::pitch::backlash_closing_m;
 use crate::scenario::{Derived, DerivedLaw};
 use crate::scenario::{Provenance, Scenario, ValidScenario};
 use crate::topology::Topology;
@@ -282,7 +283,6 @@ fn mesh_models(
 ) -> Vec<MeshModel> {
     let static_force = topo.static_forces_n(sc.operating.input_torque_Nm);
     let clocking = clocking_rad(sc);
-    let pitch = crate::scenario::pitch::cumulative_pitch_m(sc);
     sc.meshes
         .iter()
         .zip(&derived.meshes)
@@ -323,7 +323,7 @@ fn mesh_models(
                 contact_ratio: eps,
                 damping_ns_m: m.damping_Ns_m,
                 // Validated: thickness errors leave some backlash.
-                half_backlash_m: match super::tooth_errors::backlash_closing_m(sc, (i, j)) {
+                half_backlash_m: match backlash_closing_m(&sc.gears[i], &sc.gears[j]) {
                     0.0 => m.half_backlash_m,
                     closing => m.half_backlash_m - closing,
                 },
@@ -332,7 +332,7 @@ fn mesh_models(
                 static_force_n: static_force[s],
                 runout: [runout_term(i, 1.0), runout_term(j, -1.0)],
                 assembly_offset_m,
-                pitch: super::tooth_errors::mesh_pitch(&pitch, gears, &topo.mesh_gears, s),
+                pitch: super::tooth_errors::mesh_pitch(&derived.gears, gears, &topo.mesh_gears, s),
                 breakpoints: law.breakpoints(eps),
             };
             MeshModel { common, law }

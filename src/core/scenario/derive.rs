@@ -42,6 +42,9 @@ pub struct DerivedGear {
     pub mass_kg: f64,
     pub polar_inertia_kgm2: f64,
     pub tooth: ToothGeometry,
+    /// Cumulative pitch deviations along the line of action [m], tooth 0 first (empty without
+    /// pitch errors; drawn ones drawn here, once): [`super::pitch::cumulative_pitch_m`].
+    pub cumulative_pitch_m: Vec<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -229,6 +232,7 @@ fn gear(c: &mut Checker, id: &str, g: &Gear, uses_geometry: bool) -> DerivedGear
         mass_kg,
         polar_inertia_kgm2,
         tooth: t,
+        cumulative_pitch_m: super::pitch::cumulative_pitch_m(id, g),
     }
 }
 

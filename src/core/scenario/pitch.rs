@@ -1,33 +1,40 @@
-//! A gear's pitch errors as the spec gives them, made cumulative along the line of action:
-//! what validation checks (the steps between teeth) and the model's meshes add to lambda.
+//! A gear's tooth errors as the spec gives them: pitch errors made cumulative along the line
+//! of action (derived once per gear, [`super::DerivedGear::cumulative_pitch_m`]: what
+//! validation checks and the model's meshes add to lambda), and how thickness errors close a
+//! mesh's backlash (what validation bounds and the model subtracts).
 
-use super::{PitchErrors, Scenario};
+use super::{Gear, PitchErrors};
 
-/// Each gear's cumulative pitch deviations along the line of action [m], tooth 0 first
+/// Gear `id`'s cumulative pitch deviations along the line of action [m], tooth 0 first
 /// (empty without pitch errors): the single deviations with their mean removed (the teeth
 /// close the circle), summed tooth by tooth, and referenced to their mean (the gear's angular
 /// datum is its mean tooth, so pitch errors leave the mean static solution as it was and a
 /// clocking error stays what it says).
-pub fn cumulative_pitch_m(sc: &Scenario) -> Vec<Vec<f64>> {
-    sc.gears
-        .iter()
-        .map(|(id, g)| {
-            let single_um: Vec<f64> = match &g.pitch_errors {
-                None => return Vec::new(),
-                Some(PitchErrors::Values { um }) => um.clone(),
-                // Validation checked std_um; a draw that fails leaves the gear without errors.
-                Some(PitchErrors::Normal { std_um, seed }) => {
-                    let stream = format!("pitch_errors:{id}");
-                    crate::random::normal(&stream, *seed, 0.0, *std_um, g.teeth as usize)
-                        .unwrap_or_default()
-                }
-            };
-            cumulative(&single_um)
-                .into_iter()
-                .map(|v| 1e-6 * v)
-                .collect()
-        })
+pub fn cumulative_pitch_m(id: &str, g: &Gear) -> Vec<f64> {
+    let single_um: Vec<f64> = match &g.pitch_errors {
+        None => return Vec::new(),
+        Some(PitchErrors::Values { um }) => um.clone(),
+        // Validation checks std_um; a draw that fails leaves the gear without errors.
+        Some(PitchErrors::Normal { std_um, seed }) => {
+            let stream = format!("pitch_errors:{id}");
+            crate::random::normal(&stream, *seed, 0.0, *std_um, g.teeth as usize)
+                .unwrap_or_default()
+        }
+    };
+    cumulative(&single_um)
+        .into_iter()
+        .map(|v| 1e-6 * v)
         .collect()
+}
+
+/// How far the tooth thickness errors of a mesh's two gears close its half backlash [m]
+/// (half of their sum; exactly 0 without errors).
+pub fn backlash_closing_m(a: &Gear, b: &Gear) -> f64 {
+    let (ta, tb) = (a.tooth_thickness_error_um, b.tooth_thickness_error_um);
+    if ta == 0.0 && tb == 0.0 {
+        return 0.0;
+    }
+    0.5e-6 * (ta + tb)
 }
 
 /// The largest step between the cumulative deviations of neighbouring teeth [m] (0 without).

@@ -336,8 +336,10 @@ fn check_tooth_errors(c: &mut Checker, sc: &Scenario) {
         }
     }
     for (id, m) in &sc.meshes {
-        let thickness = |g: &str| sc.gears.get(g).map_or(0.0, |g| g.tooth_thickness_error_um);
-        let closing_m = 0.5e-6 * (thickness(&m.driver) + thickness(&m.driven));
+        let (Some(a), Some(b)) = (sc.gears.get(&m.driver), sc.gears.get(&m.driven)) else {
+            continue;
+        };
+        let closing_m = super::pitch::backlash_closing_m(a, b);
         if closing_m > 0.0 && closing_m >= m.half_backlash_m {
             c.fail(
                 &format!("gears.{}.tooth_thickness_error_um", m.driver),
@@ -361,11 +363,10 @@ fn check_pitch_steps(
     gears: &[DerivedGear],
     meshes: &[DerivedMesh],
 ) {
-    let cum = super::pitch::cumulative_pitch_m(sc);
-    if cum.iter().all(Vec::is_empty) {
+    if gears.iter().all(|g| g.cumulative_pitch_m.is_empty()) {
         return;
     }
-    let step = |g: usize| super::pitch::largest_step_m(&cum[g]);
+    let step = |g: usize| super::pitch::largest_step_m(&gears[g].cumulative_pitch_m);
     for ((id, m), dm) in sc.meshes.iter().zip(meshes) {
         let (Some(i), Some(j)) = (
             sc.gears.get_index_of(&m.driver),
