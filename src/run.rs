@@ -492,6 +492,7 @@ struct Block {
     q: Vec<f64>,
     v: Vec<f64>,
     meshes: Vec<MeshSample>,
+    bearing_axial: Vec<f64>,
 }
 
 impl Block {
@@ -501,6 +502,8 @@ impl Block {
             q: Vec::with_capacity(BLOCK_ROWS * model.n_dof),
             v: Vec::with_capacity(BLOCK_ROWS * model.n_dof),
             meshes: Vec::with_capacity(BLOCK_ROWS * model.meshes.len()),
+            // Sized for a train with a helical mesh (whose samples carry a value per gear).
+            bearing_axial: Vec::with_capacity(BLOCK_ROWS * model.gears.len()),
         }
     }
 
@@ -509,6 +512,7 @@ impl Block {
         self.q.extend_from_slice(s.q);
         self.v.extend_from_slice(s.v);
         self.meshes.extend_from_slice(s.meshes);
+        self.bearing_axial.extend_from_slice(s.bearing_axial_n);
     }
 
     fn clear(&mut self) {
@@ -516,14 +520,18 @@ impl Block {
         self.q.clear();
         self.v.clear();
         self.meshes.clear();
+        self.bearing_axial.clear();
     }
 
     fn samples(&self, n_dof: usize, n_mesh: usize) -> impl Iterator<Item = Sample<'_>> {
+        // Values per sample: one per gear, or none without a helical mesh.
+        let n_axial = self.bearing_axial.len() / self.t.len().max(1);
         self.t.iter().enumerate().map(move |(i, &t_s)| Sample {
             t_s,
             q: &self.q[i * n_dof..(i + 1) * n_dof],
             v: &self.v[i * n_dof..(i + 1) * n_dof],
             meshes: &self.meshes[i * n_mesh..(i + 1) * n_mesh],
+            bearing_axial_n: &self.bearing_axial[i * n_axial..(i + 1) * n_axial],
         })
     }
 }

@@ -7,6 +7,7 @@ mod alloc;
 mod campaign;
 mod cli_run;
 mod contact;
+mod helical;
 mod hostile;
 mod isa;
 mod live;

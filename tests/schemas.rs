@@ -15,12 +15,12 @@ fn columns_json() -> Value {
 /// The concrete columns the JSON spec describes for a train, in the spec's own order: `t`,
 /// then for every gear the `<gear>_` patterns as listed, then for every mesh the `<mesh>_` ones;
 /// an owner's `<j>` patterns once per column it records (`(id, columns)`), `<mesh>_lsc` for the
-/// `branch` meshes only.
+/// `branch` meshes only, `_axial_force` for the `axial` gears and meshes only.
 fn spec_columns(
     doc: &Value,
     gears: &[(&str, usize)],
     meshes: &[(&str, usize)],
-    branch: &[&str],
+    (branch, axial): (&[&str], &[&str]),
 ) -> Vec<(String, String, String, String)> {
     let spec = doc["columns"].as_array().unwrap();
     let field = |c: &Value, k: &str| c[k].as_str().unwrap().to_string();
@@ -44,6 +44,9 @@ fn spec_columns(
             {
                 let name = field(c, "name").replace(pattern, o);
                 if name == format!("{o}_lsc") && !branch.contains(&o) {
+                    continue;
+                }
+                if name == format!("{o}_axial_force") && !axial.contains(&o) {
                     continue;
                 }
                 let names: Vec<String> = if name.contains("<j>") {
@@ -76,6 +79,7 @@ fn parquet_columns_match_the_schema_file() {
         common::compiled("reference", &[]),
         common::compiled_from_str(&common::trains::underscore_ids(), &[]),
         common::compiled_at(&spur, &common::s(&["meshes.*.contact.pair_forces=true"])),
+        common::compiled_at(&common::example_path("helical_split"), &[]),
     ] {
         let model = &compiled.model;
         let doc = columns_json();
@@ -91,7 +95,23 @@ fn parquet_columns_match_the_schema_file() {
             .flat_map(|b| b.meshes)
             .map(|s| model.meshes[s].common.id.as_str())
             .collect();
-        let expected = spec_columns(&doc, &gears, &meshes, &branch);
+        // The helical meshes and their gears.
+        let axial_gears = geardyn::sample::axial_gears(model.gears.len(), &model.meshes);
+        let axial: Vec<&str> = model
+            .gears
+            .iter()
+            .zip(&axial_gears)
+            .filter(|(_, a)| **a)
+            .map(|(g, _)| g.id.as_str())
+            .chain(
+                model
+                    .meshes
+                    .iter()
+                    .filter(|m| m.is_helical())
+                    .map(|m| m.common.id.as_str()),
+            )
+            .collect();
+        let expected = spec_columns(&doc, &gears, &meshes, (&branch, &axial));
         let layout = geardyn::sample::ChannelLayout::of(model);
         let channels = layout.channels();
         assert_eq!(channels.len(), expected.len());
@@ -152,7 +172,7 @@ fn proto_fields_are_the_trajectory_quantities() {
         .iter()
         .map(|q| q.name())
         .chain(geardyn::sample::MeshQuantity::ALL.iter().map(|q| q.name()));
-    for q in names.chain(["pair_forces"]) {
+    for q in names.chain(["pair_forces", "lsc", "axial_force"]) {
         assert!(
             proto.contains(&format!(" {q} = ")),
             "geardyn.proto lacks field {q}"

@@ -102,6 +102,7 @@ fn report(
     }
     print_meshes(&metrics, facts.as_ref())?;
     print_load_sharing(&metrics)?;
+    print_axial_forces(&metrics)?;
     print_qualifiers(&metrics, facts.as_ref())?;
     let mut files: Vec<&str> = formats.iter().map(|f| f.file_name()).collect();
     let section = geardyn::archive::names::SECTION_FILE;
@@ -110,6 +111,36 @@ fn report(
     }
     files.push(geardyn::archive::names::SUMMARY_FILE);
     outln!("wrote {} in {}", files.join(", "), out.display())?;
+    Ok(())
+}
+
+/// The axial forces of a train with helical meshes (none printed for spur): per gear its
+/// support's, per helical mesh its axial component on the driven gear.
+fn print_axial_forces(metrics: &geardyn::metrics::RunMetrics) -> anyhow::Result<()> {
+    if metrics.axial_forces.is_empty() {
+        return Ok(());
+    }
+    outln!(
+        "axial forces [N] along +z over the record: gear = its axial support's, mesh = on its driven gear"
+    )?;
+    outln!(
+        "{:<8} {:<5} {:>10} {:>10} {:>10}",
+        "id",
+        "owner",
+        "mean",
+        "min",
+        "max"
+    )?;
+    for a in &metrics.axial_forces {
+        outln!(
+            "{:<8} {:<5} {:>10.1} {:>10.1} {:>10.1}",
+            a.id,
+            geardyn::vocab::serde_name(&a.owner),
+            a.mean_n,
+            a.min_n,
+            a.max_n
+        )?;
+    }
     Ok(())
 }
 

@@ -118,6 +118,8 @@ impl RunMetrics {
             auto_record: _,
             // Per mesh: its own columns (the summary's <mesh>_lsc_*).
             load_sharing: _,
+            // Per gear and helical mesh: in summary.json (no campaign columns yet).
+            axial_forces: _,
         } = self;
         let count = |v: u64| RunValue::Count(v);
         RunMetric::ALL.map(|m| {
@@ -193,6 +195,157 @@ pub struct RunMetrics {
     /// reported them).
     #[serde(default, skip_serializing_if = "Vec::is_empty", with = "crate::rows")]
     pub load_sharing: Vec<crate::load_sharing::MeshLoadSharing>,
+    /// Per gear of a helical mesh its axial support's force, and per helical mesh its axial
+    /// component, over the record (absent for a spur train). A table, like `meshes`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty", with = "crate::rows")]
+    pub axial_forces: Vec<AxialForce>,
+}
+
+/// Whose axial force a row of `axial_forces` is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AxialOwner {
+    /// The force on the gear's axial support (thrust bearing), `<gear>_axial_force`.
+    Gear,
+    /// A helical mesh's axial component on its driven gear, `<mesh>_axial_force`.
+    Mesh,
+}
+
+/// An axial force over the record's samples [N]: mean, smallest and largest (signed, along
+/// +z).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxialForce {
+    pub id: String,
+    pub owner: AxialOwner,
+    pub mean_n: f64,
+    pub min_n: f64,
+    pub max_n: f64,
+}
+
+impl crate::rows::Row for AxialForce {
+    type Values = (String, AxialOwner, f64, f64, f64);
+
+    fn columns() -> Vec<&'static str> {
+        vec!["id", "owner", "mean_N", "min_N", "max_N"]
+    }
+
+    fn to_values(&self) -> Self::Values {
+        let Self {
+            id,
+            owner,
+            mean_n,
+            min_n,
+            max_n,
+        } = self;
+        (id.clone(), *owner, *mean_n, *min_n, *max_n)
+    }
+
+    fn from_values((id, owner, mean_n, min_n, max_n): Self::Values) -> Self {
+        Self {
+            id,
+            owner,
+            mean_n,
+            min_n,
+            max_n,
+        }
+    }
+}
+
+/// Running mean and extremes of the axial forces of the record's samples, in the order of
+/// the channel layout's axial channels (gears, then meshes).
+#[derive(Debug, Clone, Default)]
+pub struct AxialTracker {
+    /// The gears and meshes tracked, by index.
+    gears: Vec<usize>,
+    meshes: Vec<usize>,
+    /// (id, owner, sum, min, max), gears first.
+    rows: Vec<(String, AxialOwner, f64, f64, f64)>,
+    samples: u64,
+    /// Per gear, k_z z + c_z z' at the last sample (sized 0 for a spur train).
+    bearing_n: Vec<f64>,
+}
+
+impl AxialTracker {
+    /// The gears of helical meshes and the helical meshes of `model` (none for spur).
+    pub fn new(model: &Model) -> Self {
+        let axial = crate::sample::axial_gears(model.gears.len(), &model.meshes);
+        let gears: Vec<usize> = (0..model.gears.len()).filter(|g| axial[*g]).collect();
+        let meshes: Vec<usize> = (0..model.meshes.len())
+            .filter(|s| model.meshes[*s].is_helical())
+            .collect();
+        let row = |id: &str, owner| (id.to_string(), owner, 0.0, f64::INFINITY, f64::NEG_INFINITY);
+        let rows = gears
+            .iter()
+            .map(|g| row(&model.gears[*g].id, AxialOwner::Gear))
+            .chain(
+                meshes
+                    .iter()
+                    .map(|s| row(&model.meshes[*s].common.id, AxialOwner::Mesh)),
+            )
+            .collect();
+        let n_bearing = if meshes.is_empty() {
+            0
+        } else {
+            model.gears.len()
+        };
+        Self {
+            gears,
+            meshes,
+            rows,
+            samples: 0,
+            bearing_n: vec![0.0; n_bearing],
+        }
+    }
+
+    /// The support forces of the last sample, per gear (empty for a spur train).
+    pub fn bearing_n(&self) -> &[f64] {
+        &self.bearing_n
+    }
+
+    /// One recorded sample: displacements q, velocities v and the mesh samples.
+    pub fn point(
+        &mut self,
+        model: &Model,
+        (q, v): (&[f64], &[f64]),
+        meshes: &[crate::sample::MeshSample],
+    ) {
+        if self.rows.is_empty() {
+            return;
+        }
+        for (g, (f, gear)) in self.bearing_n.iter_mut().zip(&model.gears).enumerate() {
+            let z = crate::model::dof_index(g, crate::model::Dof::Z);
+            let [k, c] = gear.axial_support;
+            *f = k * q[z] + c * v[z];
+        }
+        self.samples += 1;
+        let bearing = &self.bearing_n;
+        let values = self
+            .gears
+            .iter()
+            .map(|g| bearing[*g])
+            .chain(self.meshes.iter().map(|s| meshes[*s].axial_force_n));
+        for (row, f) in self.rows.iter_mut().zip(values) {
+            row.2 += f;
+            row.3 = row.3.min(f);
+            row.4 = row.4.max(f);
+        }
+    }
+
+    pub fn finish(&self) -> Vec<AxialForce> {
+        let n = self.samples.max(1) as f64;
+        self.rows
+            .iter()
+            .filter(|_| self.samples > 0)
+            .map(|(id, owner, sum, min, max)| AxialForce {
+                id: id.clone(),
+                owner: *owner,
+                mean_n: sum / n,
+                min_n: *min,
+                max_n: *max,
+            })
+            .collect()
+    }
 }
 
 /// The largest Lyapunov exponent of the record, and how far it converged

@@ -29,6 +29,9 @@ pub struct MeshSample {
     /// period of the record (NaN before the first, after an unloaded one, and for a mesh of
     /// no branch set).
     pub lsc: f64,
+    /// A helical mesh's axial force on its driven gear along +z (the driver's is its
+    /// opposite); 0 for spur.
+    pub axial_force_n: f64,
 }
 
 /// One recorded step.
@@ -39,6 +42,9 @@ pub struct Sample<'a> {
     pub q: &'a [f64],
     pub v: &'a [f64],
     pub meshes: &'a [MeshSample],
+    /// Per gear, the force on its axial support k_z z + c_z z' along +z [N], when a helical
+    /// mesh drives the axial DOFs (empty otherwise).
+    pub bearing_axial_n: &'a [f64],
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -198,6 +204,7 @@ impl MeshQuantity {
             // Their own channels: Source::PairForce, Source::Lsc.
             pair_force_n: _,
             lsc: _,
+            axial_force_n: _,
         } = *m;
         match self {
             MeshQuantity::Lambda => lambda_m,
@@ -232,6 +239,14 @@ pub enum Source {
     Lsc {
         mesh: usize,
     },
+    /// A helical mesh's axial force on its driven gear.
+    MeshAxial {
+        mesh: usize,
+    },
+    /// The force on a gear's axial support (trains with a helical mesh).
+    BearingAxial {
+        gear: usize,
+    },
 }
 
 /// What a trajectory column belongs to: a gear or a mesh, by its index in the train.
@@ -246,10 +261,11 @@ impl Source {
     pub fn owner(self) -> Option<Owner> {
         match self {
             Source::Time => None,
-            Source::Gear { gear, .. } => Some(Owner::Gear(gear)),
+            Source::Gear { gear, .. } | Source::BearingAxial { gear } => Some(Owner::Gear(gear)),
             Source::Mesh { mesh, .. }
             | Source::PairForce { mesh, .. }
-            | Source::Lsc { mesh, .. } => Some(Owner::Mesh(mesh)),
+            | Source::Lsc { mesh, .. }
+            | Source::MeshAxial { mesh } => Some(Owner::Mesh(mesh)),
         }
     }
 }
@@ -326,6 +342,19 @@ pub const LSC_MEANING: &str = "load-sharing coefficient over the last whole wind
     closes: the values whose extremes are the summary's lsc_max and lsc_min; NaN before the \
     first window and after one in which the stage carried under 5 % of its nominal load";
 
+/// The axial force as a quantity: `<gear>_axial_force`, `<mesh>_axial_force`, the
+/// recording's `/gears/axial_force` and `/meshes/axial_force`.
+pub const AXIAL_FORCE_QUANTITY: &str = "axial_force";
+
+/// What a gear's axial force column holds (schemas/trajectory_columns.json says the same).
+pub const BEARING_AXIAL_MEANING: &str = "force on the axial support (thrust bearing), k_z z + \
+    c_z z', along +z: what a helical mesh's axial component loads it with";
+
+/// What a mesh's axial force column holds (schemas/trajectory_columns.json says the same).
+pub const MESH_AXIAL_MEANING: &str = "axial component of a helical mesh's force on the driven \
+    gear along +z, F tan(beta_b) with the hand's sign (the driver carries its opposite; the net \
+    of both halves of a double-helical mesh)";
+
 /// The full channel layout of a model: `t`, then per gear, then per mesh.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ChannelLayout {
@@ -347,6 +376,7 @@ impl ChannelLayout {
             source: Source::Time,
             owner: String::new(),
         }];
+        let axial_gears = axial_gears(gears.len(), meshes);
         for (gear, g) in gears.iter().enumerate() {
             for quantity in GearQuantity::ALL {
                 channels.push(Channel {
@@ -358,49 +388,18 @@ impl ChannelLayout {
                     owner: g.id.clone(),
                 });
             }
-        }
-        // The branch meshes, as load sharing finds them: each gets its coefficient's column.
-        let stages: Vec<u32> = meshes.iter().map(|m| m.common.stage).collect();
-        let branch: Vec<usize> = crate::load_sharing::branch_sets(&stages)
-            .into_iter()
-            .flat_map(|b| b.meshes)
-            .collect();
-        for (mesh, m) in meshes.iter().enumerate() {
-            for quantity in MeshQuantity::ALL {
+            if axial_gears[gear] {
                 channels.push(Channel {
-                    name: vocab::trajectory_column(&m.common.id, quantity.name()),
-                    ty: quantity.channel_type(),
-                    unit: quantity.unit(),
-                    meaning: mesh_meaning(&m.common.id, quantity.meaning()),
-                    source: Source::Mesh { mesh, quantity },
-                    owner: m.common.id.clone(),
-                });
-            }
-            if branch.contains(&mesh) {
-                channels.push(Channel {
-                    name: vocab::trajectory_column(&m.common.id, LSC_QUANTITY),
-                    ty: ChannelType::Float64,
-                    unit: "1",
-                    meaning: mesh_meaning(&m.common.id, LSC_MEANING),
-                    source: Source::Lsc { mesh },
-                    owner: m.common.id.clone(),
-                });
-            }
-            let slots = m.pair_force_columns();
-            for slot in 0..slots {
-                channels.push(Channel {
-                    name: vocab::pair_force_column(&m.common.id, slot),
+                    name: vocab::trajectory_column(&g.id, AXIAL_FORCE_QUANTITY),
                     ty: ChannelType::Float64,
                     unit: "N",
-                    meaning: mesh_meaning(
-                        &m.common.id,
-                        &format!("column {slot} of {slots}: {PAIR_FORCE_MEANING}"),
-                    ),
-                    source: Source::PairForce { mesh, slot },
-                    owner: m.common.id.clone(),
+                    meaning: gear_meaning(&g.id, BEARING_AXIAL_MEANING),
+                    source: Source::BearingAxial { gear },
+                    owner: g.id.clone(),
                 });
             }
         }
+        mesh_channels(&mut channels, meshes);
         Self { channels }
     }
 
@@ -421,6 +420,73 @@ impl ChannelLayout {
     }
 }
 
+/// Every mesh's channels: its quantities, a helical mesh's axial force, a branch mesh's
+/// load-sharing coefficient, a per-pair mesh's pair forces.
+fn mesh_channels(channels: &mut Vec<Channel>, meshes: &[MeshModel]) {
+    // The branch meshes, as load sharing finds them: each gets its coefficient's column.
+    let stages: Vec<u32> = meshes.iter().map(|m| m.common.stage).collect();
+    let branch: Vec<usize> = crate::load_sharing::branch_sets(&stages)
+        .into_iter()
+        .flat_map(|b| b.meshes)
+        .collect();
+    for (mesh, m) in meshes.iter().enumerate() {
+        for quantity in MeshQuantity::ALL {
+            channels.push(Channel {
+                name: vocab::trajectory_column(&m.common.id, quantity.name()),
+                ty: quantity.channel_type(),
+                unit: quantity.unit(),
+                meaning: mesh_meaning(&m.common.id, quantity.meaning()),
+                source: Source::Mesh { mesh, quantity },
+                owner: m.common.id.clone(),
+            });
+        }
+        if m.is_helical() {
+            channels.push(Channel {
+                name: vocab::trajectory_column(&m.common.id, AXIAL_FORCE_QUANTITY),
+                ty: ChannelType::Float64,
+                unit: "N",
+                meaning: mesh_meaning(&m.common.id, MESH_AXIAL_MEANING),
+                source: Source::MeshAxial { mesh },
+                owner: m.common.id.clone(),
+            });
+        }
+        if branch.contains(&mesh) {
+            channels.push(Channel {
+                name: vocab::trajectory_column(&m.common.id, LSC_QUANTITY),
+                ty: ChannelType::Float64,
+                unit: "1",
+                meaning: mesh_meaning(&m.common.id, LSC_MEANING),
+                source: Source::Lsc { mesh },
+                owner: m.common.id.clone(),
+            });
+        }
+        let slots = m.pair_force_columns();
+        for slot in 0..slots {
+            channels.push(Channel {
+                name: vocab::pair_force_column(&m.common.id, slot),
+                ty: ChannelType::Float64,
+                unit: "N",
+                meaning: mesh_meaning(
+                    &m.common.id,
+                    &format!("column {slot} of {slots}: {PAIR_FORCE_MEANING}"),
+                ),
+                source: Source::PairForce { mesh, slot },
+                owner: m.common.id.clone(),
+            });
+        }
+    }
+}
+
+/// The gears whose axial support a helical mesh loads: each gear of a helical mesh.
+pub fn axial_gears(n_gears: usize, meshes: &[MeshModel]) -> Vec<bool> {
+    let mut out = vec![false; n_gears];
+    for m in meshes.iter().filter(|m| m.is_helical()) {
+        out[m.common.driver] = true;
+        out[m.common.driven] = true;
+    }
+    out
+}
+
 impl Sample<'_> {
     /// The value of a channel, as f64 (contact as -1, 0, 1).
     #[inline]
@@ -431,6 +497,8 @@ impl Sample<'_> {
             Source::Mesh { mesh, quantity } => quantity.of(&self.meshes[mesh]),
             Source::PairForce { mesh, slot } => self.meshes[mesh].pair_force_n[slot],
             Source::Lsc { mesh } => self.meshes[mesh].lsc,
+            Source::MeshAxial { mesh } => self.meshes[mesh].axial_force_n,
+            Source::BearingAxial { gear } => self.bearing_axial_n[gear],
         }
     }
 

@@ -5,7 +5,9 @@
 //! Ids are derived from the recording id, so the same run always writes the same blueprint.
 
 use super::view::View;
-use crate::sample::{ChannelLayout, LSC_QUANTITY, PAIR_FORCE_QUANTITY, Source};
+use crate::sample::{
+    AXIAL_FORCE_QUANTITY, ChannelLayout, LSC_QUANTITY, PAIR_FORCE_QUANTITY, Source,
+};
 use rerun::external::re_log_types::BlueprintActivationCommand;
 use rerun::external::re_sdk_types::blueprint::archetypes as bp;
 use rerun::external::re_sdk_types::blueprint::components as bpc;
@@ -237,6 +239,51 @@ pub fn eye_on(center: [f64; 3], radius: f64) -> bp::EyeControls3D {
         .with_eye_up(rerun::components::Vector3D::from([0.0, 0.0, 1.0]))
 }
 
+/// The run view's plots of channels only some trains record: per-pair forces, load sharing,
+/// axial support forces.
+fn optional_plots(layout: &ChannelLayout, (from, to): (f64, f64)) -> Vec<Node> {
+    let series = |name: &str, origin: &str| {
+        Node::view("TimeSeries", name, origin).with_property("TimeAxis", time_axis(from, to))
+    };
+    let mut plots = Vec::new();
+    // Recorded only on request (contact.pair_forces): then the load sharing under the total.
+    let pair_forces = layout
+        .channels()
+        .iter()
+        .any(|c| matches!(c.source, Source::PairForce { .. }));
+    if pair_forces {
+        plots.push(series(
+            "Tooth pair forces [N]",
+            &format!("/meshes/{PAIR_FORCE_QUANTITY}"),
+        ));
+    }
+    // A train with parallel branches: how they share the load, instant by instant.
+    if layout
+        .channels()
+        .iter()
+        .any(|c| matches!(c.source, Source::Lsc { .. }))
+    {
+        // Over the whole record: one value per window, so the last cycles would show one.
+        plots.push(Node::view(
+            "TimeSeries",
+            "Load sharing: LSC over each mesh period (1 = equal share)",
+            format!("/meshes/{LSC_QUANTITY}"),
+        ));
+    }
+    // A train with helical meshes: the thrust bearings' loads, and the meshes' components.
+    if layout
+        .channels()
+        .iter()
+        .any(|c| matches!(c.source, Source::BearingAxial { .. }))
+    {
+        plots.push(series(
+            "Axial support forces [N] (helical meshes)",
+            &format!("/gears/{AXIAL_FORCE_QUANTITY}"),
+        ));
+    }
+    plots
+}
+
 /// What a run shows when opened: Kv and forces on the left (last cycles), the train, the
 /// spectra and the scenario on the right.
 pub fn send_run_blueprint(
@@ -266,30 +313,7 @@ pub fn send_run_blueprint(
         ),
         series("Mesh force [N]", "/meshes/force"),
     ];
-    // Recorded only on request (contact.pair_forces): then the load sharing under the total.
-    let pair_forces = layout
-        .channels()
-        .iter()
-        .any(|c| matches!(c.source, Source::PairForce { .. }));
-    if pair_forces {
-        plots.push(series(
-            "Tooth pair forces [N]",
-            &format!("/meshes/{PAIR_FORCE_QUANTITY}"),
-        ));
-    }
-    // A train with parallel branches: how they share the load, instant by instant.
-    if layout
-        .channels()
-        .iter()
-        .any(|c| matches!(c.source, Source::Lsc { .. }))
-    {
-        // Over the whole record: one value per window, so the last cycles would show one.
-        plots.push(Node::view(
-            "TimeSeries",
-            "Load sharing: LSC over each mesh period (1 = equal share)",
-            format!("/meshes/{LSC_QUANTITY}"),
-        ));
-    }
+    plots.extend(optional_plots(layout, view.opening_window_s));
     plots.push(Node::view(
         "2D",
         "Phase portraits: deflection against rate, section points every T_e",

@@ -176,6 +176,7 @@ mod tests {
                 q: &[],
                 v: &[],
                 meshes: &m,
+                bearing_axial_n: &[],
             });
         }
         let xs: Vec<f64> = a.orbit(0).iter().map(|p| p.0.round()).collect();

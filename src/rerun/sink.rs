@@ -379,6 +379,51 @@ fn log_gear_labels(rec: &RecordingStream, view: &View) -> rerun::RecordingStream
     Ok(())
 }
 
+/// Lines a helical gear draws on its pitch cylinder: three tooth traces across the face width
+/// (the helix turns by z tan(beta) / r, counter-clockwise with +z for a right hand), and for a
+/// double-helical gear each half's, mirrored at the gap. None for spur.
+fn tooth_traces(g: &crate::rerun::view::GearView) -> Vec<Vec<[f32; 3]>> {
+    use crate::gear::helical::Trace;
+    const TRACES: usize = 3;
+    const POINTS: usize = 12;
+    let (beta, hand, halves, gap) = match g.trace {
+        Trace::Spur => return Vec::new(),
+        Trace::Helical { beta_rad, hand } => (beta_rad, hand, 1, 0.0),
+        Trace::DoubleHelical {
+            beta_rad,
+            hand,
+            gap_m,
+        } => (beta_rad, hand, 2, gap_m),
+    };
+    let r = g.pitch_radius_m;
+    let width = g.trace.helix_width_m(g.face_width_m);
+    // Each helix as (where it starts on the axis, which way it runs, its hand's sign): a
+    // single helix across the face centred on the plane; a herringbone's halves from the gap
+    // outwards, the second of the other hand (a V).
+    let helices: Vec<(f64, f64, f64)> = match halves {
+        1 => vec![(-0.5 * width, 1.0, hand.sign())],
+        _ => vec![
+            (0.5 * gap, 1.0, hand.sign()),
+            (-0.5 * gap, -1.0, -hand.sign()),
+        ],
+    };
+    let mut out = Vec::new();
+    for (z0, run, sign) in helices {
+        for k in 0..TRACES {
+            let a0 = std::f64::consts::TAU * k as f64 / TRACES as f64;
+            let line = (0..=POINTS)
+                .map(|i| {
+                    let z = z0 + run * width * i as f64 / POINTS as f64;
+                    let a = a0 + sign * (z - z0) * beta.tan() / r;
+                    [(r * a.cos()) as f32, (r * a.sin()) as f32, z as f32]
+                })
+                .collect();
+            out.push(line);
+        }
+    }
+    out
+}
+
 /// The 3D train: static pitch circles with one label per gear, moving poses, force arrows.
 struct Train {
     view: View,
@@ -402,10 +447,11 @@ impl Train {
                 .collect();
             // A spoke shows the rotation: one line from the centre to the pitch circle.
             let spoke = vec![[0.0, 0.0, 0.0], [r, 0.0, 0.0]];
+            let mut strips = vec![circle, spoke];
+            strips.extend(tooth_traces(g));
             rec.log_static(
                 format!("/train/{}", g.id),
-                &rerun::LineStrips3D::new([circle, spoke])
-                    .with_colors([colour(crate::palette::gear(k))]),
+                &rerun::LineStrips3D::new(strips).with_colors([colour(crate::palette::gear(k))]),
             )?;
         }
         log_gear_labels(rec, view)?;
@@ -457,10 +503,16 @@ impl Train {
             } else {
                 kv * m.length_per_kv_m
             };
+            // A helical mesh's axial component leans the arrow out of the plane.
+            let axial = if s.meshes[k].contact == 0 {
+                0.0
+            } else {
+                s.meshes[k].axial_force_n / m.static_force_n * m.length_per_kv_m
+            };
             self.arrows[k].push([
                 (m.direction[0] * len) as f32,
                 (m.direction[1] * len) as f32,
-                0.0,
+                axial as f32,
             ]);
         }
     }

@@ -5,7 +5,9 @@
 
 use crate::analysis::spectrum::{Spectrum, Welch, Window};
 use crate::model::Model;
-use crate::sample::{ChannelLayout, LSC_QUANTITY, PAIR_FORCE_QUANTITY, Sample, Source};
+use crate::sample::{
+    AXIAL_FORCE_QUANTITY, ChannelLayout, LSC_QUANTITY, PAIR_FORCE_QUANTITY, Sample, Source,
+};
 
 /// Axial distance between the planes of successive stages in the 3D view [m], as a multiple of
 /// the largest pitch radius (so a two-stage train reads as two layers at any size).
@@ -54,6 +56,8 @@ pub fn series_groups(layout: &ChannelLayout, how: SeriesLayout) -> Vec<SeriesGro
             Source::Mesh { quantity, .. } => ("meshes", quantity.name(), quantity.plot()),
             Source::PairForce { .. } => ("meshes", PAIR_FORCE_QUANTITY, PAIR_FORCE_QUANTITY),
             Source::Lsc { .. } => ("meshes", LSC_QUANTITY, LSC_QUANTITY),
+            Source::MeshAxial { .. } => ("meshes", AXIAL_FORCE_QUANTITY, AXIAL_FORCE_QUANTITY),
+            Source::BearingAxial { .. } => ("gears", AXIAL_FORCE_QUANTITY, AXIAL_FORCE_QUANTITY),
             Source::Time => ("", "", ""),
         };
         let (who, own) = match c.source {
@@ -132,6 +136,9 @@ pub struct GearView {
     /// +1 counter-clockwise, -1 clockwise.
     pub sense: f64,
     pub speed_rad_s: f64,
+    /// Spur, or the helix whose tooth traces the view draws across the face width.
+    pub trace: crate::gear::helical::Trace,
+    pub face_width_m: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -145,6 +152,9 @@ pub struct MeshView {
     pub origin_m: [f64; 3],
     /// Arrow length per unit Kv [m].
     pub length_per_kv_m: f64,
+    /// The nominal static force [N]: a helical mesh's axial component, over it, is the
+    /// arrow's z (so the arrow leans out of the plane by beta_b, along the axial force).
+    pub static_force_n: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -270,6 +280,8 @@ fn gear_views(model: &Model) -> Vec<GearView> {
                 teeth: gear.teeth,
                 sense: gear.sense,
                 speed_rad_s: gear.speed_rad_s,
+                trace: gear.trace,
+                face_width_m: gear.face_width_m,
             }
         })
         .collect()
@@ -294,6 +306,7 @@ fn mesh_view(m: &crate::model::MeshModel, gears: &[GearView]) -> MeshView {
             a.center_m[2],
         ],
         length_per_kv_m: ARROW_PER_KV_RADII * a.pitch_radius_m.min(b.pitch_radius_m),
+        static_force_n: c.static_force_n,
     }
 }
 

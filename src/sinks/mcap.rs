@@ -14,7 +14,7 @@ use crate::archive::atomic::AtomicFile;
 use crate::archive::names::{MCAP_METADATA_RECORD, MCAP_SCENARIO_ATTACHMENT, META_SCENARIO_TOML};
 use crate::error::OutputError;
 use crate::model::{Dof, Model};
-use crate::sample::{GearQuantity, MeshQuantity, Sample};
+use crate::sample::{GearQuantity, MeshQuantity, Sample, Source};
 use prost::Message;
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -43,6 +43,9 @@ pub struct McapSink {
     meshes: proto::MeshStates,
     /// The branch meshes (their load-sharing channels), from the channel layout.
     lsc_sources: Vec<usize>,
+    /// The gears and meshes with an axial-force channel, from the channel layout.
+    axial_gears: Vec<usize>,
+    axial_meshes: Vec<usize>,
     buf: Vec<u8>,
 }
 
@@ -87,6 +90,14 @@ impl McapSink {
         let (gear_channel, mesh_channel) = add_channels(&mut writer, ctx.model).map_err(&err)?;
         write_scenario(&mut writer, ctx).map_err(&err)?;
         let (gears, meshes) = message_templates(ctx.model);
+        let layout = crate::sample::ChannelLayout::of(ctx.model);
+        let sources = |pick: fn(Source) -> Option<usize>| -> Vec<usize> {
+            layout
+                .channels()
+                .iter()
+                .filter_map(|c| pick(c.source))
+                .collect()
+        };
         Ok(Self {
             guard,
             writer,
@@ -95,14 +106,18 @@ impl McapSink {
             sequence: 0,
             gears,
             meshes,
-            lsc_sources: crate::sample::ChannelLayout::of(ctx.model)
-                .channels()
-                .iter()
-                .filter_map(|c| match c.source {
-                    crate::sample::Source::Lsc { mesh } => Some(mesh),
-                    _ => None,
-                })
-                .collect(),
+            lsc_sources: sources(|s| match s {
+                Source::Lsc { mesh } => Some(mesh),
+                _ => None,
+            }),
+            axial_gears: sources(|s| match s {
+                Source::BearingAxial { gear } => Some(gear),
+                _ => None,
+            }),
+            axial_meshes: sources(|s| match s {
+                Source::MeshAxial { mesh } => Some(mesh),
+                _ => None,
+            }),
             buf: Vec::with_capacity(1024),
         })
     }
@@ -283,6 +298,8 @@ impl Sink for McapSink {
                 vy,
                 vz,
                 omega,
+                // Set below, from the layout's axial sources.
+                axial_force: _,
             } = msg;
             (*x, *y, *z, *theta) = (q(Dof::X), q(Dof::Y), q(Dof::Z), q(Dof::Theta));
             (*vx, *vy, *vz, *omega) = (v(Dof::X), v(Dof::Y), v(Dof::Z), v(Dof::Theta));
@@ -299,8 +316,9 @@ impl Sink for McapSink {
                 contact,
                 pairs,
                 pair_forces,
-                // Set below, from the layout's load-sharing sources.
+                // Set below, from the layout's load-sharing and axial sources.
                 lsc: _,
+                axial_force: _,
             } = msg;
             for (f, x) in pair_forces.iter_mut().zip(&st.pair_force_n) {
                 *f = *x;
@@ -315,6 +333,12 @@ impl Sink for McapSink {
         }
         for &mesh in &self.lsc_sources {
             self.meshes.meshes[mesh].lsc = Some(s.meshes[mesh].lsc);
+        }
+        for &mesh in &self.axial_meshes {
+            self.meshes.meshes[mesh].axial_force = Some(s.meshes[mesh].axial_force_n);
+        }
+        for &gear in &self.axial_gears {
+            self.gears.gears[gear].axial_force = Some(s.bearing_axial_n[gear]);
         }
         self.put(Topic::Gears, time)?;
         self.put(Topic::Meshes, time)

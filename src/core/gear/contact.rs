@@ -24,6 +24,9 @@ pub enum PairStiffness {
     Chebyshev(Box<ChebyshevTable>),
     /// Piecewise linear through (sigma, k) nodes covering [0, eps], ascending in sigma.
     Linear { sigma: Vec<f64>, k_n_m: Vec<f64> },
+    /// A helical pair: a spur pair stiffness integrated over the face width, on the path
+    /// [0, eps_alpha + eps_beta) (`helical`).
+    Sliced(Box<super::helical::Sliced>),
 }
 
 impl PairStiffness {
@@ -42,27 +45,74 @@ impl PairStiffness {
             }
             PairStiffness::Constant(k) => *k,
             PairStiffness::Chebyshev(t) => t.eval(sigma),
-            PairStiffness::Linear { sigma: s, k_n_m: k } => {
-                let i = s.partition_point(|x| *x <= sigma).clamp(1, s.len() - 1);
-                let w = (sigma - s[i - 1]) / (s[i] - s[i - 1]);
-                k[i - 1] + w * (k[i] - k[i - 1])
-            }
+            PairStiffness::Linear { sigma: s, k_n_m: k } => linear_at(s, k, sigma),
+            PairStiffness::Sliced(h) => h.at(sigma),
         }
     }
 
     /// Positions where k_p has a jump or a kink.
-    fn kinks(&self, eps: f64) -> Vec<f64> {
+    pub(crate) fn kinks(&self, eps: f64) -> Vec<f64> {
         match self {
             PairStiffness::Stepped { .. } => vec![eps - 1.0, 1.0],
             PairStiffness::Linear { sigma, .. } => sigma.clone(),
-            _ => Vec::new(),
+            PairStiffness::Sliced(h) => h.kinks(),
+            PairStiffness::Constant(_) | PairStiffness::Chebyshev(_) => Vec::new(),
         }
     }
 
     /// Whether k_p is linear in sigma between breakpoints (so a sub-step can hold it as k0 +
-    /// slope t); the Chebyshev table is evaluated at every right-hand side instead.
+    /// slope t); the Chebyshev table and the smooth or quadratic helical ones are evaluated
+    /// at every right-hand side instead.
     pub fn is_piecewise_linear(&self) -> bool {
-        !matches!(self, PairStiffness::Chebyshev(_))
+        match self {
+            PairStiffness::Chebyshev(_) => false,
+            PairStiffness::Sliced(h) => h.is_piecewise_linear(),
+            PairStiffness::Stepped { .. }
+            | PairStiffness::Constant(_)
+            | PairStiffness::Linear { .. } => true,
+        }
+    }
+}
+
+/// The piecewise-linear k through (sigma, k) nodes at x (extended linearly past the ends).
+pub(crate) fn linear_at(sigma: &[f64], k: &[f64], x: f64) -> f64 {
+    let i = sigma.partition_point(|s| *s <= x).clamp(1, sigma.len() - 1);
+    let w = (x - sigma[i - 1]) / (sigma[i] - sigma[i - 1]);
+    k[i - 1] + w * (k[i] - k[i - 1])
+}
+
+/// A pair stiffness that a sub-step cannot hold as k0 + slope t, evaluated at every
+/// right-hand side: the PE table, or a helical pair's smooth or quadratic integral.
+// The spur table stays inline, as it was before the helical variant: the PE per-pair loop
+// reads it at every right-hand side, and a box would add a pointer chase there.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum SmoothTable {
+    Chebyshev(ChebyshevTable),
+    Sliced(Box<super::helical::Sliced>),
+}
+
+impl SmoothTable {
+    /// The table of `stiffness`, if it needs one.
+    pub fn of(stiffness: &PairStiffness) -> Option<Self> {
+        match stiffness {
+            PairStiffness::Chebyshev(t) => Some(SmoothTable::Chebyshev(**t)),
+            PairStiffness::Sliced(h) if !h.is_piecewise_linear() => {
+                Some(SmoothTable::Sliced(h.clone()))
+            }
+            PairStiffness::Sliced(_)
+            | PairStiffness::Stepped { .. }
+            | PairStiffness::Constant(_)
+            | PairStiffness::Linear { .. } => None,
+        }
+    }
+
+    #[inline(always)]
+    pub fn eval(&self, sigma: f64) -> f64 {
+        match self {
+            SmoothTable::Chebyshev(t) => t.eval(sigma),
+            SmoothTable::Sliced(h) => h.at(sigma),
+        }
     }
 }
 
@@ -199,7 +249,11 @@ impl PairMesh {
                     *d += q;
                 }
             }
-            let (k0, slope) = if self.stiffness.is_piecewise_linear() {
+            let (k0, slope) = if let PairStiffness::Sliced(h) = &self.stiffness
+                && h.is_piecewise_linear()
+            {
+                (h.at(s), h.slope(s) / self.period_s)
+            } else if self.stiffness.is_piecewise_linear() {
                 // Central difference over a sliver of the (linear) piece.
                 let h = 1e-9_f64.min(0.25 * self.eps);
                 let (lo, hi) = ((s - h).max(0.0), (s + h).min(self.eps));
@@ -262,7 +316,7 @@ impl PairSet {
         &self,
         j: usize,
         t: f64,
-        table: Option<&ChebyshevTable>,
+        table: Option<&SmoothTable>,
         period_s: f64,
     ) -> (f64, f64) {
         let s = &self.slots[j];

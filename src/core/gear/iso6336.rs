@@ -22,6 +22,9 @@ const E_ST_N_MM2: f64 = 206_000.0;
 /// I4: line load below which c' is reduced [N/mm].
 const REFERENCE_LINE_LOAD_N_MM: f64 = 100.0;
 
+/// Method B's helix angles [deg] (CONTACT.md section 2; warned above).
+pub const HELIX_ANGLE_LIMIT_DEG: f64 = 30.0;
+
 /// Result of method B for one pair, SI stiffnesses per pair and the values in ISO units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Iso6336 {
@@ -35,6 +38,8 @@ pub struct Iso6336 {
     pub c_prime: f64,
     /// c_gamma_alpha [N/(mm um)], reduced by 10 % below eps = 1.2.
     pub c_gamma_alpha: f64,
+    /// c_gamma_beta = 0.85 c_gamma_alpha [N/(mm um)] (ISO's face-load stiffness; reported).
+    pub c_gamma_beta: f64,
     /// I6: the wave. k_s = c' b, k_d = 1.75 k_s, mean = c' b (0.75 eps + 0.25).
     pub k_single_n_m: f64,
     pub k_double_n_m: f64,
@@ -48,12 +53,29 @@ fn per_pair_n_m(c: f64, face_width_m: f64) -> f64 {
     c * face_width_m * 1e3 * 1e6
 }
 
-/// Method B for a pair of the given geometry under `line_force_n` along the line of action.
+/// Method B for a spur pair of the given geometry under `line_force_n` along the line of
+/// action.
 pub fn iso6336(
     pair: &PairGeometry,
     driver: &ToothGeometry,
     driven: &ToothGeometry,
     line_force_n: f64,
+) -> Iso6336 {
+    iso6336_helical(pair, driver, driven, line_force_n, 0.0)
+}
+
+/// Method B for a helical pair of helix angle `beta_rad` (0: spur, the same numbers bit for
+/// bit): `pair` is the transverse geometry, `driver` and `driven` the gears in the normal
+/// section (normal module, pressure angle and profile shift), `line_force_n` the transverse
+/// force along the line of action. ISO 6336-1's helical terms: the virtual numbers of teeth
+/// z_n = z / cos^3(beta) in q' (I1, I2), the factor cos(beta) in c' (I4), the transverse
+/// contact ratio in c_gamma_alpha (I5), and c_gamma_beta = 0.85 c_gamma_alpha (reported).
+pub fn iso6336_helical(
+    pair: &PairGeometry,
+    driver: &ToothGeometry,
+    driven: &ToothGeometry,
+    line_force_n: f64,
+    beta_rad: f64,
 ) -> Iso6336 {
     // ISO's index 1 is the pinion: the gear with fewer teeth.
     let (p, w) = if driver.teeth <= driven.teeth {
@@ -61,7 +83,9 @@ pub fn iso6336(
     } else {
         (driven, driver)
     };
-    let (z1, z2) = (p.teeth as f64, w.teeth as f64);
+    let cos_beta = beta_rad.cos();
+    let virtual_teeth = |g: &ToothGeometry| g.teeth as f64 / (cos_beta * cos_beta * cos_beta);
+    let (z1, z2) = (virtual_teeth(p), virtual_teeth(w));
     let (x1, x2) = (p.profile_shift, w.profile_shift);
     let q_prime = C[0]
         + C[1] / z1
@@ -84,14 +108,48 @@ pub fn iso6336(
     let f_t = line_force_n * pair.pressure_angle_rad.cos();
     let line_load = f_t / b_mm;
     let load_factor = (line_load / REFERENCE_LINE_LOAD_N_MM).min(1.0).powf(0.25);
-    let c_prime = c_prime_th * C_M * c_b * (e_eq_n_mm2 / E_ST_N_MM2) * load_factor;
+    let c_prime = c_prime_th * C_M * c_b * cos_beta * (e_eq_n_mm2 / E_ST_N_MM2) * load_factor;
     let eps = pair.contact_ratio;
     let mut c_gamma_alpha = c_prime * (0.75 * eps + 0.25);
-    let mut warnings = Vec::new();
+    let mut warnings = validity_warnings((x1, x2), line_load, load_factor, beta_rad);
     if eps < 1.2 {
         c_gamma_alpha *= 0.9;
+        warnings.insert(
+            0,
+            format!(
+                "contact ratio {eps:.4} < 1.2: ISO 6336 reduces c_gamma_alpha by up to 10 % (applied to the reported value, not to the wave)"
+            ),
+        );
+    }
+    let k_single = per_pair_n_m(c_prime, pair.face_width_m);
+    Iso6336 {
+        q_prime,
+        c_prime_th,
+        c_b,
+        load_factor,
+        c_prime,
+        c_gamma_alpha,
+        c_gamma_beta: 0.85 * c_gamma_alpha,
+        k_single_n_m: k_single,
+        // I6: (0.75 eps + 0.25 - (2 - eps)) / (eps - 1) = 1.75 for every eps.
+        k_double_n_m: 1.75 * k_single,
+        k_mean_n_m: per_pair_n_m(c_prime * (0.75 * eps + 0.25), pair.face_width_m),
+        warnings,
+    }
+}
+
+/// Where the inputs leave method B's stated range (warned, not refused).
+fn validity_warnings(
+    (x1, x2): (f64, f64),
+    line_load: f64,
+    load_factor: f64,
+    beta_rad: f64,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if beta_rad.to_degrees() > HELIX_ANGLE_LIMIT_DEG {
         warnings.push(format!(
-            "contact ratio {eps:.4} < 1.2: ISO 6336 reduces c_gamma_alpha by up to 10 % (applied to the reported value, not to the wave)"
+            "helix angle {:.2} deg > {HELIX_ANGLE_LIMIT_DEG} deg: outside the range CONTACT.md section 2 gives method B (unverified there)",
+            beta_rad.to_degrees()
         ));
     }
     if x1 < x2 {
@@ -110,20 +168,7 @@ pub fn iso6336(
             "line load {line_load:.1} N/mm < 100 N/mm: c' reduced by the load factor {load_factor:.4}"
         ));
     }
-    let k_single = per_pair_n_m(c_prime, pair.face_width_m);
-    Iso6336 {
-        q_prime,
-        c_prime_th,
-        c_b,
-        load_factor,
-        c_prime,
-        c_gamma_alpha,
-        k_single_n_m: k_single,
-        // I6: (0.75 eps + 0.25 - (2 - eps)) / (eps - 1) = 1.75 for every eps.
-        k_double_n_m: 1.75 * k_single,
-        k_mean_n_m: per_pair_n_m(c_prime * (0.75 * eps + 0.25), pair.face_width_m),
-        warnings,
-    }
+    warnings
 }
 
 #[cfg(test)]
@@ -144,6 +189,37 @@ mod tests {
     /// T5's load: 200 N m on the pinion, as a force along the line of action.
     fn design_force(g1: &ToothGeometry) -> f64 {
         200.0 / g1.base_radius_m()
+    }
+
+    #[test]
+    fn helical_worked_example() {
+        // The worked example's gears with beta = 15 deg (x = 0, hf* = 1.25, 20 deg normal,
+        // b = 20 mm), by hand from I1-I5: z_n = 20 / cos^3 15 = 22.192113 and 44.384227;
+        // q' = 0.04723 + 0.15551 / 22.192113 + 0.25791 / 44.384227 = 0.06004829 mm um/N;
+        // c'_th = 16.653263; c' = c'_th x 0.8 x 0.975 x cos 15 = 12.546937 N/(mm um) (load
+        // factor 1: 10 kN along the line of action is 468 N/mm); eps_alpha of the transverse
+        // section (m_t = 4.141105 mm, alpha_t = 20.646896 deg, r_a = r + m_n) = 1.5609328;
+        // c_gamma_alpha = c' (0.75 eps + 0.25) = 17.825428, c_gamma_beta = 15.151614.
+        let beta = 15f64.to_radians();
+        let (n1, n2) = worked_example();
+        let (t1, t2) = (
+            crate::gear::helical::transverse_section(&n1, beta),
+            crate::gear::helical::transverse_section(&n2, beta),
+        );
+        let p = pair(&t1, &t2, CentreDistance::FromShifts, true).unwrap();
+        close(p.contact_ratio, 1.5609327896, "eps_alpha");
+        let iso = iso6336_helical(&p, &n1, &n2, 10_000.0, beta);
+        close(iso.q_prime, 0.060048292513, "q'");
+        close(iso.c_prime, 12.546937023, "c'");
+        close(iso.c_gamma_alpha, 17.825428312, "c_gamma_alpha");
+        close(iso.c_gamma_beta, 15.151614065, "c_gamma_beta");
+        close(iso.k_single_n_m, 250_938_740.46, "k_s = c' b");
+        // beta = 0 is the spur method, bit for bit.
+        let spur = pair(&n1, &n2, CentreDistance::FromShifts, true).unwrap();
+        assert_eq!(
+            iso6336_helical(&spur, &n1, &n2, 10_000.0, 0.0),
+            iso6336(&spur, &n1, &n2, 10_000.0)
+        );
     }
 
     #[test]

@@ -5,6 +5,7 @@
 
 pub mod contact;
 pub mod geometry;
+pub mod helical;
 pub mod iso6336;
 pub mod pe;
 pub mod ste;

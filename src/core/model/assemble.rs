@@ -3,9 +3,10 @@
 //! be wrong was found by validation, and the topology was analysed there, once.
 
 use super::law::{ForceLaw, Modification, PairModel, PerPairLaw, TableLaw, WaveLaw};
-use super::mesh::{MeshCommon, MeshModel, RunoutTerm, pair_force_slots};
+use super::mesh::{Axial, Flank, MeshCommon, MeshModel, RunoutTerm, pair_force_slots};
 use super::{Dof, GearInfo, Grid, MAX_OMEGA_H, Model, StepChoice, Structure, dof_index};
 use crate::gear::contact::{PairMesh, PairStiffness, Relief};
+use crate::gear::helical::HelicalMesh;
 use crate::scenario::IntegratorKind;
 use crate::scenario::Mesh;
 use crate::scenario::pitch::backlash_closing_m;
@@ -165,13 +166,20 @@ fn gear_infos(sc: &Scenario, derived: &Derived, speeds: &[f64]) -> Vec<GearInfo>
         .zip(speeds)
         .map(|(((id, gear), d), &speed_rad_s)| GearInfo {
             id: id.clone(),
-            pitch_radius_m: gear.teeth as f64 * gear.module_m / 2.0,
+            // The transverse module m_n / cos(beta) of a helical gear.
+            pitch_radius_m: match d.trace.beta_rad() {
+                0.0 => gear.teeth as f64 * gear.module_m / 2.0,
+                beta => gear.teeth as f64 * gear.module_m / 2.0 / beta.cos(),
+            },
             base_radius_m: d.base_radius_m,
             center_m: gear.center_m,
             teeth: gear.teeth,
             speed_rad_s,
             sense: gear.rotation.sign(),
             runout_m: gear.runout_m,
+            axial_support: [gear.support.kz_N_m, gear.support.cz_Ns_m],
+            trace: d.trace,
+            face_width_m: gear.face_width_m,
         })
         .collect()
 }
@@ -331,6 +339,7 @@ fn mesh_models(
                 te_phase_rad: m.te_phase_rad,
                 static_force_n: static_force[s],
                 runout: [runout_term(i, 1.0), runout_term(j, -1.0)],
+                flank: flank(dm.helix.as_ref(), (i, j), gears),
                 assembly_offset_m,
                 pitch: super::tooth_errors::mesh_pitch(&derived.gears, gears, &topo.mesh_gears, s),
                 breakpoints: law.breakpoints(eps),
@@ -338,6 +347,27 @@ fn mesh_models(
             MeshModel { common, law }
         })
         .collect()
+}
+
+/// The axial coupling of a helical mesh (i, j): lambda gains h sigma_j tan(beta_b) (z_j -
+/// z_i), h the driven gear's hand and sigma_j its running sense. Why: the flank of a
+/// right-hand gear turning counter-clockwise leans so that the normal force pushing it on
+/// has an axial component along -z, tan(beta_b) times the transverse one, and -dV/dz of the
+/// mesh spring must be that force.
+fn flank(helix: Option<&HelicalMesh>, (i, j): (usize, usize), gears: &[GearInfo]) -> Flank {
+    let Some(h) = helix else {
+        return Flank::Spur;
+    };
+    let c = h.driven_hand.sign() * gears[j].sense * h.base_helix_rad.tan();
+    let axial = Axial {
+        dofs: [dof_index(i, Dof::Z), dof_index(j, Dof::Z)],
+        coef: [-c, c],
+    };
+    if h.double {
+        Flank::DoubleHelical(axial)
+    } else {
+        Flank::Helical(axial)
+    }
 }
 
 /// G_s from d lambda / d q (eq. 2 with base radii; MODEL.md section 2): the DOFs and

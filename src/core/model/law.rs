@@ -5,9 +5,8 @@
 //! each one says what it does with it.
 
 use super::mesh::{BACK_SIDE, DRIVE_SIDE, MeshCommon, MeshState, SEPARATED, Segment};
-use crate::gear::contact::{PairMesh, PairStiffness, drive_force, touches};
+use crate::gear::contact::{PairMesh, PairStiffness, SmoothTable, drive_force, touches};
 use crate::gear::geometry::MAX_PAIRS;
-use crate::gear::pe::ChebyshevTable;
 use crate::scenario::ModificationShape;
 
 /// Cycle positions at which [`ForceLaw::k_max_n_m`] samples a pair table (beside its
@@ -65,19 +64,14 @@ pub struct PerPairLaw {
 pub struct PairModel {
     pub mesh: PairMesh,
     /// The smooth table, when there is one (evaluated at every right-hand side).
-    pub table: Option<ChebyshevTable>,
+    pub table: Option<SmoothTable>,
     /// Time mean of K(t) over a cycle [N/m].
     pub k_mean_n_m: f64,
 }
 
 impl PairModel {
     pub fn new(mesh: PairMesh) -> Self {
-        let table = match &mesh.stiffness {
-            PairStiffness::Chebyshev(t) => Some(**t),
-            PairStiffness::Stepped { .. }
-            | PairStiffness::Constant(_)
-            | PairStiffness::Linear { .. } => None,
-        };
+        let table = SmoothTable::of(&mesh.stiffness);
         Self {
             k_mean_n_m: mesh.k_mean_n_m(),
             mesh,
@@ -230,6 +224,7 @@ impl PerPairLaw {
             contact,
             pairs: pairs as u8,
             drive_gap_m: drive_gap,
+            axial_n: 0.0,
         }
     }
 

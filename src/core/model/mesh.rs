@@ -79,8 +79,42 @@ impl Harmonic {
     }
 }
 
-/// The DOFs of a gear that a spur mesh couples (eq. 2): the axial z has no term in G_s.
+/// The DOFs of a gear that a spur mesh couples (eq. 2): the axial z has no term in G_s (a
+/// helical mesh adds it through its [`Flank`]).
 pub const COUPLED: [Dof; 3] = [Dof::X, Dof::Y, Dof::Theta];
+
+/// How a mesh couples the gears' axial DOFs (issue 23).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Flank {
+    /// Not at all: the force lies in the transverse plane.
+    Spur,
+    /// Through the helix: lambda gains the z terms, and the force F along the transverse line
+    /// of action comes with an axial F tan(beta_b) (MODEL.md-level note in `helical`).
+    Helical(Axial),
+    /// Through two halves of opposite hand: half A at lambda + z terms, half B at lambda -
+    /// z terms, each of half the stiffness; their axial components oppose.
+    DoubleHelical(Axial),
+}
+
+/// The z terms of a helical mesh's deflection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axial {
+    /// The z DOFs of driver and driven.
+    pub dofs: [usize; 2],
+    /// d lambda / d z of driver and driven (of the first half): -/+ h sigma tan(beta_b), h
+    /// the driven gear's hand (+1 right), sigma its running sense (+1 counter-clockwise).
+    pub coef: [f64; 2],
+}
+
+impl Axial {
+    /// The z part of lambda and of its rate.
+    #[inline(always)]
+    fn deflection(&self, q: &[f64], v: &[f64]) -> (f64, f64) {
+        let [i, j] = self.dofs;
+        let [ci, cj] = self.coef;
+        (ci * q[i] + cj * q[j], ci * v[i] + cj * v[j])
+    }
+}
 
 /// What a mesh is whatever its force law: identity, the kinematics of eq. (2) (G_s, period,
 /// phase), the excitation, the contact's damping and backlash, the static load and the
@@ -108,6 +142,8 @@ pub struct MeshCommon {
     /// Nominal static force, the Kv denominator (MODEL.md section 5).
     pub static_force_n: f64,
     pub runout: [RunoutTerm; 2],
+    /// Spur, or how the helix couples the axial DOFs.
+    pub flank: Flank,
     /// A constant part of lambda from assembly errors (a gear clocked off on its shaft) [m].
     pub assembly_offset_m: f64,
     /// Pitch errors: a part of lambda that steps from tooth to tooth.
@@ -172,6 +208,9 @@ pub struct MeshState {
     /// Where drive-side contact begins, lambda = b + this: g for the wave, the smallest pair
     /// separation for a per-pair mesh (event location's contact distance).
     pub drive_gap_m: f64,
+    /// The force that the mesh's axial coefficients carry (`Flank`): F for a helical mesh,
+    /// (F_A - F_B) / 2 over the halves of a double-helical one, 0 for spur.
+    pub axial_n: f64,
 }
 
 impl MeshCommon {
@@ -270,6 +309,7 @@ impl MeshCommon {
             contact,
             pairs: if contact == SEPARATED { 0 } else { n_zone },
             drive_gap_m: g,
+            axial_n: 0.0,
         }
     }
 
@@ -286,6 +326,26 @@ impl MeshCommon {
             (k * (lambda + b) + c * lambda_dot, BACK_SIDE)
         } else {
             (0.0, SEPARATED)
+        }
+    }
+
+    /// d lambda / d q as (DOF, coefficient) rows, for the linearised models (static solve,
+    /// modes): x, y, theta of both gears (G_s), and a single helix's z terms. A
+    /// double-helical mesh's z terms are [`Self::axial_rows`]: the halves' cross terms cancel.
+    pub fn rows(&self) -> Vec<(usize, f64)> {
+        let mut rows: Vec<(usize, f64)> = self.dofs.into_iter().zip(self.coef).collect();
+        if let Flank::Helical(a) = &self.flank {
+            rows.extend(a.dofs.into_iter().zip(a.coef));
+        }
+        rows
+    }
+
+    /// A double-helical mesh's z rows: each half adds k/2 (G q +- z q)^2, which sums to k (G q)^2
+    /// + k (z q)^2.
+    pub fn axial_rows(&self) -> Option<Vec<(usize, f64)>> {
+        match &self.flank {
+            Flank::DoubleHelical(a) => Some(a.dofs.into_iter().zip(a.coef).collect()),
+            Flank::Spur | Flank::Helical(_) => None,
         }
     }
 
@@ -331,10 +391,25 @@ impl MeshModel {
     /// eq. (2) and the force law: the mesh state for displacements q, velocities v.
     #[inline(always)]
     pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
-        let (lambda, lambda_dot) = self.common.deflection(exc, q, v);
+        let c = &self.common;
+        let (lambda, lambda_dot) = c.deflection(exc, q, v);
         // The pitch steps move both flanks of the tooth in contact: they add to lambda.
-        self.law
-            .state(&self.common, seg, t, lambda + seg.pitch_m, lambda_dot)
+        let lambda = lambda + seg.pitch_m;
+        match &c.flank {
+            Flank::Spur => self.law.state(c, seg, t, lambda, lambda_dot),
+            Flank::Helical(a) => {
+                let (z, z_dot) = a.deflection(q, v);
+                let mut st = self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot);
+                st.axial_n = st.force_n;
+                st
+            }
+            Flank::DoubleHelical(a) => {
+                let (z, z_dot) = a.deflection(q, v);
+                let half_a = self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot);
+                let half_b = self.law.state(c, seg, t, lambda - z, lambda_dot - z_dot);
+                double_helical_state((lambda, lambda_dot), z, &half_a, &half_b)
+            }
+        }
     }
 
     /// The force on every tooth pair of the mesh in state `st` at t, by column
@@ -355,10 +430,66 @@ impl MeshModel {
         }
     }
 
-    /// Adds the generalised force of this mesh, -F G_s, to `acc` (before division by the mass).
+    /// Adds the generalised force of this mesh in state `st`, -F G_s and the axial terms, to
+    /// `acc` (before division by the mass).
     #[inline(always)]
-    pub fn scatter_force(&self, force: f64, acc: &mut [f64]) {
-        self.common.scatter_force(force, acc);
+    pub fn scatter(&self, st: &MeshState, acc: &mut [f64]) {
+        self.common.scatter_force(st.force_n, acc);
+        match &self.common.flank {
+            Flank::Spur => {}
+            Flank::Helical(a) | Flank::DoubleHelical(a) => {
+                for (d, c) in a.dofs.iter().zip(a.coef) {
+                    acc[*d] -= st.axial_n * c;
+                }
+            }
+        }
+    }
+
+    /// Whether the mesh couples the axial DOFs (a helical or double-helical pair).
+    pub fn is_helical(&self) -> bool {
+        match self.common.flank {
+            Flank::Spur => false,
+            Flank::Helical(_) | Flank::DoubleHelical(_) => true,
+        }
+    }
+
+    /// The axial force of this mesh on its driven gear along +z [N] (the driver's is its
+    /// opposite): 0 for spur, the net of both halves for a double-helical mesh.
+    pub fn axial_force_n(&self, st: &MeshState) -> f64 {
+        match &self.common.flank {
+            Flank::Spur => 0.0,
+            Flank::Helical(a) | Flank::DoubleHelical(a) => -st.axial_n * a.coef[1],
+        }
+    }
+}
+
+/// A double-helical mesh's state from its halves' (each a full-width law, taken at half):
+/// lambda the transverse deflection, the force and stiffness their mean, in contact where
+/// either half is, and the contact distance that of the half that closes first.
+fn double_helical_state(
+    (lambda, lambda_dot): (f64, f64),
+    z: f64,
+    a: &MeshState,
+    b: &MeshState,
+) -> MeshState {
+    let contact = if a.contact == DRIVE_SIDE || b.contact == DRIVE_SIDE {
+        DRIVE_SIDE
+    } else if a.contact == BACK_SIDE || b.contact == BACK_SIDE {
+        BACK_SIDE
+    } else {
+        SEPARATED
+    };
+    MeshState {
+        lambda_m: lambda,
+        lambda_dot_m_s: lambda_dot,
+        k_n_m: 0.5 * (a.k_n_m + b.k_n_m),
+        g_m: 0.5 * (a.g_m + b.g_m),
+        force_n: 0.5 * (a.force_n + b.force_n),
+        contact,
+        pairs: a.pairs.max(b.pairs),
+        // Half A closes at lambda = b + gap_A - z, half B at b + gap_B + z.
+        drive_gap_m: (a.drive_gap_m - z).min(b.drive_gap_m + z),
+        axial_n: 0.5 * (a.force_n - b.force_n),
     }
 }
 

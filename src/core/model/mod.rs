@@ -107,6 +107,11 @@ pub struct GearInfo {
     pub sense: f64,
     /// Run-out (eccentricity) [m]: a gear with run-out excites once per revolution.
     pub runout_m: f64,
+    /// The axial support's stiffness [N/m] and damping [N s/m] (its thrust bearing).
+    pub axial_support: [f64; 2],
+    /// Spur, or its helix (the 3D view draws the tooth trace).
+    pub trace: crate::gear::helical::Trace,
+    pub face_width_m: f64,
 }
 
 /// How a static solve takes the meshes.
@@ -272,11 +277,15 @@ impl Model {
         for m in &self.meshes {
             let km = mesh_k(m);
             let m = &m.common;
-            for a in 0..6 {
-                for b in 0..6 {
-                    let g = m.coef[a] * m.coef[b];
-                    k[(m.dofs[a], m.dofs[b])] += km * g;
-                    c[(m.dofs[a], m.dofs[b])] += m.damping_ns_m * g;
+            let rows = m.rows();
+            let axial = m.axial_rows().unwrap_or_default();
+            for block in [&rows, &axial] {
+                for &(da, ca) in block.iter() {
+                    for &(db, cb) in block.iter() {
+                        let g = ca * cb;
+                        k[(da, db)] += km * g;
+                        c[(da, db)] += m.damping_ns_m * g;
+                    }
                 }
             }
         }
@@ -347,7 +356,7 @@ impl Model {
             .enumerate()
             .map(|(s, m)| {
                 let (k, offset) = self.static_terms(load, m, &segs[s], exc[s], &active[s]);
-                let gq: f64 = (0..6).map(|a| m.common.coef[a] * q[m.common.dofs[a]]).sum();
+                let gq: f64 = m.common.rows().iter().map(|&(d, c)| c * q[d]).sum();
                 k * gq - offset
             })
             .collect()
@@ -411,8 +420,8 @@ impl Model {
         });
         let mut f = DVector::from_column_slice(&self.f_ext);
         for (m, (_, offset)) in self.meshes.iter().zip(&terms) {
-            for a in 0..6 {
-                f[m.common.dofs[a]] += offset * m.common.coef[a];
+            for (d, c) in m.common.rows() {
+                f[d] += offset * c;
             }
         }
         let alpha = k.diagonal().max();

@@ -155,8 +155,13 @@ fn mesh_strain(model: &Model, x: &[f64], strain: f64) -> (f64, Vec<String>) {
         .iter()
         .map(|m| {
             let c = &m.common;
-            let delta: f64 = c.dofs.iter().zip(&c.coef).map(|(&d, g)| g * x[d]).sum();
-            m.k_mean_n_m() * delta * delta
+            let deformation = |rows: &[(usize, f64)]| -> f64 {
+                let delta: f64 = rows.iter().map(|&(d, g)| g * x[d]).sum();
+                delta * delta
+            };
+            // A double-helical mesh's halves add their axial deformation on its own.
+            let axial = c.axial_rows().map_or(0.0, |r| deformation(&r));
+            m.k_mean_n_m() * (deformation(&c.rows()) + axial)
         })
         .collect();
     let in_meshes: f64 = mesh_energy.iter().sum();

@@ -14,6 +14,7 @@ use crate::gear::contact::{PairStiffness, Relief, ReliefEnd};
 use crate::gear::geometry::{
     self, CentreDistance, GeometryError, MAX_PAIRS, Material, PairGeometry, ToothGeometry,
 };
+use crate::gear::helical::{self, HelicalMesh, Sliced, Trace};
 use crate::gear::{iso6336, pe};
 use crate::topology::Topology;
 
@@ -41,7 +42,9 @@ pub struct DerivedGear {
     pub base_radius_m: f64,
     pub mass_kg: f64,
     pub polar_inertia_kgm2: f64,
+    /// The tooth geometry in the transverse section (a spur gear's as given; H4).
     pub tooth: ToothGeometry,
+    pub trace: Trace,
     /// Cumulative pitch deviations along the line of action [m], tooth 0 first (empty without
     /// pitch errors; drawn ones drawn here, once): [`super::pitch::cumulative_pitch_m`].
     pub cumulative_pitch_m: Vec<f64>,
@@ -49,7 +52,11 @@ pub struct DerivedGear {
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct DerivedMesh {
+    /// The length of a pair's path in base pitches: the transverse contact ratio of a spur
+    /// pair, the total ratio eps_gamma of a helical one.
     pub contact_ratio: f64,
+    /// A helical pair's angles and ratios (None: spur).
+    pub helix: Option<HelicalMesh>,
     pub law: DerivedLaw,
     /// Validity notes (warned at run start and stored in the run summary).
     pub warnings: Vec<String>,
@@ -186,7 +193,8 @@ pub(super) fn gears(c: &mut Checker, sc: &Scenario) -> Vec<DerivedGear> {
 fn gear(c: &mut Checker, id: &str, g: &Gear, uses_geometry: bool) -> DerivedGear {
     let at = |f: &str| format!("gears.{id}.{f}");
     check_geometry_fields(c, id, g);
-    let t = tooth(g);
+    let trace = super::helix::trace(c, id, g);
+    let t = helical::transverse_section(&tooth(g), trace.beta_rad());
     let base_radius_m = match (g.base_radius_m, uses_geometry) {
         (Some(r), false) => r,
         (given, true) => {
@@ -232,6 +240,7 @@ fn gear(c: &mut Checker, id: &str, g: &Gear, uses_geometry: bool) -> DerivedGear
         mass_kg,
         polar_inertia_kgm2,
         tooth: t,
+        trace,
         cumulative_pitch_m: super::pitch::cumulative_pitch_m(id, g),
     }
 }
@@ -285,13 +294,28 @@ fn mesh(
     static_force_n: f64,
 ) -> Option<DerivedMesh> {
     let (eps, geometry) = contact_geometry(c, id, m, gears)?;
+    let traces = (gears.derived.0.trace, gears.derived.1.trace);
+    let alpha_t = gears.derived.0.tooth.pressure_angle_rad;
+    let helix = super::helix::mesh(c, m, traces, gears.given, eps, alpha_t).ok()?;
     let mut warnings = unused_fields(id, m);
     check_modification_and_relief(c, id, m, eps);
-    let stiffness = stiffness(c, id, m, eps, geometry.as_ref(), gears, static_force_n);
+    if helix.is_some() {
+        check_helical_contact(c, id, m);
+    }
+    let beta = helix.map_or(0.0, |h| h.beta_rad);
+    let stiffness = stiffness(
+        c,
+        id,
+        m,
+        (eps, beta),
+        geometry.as_ref(),
+        gears,
+        static_force_n,
+    );
     let (stiffness, notes) = stiffness?;
     warnings.extend(notes);
     let mut law = force_law(m.contact.model, stiffness);
-    check_contact_ratio(c, id, &law, eps);
+    check_contact_ratio(c, id, &law, eps, helix.as_ref());
     if let DerivedLaw::PerPair { reliefs, .. } = &mut law {
         *reliefs = m
             .relief
@@ -300,11 +324,61 @@ fn mesh(
             .filter_map(|(name, r)| relief(c, id, name, r, eps, geometry.as_ref()))
             .collect();
     }
+    let law = match &helix {
+        Some(h) => sliced(law, h),
+        None => law,
+    };
     Some(DerivedMesh {
-        contact_ratio: eps,
+        contact_ratio: helix.map_or(eps, |h| h.total_ratio()),
+        helix,
         law,
         warnings,
     })
+}
+
+/// The helical pass: a helical pair's stiffness is the spur pair stiffness (a wave as its
+/// stepped table, R1) integrated over the face width (`gear::helical`), always a pair table:
+/// the wave's two levels have no helical counterpart.
+fn sliced(law: DerivedLaw, h: &HelicalMesh) -> DerivedLaw {
+    let slice = |spur: PairStiffness| {
+        PairStiffness::Sliced(Box::new(Sliced::new(
+            spur,
+            h.transverse_ratio,
+            h.overlap_ratio,
+        )))
+    };
+    match law {
+        DerivedLaw::Wave {
+            k_single_n_m,
+            k_double_n_m,
+        } => DerivedLaw::WholeMeshTable(slice(PairStiffness::Stepped {
+            k_single_n_m,
+            k_double_n_m,
+        })),
+        DerivedLaw::WholeMeshTable(s) => DerivedLaw::WholeMeshTable(slice(s)),
+        DerivedLaw::PerPair { stiffness, reliefs } => DerivedLaw::PerPair {
+            stiffness: slice(stiffness),
+            reliefs,
+        },
+    }
+}
+
+/// What a helical mesh does not model yet: profile relief and the eq. (5) modification act on
+/// the transverse profile of each slice, a per-slice separation the one-spring-per-pair
+/// helical law does not carry. Refused rather than applied to the wrong positions.
+fn check_helical_contact(c: &mut Checker, id: &str, m: &Mesh) {
+    for (name, _) in m.relief.given() {
+        c.fail(
+            &format!("meshes.{id}.relief.{name}"),
+            "tip and root relief of helical gears (per slice) is not modelled: remove it, or model the pair as spur".into(),
+        );
+    }
+    if m.modification.rho_um > 0.0 {
+        c.fail(
+            &format!("meshes.{id}.modification.rho_um"),
+            "the eq. (5) modification is defined on the spur zones: a helical pair has none; remove it".into(),
+        );
+    }
 }
 
 /// The contact ratio, and the pair geometry when the mesh uses geometry (a given contact ratio
@@ -489,7 +563,7 @@ fn stiffness(
     c: &mut Checker,
     id: &str,
     m: &Mesh,
-    eps: f64,
+    (eps, beta_rad): (f64, f64),
     geometry: Option<&PairGeometry>,
     gears: &MeshGears,
     static_force_n: f64,
@@ -498,7 +572,9 @@ fn stiffness(
     match m.stiffness.model {
         StiffnessModel::Rectangular => rectangular(c, id, m).map(|s| (s, Vec::new())),
         StiffnessModel::Iso6336 => {
-            let iso = iso6336::iso6336(geometry?, t1, t2, static_force_n);
+            // ISO reads the gears in the normal section (spur: the same teeth).
+            let (n1, n2) = (tooth(gears.given.0), tooth(gears.given.1));
+            let iso = iso6336::iso6336_helical(geometry?, &n1, &n2, static_force_n, beta_rad);
             let notes = iso
                 .warnings
                 .iter()
@@ -621,9 +697,16 @@ fn force_law(contact: ContactModel, stiffness: Stiffness) -> DerivedLaw {
     }
 }
 
-/// The contact ratio a law can model: a two-zone wave (also as a stepped pair table) needs
-/// 1 < eps < 2; every law at most [`MAX_PAIRS`] pairs.
-fn check_contact_ratio(c: &mut Checker, id: &str, law: &DerivedLaw, eps: f64) {
+/// The contact ratio a law can model: a two-zone wave (also as a stepped pair table, and as
+/// the slices of a helical pair) needs 1 < eps_alpha < 2; every law at most [`MAX_PAIRS`]
+/// pairs in the zone, eps_gamma < MAX_PAIRS for a helical pair.
+fn check_contact_ratio(
+    c: &mut Checker,
+    id: &str,
+    law: &DerivedLaw,
+    eps: f64,
+    helix: Option<&HelicalMesh>,
+) {
     let two_zone = match law {
         DerivedLaw::Wave { .. } => true,
         DerivedLaw::WholeMeshTable(s) | DerivedLaw::PerPair { stiffness: s, .. } => {
@@ -641,6 +724,18 @@ fn check_contact_ratio(c: &mut Checker, id: &str, law: &DerivedLaw, eps: f64) {
         c.fail(
             &at,
             format!("contact ratio {eps} >= {MAX_PAIRS}: at most {MAX_PAIRS} pairs are modelled"),
+        );
+    }
+    if let Some(h) = helix
+        && eps < MAX_PAIRS as f64
+        && h.total_ratio() >= MAX_PAIRS as f64
+    {
+        c.fail(
+            &at,
+            format!(
+                "total contact ratio eps_alpha + eps_beta = {eps:.4} + {:.4} >= {MAX_PAIRS}: at most {MAX_PAIRS} helical pairs are modelled at once; narrow the face width or reduce the helix angle",
+                h.overlap_ratio
+            ),
         );
     }
 }
@@ -978,7 +1073,7 @@ mod tests {
             (&table, 2.1, false),
             (&table, MAX_PAIRS as f64, true),
         ] {
-            let ((), fields) = checked(|c| check_contact_ratio(c, "m1", law, eps));
+            let ((), fields) = checked(|c| check_contact_ratio(c, "m1", law, eps, None));
             assert_eq!(!fields.is_empty(), fails, "{law:?} at eps {eps}");
             if fails {
                 assert_eq!(fields[..1], at[..]);

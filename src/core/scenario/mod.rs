@@ -7,6 +7,7 @@
 
 mod check;
 mod derive;
+mod helix;
 mod inline_tables;
 mod overrides;
 pub mod pair_table;

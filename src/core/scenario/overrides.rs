@@ -98,13 +98,14 @@ pub fn touches_topology(path: &str) -> bool {
 }
 
 /// Gear fields the topology reads (directly, or through the base radius they determine).
-const TOPOLOGY_GEAR_FIELDS: [&str; 6] = [
+const TOPOLOGY_GEAR_FIELDS: [&str; 7] = [
     "teeth",
     "base_radius_m",
     "rotation",
     "module_m",
     "pressure_angle_deg",
     "profile_shift",
+    "helix_angle_deg",
 ];
 
 /// Why an override's path cannot be set.

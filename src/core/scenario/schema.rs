@@ -164,6 +164,23 @@ pub struct Gear {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pitch_errors: Option<PitchErrors>,
     pub support: Support,
+    /// Helix angle beta on the reference cylinder [deg]; 0 (the default) is a spur gear. A
+    /// helical gear gives `module_m`, `pressure_angle_deg`, `profile_shift` and the rack
+    /// coefficients in the normal section (module_m is the normal module m_n).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub helix_angle_deg: f64,
+    /// Hand of the helix, `"left"` or `"right"`: required with a helix angle. External gears
+    /// that mesh have opposite hands.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand: Option<crate::gear::helical::Hand>,
+    /// Double-helical (herringbone): two halves of opposite hand, `hand` the first's, each of
+    /// half of `face_width_m` (the active width, the gap excluded).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub double_helical: bool,
+    /// Gap between the halves of a double-helical gear [m]: the layout of the 3D view (the
+    /// tilting moments the halves' spacing would carry are outside the 4-DOF node).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap_m: Option<f64>,
     /// Tooth geometry (CONTACT.md section 6); defaults: 20 deg, x = 0, ha* = 1, hf* = 1.25.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pressure_angle_deg: Option<f64>,
@@ -275,6 +292,10 @@ pub enum PitchErrors {
 
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
+}
+
+fn is_false(x: &bool) -> bool {
+    !*x
 }
 
 fn is_zero_pair(x: &[f64; 2]) -> bool {

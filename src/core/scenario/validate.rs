@@ -29,6 +29,7 @@ pub fn validate(
     check_tooth_errors(&mut c, sc);
     check_solver(&mut c, sc);
     let gears = super::derive::gears(&mut c, sc);
+    super::helix::check_pairs(&mut c, sc, &gears);
     if !c.is_clean() {
         return Err(c.into_errors());
     }

@@ -162,6 +162,8 @@ pub struct Simulation<'m> {
     start_states: Vec<MeshState>,
     end_states: Vec<MeshState>,
     samples: Vec<MeshSample>,
+    /// The axial forces of a train with helical meshes.
+    axial: crate::metrics::AxialTracker,
     events: events::EventLocator,
     h: f64,
     /// Grid index of the next grid time.
@@ -266,6 +268,7 @@ impl<'m> Simulation<'m> {
             start_states: vec![MeshState::default(); n_mesh],
             end_states: vec![MeshState::default(); n_mesh],
             samples: vec![MeshSample::default(); n_mesh],
+            axial: crate::metrics::AxialTracker::new(model),
             events: events::EventLocator::new(2 * n, n_mesh),
             h,
             k_next: 1,
@@ -426,6 +429,7 @@ impl<'m> Simulation<'m> {
         let meshes = self.metrics.finish(self.model);
         RunMetrics {
             load_sharing: self.metrics.load_sharing(self.model, &meshes),
+            axial_forces: self.axial.finish(),
             meshes,
             steps: accepted,
             rejected_steps: rejected,
@@ -724,14 +728,18 @@ impl<'m> Simulation<'m> {
                 pairs: st.pairs as i8,
                 pair_force_n: m.pair_forces(seg, self.t, st),
                 lsc: self.metrics.last_window_lsc(s),
+                axial_force_n: m.axial_force_n(st),
             };
         }
         let n = self.model.n_dof;
+        let (q, v) = self.y.split_at(n);
+        self.axial.point(self.model, (q, v), &self.samples);
         let sample = Sample {
             t_s: self.t,
-            q: &self.y[..n],
-            v: &self.y[n..],
+            q,
+            v,
             meshes: &self.samples,
+            bearing_axial_n: self.axial.bearing_n(),
         };
         let t_s = self.t;
         observer(&sample).map_err(|error| RunError::Observer { t_s, error })

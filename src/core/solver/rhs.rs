@@ -18,7 +18,7 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
     let acc = structure(model, y, dy);
     for (s, m) in model.meshes.iter().enumerate() {
         let st = m.state(&segs[s], t, exc[s], q, v);
-        m.scatter_force(st.force_n, acc);
+        m.scatter(&st, acc);
     }
     scale_by_inverse_mass(model, acc);
 }
@@ -30,7 +30,7 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
 pub fn rhs_at_states(model: &Model, states: &[MeshState], y: &[f64], dy: &mut [f64]) {
     let acc = structure(model, y, dy);
     for (m, st) in model.meshes.iter().zip(states) {
-        m.scatter_force(st.force_n, acc);
+        m.scatter(st, acc);
     }
     scale_by_inverse_mass(model, acc);
 }
