@@ -276,3 +276,42 @@ fn pairs_that_cannot_mesh_are_refused_naming_their_fields() {
     let args = ["run", path.to_str().unwrap(), "--formats", "none"];
     refused(&geardyn(&args), "gears.g1.hand");
 }
+
+#[test]
+fn ste_of_a_helical_mesh_and_against_the_overlap_ratio() {
+    // The CLI: a helical mesh's STE (constant at eps_beta = 1), the overlap sweep's zeros at
+    // the integers, and a relief sweep refused (relief of helical gears is not modelled).
+    let example = example_path("helical_split");
+    let path = example.to_str().unwrap();
+    let out = common::ok(&geardyn(&["ste", path]));
+    assert!(
+        out.contains("eps_beta 1.000000") && out.contains("p2p 0.0000 um"),
+        "{out}"
+    );
+    let out = common::ok(&geardyn(&["ste", path, "--overlap-sweep", "0:2:0.5"]));
+    let rows: Vec<Vec<f64>> = out
+        .lines()
+        .filter_map(|l| {
+            let v: Vec<f64> = l
+                .split_whitespace()
+                .filter_map(|x| x.parse().ok())
+                .collect();
+            (v.len() == 5).then_some(v)
+        })
+        .collect();
+    assert_eq!(rows.len(), 5, "{out}");
+    // Columns eps_beta, beta_deg, eps_gamma, p2p_um, harm1_um; beta = 15 deg at eps_beta = 1.
+    assert!((rows[2][1] - 15.0).abs() < 1e-3, "{:?}", rows[2]);
+    for (k, r) in rows.iter().enumerate() {
+        let integer = k % 2 == 0 && k > 0;
+        assert_eq!(r[3] == 0.0, integer, "{r:?}");
+    }
+    refused(
+        &geardyn(&["ste", path, "--relief-sweep", "0:10:1"]),
+        "relief of helical gears is not modelled",
+    );
+    refused(
+        &geardyn(&["ste", path, "--overlap-sweep", "0:3:0.5"]),
+        "more than the model holds",
+    );
+}

@@ -3,7 +3,7 @@
 
 use super::ScenarioArgs;
 use crate::outln;
-use geardyn::gear::contact::{PairMesh, Ste};
+use geardyn::gear::contact::{PairMesh, PairStiffness, Ste};
 use geardyn::gear::ste::{ReliefFamily, sweep};
 use geardyn::model::{MeshModel, Model};
 use geardyn::scenario::pair_table::{self, PairTable, PositionUnit};
@@ -22,6 +22,11 @@ pub struct Args {
     /// tips if it has none.
     #[arg(long, value_name = "FROM:TO:STEP")]
     relief_sweep: Option<String>,
+    /// Make the mesh's transverse section helical with each overlap ratio eps_beta =
+    /// FROM:TO:STEP (0: spur) and print the STE of each (no relief): STE against the overlap
+    /// ratio. With --plot, its p2p is drawn against eps_beta instead of the relief amount.
+    #[arg(long, value_name = "FROM:TO:STEP")]
+    overlap_sweep: Option<String>,
     /// Draw STE over the cycle and p2p against relief (.png or .svg).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
@@ -61,16 +66,22 @@ fn pair_mesh(m: &MeshModel) -> anyhow::Result<PairMesh> {
         })
 }
 
-fn parse_sweep(s: &str) -> anyhow::Result<(f64, f64, f64)> {
+/// FROM:TO:STEP of option `flag`: three numbers (`what` says their unit).
+fn parse_range(s: &str, flag: &str, what: &str) -> anyhow::Result<(f64, f64, f64)> {
     let v: Vec<f64> = s
         .split(':')
         .map(|x| x.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|e| anyhow::anyhow!("--relief-sweep `{s}`: {e} (expected FROM:TO:STEP in um)"))?;
+        .map_err(|e| anyhow::anyhow!("{flag} `{s}`: {e} (expected FROM:TO:STEP {what})"))?;
     match v.as_slice() {
-        [a, b, c] => Ok((a * 1e-6, b * 1e-6, c * 1e-6)),
-        _ => anyhow::bail!("--relief-sweep `{s}`: expected FROM:TO:STEP in um"),
+        [a, b, c] => Ok((*a, *b, *c)),
+        _ => anyhow::bail!("{flag} `{s}`: expected FROM:TO:STEP {what}"),
     }
+}
+
+fn parse_sweep(s: &str) -> anyhow::Result<(f64, f64, f64)> {
+    let (a, b, c) = parse_range(s, "--relief-sweep", "in um")?;
+    Ok((a * 1e-6, b * 1e-6, c * 1e-6))
 }
 
 fn um(x: f64) -> String {
@@ -116,10 +127,26 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     if let Some(r) = given {
         geardyn::gear::ste::sweep_points(r).map_err(|e| anyhow::anyhow!("--relief-sweep: {e}"))?;
     }
+    let overlap = a
+        .overlap_sweep
+        .as_deref()
+        .map(|s| parse_range(s, "--overlap-sweep", "overlap ratios"))
+        .transpose()?;
     let compiled = a.scenario.load()?;
     super::print_warnings(&compiled.model.warnings);
     let m = select_mesh(&compiled.model, a.mesh.as_deref())?;
     let mesh = pair_mesh(m)?;
+    if let Some(range) = overlap {
+        return overlap_main(&compiled.model, m, &mesh, range, a.plot.as_deref());
+    }
+    if let PairStiffness::Sliced(h) = &mesh.stiffness {
+        anyhow::ensure!(
+            given.is_none(),
+            "--relief-sweep: mesh {} is helical, and relief of helical gears is not modelled; use --overlap-sweep",
+            m.common.id
+        );
+        return helical_main(m, &mesh, h, &a);
+    }
     let f = m.common.static_force_n;
     let k_mean = mesh.k_mean_n_m();
     outln!(
@@ -172,6 +199,134 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The spur pair stiffness of a mesh and its transverse contact ratio: a helical mesh's slices,
+/// or the mesh itself.
+fn transverse(mesh: &PairMesh) -> (PairStiffness, f64) {
+    match &mesh.stiffness {
+        PairStiffness::Sliced(h) => (h.spur.clone(), h.eps_alpha),
+        other => (other.clone(), mesh.eps),
+    }
+}
+
+/// A helical mesh: its ratios and STE (relief is not modelled for helical gears).
+fn helical_main(
+    m: &MeshModel,
+    mesh: &PairMesh,
+    h: &geardyn::gear::helical::Sliced,
+    a: &Args,
+) -> anyhow::Result<ExitCode> {
+    let f = m.common.static_force_n;
+    outln!(
+        "mesh {}: helical, eps_alpha {:.6} + eps_beta {:.6} = eps_gamma {:.6}, design load {:.1} N, mean stiffness {:.4e} N/m",
+        m.common.id,
+        h.eps_alpha,
+        h.eps_beta,
+        h.path(),
+        f,
+        mesh.k_mean_n_m()
+    )?;
+    let ste = mesh.ste(f);
+    outln!("STE:                     {}", describe(&ste))?;
+    outln!(
+        "(no relief sweep: relief of helical gears is not modelled; --overlap-sweep shows the STE against eps_beta)"
+    )?;
+    if let Some(out) = &a.pair_table {
+        let what = format!("mesh {} (helical: the face-width integral)", m.common.id);
+        write_pair_table(out, mesh, a.pair_table_intervals, &what)?;
+    }
+    if let Some(out) = &a.plot {
+        let plot = geardyn::plot::ste::StePlot {
+            title: format!("{}: static transmission error at {f:.0} N", m.common.id),
+            curves: vec![("helical, no relief".into(), ste.tt.clone(), ste.u_m.clone())],
+            sweep: None,
+        };
+        geardyn::plot::render(out, (1400, 600), &plot)?;
+        outln!("wrote {}", out.display())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--overlap-sweep`: the mesh's transverse section with each overlap ratio.
+fn overlap_main(
+    model: &Model,
+    m: &MeshModel,
+    mesh: &PairMesh,
+    range: (f64, f64, f64),
+    plot: Option<&Path>,
+) -> anyhow::Result<ExitCode> {
+    let f = m.common.static_force_n;
+    let (spur, eps_alpha) = transverse(mesh);
+    let sweep =
+        geardyn::gear::helical::overlap_sweep(&spur, eps_alpha, m.common.period_s, f, range)
+            .map_err(|e| anyhow::anyhow!("--overlap-sweep: {e}"))?;
+    // At this transverse section and face width, eps_beta = b tan(beta) / (pi m_t) (H3 with
+    // m_n = m_t cos beta): each overlap ratio is one helix angle.
+    let (g, h) = (&model.gears[m.common.driver], &model.gears[m.common.driven]);
+    let m_t = 2.0 * g.pitch_radius_m / f64::from(g.teeth);
+    let width = g.trace.helix_width_m(g.face_width_m.min(h.face_width_m));
+    let beta_deg = |e: f64| (e * std::f64::consts::PI * m_t / width).atan().to_degrees();
+    outln!(
+        "mesh {}: its transverse section (eps_alpha {eps_alpha:.6}, m_t {:.6} mm, b {:.4} mm, no relief) at {f:.1} N, made helical with each overlap ratio (beta: the helix angle that gives it)",
+        m.common.id,
+        m_t * 1e3,
+        width * 1e3
+    )?;
+    outln!(
+        "{:>9} {:>9} {:>10} {:>12} {:>12}",
+        "eps_beta",
+        "beta_deg",
+        "eps_gamma",
+        "p2p_um",
+        "harm1_um"
+    )?;
+    for (eps_beta, s) in &sweep {
+        outln!(
+            "{eps_beta:>9.4} {:>9.4} {:>10.4} {:>12} {:>12}",
+            beta_deg(*eps_beta),
+            eps_alpha + eps_beta,
+            um(s.peak_to_peak_m),
+            um(s.harmonics_m[0])
+        )?;
+    }
+    if let Some(out) = plot {
+        draw_overlap(out, &m.common.id, f, &sweep)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--plot` of an overlap sweep: STE over the cycle at its first and last ratio and at the
+/// multiples of 0.5 up to 1.5 it holds (2, 3, ... would lie on 1's constant line), and p2p
+/// against eps_beta.
+fn draw_overlap(out: &Path, mesh: &str, force_n: f64, sweep: &[(f64, Ste)]) -> anyhow::Result<()> {
+    let shown = |k: usize, e: f64| {
+        k == 0
+            || k + 1 == sweep.len()
+            || (e <= 1.5 + 1e-9 && (2.0 * e - (2.0 * e).round()).abs() < 1e-9)
+    };
+    let curves = sweep
+        .iter()
+        .enumerate()
+        .filter(|(k, (e, _))| shown(*k, *e))
+        .map(|(_, (e, s))| (format!("eps_beta = {e:.2}"), s.tt.clone(), s.u_m.clone()))
+        .collect();
+    let plot = geardyn::plot::ste::StePlot {
+        title: format!(
+            "{mesh}: static transmission error at {force_n:.0} N against the overlap ratio"
+        ),
+        curves,
+        sweep: Some(geardyn::plot::ste::SweepPanel {
+            x_desc: "overlap ratio eps_beta [-]".into(),
+            x: sweep.iter().map(|(e, _)| *e).collect(),
+            x_scale: 1.0,
+            peak_to_peak_m: sweep.iter().map(|(_, s)| s.peak_to_peak_m).collect(),
+            marker: None,
+        }),
+    };
+    geardyn::plot::render(out, (1400, 600), &plot)?;
+    outln!("wrote {}", out.display())?;
+    Ok(())
+}
+
 /// `--pair-table`: the pair stiffness as the CSV `stiffness.file` reads.
 fn write_pair_table(out: &Path, bare: &PairMesh, intervals: u32, what: &str) -> anyhow::Result<()> {
     let t = pair_table(bare, intervals);
@@ -212,10 +367,19 @@ fn draw(
             "{mesh}: static transmission error at {force_n:.0} N, and its p2p over the relief"
         ),
         curves,
-        sweep: Some(geardyn::plot::ste::ReliefSweep {
-            amounts_m: s.amounts_m.clone(),
+        sweep: Some(geardyn::plot::ste::SweepPanel {
+            x_desc: "relief amount [um]".into(),
+            x: s.amounts_m.clone(),
+            x_scale: 1e6,
             peak_to_peak_m: s.peak_to_peak_m.clone(),
-            optimum_m: (s.optimum_amount_m, optimum.peak_to_peak_m),
+            marker: Some((
+                (s.optimum_amount_m, optimum.peak_to_peak_m),
+                format!(
+                    "optimum {:.2} um: {:.3} um",
+                    s.optimum_amount_m * 1e6,
+                    optimum.peak_to_peak_m * 1e6
+                ),
+            )),
         }),
     };
     geardyn::plot::render(out, (1400, 600), &plot)?;

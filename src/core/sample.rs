@@ -440,25 +440,21 @@ fn mesh_channels(channels: &mut Vec<Channel>, meshes: &[MeshModel]) {
                 owner: m.common.id.clone(),
             });
         }
+        // A float channel of the mesh: (quantity, unit, meaning, source).
+        let own = |(quantity, unit, meaning, source): (&str, &'static str, &str, Source)| Channel {
+            name: vocab::trajectory_column(&m.common.id, quantity),
+            ty: ChannelType::Float64,
+            unit,
+            meaning: mesh_meaning(&m.common.id, meaning),
+            source,
+            owner: m.common.id.clone(),
+        };
         if m.is_helical() {
-            channels.push(Channel {
-                name: vocab::trajectory_column(&m.common.id, AXIAL_FORCE_QUANTITY),
-                ty: ChannelType::Float64,
-                unit: "N",
-                meaning: mesh_meaning(&m.common.id, MESH_AXIAL_MEANING),
-                source: Source::MeshAxial { mesh },
-                owner: m.common.id.clone(),
-            });
+            let axial = Source::MeshAxial { mesh };
+            channels.push(own((AXIAL_FORCE_QUANTITY, "N", MESH_AXIAL_MEANING, axial)));
         }
         if branch.contains(&mesh) {
-            channels.push(Channel {
-                name: vocab::trajectory_column(&m.common.id, LSC_QUANTITY),
-                ty: ChannelType::Float64,
-                unit: "1",
-                meaning: mesh_meaning(&m.common.id, LSC_MEANING),
-                source: Source::Lsc { mesh },
-                owner: m.common.id.clone(),
-            });
+            channels.push(own((LSC_QUANTITY, "1", LSC_MEANING, Source::Lsc { mesh })));
         }
         let slots = m.pair_force_columns();
         for slot in 0..slots {

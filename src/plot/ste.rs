@@ -11,18 +11,23 @@ pub struct StePlot {
     pub title: String,
     /// (label, tt in [0, 1), STE [m]) per curve.
     pub curves: Vec<(String, Vec<f64>, Vec<f64>)>,
-    pub sweep: Option<ReliefSweep>,
+    pub sweep: Option<SweepPanel>,
 }
 
-/// A relief sweep as plotted: amounts [m] and p2p STE [m], and the optimum (amount, p2p) [m].
-pub struct ReliefSweep {
-    pub amounts_m: Vec<f64>,
+/// A sweep as plotted on the right: p2p STE [m] over a swept quantity (a relief amount [m],
+/// shown in um, or an overlap ratio), and a marked point with its label.
+pub struct SweepPanel {
+    pub x_desc: String,
+    /// The swept values, and the factor to their display unit (1e6: m to um).
+    pub x: Vec<f64>,
+    pub x_scale: f64,
     pub peak_to_peak_m: Vec<f64>,
-    pub optimum_m: (f64, f64),
+    /// (x, p2p [m]) and its legend.
+    pub marker: Option<((f64, f64), String)>,
 }
 
-/// Points of a line in micrometres, and one marked point.
-type LineUm = (Vec<(f64, f64)>, (f64, f64));
+/// Points of a line in display units (p2p in micrometres), and the marked point.
+type LineUm = (Vec<(f64, f64)>, Option<((f64, f64), String)>);
 
 impl StePlot {
     /// The STE curves as drawn: (label, (tt, STE in um)).
@@ -38,17 +43,17 @@ impl StePlot {
             .collect()
     }
 
-    /// The sweep as drawn: (amount um, p2p um), and the optimum's marker.
+    /// The sweep as drawn: (x in its display unit, p2p um), and the marker.
     pub fn sweep_line(&self) -> Option<LineUm> {
         self.sweep.as_ref().map(|s| {
-            let (oa, op) = s.optimum_m;
             (
-                s.amounts_m
-                    .iter()
+                s.x.iter()
                     .zip(&s.peak_to_peak_m)
-                    .map(|(a, p)| (a * 1e6, p * 1e6))
+                    .map(|(a, p)| (a * s.x_scale, p * 1e6))
                     .collect(),
-                (oa * 1e6, op * 1e6),
+                s.marker
+                    .as_ref()
+                    .map(|((x, p), l)| ((x * s.x_scale, p * 1e6), l.clone())),
             )
         })
     }
@@ -95,7 +100,7 @@ impl Figure for StePlot {
         // between them is free.
         draw_legend_at(&mut chart, SeriesLabelPosition::MiddleRight)?;
         let mut drawn = super::Drawn::of(&chart);
-        if let Some((points, (oa, op))) = self.sweep_line() {
+        if let (Some((points, marker)), Some(panel)) = (self.sweep_line(), &self.sweep) {
             let x = padded_range(points.iter().map(|p| p.0));
             let y = padded_range(points.iter().map(|p| p.1).chain([0.0]));
             let mut chart = ChartBuilder::on(&right)
@@ -106,18 +111,20 @@ impl Figure for StePlot {
                 .map_err(draw_err)?;
             chart
                 .configure_mesh()
-                .x_desc("relief amount [um]")
+                .x_desc(panel.x_desc.as_str())
                 .y_desc("peak-to-peak STE [um]")
                 .label_style(("sans-serif", 16))
                 .axis_desc_style(("sans-serif", 18))
                 .draw()
                 .map_err(draw_err)?;
             draw_line(&mut chart, super::line_colour(0), "p2p STE".into(), points)?;
-            chart
-                .draw_series([Circle::new((oa, op), 7, RED.filled())])
-                .map_err(draw_err)?
-                .label(format!("optimum {oa:.2} um: {op:.3} um"))
-                .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+            if let Some(((mx, my), label)) = marker {
+                chart
+                    .draw_series([Circle::new((mx, my), 7, RED.filled())])
+                    .map_err(draw_err)?
+                    .label(label)
+                    .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+            }
             draw_legend(&mut chart)?;
             drawn = drawn.and(&chart);
         }
@@ -134,10 +141,12 @@ mod tests {
         let plot = StePlot {
             title: "t".into(),
             curves: vec![("none".into(), vec![0.0, 0.5], vec![2e-5, 1e-5])],
-            sweep: Some(ReliefSweep {
-                amounts_m: vec![0.0, 1e-5, 2e-5],
+            sweep: Some(SweepPanel {
+                x_desc: "relief amount [um]".into(),
+                x: vec![0.0, 1e-5, 2e-5],
+                x_scale: 1e6,
                 peak_to_peak_m: vec![9e-6, 4e-6, 1e-6],
-                optimum_m: (2e-5, 1e-6),
+                marker: Some(((2e-5, 1e-6), "optimum".into())),
             }),
         };
         let near =
@@ -148,6 +157,6 @@ mod tests {
             "{c:?}"
         );
         let (s, opt) = plot.sweep_line().unwrap();
-        assert!(near(s[1], (10.0, 4.0)) && near(opt, (20.0, 1.0)));
+        assert!(near(s[1], (10.0, 4.0)) && near(opt.unwrap().0, (20.0, 1.0)));
     }
 }

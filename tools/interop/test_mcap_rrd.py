@@ -188,3 +188,40 @@ def test_pair_forces_in_all_three_formats(geardyn, tmp_path):
     geardyn("run", "runs/examples/spur_pair.toml", "--set", "solver.discard_cycles=20",
             "--set", "solver.record_cycles=6", "--formats", "parquet", "--out", plain)
     assert not any("pair0" in c for c in pq.read_schema(plain / "trajectory.parquet").names)
+
+
+def test_helical_axial_forces_in_every_format(geardyn, tmp_path):
+    """A train with a helical stage (runs/examples/helical_split.toml): the gears of its helical
+    meshes and the meshes carry axial forces; MCAP has them as optional fields, present only
+    there, the recording as the /gears/axial_force and /meshes/axial_force series, each equal
+    to Parquet to the bit; summary.json's axial_forces table is their mean, min and max."""
+    out = tmp_path / "h"
+    geardyn("run", "runs/examples/helical_split.toml", "--set", "solver.discard_cycles=20",
+            "--set", "solver.record_cycles=10", "--out", out)
+    parquet = pq.read_table(out / "trajectory.parquet").to_pandas()
+    axial_gears, axial_meshes = ["g1", "g2", "g4"], ["m1", "m2"]
+    assert [c for c in parquet.columns if c.endswith("_axial_force")] == [f"{x}_axial_force" for x in axial_gears + axial_meshes]
+    with open(out / "run.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        got = {"/gears": [], "/meshes": []}
+        for _, channel, _, decoded in reader.iter_decoded_messages():
+            got[channel.topic].append(decoded)
+    for topic, ids, field in [("/gears", GEARS, "gears"), ("/meshes", MESHES, "meshes")]:
+        for k, i in enumerate(ids):
+            present = [getattr(m, field)[k].HasField("axial_force") for m in got[topic]]
+            assert all(present) == (i in axial_gears + axial_meshes) and (all(present) or not any(present)), i
+            if all(present):
+                values = [getattr(m, field)[k].axial_force for m in got[topic]]
+                assert np.array_equal(values, parquet[f"{i}_axial_force"].to_numpy()), i
+    with rr.server.Server(host="127.0.0.1", datasets={"runs": [str(out / "run.rrd")]}) as srv:
+        ds = srv.client().get_dataset("runs")
+        df = ds.filter_contents(["/gears/**", "/meshes/**"]).reader(index="sim_time").to_pandas()
+    for entity, ids in [("/gears/axial_force", axial_gears), ("/meshes/axial_force", axial_meshes)]:
+        cells = np.stack(df[f"{entity}:Scalars:scalars"].to_numpy())
+        assert np.array_equal(cells, parquet[[f"{i}_axial_force" for i in ids]].to_numpy()), entity
+    table = json.loads((out / "summary.json").read_text())["metrics"]["axial_forces"]
+    assert table["columns"] == ["id", "owner", "mean_N", "min_N", "max_N"]
+    for row in table["rows"]:
+        col = parquet[f"{row[0]}_axial_force"]
+        assert row[1] == ("gear" if row[0].startswith("g") else "mesh")
+        assert abs(row[2] - col.mean()) <= 1e-9 * abs(col.mean()) and row[3] == col.min() and row[4] == col.max(), row

@@ -19,7 +19,7 @@
 //! on that longer path unchanged.
 
 use super::contact::PairStiffness;
-use super::geometry::ToothGeometry;
+use super::geometry::{MAX_PAIRS, ToothGeometry};
 use super::pe::{ChebyshevTable, quadrature};
 
 /// Hand of a helix: a right-hand helix advances along +z as it turns counter-clockwise.
@@ -284,10 +284,70 @@ fn linear_integral(sigma: &[f64], k: &[f64], s: f64) -> f64 {
     sum + 0.5 * (value(x0) + value(s)) * (s - x0)
 }
 
+/// Most points of an overlap sweep (each an STE over a cycle).
+pub const MAX_OVERLAP_POINTS: usize = 10_000;
+
+/// Why an overlap sweep cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OverlapSweepError {
+    #[error("overlap sweep {from}..{to} by {step}: need 0 <= FROM <= TO and STEP > 0")]
+    Range { from: f64, to: f64, step: f64 },
+    #[error("overlap sweep has {0} points; at most {MAX_OVERLAP_POINTS} (use a larger STEP)")]
+    TooMany(usize),
+    #[error(
+        "overlap ratio {eps_beta} with eps_alpha {eps_alpha:.4}: eps_gamma >= {MAX_PAIRS} pairs, more than the model holds at once"
+    )]
+    TooManyPairs { eps_beta: f64, eps_alpha: f64 },
+}
+
+/// The static transmission error under `force_n` of the pair stiffness `spur` (on [0,
+/// eps_alpha), no relief) made helical with each overlap ratio FROM:TO:STEP (0: the spur pair
+/// itself): the STE against the overlap ratio, at one transverse section.
+pub fn overlap_sweep(
+    spur: &PairStiffness,
+    eps_alpha: f64,
+    period_s: f64,
+    force_n: f64,
+    (from, to, step): (f64, f64, f64),
+) -> Result<Vec<(f64, super::contact::Ste)>, OverlapSweepError> {
+    use super::contact::PairMesh;
+    if !(from >= 0.0 && to >= from && step > 0.0 && to.is_finite()) {
+        return Err(OverlapSweepError::Range { from, to, step });
+    }
+    let n = ((to - from) / step + 1e-9).floor() + 1.0;
+    if n > MAX_OVERLAP_POINTS as f64 {
+        return Err(OverlapSweepError::TooMany(n as usize));
+    }
+    if eps_alpha + to >= MAX_PAIRS as f64 {
+        return Err(OverlapSweepError::TooManyPairs {
+            eps_beta: to,
+            eps_alpha,
+        });
+    }
+    Ok((0..n as usize)
+        .map(|i| {
+            let eps_beta = from + step * i as f64;
+            let (eps, stiffness) = if eps_beta == 0.0 {
+                (eps_alpha, spur.clone())
+            } else {
+                let h = Sliced::new(spur.clone(), eps_alpha, eps_beta);
+                (h.path(), PairStiffness::Sliced(Box::new(h)))
+            };
+            let mesh = PairMesh {
+                eps,
+                stiffness,
+                reliefs: Vec::new(),
+                period_s,
+            };
+            (eps_beta, mesh.ste(force_n))
+        })
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gear::geometry::{MAX_PAIRS, pairs_at};
+    use crate::gear::geometry::pairs_at;
 
     /// The reference train's first-stage levels (PARAMETERS.md) and transverse contact ratio.
     const K_S: f64 = 4.05e8;
@@ -402,6 +462,26 @@ mod tests {
             .sum();
         let spur = gl.integrate(0.0, EPS_ALPHA, f);
         assert!((helical - spur).abs() < 1e-9 * spur, "{helical} {spur}");
+    }
+
+    #[test]
+    fn integer_overlap_ratios_leave_no_static_transmission_error() {
+        // Without relief the STE follows K(t); at eps_beta = 1 and 2 K is constant for any
+        // pair stiffness, so the p2p vanishes (to 1e-9 of the deflection: the STE grid's
+        // round-off), and between the integers it does not.
+        let f = |s: f64| 3e8 * (1.0 + 0.4 * (2.5 * s).sin());
+        let table = ChebyshevTable::fit(EPS_ALPHA, f);
+        let spur = PairStiffness::Chebyshev(Box::new(table));
+        let sweep = overlap_sweep(&spur, EPS_ALPHA, 1e-3, 5000.0, (0.0, 2.0, 0.5)).unwrap();
+        let p2p: Vec<f64> = sweep.iter().map(|(_, s)| s.peak_to_peak_m).collect();
+        let mean_u = 5000.0 / 5e8;
+        assert!(p2p[2] < 1e-9 * mean_u && p2p[4] < 1e-9 * mean_u, "{p2p:?}");
+        assert!(p2p[0] > 0.05 * mean_u && p2p[1] > 0.01 * mean_u, "{p2p:?}");
+        assert!(matches!(
+            overlap_sweep(&spur, EPS_ALPHA, 1e-3, 5000.0, (0.0, 2.5, 0.5)),
+            Err(OverlapSweepError::TooManyPairs { .. })
+        ));
+        assert!(overlap_sweep(&spur, EPS_ALPHA, 1e-3, 5000.0, (0.0, 1.0, 0.0)).is_err());
     }
 
     #[test]

@@ -65,6 +65,7 @@ pub fn compile(valid: ValidScenario) -> Compiled {
     let reference_period_s = meshes[topo.reference_mesh].common.period_s;
     let model = Model {
         gears,
+        helical_meshes: meshes.iter().filter(|m| m.is_helical()).count(),
         meshes,
         n_dof,
         mass,

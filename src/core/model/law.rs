@@ -224,7 +224,6 @@ impl PerPairLaw {
             contact,
             pairs: pairs as u8,
             drive_gap_m: drive_gap,
-            axial_n: 0.0,
         }
     }
 

@@ -208,9 +208,6 @@ pub struct MeshState {
     /// Where drive-side contact begins, lambda = b + this: g for the wave, the smallest pair
     /// separation for a per-pair mesh (event location's contact distance).
     pub drive_gap_m: f64,
-    /// The force that the mesh's axial coefficients carry (`Flank`): F for a helical mesh,
-    /// (F_A - F_B) / 2 over the halves of a double-helical one, 0 for spur.
-    pub axial_n: f64,
 }
 
 impl MeshCommon {
@@ -309,7 +306,6 @@ impl MeshCommon {
             contact,
             pairs: if contact == SEPARATED { 0 } else { n_zone },
             drive_gap_m: g,
-            axial_n: 0.0,
         }
     }
 
@@ -388,26 +384,64 @@ impl MeshModel {
         seg
     }
 
-    /// eq. (2) and the force law: the mesh state for displacements q, velocities v.
+    /// eq. (2) and the force law without the axial terms: the state of a spur mesh (what
+    /// [`Self::state`] computes for one, bit for bit, without the branch on its flank).
     #[inline(always)]
-    pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
+    pub fn transverse_state(
+        &self,
+        seg: &Segment,
+        t: f64,
+        exc: (f64, f64),
+        q: &[f64],
+        v: &[f64],
+    ) -> MeshState {
         let c = &self.common;
         let (lambda, lambda_dot) = c.deflection(exc, q, v);
         // The pitch steps move both flanks of the tooth in contact: they add to lambda.
+        self.law.state(c, seg, t, lambda + seg.pitch_m, lambda_dot)
+    }
+
+    /// eq. (2) and the force law: the mesh state for displacements q, velocities v.
+    #[inline(always)]
+    pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
+        if let Flank::Spur = self.common.flank {
+            return self.transverse_state(seg, t, exc, q, v);
+        }
+        self.helical_state(seg, t, exc, q, v).0
+    }
+
+    /// The state of a mesh of any flank, and the force its axial coefficients carry: F for a
+    /// helical mesh, (F_A - F_B) / 2 over the halves of a double-helical one, 0 for spur. Not
+    /// a field of [`MeshState`]: a spur train's states stay as small as they were (the stepping
+    /// loop copies them).
+    #[inline(always)]
+    pub fn helical_state(
+        &self,
+        seg: &Segment,
+        t: f64,
+        exc: (f64, f64),
+        q: &[f64],
+        v: &[f64],
+    ) -> (MeshState, f64) {
+        let c = &self.common;
+        let (lambda, lambda_dot) = c.deflection(exc, q, v);
         let lambda = lambda + seg.pitch_m;
         match &c.flank {
-            Flank::Spur => self.law.state(c, seg, t, lambda, lambda_dot),
+            Flank::Spur => (self.law.state(c, seg, t, lambda, lambda_dot), 0.0),
             Flank::Helical(a) => {
                 let (z, z_dot) = a.deflection(q, v);
-                let mut st = self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot);
-                st.axial_n = st.force_n;
-                st
+                let st = self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot);
+                (st, st.force_n)
             }
             Flank::DoubleHelical(a) => {
                 let (z, z_dot) = a.deflection(q, v);
                 let half_a = self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot);
                 let half_b = self.law.state(c, seg, t, lambda - z, lambda_dot - z_dot);
-                double_helical_state((lambda, lambda_dot), z, &half_a, &half_b)
+                let axial = 0.5 * (half_a.force_n - half_b.force_n);
+                (
+                    double_helical_state((lambda, lambda_dot), z, &half_a, &half_b),
+                    axial,
+                )
             }
         }
     }
@@ -430,16 +464,16 @@ impl MeshModel {
         }
     }
 
-    /// Adds the generalised force of this mesh in state `st`, -F G_s and the axial terms, to
-    /// `acc` (before division by the mass).
+    /// Adds the generalised force of this mesh, -F G_s and the axial terms of the force
+    /// `axial_n` ([`Self::helical_state`]), to `acc` (before division by the mass).
     #[inline(always)]
-    pub fn scatter(&self, st: &MeshState, acc: &mut [f64]) {
-        self.common.scatter_force(st.force_n, acc);
+    pub fn scatter(&self, force_n: f64, axial_n: f64, acc: &mut [f64]) {
+        self.common.scatter_force(force_n, acc);
         match &self.common.flank {
             Flank::Spur => {}
             Flank::Helical(a) | Flank::DoubleHelical(a) => {
                 for (d, c) in a.dofs.iter().zip(a.coef) {
-                    acc[*d] -= st.axial_n * c;
+                    acc[*d] -= axial_n * c;
                 }
             }
         }
@@ -454,12 +488,29 @@ impl MeshModel {
     }
 
     /// The axial force of this mesh on its driven gear along +z [N] (the driver's is its
-    /// opposite): 0 for spur, the net of both halves for a double-helical mesh.
-    pub fn axial_force_n(&self, st: &MeshState) -> f64 {
-        match &self.common.flank {
-            Flank::Spur => 0.0,
-            Flank::Helical(a) | Flank::DoubleHelical(a) => -st.axial_n * a.coef[1],
-        }
+    /// opposite) in state `st` at t: 0 for spur, the net of both halves for a double-helical
+    /// mesh (re-evaluated from st's deflection and the gears' z: output only).
+    pub fn axial_force_n(
+        &self,
+        st: &MeshState,
+        seg: &Segment,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+    ) -> f64 {
+        let c = &self.common;
+        let (a, axial) = match &c.flank {
+            Flank::Spur => return 0.0,
+            Flank::Helical(a) => (a, st.force_n),
+            Flank::DoubleHelical(a) => {
+                let (z, z_dot) = a.deflection(q, v);
+                let (l, l_dot) = (st.lambda_m, st.lambda_dot_m_s);
+                let half_a = self.law.state(c, seg, t, l + z, l_dot + z_dot);
+                let half_b = self.law.state(c, seg, t, l - z, l_dot - z_dot);
+                (a, 0.5 * (half_a.force_n - half_b.force_n))
+            }
+        };
+        -axial * a.coef[1]
     }
 }
 
@@ -489,7 +540,6 @@ fn double_helical_state(
         pairs: a.pairs.max(b.pairs),
         // Half A closes at lambda = b + gap_A - z, half B at b + gap_B + z.
         drive_gap_m: (a.drive_gap_m - z).min(b.drive_gap_m + z),
-        axial_n: 0.5 * (a.force_n - b.force_n),
     }
 }
 

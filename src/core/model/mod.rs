@@ -163,6 +163,9 @@ pub enum ModelError {
 pub struct Model {
     pub gears: Vec<GearInfo>,
     pub meshes: Vec<MeshModel>,
+    /// How many meshes couple the axial DOFs: a spur train (0) takes the right-hand side
+    /// without the flank's branch per mesh (solver::rhs).
+    pub helical_meshes: usize,
     pub n_dof: usize,
     pub mass: Vec<f64>,
     pub inv_mass: Vec<f64>,

@@ -16,21 +16,30 @@ pub fn excitations(meshes: &[MeshModel], t: f64, out: &mut [(f64, f64)]) {
 pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64], dy: &mut [f64]) {
     let (q, v) = y.split_at(model.n_dof);
     let acc = structure(model, y, dy);
-    for (s, m) in model.meshes.iter().enumerate() {
-        let st = m.state(&segs[s], t, exc[s], q, v);
-        m.scatter(&st, acc);
+    if model.helical_meshes == 0 {
+        // A spur train: no mesh couples z, so no branch on each mesh's flank.
+        for (s, m) in model.meshes.iter().enumerate() {
+            let st = m.transverse_state(&segs[s], t, exc[s], q, v);
+            m.common.scatter_force(st.force_n, acc);
+        }
+    } else {
+        for (s, m) in model.meshes.iter().enumerate() {
+            let (st, axial_n) = m.helical_state(&segs[s], t, exc[s], q, v);
+            m.scatter(st.force_n, axial_n, acc);
+        }
     }
     scale_by_inverse_mass(model, acc);
 }
 
 /// dy at a state whose mesh states are known already: the start of a step, where the solver has
 /// them from the contact check of the step before. The same forces as [`rhs`] would compute,
-/// bit for bit, one mesh-state evaluation per step fewer.
+/// bit for bit, one mesh-state evaluation per step fewer. A spur train's only: the states do
+/// not carry a helical mesh's axial force (the caller takes [`rhs`] for a helical train).
 #[inline(always)]
 pub fn rhs_at_states(model: &Model, states: &[MeshState], y: &[f64], dy: &mut [f64]) {
     let acc = structure(model, y, dy);
     for (m, st) in model.meshes.iter().zip(states) {
-        m.scatter(st, acc);
+        m.common.scatter_force(st.force_n, acc);
     }
     scale_by_inverse_mass(model, acc);
 }
@@ -83,7 +92,13 @@ pub fn mesh_states(
     out: &mut [MeshState],
 ) {
     let (q, v) = y.split_at(model.n_dof);
-    for (s, m) in model.meshes.iter().enumerate() {
-        out[s] = m.state(&segs[s], t, exc[s], q, v);
+    if model.helical_meshes == 0 {
+        for (s, m) in model.meshes.iter().enumerate() {
+            out[s] = m.transverse_state(&segs[s], t, exc[s], q, v);
+        }
+    } else {
+        for (s, m) in model.meshes.iter().enumerate() {
+            out[s] = m.state(&segs[s], t, exc[s], q, v);
+        }
     }
 }

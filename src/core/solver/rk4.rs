@@ -142,8 +142,9 @@ impl Rk4 {
         let tm = t0 + 0.5 * h;
         let [k1, k2, k3, k4] = &mut self.k;
         match start {
-            Some(states) => rhs_at_states(model, states, y, k1),
-            None => rhs(model, segs, t0, exc0, y, k1),
+            // A helical train's states lack the axial forces: its first stage is evaluated.
+            Some(states) if model.helical_meshes == 0 => rhs_at_states(model, states, y, k1),
+            _ => rhs(model, segs, t0, exc0, y, k1),
         }
         // exc0 is read by the first evaluation only; from here on it holds the excitation at t1.
         if self.clock.h_grid_s.is_nan() {
