@@ -502,8 +502,12 @@ impl Block {
             q: Vec::with_capacity(BLOCK_ROWS * model.n_dof),
             v: Vec::with_capacity(BLOCK_ROWS * model.n_dof),
             meshes: Vec::with_capacity(BLOCK_ROWS * model.meshes.len()),
-            // Sized for a train with a helical mesh (whose samples carry a value per gear).
-            bearing_axial: Vec::with_capacity(BLOCK_ROWS * model.gears.len()),
+            // A value per gear in each sample of a train with a helical mesh; none otherwise.
+            bearing_axial: Vec::with_capacity(if model.helical_meshes > 0 {
+                BLOCK_ROWS * model.gears.len()
+            } else {
+                0
+            }),
         }
     }
 

@@ -196,14 +196,16 @@ impl Sliced {
     /// window minus the back slice's leaving it, over eps_beta. Exact, where a difference
     /// quotient of k_h would carry the round-off of A over its step.
     pub fn slope(&self, sigma: f64) -> f64 {
-        let inside = |s: f64| {
-            if (0.0..self.eps_alpha).contains(&s) {
-                self.spur.at(s, self.eps_alpha)
-            } else {
-                0.0
-            }
-        };
-        (inside(sigma) - inside(sigma - self.eps_beta)) / self.eps_beta
+        (self.spur_at(sigma) - self.spur_at(sigma - self.eps_beta)) / self.eps_beta
+    }
+
+    /// k_p of one spur slice at s: the spur stiffness on [0, eps_alpha), 0 off the path.
+    fn spur_at(&self, s: f64) -> f64 {
+        if (0.0..self.eps_alpha).contains(&s) {
+            self.spur.at(s, self.eps_alpha)
+        } else {
+            0.0
+        }
     }
 
     /// A(s) = integral_0^s k_p, s in [0, eps_alpha].
@@ -258,14 +260,7 @@ impl Sliced {
     pub fn slice_sum(&self, sigma: f64, slices: usize) -> f64 {
         let n = slices.max(1);
         (0..n)
-            .map(|i| {
-                let s = sigma - (i as f64 + 0.5) * self.eps_beta / n as f64;
-                if (0.0..self.eps_alpha).contains(&s) {
-                    self.spur.at(s, self.eps_alpha)
-                } else {
-                    0.0
-                }
-            })
+            .map(|i| self.spur_at(sigma - (i as f64 + 0.5) * self.eps_beta / n as f64))
             .sum::<f64>()
             / n as f64
     }

@@ -167,11 +167,8 @@ fn gear_infos(sc: &Scenario, derived: &Derived, speeds: &[f64]) -> Vec<GearInfo>
         .zip(speeds)
         .map(|(((id, gear), d), &speed_rad_s)| GearInfo {
             id: id.clone(),
-            // The transverse module m_n / cos(beta) of a helical gear.
-            pitch_radius_m: match d.trace.beta_rad() {
-                0.0 => gear.teeth as f64 * gear.module_m / 2.0,
-                beta => gear.teeth as f64 * gear.module_m / 2.0 / beta.cos(),
-            },
+            // In the transverse section (a helical gear's module m_n / cos(beta)).
+            pitch_radius_m: d.tooth.pitch_radius_m(),
             base_radius_m: d.base_radius_m,
             center_m: gear.center_m,
             teeth: gear.teeth,

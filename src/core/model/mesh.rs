@@ -424,26 +424,45 @@ impl MeshModel {
         v: &[f64],
     ) -> (MeshState, f64) {
         let c = &self.common;
+        let a = match &c.flank {
+            Flank::Spur => return (self.transverse_state(seg, t, exc, q, v), 0.0),
+            Flank::Helical(a) | Flank::DoubleHelical(a) => a,
+        };
         let (lambda, lambda_dot) = c.deflection(exc, q, v);
         let lambda = lambda + seg.pitch_m;
+        let (z, z_dot) = a.deflection(q, v);
         match &c.flank {
-            Flank::Spur => (self.law.state(c, seg, t, lambda, lambda_dot), 0.0),
-            Flank::Helical(a) => {
-                let (z, z_dot) = a.deflection(q, v);
-                let st = self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot);
-                (st, st.force_n)
-            }
-            Flank::DoubleHelical(a) => {
-                let (z, z_dot) = a.deflection(q, v);
-                let half_a = self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot);
-                let half_b = self.law.state(c, seg, t, lambda - z, lambda_dot - z_dot);
+            Flank::DoubleHelical(_) => {
+                let (half_a, half_b) = self.halves(seg, t, (lambda, lambda_dot), (z, z_dot));
                 let axial = 0.5 * (half_a.force_n - half_b.force_n);
                 (
                     double_helical_state((lambda, lambda_dot), z, &half_a, &half_b),
                     axial,
                 )
             }
+            Flank::Spur | Flank::Helical(_) => {
+                let st = self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot);
+                (st, st.force_n)
+            }
         }
+    }
+
+    /// The two halves of a double-helical mesh at transverse deflection `lambda` (and rate)
+    /// and the z part of it `z` (and rate): half A at lambda + z, half B at lambda - z, each
+    /// a full-width law (taken at half by the caller).
+    #[inline(always)]
+    fn halves(
+        &self,
+        seg: &Segment,
+        t: f64,
+        (lambda, lambda_dot): (f64, f64),
+        (z, z_dot): (f64, f64),
+    ) -> (MeshState, MeshState) {
+        let c = &self.common;
+        (
+            self.law.state(c, seg, t, lambda + z, lambda_dot + z_dot),
+            self.law.state(c, seg, t, lambda - z, lambda_dot - z_dot),
+        )
     }
 
     /// The force on every tooth pair of the mesh in state `st` at t, by column
@@ -498,15 +517,12 @@ impl MeshModel {
         q: &[f64],
         v: &[f64],
     ) -> f64 {
-        let c = &self.common;
-        let (a, axial) = match &c.flank {
+        let (a, axial) = match &self.common.flank {
             Flank::Spur => return 0.0,
             Flank::Helical(a) => (a, st.force_n),
             Flank::DoubleHelical(a) => {
-                let (z, z_dot) = a.deflection(q, v);
-                let (l, l_dot) = (st.lambda_m, st.lambda_dot_m_s);
-                let half_a = self.law.state(c, seg, t, l + z, l_dot + z_dot);
-                let half_b = self.law.state(c, seg, t, l - z, l_dot - z_dot);
+                let lambda = (st.lambda_m, st.lambda_dot_m_s);
+                let (half_a, half_b) = self.halves(seg, t, lambda, a.deflection(q, v));
                 (a, 0.5 * (half_a.force_n - half_b.force_n))
             }
         };

@@ -713,7 +713,7 @@ impl<'m> Simulation<'m> {
             &self.end_states
         };
         self.response.sample(states);
-        let n_dof = self.model.n_dof;
+        let (q, v) = self.y.split_at(self.model.n_dof);
         let meshes = self.model.meshes.iter().zip(&self.segs);
         for (s, ((out, st), (m, seg))) in
             self.samples.iter_mut().zip(states).zip(meshes).enumerate()
@@ -729,11 +729,9 @@ impl<'m> Simulation<'m> {
                 pairs: st.pairs as i8,
                 pair_force_n: m.pair_forces(seg, self.t, st),
                 lsc: self.metrics.last_window_lsc(s),
-                axial_force_n: m.axial_force_n(st, seg, self.t, &self.y[..n_dof], &self.y[n_dof..]),
+                axial_force_n: m.axial_force_n(st, seg, self.t, q, v),
             };
         }
-        let n = self.model.n_dof;
-        let (q, v) = self.y.split_at(n);
         self.axial.point(self.model, (q, v), &self.samples);
         let sample = Sample {
             t_s: self.t,
