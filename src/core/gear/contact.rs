@@ -111,7 +111,7 @@ impl SmoothTable {
     pub fn eval(&self, sigma: f64) -> f64 {
         match self {
             SmoothTable::Chebyshev(t) => t.eval(sigma),
-            SmoothTable::Sliced(h) => h.at(sigma),
+            SmoothTable::Sliced(h) => h.at_out_of_line(sigma),
         }
     }
 }

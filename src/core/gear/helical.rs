@@ -192,6 +192,13 @@ impl Sliced {
         (self.spur_integral(hi) - self.spur_integral(lo)) / self.eps_beta
     }
 
+    /// [`Self::at`] as a call: inlined into the right-hand side, its body changed how the spur
+    /// laws beside it compiled.
+    #[inline(never)]
+    pub fn at_out_of_line(&self, sigma: f64) -> f64 {
+        self.at(sigma)
+    }
+
     /// dk_h / dsigma at sigma (right-hand, between kinks): the front slice's k_p entering the
     /// window minus the back slice's leaving it, over eps_beta. Exact, where a difference
     /// quotient of k_h would carry the round-off of A over its step.

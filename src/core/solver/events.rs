@@ -80,11 +80,9 @@ impl Probe {
     }
 }
 
-/// The step's start state, scratch for probes and the probe at the upper end of the bracket,
-/// allocated once per run.
+/// Scratch for probes and the probe at the upper end of the bracket, allocated once per run.
+/// The step's start is the caller's: the out-of-place step leaves it untouched.
 pub struct EventLocator {
-    y0: Vec<f64>,
-    exc0: Vec<(f64, f64)>,
     probe: Probe,
     /// The last probe on the new side of the change: the state at the time `locate` returns,
     /// so the step need not be integrated to it once more.
@@ -94,47 +92,23 @@ pub struct EventLocator {
 impl EventLocator {
     pub fn new(n_state: usize, n_mesh: usize) -> Self {
         Self {
-            y0: vec![0.0; n_state],
-            exc0: vec![(0.0, 0.0); n_mesh],
             probe: Probe::new(n_state, n_mesh),
             after: Probe::new(n_state, n_mesh),
         }
     }
 
     /// The state at the time the last [`locate`](Self::locate) returned, when that time is a
-    /// probe's (earlier than the step's end): what [`restep`](Self::restep) to it would give,
-    /// bit for bit, without the trial step.
-    pub fn state_after(&self, y: &mut [f64], exc: &mut [(f64, f64)], states: &mut [MeshState]) {
-        y.copy_from_slice(&self.after.y);
-        exc.copy_from_slice(&self.after.exc);
-        states.copy_from_slice(&self.after.states);
-    }
-
-    /// Remember the state at the start of a step.
-    pub fn save(&mut self, y: &[f64], exc: &[(f64, f64)]) {
-        self.y0.copy_from_slice(y);
-        self.exc0.copy_from_slice(exc);
-    }
-
-    /// Integrate from the saved start (at t0) to t1 into y, exc and the mesh states at t1.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    pub fn restep(
-        &self,
-        rk: &mut Rk4,
-        model: &Model,
-        segs: &[Segment],
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        exc: &mut [(f64, f64)],
-        states: &mut [MeshState],
-    ) -> u64 {
-        y.copy_from_slice(&self.y0);
-        exc.copy_from_slice(&self.exc0);
-        let evals = rk.step(model, segs, t0, t1, y, exc);
-        rhs::mesh_states(model, segs, t1, exc, y, states);
-        evals
+    /// probe's (earlier than the step's end): what [`restep`] to it would give, bit for bit,
+    /// without the trial step. Swapped in (the buffers' old contents become scratch).
+    pub fn take_after(
+        &mut self,
+        y: &mut Vec<f64>,
+        exc: &mut Vec<(f64, f64)>,
+        states: &mut Vec<MeshState>,
+    ) {
+        std::mem::swap(y, &mut self.after.y);
+        std::mem::swap(exc, &mut self.after.exc);
+        std::mem::swap(states, &mut self.after.states);
     }
 
     /// The time within `tol` after the first contact change in `(t0, t1)`, where `start` and
@@ -144,9 +118,9 @@ impl EventLocator {
     pub fn locate(
         &mut self,
         rk: &mut Rk4,
-        model: &Model,
-        segs: &[Segment],
+        (model, segs): (&Model, &[Segment]),
         (t0, t1): (f64, f64),
+        from: (&[f64], &[(f64, f64)]),
         start: &[MeshState],
         end: &[MeshState],
         tol: f64,
@@ -167,16 +141,7 @@ impl EventLocator {
             // Keep away from the ends, so the bracket shrinks every time.
             let mid = estimate.clamp(lo + 0.25 * tol, hi - 0.25 * tol);
             let mut p = std::mem::take(&mut self.probe);
-            evals += self.restep(
-                rk,
-                model,
-                segs,
-                t0,
-                mid,
-                &mut p.y,
-                &mut p.exc,
-                &mut p.states,
-            );
+            evals += restep(rk, (model, segs), (t0, mid), from, &mut p);
             let f_mid = contact_distance(model, track, start, end, &p.states);
             // Illinois: halve the kept end's distance when the same end is kept twice.
             if contact_changed(start, &p.states) {
@@ -198,6 +163,21 @@ impl EventLocator {
         }
         (hi, evals)
     }
+}
+
+/// Integrate from `from` (the step's start, at t0) to t1 into the probe: its state, excitation
+/// and mesh states at t1.
+#[inline(always)]
+fn restep(
+    rk: &mut Rk4,
+    (model, segs): (&Model, &[Segment]),
+    (t0, t1): (f64, f64),
+    from: (&[f64], &[(f64, f64)]),
+    p: &mut Probe,
+) -> u64 {
+    let evals = rk.step(model, segs, (t0, t1), from, (&mut p.y, &mut p.exc));
+    rhs::mesh_states(model, segs, t1, &p.exc, &p.y, &mut p.states);
+    evals
 }
 
 #[cfg(test)]
@@ -224,24 +204,22 @@ mod tests {
         let mut t = 0.0;
         rhs::mesh_states(&m, &segs, t, &exc, &y, &mut a);
         assert_eq!(a[0].contact, DRIVE_SIDE, "the static state is in contact");
+        let (mut y1, mut exc1) = (y.clone(), exc.clone());
         for _ in 0..200 {
-            loc.save(&y, &exc);
-            rk.step(&m, &segs, t, t + h, &mut y, &mut exc);
-            rhs::mesh_states(&m, &segs, t + h, &exc, &y, &mut b);
+            rk.step(&m, &segs, (t, t + h), (&y, &exc), (&mut y1, &mut exc1));
+            rhs::mesh_states(&m, &segs, t + h, &exc1, &y1, &mut b);
             if contact_changed(&a, &b) {
                 let tol = TOLERANCE * h;
-                let (after, evals) = loc.locate(&mut rk, &m, &segs, (t, t + h), &a, &b, tol);
+                let from = (&y[..], &exc[..]);
+                let (after, evals) =
+                    loc.locate(&mut rk, (&m, &segs), (t, t + h), from, &a, &b, tol);
                 assert!(after > t && after <= t + h, "inside the step");
                 assert!(evals <= 4 * MAX_PROBES as u64);
                 // Just before `after - tol` the state is still the old one, at `after` the new.
                 let mut probe = |t1: f64| {
-                    let (mut y1, mut e1, mut s1) = (
-                        vec![0.0; 2 * n],
-                        vec![(0.0, 0.0)],
-                        vec![MeshState::default()],
-                    );
-                    loc.restep(&mut rk, &m, &segs, t, t1, &mut y1, &mut e1, &mut s1);
-                    s1[0].contact
+                    let mut p = Probe::new(2 * n, 1);
+                    restep(&mut rk, (&m, &segs), (t, t1), from, &mut p);
+                    p.states[0].contact
                 };
                 assert_eq!(probe(after), b[0].contact);
                 let before = (after - tol).max(t + 1e-3 * tol);
@@ -250,6 +228,8 @@ mod tests {
             }
             t += h;
             std::mem::swap(&mut a, &mut b);
+            std::mem::swap(&mut y, &mut y1);
+            std::mem::swap(&mut exc, &mut exc1);
         }
         panic!("no contact change in 200 steps");
     }

@@ -157,6 +157,9 @@ pub struct Simulation<'m> {
     t: f64,
     y: Vec<f64>,
     exc: Vec<(f64, f64)>,
+    /// Where a fixed step puts its end: y and exc stay its start until it is taken.
+    y_next: Vec<f64>,
+    exc_next: Vec<(f64, f64)>,
     segs: Vec<Segment>,
     cursors: Vec<BreakpointCursor>,
     start_states: Vec<MeshState>,
@@ -257,8 +260,10 @@ impl<'m> Simulation<'m> {
             model,
             stepper,
             t: 0.0,
+            y_next: vec![0.0; 2 * n],
             y,
             exc: vec![(0.0, 0.0); n_mesh],
+            exc_next: vec![(0.0, 0.0); n_mesh],
             segs: vec![Segment::default(); n_mesh],
             cursors: model
                 .meshes
@@ -574,14 +579,15 @@ impl<'m> Simulation<'m> {
         let (model, segs) = (self.model, &self.segs);
         match &mut self.stepper {
             Stepper::Rk4(rk) => {
-                self.events.save(&self.y, &self.exc);
                 // The states at t0 are those the contact check of the last step computed.
+                let from = (&self.y[..], &self.exc[..]);
+                let to = (&mut self.y_next[..], &mut self.exc_next[..]);
                 self.rhs_evals += rk.step_from(
                     model,
                     segs,
                     (t0, target),
-                    &mut self.y,
-                    &mut self.exc,
+                    from,
+                    to,
                     Some(&self.start_states),
                 );
                 self.steps += 1;
@@ -595,8 +601,8 @@ impl<'m> Simulation<'m> {
                     model,
                     segs,
                     target,
-                    &self.exc,
-                    &self.y,
+                    &self.exc_next,
+                    &self.y_next,
                     &mut self.end_states,
                 );
                 let tol = events::TOLERANCE * self.h;
@@ -605,9 +611,9 @@ impl<'m> Simulation<'m> {
                 {
                     let (after, evals) = self.events.locate(
                         rk,
-                        model,
-                        segs,
+                        (model, segs),
                         (t0, target),
+                        (&self.y, &self.exc),
                         &self.start_states,
                         &self.end_states,
                         tol,
@@ -615,11 +621,14 @@ impl<'m> Simulation<'m> {
                     self.rhs_evals += evals;
                     if after < target {
                         // A probe ended there: its state is the step to `after`.
-                        self.events
-                            .state_after(&mut self.y, &mut self.exc, &mut self.end_states);
+                        let (y, exc) = (&mut self.y_next, &mut self.exc_next);
+                        self.events.take_after(y, exc, &mut self.end_states);
                         reached = after;
                     }
                 }
+                // The step's end becomes the state; its start, scratch for the next end.
+                std::mem::swap(&mut self.y, &mut self.y_next);
+                std::mem::swap(&mut self.exc, &mut self.exc_next);
             }
             Stepper::Dopri5(dp) => {
                 let limits = (self.k_next, self.step_limit);
@@ -715,6 +724,7 @@ impl<'m> Simulation<'m> {
         self.response.sample(states);
         let (q, v) = self.y.split_at(self.model.n_dof);
         let meshes = self.model.meshes.iter().zip(&self.segs);
+        let helical = self.model.helical_meshes > 0;
         for (s, ((out, st), (m, seg))) in
             self.samples.iter_mut().zip(states).zip(meshes).enumerate()
         {
@@ -729,7 +739,11 @@ impl<'m> Simulation<'m> {
                 pairs: st.pairs as i8,
                 pair_force_n: m.pair_forces(seg, self.t, st),
                 lsc: self.metrics.last_window_lsc(s),
-                axial_force_n: m.axial_force_n(st, seg, self.t, q, v),
+                axial_force_n: if helical {
+                    m.axial_force_n(st, seg, self.t, q, v)
+                } else {
+                    0.0
+                },
             };
         }
         self.axial.point(self.model, (q, v), &self.samples);

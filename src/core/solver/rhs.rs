@@ -23,12 +23,26 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
             m.common.scatter_force(st.force_n, acc);
         }
     } else {
-        for (s, m) in model.meshes.iter().enumerate() {
-            let (st, axial_n) = m.helical_state(&segs[s], t, exc[s], q, v);
-            m.scatter(st.force_n, axial_n, acc);
-        }
+        helical_mesh_forces(model, segs, t, exc, (q, v), acc);
     }
     scale_by_inverse_mass(model, acc);
+}
+
+/// The meshes' forces of a train with a helical mesh, into `acc`. Out of line: inlined, its
+/// loop changed how the spur loop beside it compiled (6 % more instructions on a spur run).
+#[inline(never)]
+fn helical_mesh_forces(
+    model: &Model,
+    segs: &[Segment],
+    t: f64,
+    exc: &[(f64, f64)],
+    (q, v): (&[f64], &[f64]),
+    acc: &mut [f64],
+) {
+    for (s, m) in model.meshes.iter().enumerate() {
+        let (st, axial_n) = m.helical_state(&segs[s], t, exc[s], q, v);
+        m.scatter(st.force_n, axial_n, acc);
+    }
 }
 
 /// dy at a state whose mesh states are known already: the start of a step, where the solver has

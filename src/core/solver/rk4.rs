@@ -112,30 +112,30 @@ impl Rk4 {
         }
     }
 
-    /// One step from (t0, y) to t1 in place. `exc0` holds the excitation at t0 on entry and at
-    /// t1 on return. Returns the number of right-hand-side evaluations (4).
+    /// One step from (t0, y0) to t1: y1 the state and exc1 the excitation at t1, `exc0` the
+    /// excitation at t0. Out of place, so the start stays where it was: the step's caller keeps
+    /// it for event location without copying it. Returns the right-hand-side evaluations (4).
     #[inline(always)]
     pub fn step(
         &mut self,
         model: &Model,
         segs: &[Segment],
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        exc0: &mut [(f64, f64)],
+        (t0, t1): (f64, f64),
+        from: (&[f64], &[(f64, f64)]),
+        to: (&mut [f64], &mut [(f64, f64)]),
     ) -> u64 {
-        self.step_from(model, segs, (t0, t1), y, exc0, None)
+        self.step_from(model, segs, (t0, t1), from, to, None)
     }
 
-    /// [`step`](Self::step), given the mesh states at (t0, y) when the caller has them.
+    /// [`step`](Self::step), given the mesh states at (t0, y0) when the caller has them.
     #[inline(always)]
     pub fn step_from(
         &mut self,
         model: &Model,
         segs: &[Segment],
         (t0, t1): (f64, f64),
-        y: &mut [f64],
-        exc0: &mut [(f64, f64)],
+        (y0, exc0): (&[f64], &[(f64, f64)]),
+        (y1, exc1): (&mut [f64], &mut [(f64, f64)]),
         start: Option<&[MeshState]>,
     ) -> u64 {
         let h = t1 - t0;
@@ -143,31 +143,31 @@ impl Rk4 {
         let [k1, k2, k3, k4] = &mut self.k;
         match start {
             // A helical train's states lack the axial forces: its first stage is evaluated.
-            Some(states) if model.helical_meshes == 0 => rhs_at_states(model, states, y, k1),
-            _ => rhs(model, segs, t0, exc0, y, k1),
+            Some(states) if model.helical_meshes == 0 => rhs_at_states(model, states, y0, k1),
+            _ => rhs(model, segs, t0, exc0, y0, k1),
         }
-        // exc0 is read by the first evaluation only; from here on it holds the excitation at t1.
         if self.clock.h_grid_s.is_nan() {
             excitations(&model.meshes, tm, &mut self.exc_mid);
-            excitations(&model.meshes, t1, exc0);
+            excitations(&model.meshes, t1, exc1);
         } else {
-            step_excitations(&mut self.clock, model, (t0, t1), &mut self.exc_mid, exc0);
+            step_excitations(&mut self.clock, model, (t0, t1), &mut self.exc_mid, exc1);
         }
         let tmp = &mut self.tmp;
-        axpy(tmp, y, 0.5 * h, k1);
+        axpy(tmp, y0, 0.5 * h, k1);
         rhs(model, segs, tm, &self.exc_mid, tmp, k2);
-        axpy(tmp, y, 0.5 * h, k2);
+        axpy(tmp, y0, 0.5 * h, k2);
         rhs(model, segs, tm, &self.exc_mid, tmp, k3);
-        axpy(tmp, y, h, k3);
-        rhs(model, segs, t1, exc0, tmp, k4);
+        axpy(tmp, y0, h, k3);
+        rhs(model, segs, t1, exc1, tmp, k4);
         let h6 = h / 6.0;
-        for (((y, a), (b, c)), d) in y
+        for ((((y1, y0), a), (b, c)), d) in y1
             .iter_mut()
+            .zip(y0)
             .zip(k1.iter())
             .zip(k2.iter().zip(k3.iter()))
             .zip(k4.iter())
         {
-            *y += h6 * (a + 2.0 * (b + c) + d);
+            *y1 = y0 + h6 * (a + 2.0 * (b + c) + d);
         }
         4
     }
@@ -244,10 +244,13 @@ mod tests {
         let mut ea = vec![m.meshes[0].excitation(0.0)];
         let mut eb = ea.clone();
         let amplitude = 3e-6 + 2e-6 + 1e-6;
+        let (mut ya1, mut yb1, mut ea1, mut eb1) = (ya.clone(), yb.clone(), ea.clone(), eb.clone());
         for k in 0..1000u32 {
             let (t0, t1) = (k as f64 * h, (k + 1) as f64 * h);
-            fast.step(&m, &segs, t0, t1, &mut ya, &mut ea);
-            plain.step(&m, &segs, t0, t1, &mut yb, &mut eb);
+            fast.step(&m, &segs, (t0, t1), (&ya, &ea), (&mut ya1, &mut ea1));
+            plain.step(&m, &segs, (t0, t1), (&yb, &eb), (&mut yb1, &mut eb1));
+            (ya, ya1, ea, ea1) = (ya1, ya, ea1, ea);
+            (yb, yb1, eb, eb1) = (yb1, yb, eb1, eb);
             assert!(
                 (ea[0].0 - eb[0].0).abs() < ROTATION_REL * amplitude,
                 "step {k}"
