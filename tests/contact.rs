@@ -505,8 +505,8 @@ fn pair_table_inputs_are_refused_where_they_are_wrong() {
     );
 }
 
-/// Per-pair force columns (`contact.pair_forces`), on the example pair with its tip relief and
-/// without relief: at every recorded step they sum to the mesh force and as many are non-zero
+/// Per-pair force columns (`contact.pair_forces`), on the example pair with its tip relief,
+/// without relief and crowned (sliced): at every recorded step they sum to the mesh force and as many are non-zero
 /// as the pairs column counts; each column carries one pair for its whole passage through the
 /// zone (eps mesh periods), then the S-th next one. Off by default.
 #[test]
@@ -522,7 +522,9 @@ fn pair_force_columns_sum_to_the_mesh_force_and_follow_one_pair_each() {
     );
     let relief_off =
         ["driver_tip", "driven_tip"].map(|r| format!("meshes.m1.relief.{r}.amount_um=0"));
-    for extra in [&[][..], &relief_off[..]] {
+    // Crowned, the pairs are slices (ForceLaw::PerSlice): a column is its pair's slices.
+    let crowned = s(&["meshes.m1.lead_crowning={amount_um=2.0}"]);
+    for extra in [&[][..], &relief_off[..], &crowned[..]] {
         let mut sets = s(&[
             "meshes.m1.contact.pair_forces=true",
             "solver.record_cycles=20",

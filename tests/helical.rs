@@ -247,15 +247,30 @@ fn pairs_that_cannot_mesh_are_refused_naming_their_fields() {
         }
         geardyn(&args)
     };
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 10] = [
         (&["gears.g2.helix_angle_deg=14"], "gears.g2.helix_angle_deg"),
         (&["gears.g2.hand=\"right\""], "gears.g2.hand"),
         (&["gears.g2.double_helical=true"], "need the same trace"),
         (&["gears.g1.helix_angle_deg=50"], "gears.g1.helix_angle_deg"),
         (&["gears.g1.gap_m=0.01"], "gears.g1.gap_m"),
+        (&["meshes.m1.contact.slices=8"], "meshes.m1.contact.slices"),
         (
-            &["meshes.m1.relief.driver_tip={amount_um=10.0}"],
-            "meshes.m1.relief.driver_tip",
+            &[
+                "meshes.m1.relief.driver_tip={amount_um=10.0}",
+                "meshes.m1.contact.slices=0",
+            ],
+            "must be 1 to 128, got 0",
+        ),
+        (
+            &["meshes.m1.lead_crowning={amount_um=-1.0}"],
+            "meshes.m1.lead_crowning.amount_um",
+        ),
+        (
+            &[
+                "meshes.m1.contact.model=\"whole_mesh\"",
+                "meshes.m1.lead_crowning={amount_um=5.0}",
+            ],
+            "lead crowning needs contact.model = \"per_pair\"",
         ),
         (
             &["gears.g1.face_width_m=0.2", "gears.g2.face_width_m=0.2"],
@@ -280,7 +295,7 @@ fn pairs_that_cannot_mesh_are_refused_naming_their_fields() {
 #[test]
 fn ste_of_a_helical_mesh_and_against_the_overlap_ratio() {
     // The CLI: a helical mesh's STE (constant at eps_beta = 1), the overlap sweep's zeros at
-    // the integers, and a relief sweep refused (relief of helical gears is not modelled).
+    // the integers, and a relief sweep on the pair's slices.
     let example = example_path("helical_split");
     let path = example.to_str().unwrap();
     let out = common::ok(&geardyn(&["ste", path]));
@@ -306,12 +321,124 @@ fn ste_of_a_helical_mesh_and_against_the_overlap_ratio() {
         let integer = k % 2 == 0 && k > 0;
         assert_eq!(r[3] == 0.0, integer, "{r:?}");
     }
-    refused(
-        &geardyn(&["ste", path, "--relief-sweep", "0:10:1"]),
-        "relief of helical gears is not modelled",
-    );
+    // At eps_beta = 1 the slices' stiffness is the exact constant one at any count, so the
+    // sweep's STE at amount 0 is flat too, and long tip relief can only add a ripple.
+    let out = common::ok(&geardyn(&["ste", path, "--relief-sweep", "0:10:1"]));
+    assert!(out.contains("the relief sweep takes the pair as"), "{out}");
+    assert!(out.contains("optimum: amount 0.0000 um"), "{out}");
     refused(
         &geardyn(&["ste", path, "--overlap-sweep", "0:3:0.5"]),
         "more than the model holds",
+    );
+}
+
+/// A relieved or crowned mesh's STE line "STE without relief:" / "with the scenario's:" as
+/// (min, max, p2p) in um.
+fn ste_line(out: &str, label: &str) -> (f64, f64, f64) {
+    let line = out
+        .lines()
+        .find(|l| l.starts_with(label))
+        .unwrap_or_else(|| panic!("no {label} in {out}"));
+    let v: Vec<f64> = line
+        .split_whitespace()
+        .filter_map(|x| x.trim_end_matches([',', ';']).parse().ok())
+        .collect();
+    (v[0], v[1], v[2])
+}
+
+#[test]
+fn relief_of_no_amount_on_slices_runs_the_exact_helical_model() {
+    // Two representations of the unmodified helical pair: one spring per pair with the exact
+    // face-width integral, and 16 slices carrying a relief of amount 0. The slices' shares
+    // telescope to the same stiffness and every separation is 0, so the runs agree to the
+    // round-off of the shares' differences (1e-9 of Kv; the sums differ in their last bits).
+    const SHARES_ROUND_OFF: f64 = 1e-9;
+    let exact = example_model("helical_pair", &[]);
+    let sliced = example_model(
+        "helical_pair",
+        &s(&[
+            "meshes.m1.relief.driver_tip={amount_um=0.0}",
+            "meshes.m1.contact.slices=16",
+        ]),
+    );
+    assert!(matches!(
+        sliced.meshes[0].law,
+        geardyn::model::law::ForceLaw::PerSlice(_)
+    ));
+    let (a, b) = (common::simulate(&exact), common::simulate(&sliced));
+    for (x, y) in [
+        (a.meshes[0].peak_kv, b.meshes[0].peak_kv),
+        (a.meshes[0].min_kv, b.meshes[0].min_kv),
+        (a.meshes[0].mean_kv, b.meshes[0].mean_kv),
+    ] {
+        assert!((x - y).abs() < SHARES_ROUND_OFF * x.abs(), "{x} vs {y}");
+    }
+    // With 10 um of tip relief the slices change the response (they are not inert).
+    let relieved = example_model(
+        "helical_pair",
+        &s(&["meshes.m1.relief.driver_tip={amount_um=10.0}"]),
+    );
+    let c = common::simulate(&relieved);
+    assert!(
+        (c.meshes[0].peak_kv - a.meshes[0].peak_kv).abs() > 1e-4,
+        "{c:?}"
+    );
+}
+
+#[test]
+fn lead_crowning_shifts_the_spur_ste_by_its_slice_mean() {
+    // A spur pair (rectangular levels per pair, no relief) crowned by C on n slices: every
+    // pair's slices carry k_p / n on u - C (2 w_i - 1)^2, so once the whole face touches
+    // (u > C) the force is K (u - C m_n) with m_n = 1/3 - 1/(3 n^2) the midpoint mean of
+    // (2w - 1)^2. The STE shifts by exactly C m_n in both zones and its p2p does not change.
+    // Tolerance: the CLI's four decimals of um.
+    const PRINTED_UM: f64 = 1.5e-4;
+    let dir = common::TempDir::new("helical-crowning");
+    let path = dir.join("single.toml");
+    std::fs::write(&path, common::trains::SINGLE_PAIR).unwrap();
+    let ste = |sets: &[&str]| {
+        let mut args = vec!["ste".to_string(), path.display().to_string()];
+        args.extend(["--relief-sweep".into(), "0:1:1".into()]);
+        for x in ["meshes.m1.contact.model=\"per_pair\""].iter().chain(sets) {
+            args.extend(["--set".to_string(), x.to_string()]);
+        }
+        common::ok(&geardyn(&args))
+    };
+    let plain = ste_line(&ste(&[]), "STE without relief:");
+    let (c_um, n) = (3.0, 16.0);
+    let out = ste(&[
+        "meshes.m1.lead_crowning={amount_um=3.0}",
+        "meshes.m1.contact.slices=16",
+    ]);
+    assert!(out.contains("contact line: 16 slices"), "{out}");
+    let crowned = ste_line(&out, "STE without relief:");
+    let shift = c_um * (1.0 / 3.0 - 1.0 / (3.0 * n * n));
+    assert!(plain.0 > c_um, "the whole face touches: {plain:?}");
+    assert!(
+        (crowned.0 - plain.0 - shift).abs() < PRINTED_UM,
+        "{crowned:?} {plain:?}"
+    );
+    assert!(
+        (crowned.1 - plain.1 - shift).abs() < PRINTED_UM,
+        "{crowned:?} {plain:?}"
+    );
+    assert!(
+        (crowned.2 - plain.2).abs() < PRINTED_UM,
+        "{crowned:?} {plain:?}"
+    );
+    // The criterion picks a count by itself, and the run takes the crowned pair.
+    let out = ste(&["meshes.m1.lead_crowning={amount_um=3.0}"]);
+    assert!(out.contains(" slices across the face"), "{out}");
+    let model = common::model_from_str(
+        common::trains::SINGLE_PAIR,
+        &s(&[
+            "meshes.m1.contact.model=\"per_pair\"",
+            "meshes.m1.lead_crowning={amount_um=3.0}",
+        ]),
+    );
+    let m = common::simulate(&model);
+    assert!(
+        m.meshes[0].mean_kv > 0.99 && m.meshes[0].mean_kv < 1.01,
+        "{m:?}"
     );
 }

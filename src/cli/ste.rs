@@ -4,6 +4,7 @@
 use super::ScenarioArgs;
 use crate::outln;
 use geardyn::gear::contact::{PairMesh, PairStiffness, Ste};
+use geardyn::gear::slices::{Lead, choose_slice_count};
 use geardyn::gear::ste::{ReliefFamily, sweep};
 use geardyn::model::{MeshModel, Model};
 use geardyn::scenario::pair_table::{self, PairTable, PositionUnit};
@@ -139,23 +140,9 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     if let Some(range) = overlap {
         return overlap_main(&compiled.model, m, &mesh, range, a.plot.as_deref());
     }
-    if let PairStiffness::Sliced(h) = &mesh.stiffness {
-        anyhow::ensure!(
-            given.is_none(),
-            "--relief-sweep: mesh {} is helical, and relief of helical gears is not modelled; use --overlap-sweep",
-            m.common.id
-        );
-        return helical_main(m, &mesh, h, &a);
-    }
     let f = m.common.static_force_n;
     let k_mean = mesh.k_mean_n_m();
-    outln!(
-        "mesh {}: contact ratio {:.6}, design load {:.1} N (nominal static force), mean stiffness {:.4e} N/m",
-        m.common.id,
-        mesh.eps,
-        f,
-        k_mean
-    )?;
+    let sweep_mesh = header(m, &mesh)?;
     if m.law.modification().is_some_and(|md| md.rho_m > 0.0) {
         outln!("(the eq. (5) whole-mesh modification is not a tooth relief and is left out here)")?;
     }
@@ -169,12 +156,17 @@ pub fn main(a: Args) -> anyhow::Result<ExitCode> {
     if !mesh.reliefs.is_empty() {
         outln!("STE with the scenario's: {}", describe(&own))?;
     }
-    let family = ReliefFamily::of_mesh(&mesh).unwrap_or_else(|| ReliefFamily::long_tips(mesh.eps));
+    let (_, eps_alpha) = transverse(&mesh);
+    let family = ReliefFamily::of_mesh(&mesh).unwrap_or_else(|| ReliefFamily::long_tips(eps_alpha));
     let range = given.unwrap_or_else(|| {
         let to_m = 2.0 * f / k_mean;
         (0.0, to_m, (to_m / DEFAULT_SWEEP_POINTS).max(0.1e-6))
     });
-    let s = sweep(&bare, &family, f, range)?;
+    let swept = PairMesh {
+        reliefs: Vec::new(),
+        ..sweep_mesh
+    };
+    let s = sweep(&swept, &family, f, range)?;
     outln!(
         "relief sweep: {}, {} to {} um by {} um ({} points)",
         family.description,
@@ -208,42 +200,68 @@ fn transverse(mesh: &PairMesh) -> (PairStiffness, f64) {
     }
 }
 
-/// A helical mesh: its ratios and STE (relief is not modelled for helical gears).
-fn helical_main(
-    m: &MeshModel,
-    mesh: &PairMesh,
-    h: &geardyn::gear::helical::Sliced,
-    a: &Args,
-) -> anyhow::Result<ExitCode> {
+/// The mesh's first lines: its ratios, load and stiffness, and for a helical pair or a crowned
+/// one how its contact line is taken. Returns the mesh the relief sweep varies: a helical pair
+/// always as slices (relief acts on each slice's profile), with the criterion's count when the
+/// scenario's pair has none.
+fn header(m: &MeshModel, mesh: &PairMesh) -> anyhow::Result<PairMesh> {
     let f = m.common.static_force_n;
+    let id = &m.common.id;
+    let k_mean = mesh.k_mean_n_m();
+    let PairStiffness::Sliced(h) = &mesh.stiffness else {
+        outln!(
+            "mesh {id}: contact ratio {:.6}, design load {f:.1} N (nominal static force), mean stiffness {k_mean:.4e} N/m",
+            mesh.eps
+        )?;
+        describe_lead(mesh)?;
+        return Ok(mesh.clone());
+    };
     outln!(
-        "mesh {}: helical, eps_alpha {:.6} + eps_beta {:.6} = eps_gamma {:.6}, design load {:.1} N, mean stiffness {:.4e} N/m",
-        m.common.id,
+        "mesh {id}: helical, eps_alpha {:.6} + eps_beta {:.6} = eps_gamma {:.6}, design load {f:.1} N, mean stiffness {k_mean:.4e} N/m",
         h.eps_alpha,
         h.eps_beta,
-        h.path(),
-        f,
-        mesh.k_mean_n_m()
+        h.path()
     )?;
-    let ste = mesh.ste(f);
-    outln!("STE:                     {}", describe(&ste))?;
+    describe_lead(mesh)?;
+    if let Lead::Slices { .. } = mesh.lead {
+        return Ok(mesh.clone());
+    }
+    // The sweep's slices: the criterion's count for the default family at the static
+    // deflection's amount, a relief of the size the sweep centres on.
+    let probe = PairMesh {
+        reliefs: ReliefFamily::long_tips(h.eps_alpha)
+            .apply(mesh, f / k_mean)
+            .reliefs,
+        ..mesh.clone()
+    };
+    let choice = choose_slice_count(&probe, 0.0, f);
     outln!(
-        "(no relief sweep: relief of helical gears is not modelled; --overlap-sweep shows the STE against eps_beta)"
+        "(the relief sweep takes the pair as {} slices: the STE criterion's count with long tip relief of {} um)",
+        choice.count,
+        um(f / k_mean)
     )?;
-    if let Some(out) = &a.pair_table {
-        let what = format!("mesh {} (helical: the face-width integral)", m.common.id);
-        write_pair_table(out, mesh, a.pair_table_intervals, &what)?;
+    Ok(PairMesh {
+        lead: Lead::Slices {
+            count: choice.count,
+            crowning_m: 0.0,
+        },
+        ..mesh.clone()
+    })
+}
+
+/// How the pair's contact line is taken across the face width.
+fn describe_lead(mesh: &PairMesh) -> anyhow::Result<()> {
+    match mesh.lead {
+        Lead::Whole if matches!(mesh.stiffness, PairStiffness::Sliced(_)) => outln!(
+            "contact line: one spring per pair, the exact face-width integral (no relief, no crowning)"
+        )?,
+        Lead::Whole => {}
+        Lead::Slices { count, crowning_m } => outln!(
+            "contact line: {count} slices across the face, each its own spring with the relief at its profile position; lead crowning {} um",
+            um(crowning_m)
+        )?,
     }
-    if let Some(out) = &a.plot {
-        let plot = geardyn::plot::ste::StePlot {
-            title: format!("{}: static transmission error at {f:.0} N", m.common.id),
-            curves: vec![("helical, no relief".into(), ste.tt.clone(), ste.u_m.clone())],
-            sweep: None,
-        };
-        geardyn::plot::render(out, (1400, 600), &plot)?;
-        outln!("wrote {}", out.display())?;
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 /// `--overlap-sweep`: the mesh's transverse section with each overlap ratio.

@@ -8,6 +8,7 @@
 
 use super::geometry::{MAX_PAIRS, cycle_position_of, pairs_at};
 use super::pe::ChebyshevTable;
+use super::slices::Lead;
 
 /// The stiffness of one tooth pair along its path.
 #[derive(Debug, Clone, PartialEq)]
@@ -198,8 +199,11 @@ impl Relief {
 pub struct PairMesh {
     pub eps: f64,
     pub stiffness: PairStiffness,
+    /// The profile reliefs: at the pair's position for [`Lead::Whole`], at each slice's
+    /// transverse position (on eps_alpha) for [`Lead::Slices`].
     pub reliefs: Vec<Relief>,
     pub period_s: f64,
+    pub lead: Lead,
 }
 
 /// One pair held over a sub-step: position, stiffness and separation as polynomials in
@@ -241,9 +245,14 @@ impl PairMesh {
             t0_s: t,
             ..Default::default()
         };
+        // Slices carry their own separations (`slices`): the pair's polynomial stays zero.
+        let reliefs: &[Relief] = match self.lead {
+            Lead::Whole => &self.reliefs,
+            Lead::Slices { .. } => &[],
+        };
         for (slot, &s) in set.slots.iter_mut().zip(&sigma[..n]) {
             let mut delta = [0.0; 3];
-            for r in &self.reliefs {
+            for r in reliefs {
                 let p = r.polynomial(s, self.period_s, self.eps);
                 for (d, q) in delta.iter_mut().zip(p) {
                     *d += q;
@@ -281,7 +290,11 @@ impl PairMesh {
     pub fn breakpoints(&self) -> Vec<f64> {
         let eps = self.eps;
         let mut sigmas = vec![0.0, eps];
-        sigmas.extend(self.reliefs.iter().map(|r| r.start(eps)));
+        // A sliced pair's relief starts are each slice's, a 1/n share of the pair each: the
+        // steps ride over those kinks of the force (continuous, as the reliefs are).
+        if self.lead == Lead::Whole {
+            sigmas.extend(self.reliefs.iter().map(|r| r.start(eps)));
+        }
         sigmas.extend(self.stiffness.kinks(eps));
         let mut tt: Vec<f64> = sigmas
             .into_iter()
@@ -310,6 +323,12 @@ impl PairMesh {
 }
 
 impl PairSet {
+    /// Position of slot `j` at time t [base pitches].
+    #[inline(always)]
+    pub fn sigma_at(&self, j: usize, t: f64, period_s: f64) -> f64 {
+        self.slots[j].sigma0 + (t - self.t0_s) / period_s
+    }
+
     /// Stiffness and separation of slot `j` at time t.
     #[inline(always)]
     pub fn pair_at(
@@ -389,6 +408,9 @@ const KINK_BISECTIONS: usize = 60;
 impl PairMesh {
     /// u(tt) and the number of touching pairs at cycle position tt under `force_n`.
     pub fn ste_at(&self, tt: f64, force_n: f64) -> (f64, usize) {
+        if let Lead::Slices { .. } = self.lead {
+            return self.sliced_ste_at(tt, force_n);
+        }
         let mut sigma = [0.0; MAX_PAIRS];
         let n = pairs_at(tt, self.eps, &mut sigma);
         let mut pairs = [(0.0, 0.0); MAX_PAIRS];
@@ -475,6 +497,7 @@ mod tests {
             },
             reliefs: Vec::new(),
             period_s: 1e-3,
+            lead: Lead::Whole,
         }
     }
 
@@ -719,6 +742,7 @@ mod tests {
             stiffness: PairStiffness::Chebyshev(Box::new(table)),
             reliefs: Vec::new(),
             period_s: 1e-3,
+            lead: Lead::Whole,
         };
         // T14's regression values, quoted to 1e-3 (they pin the convention).
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b.abs();

@@ -16,7 +16,9 @@
 //! exactly (the slice-count criterion is therefore "none needed": [`Sliced::slice_sum`] is the
 //! N-slice model, which converges to it at the rate the tests check). The pair then spends
 //! eps_gamma = eps_alpha + eps_beta base pitches in the zone, and the per-pair machinery runs
-//! on that longer path unchanged.
+//! on that longer path unchanged. A pair with relief or lead crowning, whose separation varies
+//! across the face, is taken as slices instead (`slices`), their stiffness the shares of this
+//! integral.
 
 use super::contact::PairStiffness;
 use super::geometry::{MAX_PAIRS, ToothGeometry};
@@ -217,7 +219,7 @@ impl Sliced {
 
     /// A(s) = integral_0^s k_p, s in [0, eps_alpha].
     #[inline]
-    fn spur_integral(&self, s: f64) -> f64 {
+    pub(crate) fn spur_integral(&self, s: f64) -> f64 {
         if let Some(t) = &self.integral {
             return t.eval(s);
         }
@@ -340,6 +342,7 @@ pub fn overlap_sweep(
                 stiffness,
                 reliefs: Vec::new(),
                 period_s,
+                lead: super::slices::Lead::Whole,
             };
             (eps_beta, mesh.ste(force_n))
         })

@@ -8,4 +8,5 @@ pub mod geometry;
 pub mod helical;
 pub mod iso6336;
 pub mod pe;
+pub mod slices;
 pub mod ste;

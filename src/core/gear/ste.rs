@@ -166,6 +166,7 @@ fn golden_section(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::gear::contact::PairStiffness;
+    use crate::gear::slices::Lead;
 
     #[test]
     fn golden_section_finds_a_kinked_minimum() {
@@ -187,6 +188,7 @@ mod tests {
             },
             reliefs: Vec::new(),
             period_s: 1e-3,
+            lead: Lead::Whole,
         };
         let s = sweep(&mesh, &ReliefFamily::long_tips(eps), f, (0.0, 30e-6, 1e-6)).unwrap();
         let want = 2.0 * f * (1.0 / k_s - 1.0 / k_d);
@@ -212,6 +214,7 @@ mod tests {
             stiffness: PairStiffness::Chebyshev(Box::new(table)),
             reliefs: Vec::new(),
             period_s: 1e-3,
+            lead: Lead::Whole,
         };
         let f = 200.0 / g1.base_radius_m();
         let s = sweep(

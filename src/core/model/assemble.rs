@@ -7,6 +7,7 @@ use super::mesh::{Axial, Flank, MeshCommon, MeshModel, RunoutTerm, pair_force_sl
 use super::{Dof, GearInfo, Grid, MAX_OMEGA_H, Model, StepChoice, Structure, dof_index};
 use crate::gear::contact::{PairMesh, PairStiffness, Relief};
 use crate::gear::helical::HelicalMesh;
+use crate::gear::slices::Lead;
 use crate::scenario::IntegratorKind;
 use crate::scenario::Mesh;
 use crate::scenario::pitch::backlash_closing_m;
@@ -66,6 +67,7 @@ pub fn compile(valid: ValidScenario) -> Compiled {
     let model = Model {
         gears,
         helical_meshes: meshes.iter().filter(|m| m.is_helical()).count(),
+        general_meshes: meshes.iter().filter(|m| m.needs_general_loop()).count(),
         meshes,
         n_dof,
         mass,
@@ -403,12 +405,13 @@ fn force_law(derived: &DerivedLaw, m: &Mesh, eps: f64, period_s: f64) -> ForceLa
         xi: m.modification.xi.unwrap_or(eps - 1.0),
         shape: m.modification.shape,
     };
-    let pairs = |stiffness: &PairStiffness, reliefs: &[Relief]| {
+    let pairs = |stiffness: &PairStiffness, reliefs: &[Relief], lead: Lead| {
         PairModel::new(PairMesh {
             eps,
             stiffness: stiffness.clone(),
             reliefs: reliefs.to_vec(),
             period_s,
+            lead,
         })
     };
     match derived {
@@ -421,16 +424,26 @@ fn force_law(derived: &DerivedLaw, m: &Mesh, eps: f64, period_s: f64) -> ForceLa
             modification,
         }),
         DerivedLaw::WholeMeshTable(stiffness) => ForceLaw::WholeMeshTable(TableLaw {
-            pairs: pairs(stiffness, &[]),
+            pairs: pairs(stiffness, &[], Lead::Whole),
             modification,
         }),
-        DerivedLaw::PerPair { stiffness, reliefs } => ForceLaw::PerPair(PerPairLaw {
-            pairs: pairs(stiffness, reliefs),
-            force_slots: if m.contact.pair_forces {
-                pair_force_slots(eps)
-            } else {
-                0
-            },
-        }),
+        DerivedLaw::PerPair {
+            stiffness,
+            reliefs,
+            lead,
+        } => {
+            let law = PerPairLaw {
+                pairs: pairs(stiffness, reliefs, *lead),
+                force_slots: if m.contact.pair_forces {
+                    pair_force_slots(eps)
+                } else {
+                    0
+                },
+            };
+            match lead {
+                Lead::Whole => ForceLaw::PerPair(law),
+                Lead::Slices { .. } => ForceLaw::PerSlice(law),
+            }
+        }
     }
 }

@@ -7,6 +7,7 @@
 use super::mesh::{BACK_SIDE, DRIVE_SIDE, MeshCommon, MeshState, SEPARATED, Segment};
 use crate::gear::contact::{PairMesh, PairStiffness, SmoothTable, drive_force, touches};
 use crate::gear::geometry::MAX_PAIRS;
+use crate::gear::slices::Lead;
 use crate::scenario::ModificationShape;
 
 /// Cycle positions at which [`ForceLaw::k_max_n_m`] samples a pair table (beside its
@@ -25,6 +26,10 @@ pub enum ForceLaw {
     /// C3: every tooth pair its own spring on lambda - b - delta_j, with tip and root relief
     /// as the pairs' unloaded separations.
     PerPair(PerPairLaw),
+    /// C3 per slice: every slice of every tooth pair its own spring (`gear::slices`), with the
+    /// reliefs at its profile position and the lead crowning at its face position (the pairs'
+    /// mesh has `Lead::Slices`).
+    PerSlice(PerPairLaw),
 }
 
 /// The eq. (5) whole-mesh profile modification: a gap that ramps (or steps) from rho down to 0
@@ -227,10 +232,74 @@ impl PerPairLaw {
         }
     }
 
+    /// C3 over the slices of every pair (`gear::slices`): a pair touches when one of its
+    /// slices does. Out of line: inlined, its loop changed how the other laws compiled (1.8 %
+    /// more instructions on the spur standard run).
+    #[inline(never)]
+    fn sliced_state(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        t: f64,
+        lambda: f64,
+        lambda_dot: f64,
+    ) -> MeshState {
+        let u = lambda - c.half_backlash_m;
+        let (mut f, mut k, mut kd, mut gap, mut touching) = (0.0, 0.0, 0.0, f64::INFINITY, 0);
+        for j in 0..seg.pairs.n {
+            let mut any = false;
+            let sigma = seg.pairs.sigma_at(j, t, c.period_s);
+            self.pairs.mesh.for_each_spring(sigma, |k_i, d_i| {
+                k += k_i;
+                kd += k_i * d_i;
+                gap = gap.min(d_i);
+                if touches(u, d_i) {
+                    f += k_i * (u - d_i);
+                    any = true;
+                }
+            });
+            touching += u8::from(any);
+        }
+        let springs = PairSprings {
+            drive_force_n: f,
+            touching,
+            k_n_m: k,
+            g_m: if k > 0.0 { kd / k } else { 0.0 },
+            drive_gap_m: gap,
+        };
+        springs.state(c, seg.pairs.n as u8, lambda, lambda_dot)
+    }
+
+    /// Every spring of the pairs in the zone at t, in order: `f(pair, k, delta)` (a pair's one
+    /// spring, or one per slice on the path). The static solve and the output's.
+    fn for_each_spring(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        t: f64,
+        mut f: impl FnMut(usize, f64, f64),
+    ) {
+        for j in 0..seg.pairs.n {
+            match self.pairs.mesh.lead {
+                Lead::Whole => {
+                    let (k, d) = seg
+                        .pairs
+                        .pair_at(j, t, self.pairs.table.as_ref(), c.period_s);
+                    f(j, k, d);
+                }
+                Lead::Slices { .. } => {
+                    let sigma = seg.pairs.sigma_at(j, t, c.period_s);
+                    self.pairs.mesh.for_each_spring(sigma, |k, d| f(j, k, d));
+                }
+            }
+        }
+    }
+
     /// The force on every tooth pair in state `st` at t, by column. A pair's spring
-    /// k_j (lambda - b - delta_j)^+ on the drive side, k_j (lambda + b) on the back side, plus
-    /// the mesh damping c lambda' (one term for the mesh, C3) shared in proportion to k_j over
-    /// the pairs that touch: the columns sum to the mesh force.
+    /// k_j (lambda - b - delta_j)^+ on the drive side, k_j (lambda + b) on the back side (for
+    /// a sliced pair, the sum over its slices), plus the mesh damping c lambda' (one term for
+    /// the mesh, C3) shared in proportion to the touching stiffness: the columns sum to the
+    /// mesh force.
     pub(super) fn pair_forces(
         &self,
         c: &MeshCommon,
@@ -242,31 +311,26 @@ impl PerPairLaw {
         if self.force_slots == 0 {
             return out;
         }
-        let n = seg.pairs.n;
-        let mut kd = [(0.0, 0.0); MAX_PAIRS];
-        self.pairs.springs(seg, t, c.period_s, &mut kd);
         let b = c.half_backlash_m;
-        // Each pair's spring force, and whether it carries a share of the damping.
-        let mut spring = [(0.0, false); MAX_PAIRS];
-        for ((k, d), f) in kd[..n].iter().zip(&mut spring) {
-            *f = match st.contact {
-                DRIVE_SIDE if touches(st.lambda_m - b, *d) => (k * (st.lambda_m - b - d), true),
-                BACK_SIDE => (k * (st.lambda_m + b), true),
-                _ => (0.0, false),
+        // Each pair's spring force and touching stiffness.
+        let mut spring = [(0.0, 0.0); MAX_PAIRS];
+        self.for_each_spring(c, seg, t, |j, k, d| {
+            let f = match st.contact {
+                DRIVE_SIDE if touches(st.lambda_m - b, d) => k * (st.lambda_m - b - d),
+                BACK_SIDE => k * (st.lambda_m + b),
+                _ => return,
             };
-        }
-        let k_touching: f64 = kd[..n]
-            .iter()
-            .zip(&spring)
-            .filter(|(_, f)| f.1)
-            .map(|(x, _)| x.0)
-            .sum();
+            spring[j].0 += f;
+            spring[j].1 += k;
+        });
+        let n = seg.pairs.n;
+        let k_touching: f64 = spring[..n].iter().map(|x| x.1).sum();
         let damping = c.damping_ns_m * st.lambda_dot_m_s;
         // Pair j of the segment (sigma ascending) is the (m - j)-th to have entered, m the
         // entries up to the segment's time (its midpoint, never an entry).
         let entered = (seg.pairs.t0_s / c.period_s + c.phase + c.contact_ratio).floor();
-        for (j, ((k, _), (f, touching))) in kd[..n].iter().zip(&spring).enumerate() {
-            if *touching {
+        for (j, (f, k)) in spring[..n].iter().enumerate() {
+            if *k > 0.0 {
                 let slot = (entered - j as f64).rem_euclid(self.force_slots as f64) as usize;
                 out[slot.min(MAX_PAIRS - 1)] = f + damping * k / k_touching;
             }
@@ -275,8 +339,9 @@ impl PerPairLaw {
     }
 
     /// The active-set terms of the static solve at instant t (t = 0 for the start state,
-    /// CONTACT.md section 4): the active pairs' sum of k_j, and sum k_j (b + delta_j) minus
-    /// K_a e(t) (the excitation shifts lambda off G q).
+    /// CONTACT.md section 4): the active springs' sum of k_i, and sum k_i (b + delta_i) minus
+    /// K_a e(t) (the excitation shifts lambda off G q). `active` is by spring, in the order of
+    /// [`Self::touching_at`].
     pub(super) fn static_terms(
         &self,
         c: &MeshCommon,
@@ -285,42 +350,73 @@ impl PerPairLaw {
         exc: (f64, f64),
         active: &[bool],
     ) -> (f64, f64) {
-        let (mut k_a, mut offset) = (0.0, 0.0);
-        for (j, _) in active
-            .iter()
-            .enumerate()
-            .take(seg.pairs.n)
-            .filter(|(_, a)| **a)
-        {
-            let (k, d) = seg
-                .pairs
-                .pair_at(j, t, self.pairs.table.as_ref(), c.period_s);
-            k_a += k;
-            offset += k * (c.half_backlash_m + d);
-        }
+        let (mut k_a, mut offset, mut i) = (0.0, 0.0, 0);
+        self.for_each_spring(c, seg, t, |_, k, d| {
+            if active.get(i).copied().unwrap_or(true) {
+                k_a += k;
+                offset += k * (c.half_backlash_m + d);
+            }
+            i += 1;
+        });
         (k_a, offset - k_a * exc.0)
     }
 
-    /// Which pairs touch at deflection lambda (at instant t); all of them if none would (the
-    /// static load has to go somewhere: the next solve moves it into contact).
+    /// Which springs touch at deflection lambda (at instant t), in order; all of them if none
+    /// would (the static load has to go somewhere: the next solve moves it into contact).
     pub(super) fn touching_at(
         &self,
         c: &MeshCommon,
         seg: &Segment,
         t: f64,
         lambda: f64,
-    ) -> [bool; MAX_PAIRS] {
-        let mut on = [true; MAX_PAIRS];
-        for (j, flag) in on.iter_mut().enumerate().take(seg.pairs.n) {
-            let (_, d) = seg
-                .pairs
-                .pair_at(j, t, self.pairs.table.as_ref(), c.period_s);
-            *flag = touches(lambda - c.half_backlash_m, d);
-        }
-        if !on[..seg.pairs.n].iter().any(|x| *x) {
-            on = [true; MAX_PAIRS];
+    ) -> Vec<bool> {
+        let mut on = Vec::new();
+        self.for_each_spring(c, seg, t, |_, _, d| {
+            on.push(touches(lambda - c.half_backlash_m, d));
+        });
+        if !on.iter().any(|x| *x) {
+            on.fill(true);
         }
         on
+    }
+}
+
+/// What the springs of a per-pair mesh sum to at one deflection.
+struct PairSprings {
+    drive_force_n: f64,
+    /// Pairs touching on the drive side.
+    touching: u8,
+    k_n_m: f64,
+    /// The whole-mesh equivalent gap sum k_i delta_i / K (R2).
+    g_m: f64,
+    /// The smallest separation: where the drive side closes.
+    drive_gap_m: f64,
+}
+
+impl PairSprings {
+    /// C3's mesh state: the drive-side springs' force when a pair touches, else the back side's
+    /// k (lambda + b) past the backlash, else none; the mesh damping while in contact.
+    #[inline(always)]
+    fn state(&self, c: &MeshCommon, n_zone: u8, lambda: f64, lambda_dot: f64) -> MeshState {
+        let b = c.half_backlash_m;
+        let damping = c.damping_ns_m * lambda_dot;
+        let (force, contact, pairs) = if self.touching > 0 {
+            (self.drive_force_n + damping, DRIVE_SIDE, self.touching)
+        } else if lambda < -b {
+            (self.k_n_m * (lambda + b) + damping, BACK_SIDE, n_zone)
+        } else {
+            (0.0, SEPARATED, 0)
+        };
+        MeshState {
+            lambda_m: lambda,
+            lambda_dot_m_s: lambda_dot,
+            k_n_m: self.k_n_m,
+            g_m: self.g_m,
+            force_n: force,
+            contact,
+            pairs,
+            drive_gap_m: self.drive_gap_m,
+        }
     }
 }
 
@@ -333,7 +429,7 @@ impl ForceLaw {
                 w.k_single_n_m * single + w.k_double_n_m * (1.0 - single)
             }
             ForceLaw::WholeMeshTable(l) => l.pairs.k_mean_n_m,
-            ForceLaw::PerPair(l) => l.pairs.k_mean_n_m,
+            ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => l.pairs.k_mean_n_m,
         }
     }
 
@@ -344,7 +440,7 @@ impl ForceLaw {
         let pairs = match self {
             ForceLaw::Wave(w) => return w.k_single_n_m.max(w.k_double_n_m),
             ForceLaw::WholeMeshTable(l) => &l.pairs,
-            ForceLaw::PerPair(l) => &l.pairs,
+            ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => &l.pairs,
         };
         let sum = |tt: f64| {
             let mut sigma = [0.0; MAX_PAIRS];
@@ -369,12 +465,32 @@ impl ForceLaw {
         match self {
             ForceLaw::Wave(w) => w.segment(c, tt, t),
             ForceLaw::WholeMeshTable(l) => l.segment(c, tt, t),
-            ForceLaw::PerPair(l) => l.pairs.segment(tt, t),
+            ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => l.pairs.segment(tt, t),
         }
     }
 
+    /// The mesh state at deflection lambda and its rate.
     #[inline(always)]
     pub(super) fn state(
+        &self,
+        c: &MeshCommon,
+        seg: &Segment,
+        t: f64,
+        lambda: f64,
+        lambda_dot: f64,
+    ) -> MeshState {
+        match self {
+            ForceLaw::PerSlice(l) => l.sliced_state(c, seg, t, lambda, lambda_dot),
+            _ => self.unsliced_state(c, seg, t, lambda, lambda_dot),
+        }
+    }
+
+    /// [`Self::state`] for the spur loop of the right-hand side, which never sees a sliced law:
+    /// a model routes its sliced meshes through the general loop (`Model::general_meshes`).
+    /// Kept free of the sliced law's call, which changed how the loop compiled (0.8 % more
+    /// instructions on the spur standard run, 2.8 % as an arm of this match).
+    #[inline(always)]
+    pub(super) fn unsliced_state(
         &self,
         c: &MeshCommon,
         seg: &Segment,
@@ -386,6 +502,9 @@ impl ForceLaw {
             ForceLaw::Wave(w) => w.state(c, seg, t, lambda, lambda_dot),
             ForceLaw::WholeMeshTable(l) => l.state(c, seg, t, lambda, lambda_dot),
             ForceLaw::PerPair(l) => l.state(c, seg, t, lambda, lambda_dot),
+            ForceLaw::PerSlice(_) => {
+                unreachable!("a sliced mesh in the spur loop: Model::general_meshes is wrong")
+            }
         }
     }
 
@@ -403,7 +522,7 @@ impl ForceLaw {
                 b.extend(l.modification.breakpoints(eps));
                 b
             }
-            ForceLaw::PerPair(l) => l.pairs.mesh.breakpoints(),
+            ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => l.pairs.mesh.breakpoints(),
         };
         out.sort_by(f64::total_cmp);
         out.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
@@ -423,9 +542,10 @@ impl ForceLaw {
                 },
                 reliefs: Vec::new(),
                 period_s,
+                lead: Lead::Whole,
             }),
             ForceLaw::WholeMeshTable(l) => Some(l.pairs.mesh.clone()),
-            ForceLaw::PerPair(l) => Some(l.pairs.mesh.clone()),
+            ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => Some(l.pairs.mesh.clone()),
         }
     }
 
@@ -434,7 +554,7 @@ impl ForceLaw {
         match self {
             ForceLaw::Wave(w) => Some(&w.modification),
             ForceLaw::WholeMeshTable(l) => Some(&l.modification),
-            ForceLaw::PerPair(_) => None,
+            ForceLaw::PerPair(_) | ForceLaw::PerSlice(_) => None,
         }
     }
 }

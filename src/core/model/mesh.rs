@@ -401,6 +401,29 @@ impl MeshModel {
         self.law.state(c, seg, t, lambda + seg.pitch_m, lambda_dot)
     }
 
+    /// [`Self::transverse_state`] for the right-hand side's spur loop: a spur mesh whose law is
+    /// not sliced (`Model::general_meshes`), bit for bit the same.
+    #[inline(always)]
+    pub fn spur_state(
+        &self,
+        seg: &Segment,
+        t: f64,
+        exc: (f64, f64),
+        q: &[f64],
+        v: &[f64],
+    ) -> MeshState {
+        let c = &self.common;
+        let (lambda, lambda_dot) = c.deflection(exc, q, v);
+        self.law
+            .unsliced_state(c, seg, t, lambda + seg.pitch_m, lambda_dot)
+    }
+
+    /// Whether the right-hand side takes this mesh through its general loop: a helical flank
+    /// or a sliced law.
+    pub fn needs_general_loop(&self) -> bool {
+        self.is_helical() || matches!(self.law, ForceLaw::PerSlice(_))
+    }
+
     /// eq. (2) and the force law: the mesh state for displacements q, velocities v.
     #[inline(always)]
     pub fn state(&self, seg: &Segment, t: f64, exc: (f64, f64), q: &[f64], v: &[f64]) -> MeshState {
@@ -470,7 +493,7 @@ impl MeshModel {
     /// stepping loop.
     pub fn pair_forces(&self, seg: &Segment, t: f64, st: &MeshState) -> [f64; MAX_PAIRS] {
         match &self.law {
-            ForceLaw::PerPair(l) => l.pair_forces(&self.common, seg, t, st),
+            ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => l.pair_forces(&self.common, seg, t, st),
             ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => [0.0; MAX_PAIRS],
         }
     }
@@ -478,7 +501,7 @@ impl MeshModel {
     /// Per-pair force columns this mesh records ([`pair_force_slots`]; 0: none).
     pub fn pair_force_columns(&self) -> usize {
         match &self.law {
-            ForceLaw::PerPair(l) => l.force_slots,
+            ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => l.force_slots,
             ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => 0,
         }
     }

@@ -13,7 +13,6 @@ pub use assemble::{Compiled, compile};
 pub use law::ForceLaw;
 pub use mesh::{MeshCommon, MeshModel, MeshState, PitchSteps, Segment};
 
-use crate::gear::geometry::MAX_PAIRS;
 use crate::scenario::SolverSettings;
 use nalgebra::{DMatrix, DVector};
 
@@ -163,9 +162,11 @@ pub enum ModelError {
 pub struct Model {
     pub gears: Vec<GearInfo>,
     pub meshes: Vec<MeshModel>,
-    /// How many meshes couple the axial DOFs: a spur train (0) takes the right-hand side
-    /// without the flank's branch per mesh (solver::rhs).
+    /// How many meshes couple the axial DOFs (their axial forces are output).
     pub helical_meshes: usize,
+    /// How many meshes the right-hand side takes through its general loop (helical flanks,
+    /// sliced laws); with none, it takes the spur loop, free of their branches (solver::rhs).
+    pub general_meshes: usize,
     pub n_dof: usize,
     pub mass: Vec<f64>,
     pub inv_mass: Vec<f64>,
@@ -327,11 +328,12 @@ impl Model {
     /// state at an instant).
     pub fn static_solution_for(&self, load: StaticLoad) -> Result<Vec<f64>, ModelError> {
         let (segs, exc) = self.static_inputs(load);
-        // Which pairs of each per-pair mesh touch: all, to begin with.
-        let mut active: Vec<[bool; MAX_PAIRS]> = vec![[true; MAX_PAIRS]; self.meshes.len()];
+        // Which springs of each per-pair mesh touch (by spring: a pair, or a slice of one):
+        // all, to begin with (an empty set reads as all).
+        let mut active: Vec<Vec<bool>> = vec![Vec::new(); self.meshes.len()];
         let mut q = self.static_solve(load, &segs, &exc, &active)?;
         let any_per_pair = self.meshes.iter().any(|m| match m.law {
-            ForceLaw::PerPair(_) => true,
+            ForceLaw::PerPair(_) | ForceLaw::PerSlice(_) => true,
             ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => false,
         });
         if !any_per_pair {
@@ -385,7 +387,7 @@ impl Model {
         active: &[bool],
     ) -> (f64, f64) {
         match (&m.law, load) {
-            (ForceLaw::PerPair(l), _) => {
+            (ForceLaw::PerPair(l) | ForceLaw::PerSlice(l), _) => {
                 let exc = (exc.0 + seg.pitch_m, exc.1);
                 l.static_terms(&m.common, seg, load.time_s(), exc, active)
             }
@@ -411,7 +413,7 @@ impl Model {
         load: StaticLoad,
         segs: &[Segment],
         exc: &[(f64, f64)],
-        active: &[[bool; MAX_PAIRS]],
+        active: &[Vec<bool>],
     ) -> Result<Vec<f64>, ModelError> {
         let terms: Vec<(f64, f64)> = (0..self.meshes.len())
             .map(|s| self.static_terms(load, &self.meshes[s], &segs[s], exc[s], &active[s]))
@@ -444,17 +446,17 @@ impl Model {
         segs: &[Segment],
         exc: &[(f64, f64)],
         q: &[f64],
-    ) -> Vec<[bool; MAX_PAIRS]> {
+    ) -> Vec<Vec<bool>> {
         let zero = vec![0.0; q.len()];
         self.meshes
             .iter()
             .enumerate()
             .map(|(s, m)| match &m.law {
-                ForceLaw::PerPair(l) => {
+                ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => {
                     let lambda = m.state(&segs[s], t, exc[s], q, &zero).lambda_m;
                     l.touching_at(&m.common, &segs[s], t, lambda)
                 }
-                ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => [true; MAX_PAIRS],
+                ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => Vec::new(),
             })
             .collect()
     }

@@ -10,11 +10,12 @@
 
 use super::check::{Checker, PLAUSIBLE};
 use super::schema::{ContactModel, Gear, Mesh, ReliefSpec, Scenario, StiffnessModel};
-use crate::gear::contact::{PairStiffness, Relief, ReliefEnd};
+use crate::gear::contact::{PairMesh, PairStiffness, Relief, ReliefEnd};
 use crate::gear::geometry::{
     self, CentreDistance, GeometryError, MAX_PAIRS, Material, PairGeometry, ToothGeometry,
 };
 use crate::gear::helical::{self, HelicalMesh, Sliced, Trace};
+use crate::gear::slices::{Lead, MAX_SLICES, SLICE_STE_ABS_M, SLICE_STE_REL, choose_slice_count};
 use crate::gear::{iso6336, pe};
 use crate::topology::Topology;
 
@@ -73,10 +74,11 @@ pub enum DerivedLaw {
     },
     /// A pair stiffness along the path summed into one whole-mesh spring (takes eq. 5).
     WholeMeshTable(PairStiffness),
-    /// Every pair its own spring, with tip and root relief.
+    /// Every pair its own spring (or its slices' springs), with tip and root relief.
     PerPair {
         stiffness: PairStiffness,
         reliefs: Vec<Relief>,
+        lead: Lead,
     },
 }
 
@@ -328,8 +330,16 @@ fn mesh(
         Some(h) => sliced(law, h),
         None => law,
     };
+    let contact_ratio = helix.map_or(eps, |h| h.total_ratio());
+    let law = lead(
+        c,
+        (id, m),
+        law,
+        (contact_ratio, static_force_n),
+        &mut warnings,
+    );
     Some(DerivedMesh {
-        contact_ratio: helix.map_or(eps, |h| h.total_ratio()),
+        contact_ratio,
         helix,
         law,
         warnings,
@@ -356,23 +366,99 @@ fn sliced(law: DerivedLaw, h: &HelicalMesh) -> DerivedLaw {
             k_double_n_m,
         })),
         DerivedLaw::WholeMeshTable(s) => DerivedLaw::WholeMeshTable(slice(s)),
-        DerivedLaw::PerPair { stiffness, reliefs } => DerivedLaw::PerPair {
+        DerivedLaw::PerPair {
+            stiffness,
+            reliefs,
+            lead,
+        } => DerivedLaw::PerPair {
             stiffness: slice(stiffness),
             reliefs,
+            lead,
         },
     }
 }
 
-/// What a helical mesh does not model yet: profile relief and the eq. (5) modification act on
-/// the transverse profile of each slice, a per-slice separation the one-spring-per-pair
-/// helical law does not carry. Refused rather than applied to the wrong positions.
-fn check_helical_contact(c: &mut Checker, id: &str, m: &Mesh) {
-    for (name, _) in m.relief.given() {
-        c.fail(
-            &format!("meshes.{id}.relief.{name}"),
-            "tip and root relief of helical gears (per slice) is not modelled: remove it, or model the pair as spur".into(),
-        );
+/// The slices pass: a pair whose separation varies across the face width (relief on a helical
+/// pair, lead crowning on any pair) is taken as slices (`gear::slices`), as many as
+/// `contact.slices` gives or the STE criterion picks under the mesh's nominal force.
+fn lead(
+    c: &mut Checker,
+    (id, m): (&str, &Mesh),
+    law: DerivedLaw,
+    (eps, static_force_n): (f64, f64),
+    warnings: &mut Vec<String>,
+) -> DerivedLaw {
+    let at = format!("meshes.{id}.contact.slices");
+    let DerivedLaw::PerPair {
+        stiffness,
+        reliefs,
+        lead: _,
+    } = law
+    else {
+        if m.contact.slices.is_some() {
+            c.fail(&at, "slices need contact.model = \"per_pair\"".into());
+        }
+        return law;
+    };
+    let crowning_m = m.lead_crowning.as_ref().map_or(0.0, |l| l.amount_um * 1e-6);
+    let helical = matches!(stiffness, PairStiffness::Sliced(_));
+    let lead = if crowning_m > 0.0 || (helical && !reliefs.is_empty()) {
+        let mesh = PairMesh {
+            eps,
+            stiffness: stiffness.clone(),
+            reliefs: reliefs.clone(),
+            // STE is a function of the cycle position: the period does not enter it.
+            period_s: 1.0,
+            lead: Lead::Whole,
+        };
+        let count = match m.contact.slices {
+            Some(n) if (1..=MAX_SLICES).contains(&n) => n,
+            Some(n) => {
+                c.fail(&at, format!("must be 1 to {MAX_SLICES}, got {n}"));
+                1
+            }
+            None => slice_count(id, &mesh, crowning_m, static_force_n, warnings),
+        };
+        Lead::Slices { count, crowning_m }
+    } else {
+        if m.contact.slices.is_some() {
+            c.fail(
+                &at,
+                "slices apply to a pair whose separation varies across the face (relief on a helical pair, or lead_crowning); this pair has one spring".into(),
+            );
+        }
+        Lead::Whole
+    };
+    DerivedLaw::PerPair {
+        stiffness,
+        reliefs,
+        lead,
     }
+}
+
+/// The criterion's count, with a warning when it did not settle by [`MAX_SLICES`].
+fn slice_count(
+    id: &str,
+    mesh: &PairMesh,
+    crowning_m: f64,
+    static_force_n: f64,
+    warnings: &mut Vec<String>,
+) -> usize {
+    let choice = choose_slice_count(mesh, crowning_m, static_force_n);
+    if !choice.converged {
+        warnings.push(format!(
+            "meshes.{id}: the STE of the slices still changed by {:.4} um between {} and {MAX_SLICES} slices (criterion {:.0} % + {:.0} nm); {MAX_SLICES} are used: give contact.slices to choose",
+            choice.change_m * 1e6,
+            MAX_SLICES / 2,
+            SLICE_STE_REL * 100.0,
+            SLICE_STE_ABS_M * 1e9,
+        ));
+    }
+    choice.count
+}
+
+/// What a helical mesh does not have: the eq. (5) modification is defined on the spur zones.
+fn check_helical_contact(c: &mut Checker, id: &str, m: &Mesh) {
     if m.modification.rho_um > 0.0 {
         c.fail(
             &format!("meshes.{id}.modification.rho_um"),
@@ -688,11 +774,13 @@ fn force_law(contact: ContactModel, stiffness: Stiffness) -> DerivedLaw {
                 k_double_n_m,
             },
             reliefs: Vec::new(),
+            lead: Lead::Whole,
         },
         (ContactModel::WholeMesh, Stiffness::Pairs(s)) => DerivedLaw::WholeMeshTable(s),
         (ContactModel::PerPair, Stiffness::Pairs(stiffness)) => DerivedLaw::PerPair {
             stiffness,
             reliefs: Vec::new(),
+            lead: Lead::Whole,
         },
     }
 }
@@ -762,6 +850,16 @@ fn check_modification_and_relief(c: &mut Checker, id: &str, m: &Mesh, eps: f64) 
             &format!("meshes.{id}.contact.pair_forces"),
             "per-pair forces need contact.model = \"per_pair\" (the whole-mesh model has one spring for all pairs)".into(),
         );
+    }
+    if let Some(crowning) = &m.lead_crowning {
+        let at = format!("meshes.{id}.lead_crowning.amount_um");
+        if !per_pair {
+            c.fail(
+                &at,
+                "lead crowning needs contact.model = \"per_pair\" (each slice of a pair its own spring)".into(),
+            );
+        }
+        c.range(&at, crowning.amount_um, PLAUSIBLE.modification_um, "um");
     }
     if !per_pair {
         for (name, _) in m.relief.given() {
@@ -1043,7 +1141,8 @@ mod tests {
                     k_single_n_m: 3e8,
                     k_double_n_m: 5e8
                 },
-                reliefs: Vec::new()
+                reliefs: Vec::new(),
+                lead: Lead::Whole,
             }
         );
         let table = PairStiffness::Constant(2e8);

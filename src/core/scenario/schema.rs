@@ -328,9 +328,14 @@ pub struct Mesh {
     pub stiffness: Stiffness,
     #[serde(default)]
     pub contact: Contact,
-    /// Tip and root relief of a per-pair mesh (CONTACT.md section 4).
+    /// Tip and root relief of a per-pair mesh (CONTACT.md section 4); on a helical pair it acts
+    /// on every slice's transverse profile (`gear::slices`).
     #[serde(default)]
     pub relief: ReliefSet,
+    /// Lead crowning of the pair across the face width (per-pair contact; the pair is then
+    /// taken as slices, `gear::slices`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead_crowning: Option<LeadCrowning>,
     /// Meshing phase p_s as a fraction of the mesh period.
     #[serde(default)]
     pub phase: f64,
@@ -404,6 +409,18 @@ pub struct Contact {
     /// Off by default: the default trajectory stays as small as without it.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub pair_forces: bool,
+    /// Slices across the face width of a sliced pair (relief on a helical pair, or lead
+    /// crowning); omitted = the STE convergence criterion of `gear::slices` picks the count.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slices: Option<usize>,
+}
+
+/// Lead crowning: the pair's separation at either face end, parabolic across the face width
+/// and none at mid-face (the two gears' crownings summed).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeadCrowning {
+    pub amount_um: f64,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -16,10 +16,10 @@ pub fn excitations(meshes: &[MeshModel], t: f64, out: &mut [(f64, f64)]) {
 pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64], dy: &mut [f64]) {
     let (q, v) = y.split_at(model.n_dof);
     let acc = structure(model, y, dy);
-    if model.helical_meshes == 0 {
-        // A spur train: no mesh couples z, so no branch on each mesh's flank.
+    if model.general_meshes == 0 {
+        // A spur train without sliced laws: no branch on each mesh's flank, no sliced law.
         for (s, m) in model.meshes.iter().enumerate() {
-            let st = m.transverse_state(&segs[s], t, exc[s], q, v);
+            let st = m.spur_state(&segs[s], t, exc[s], q, v);
             m.common.scatter_force(st.force_n, acc);
         }
     } else {
@@ -28,8 +28,9 @@ pub fn rhs(model: &Model, segs: &[Segment], t: f64, exc: &[(f64, f64)], y: &[f64
     scale_by_inverse_mass(model, acc);
 }
 
-/// The meshes' forces of a train with a helical mesh, into `acc`. Out of line: inlined, its
-/// loop changed how the spur loop beside it compiled (6 % more instructions on a spur run).
+/// The meshes' forces of a train with a helical or sliced mesh, into `acc`. Out of line:
+/// inlined, its loop changed how the spur loop beside it compiled (6 % more instructions on a
+/// spur run).
 #[inline(never)]
 fn helical_mesh_forces(
     model: &Model,
@@ -106,9 +107,9 @@ pub fn mesh_states(
     out: &mut [MeshState],
 ) {
     let (q, v) = y.split_at(model.n_dof);
-    if model.helical_meshes == 0 {
+    if model.general_meshes == 0 {
         for (s, m) in model.meshes.iter().enumerate() {
-            out[s] = m.transverse_state(&segs[s], t, exc[s], q, v);
+            out[s] = m.spur_state(&segs[s], t, exc[s], q, v);
         }
     } else {
         for (s, m) in model.meshes.iter().enumerate() {
