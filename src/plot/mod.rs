@@ -370,6 +370,94 @@ where
     Ok(())
 }
 
+/// Candidate spots of an in-chart legend, in order of preference.
+pub const LEGEND_SPOTS: [SeriesLabelPosition; 8] = [
+    SeriesLabelPosition::UpperRight,
+    SeriesLabelPosition::MiddleRight,
+    SeriesLabelPosition::LowerRight,
+    SeriesLabelPosition::UpperLeft,
+    SeriesLabelPosition::MiddleLeft,
+    SeriesLabelPosition::LowerLeft,
+    SeriesLabelPosition::UpperMiddle,
+    SeriesLabelPosition::LowerMiddle,
+];
+
+/// Where an in-chart legend of `rows` entries whose longest label has `chars` characters sits
+/// at `spot`: a generous estimate of plotters' series-label box (16 px text of about 9 px a
+/// character, a 20 px swatch, 10 px from the plot area's edges).
+pub fn legend_box<DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    (rows, chars): (usize, usize),
+    spot: &SeriesLabelPosition,
+) -> PixelBox {
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (w, h) = (40 + 9 * chars as i32, 10 + 22 * rows as i32);
+    let margin = 10;
+    let left = xr.start + margin;
+    let right = xr.end - margin - w;
+    let centre_x = (xr.start + xr.end - w) / 2;
+    let top = yr.start + margin;
+    let bottom = yr.end - margin - h;
+    let centre_y = (yr.start + yr.end - h) / 2;
+    use SeriesLabelPosition as P;
+    let (x, y) = match spot {
+        P::UpperLeft => (left, top),
+        P::UpperMiddle => (centre_x, top),
+        P::UpperRight => (right, top),
+        P::MiddleLeft => (left, centre_y),
+        P::MiddleMiddle => (centre_x, centre_y),
+        P::MiddleRight => (right, centre_y),
+        P::LowerLeft => (left, bottom),
+        P::LowerMiddle => (centre_x, bottom),
+        P::LowerRight | P::Coordinate(..) => (right, bottom),
+    };
+    PixelBox {
+        x: (x, x + w),
+        y: (y, y + h),
+    }
+}
+
+/// The first of `spots` whose legend box ([`legend_box`]) covers the fewest points of `lines`
+/// (data coordinates; each segment sampled at eight points, so a line crossing the box between
+/// two data points counts too): the legend hides as little data as the chart allows.
+pub fn legend_spot<DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    size: (usize, usize),
+    lines: &[&[(f64, f64)]],
+    spots: &[SeriesLabelPosition],
+) -> SeriesLabelPosition {
+    const SAMPLES_PER_SEGMENT: usize = 8;
+    let mut pixels = Vec::new();
+    for line in lines {
+        for w in line.windows(2) {
+            for k in 0..SAMPLES_PER_SEGMENT {
+                let f = k as f64 / SAMPLES_PER_SEGMENT as f64;
+                let p = (
+                    w[0].0 + f * (w[1].0 - w[0].0),
+                    w[0].1 + f * (w[1].1 - w[0].1),
+                );
+                pixels.push(chart.backend_coord(&p));
+            }
+        }
+        pixels.extend(line.last().map(|p| chart.backend_coord(p)));
+    }
+    let covered = |spot: &SeriesLabelPosition| {
+        let b = legend_box(chart, size, spot);
+        pixels
+            .iter()
+            .filter(|(x, y)| (b.x.0..=b.x.1).contains(x) && (b.y.0..=b.y.1).contains(y))
+            .count()
+    };
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for spot in spots {
+        let n = covered(spot);
+        if n < best.0 {
+            best = (n, spot.clone());
+        }
+    }
+    best.1
+}
+
 /// The legend box, upper right.
 pub fn draw_legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,

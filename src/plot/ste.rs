@@ -1,7 +1,7 @@
 //! Static transmission error: STE over one mesh cycle for several reliefs (left), and its
 //! peak-to-peak value over the relief amount with the optimum marked (right).
 
-use super::{Figure, draw_err, draw_legend, draw_legend_at, draw_line};
+use super::{Figure, draw_err, draw_legend_at, draw_line};
 use crate::error::OutputError;
 use crate::scale::padded_range;
 use plotters::coord::Shift;
@@ -70,66 +70,95 @@ impl Figure for StePlot {
         let root = root
             .titled(&self.title, ("sans-serif", 26))
             .map_err(draw_err)?;
-        let (left, right) = if self.sweep.is_some() {
-            let (w, _) = root.dim_in_pixel();
-            root.split_horizontally(w * 55 / 100)
+        let (w, _) = root.dim_in_pixel();
+        let split = if self.sweep.is_some() {
+            w * 55 / 100
         } else {
-            let (w, _) = root.dim_in_pixel();
-            root.split_horizontally(w)
+            w
         };
-        let lines = self.curve_lines();
-        let y = padded_range(lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)));
-        let mut chart = ChartBuilder::on(&left)
-            .margin(16)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..1.0, y.0..y.1)
-            .map_err(draw_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("position in the mesh cycle t / T_m [-]")
-            .y_desc("static transmission error [um]")
-            .label_style(("sans-serif", 16))
-            .axis_desc_style(("sans-serif", 18))
-            .draw()
-            .map_err(draw_err)?;
-        for (i, (label, points)) in lines.into_iter().enumerate() {
-            draw_line(&mut chart, super::line_colour(i), label, points)?;
-        }
-        // Relieved curves lie high, the unrelieved one dips low in double contact: the band
-        // between them is free.
-        draw_legend_at(&mut chart, SeriesLabelPosition::MiddleRight)?;
-        let mut drawn = super::Drawn::of(&chart);
-        if let (Some((points, marker)), Some(panel)) = (self.sweep_line(), &self.sweep) {
-            let x = padded_range(points.iter().map(|p| p.0));
-            let y = padded_range(points.iter().map(|p| p.1).chain([0.0]));
-            let mut chart = ChartBuilder::on(&right)
-                .margin(16)
-                .x_label_area_size(50)
-                .y_label_area_size(70)
-                .build_cartesian_2d(x.0..x.1, y.0..y.1)
-                .map_err(draw_err)?;
-            chart
-                .configure_mesh()
-                .x_desc(panel.x_desc.as_str())
-                .y_desc("peak-to-peak STE [um]")
-                .label_style(("sans-serif", 16))
-                .axis_desc_style(("sans-serif", 18))
-                .draw()
-                .map_err(draw_err)?;
-            draw_line(&mut chart, super::line_colour(0), "p2p STE".into(), points)?;
-            if let Some(((mx, my), label)) = marker {
-                chart
-                    .draw_series([Circle::new((mx, my), 7, RED.filled())])
-                    .map_err(draw_err)?
-                    .label(label)
-                    .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
-            }
-            draw_legend(&mut chart)?;
-            drawn = drawn.and(&chart);
+        let (left, right) = root.split_horizontally(split);
+        let mut drawn = self.draw_curves(&left)?;
+        if let Some(sweep) = self.draw_sweep(&right)? {
+            drawn.plot_areas.extend(sweep.plot_areas);
         }
         Ok(drawn)
     }
+}
+
+impl StePlot {
+    /// The left panel: STE over the cycle, one curve per relief.
+    fn draw_curves<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<super::Drawn, OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let lines = self.curve_lines();
+        let y = padded_range(lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)));
+        let axes = (
+            "position in the mesh cycle t / T_m [-]",
+            "static transmission error [um]",
+        );
+        let mut chart = super::labelled_chart(area, ((0.0, 1.0), y), axes, 70)?;
+        // Relieved curves lie high, the unrelieved one dips low in double contact: the band
+        // between them is free on the right, as a rule; where it is not (a helical pair's
+        // curves), the legend goes where it hides the least.
+        let spot = {
+            let points: Vec<&[(f64, f64)]> = lines.iter().map(|l| &l.1[..]).collect();
+            let size = legend_size(lines.iter().map(|l| l.0.as_str()));
+            let mut spots = vec![SeriesLabelPosition::MiddleRight];
+            spots.extend(super::LEGEND_SPOTS);
+            super::legend_spot(&chart, size, &points, &spots)
+        };
+        for (i, (label, points)) in lines.into_iter().enumerate() {
+            draw_line(&mut chart, super::line_colour(i), label, points)?;
+        }
+        draw_legend_at(&mut chart, spot)?;
+        Ok(super::Drawn::of(&chart))
+    }
+
+    /// The right panel, when there is a sweep: p2p STE over the swept quantity, the optimum
+    /// marked.
+    fn draw_sweep<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<Option<super::Drawn>, OutputError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (Some((points, marker)), Some(panel)) = (self.sweep_line(), &self.sweep) else {
+            return Ok(None);
+        };
+        let x = padded_range(points.iter().map(|p| p.0));
+        let y = padded_range(points.iter().map(|p| p.1).chain([0.0]));
+        let axes = (panel.x_desc.as_str(), "peak-to-peak STE [um]");
+        let mut chart = super::labelled_chart(area, (x, y), axes, 70)?;
+        let labels = ["p2p STE"]
+            .into_iter()
+            .chain(marker.as_ref().map(|m| m.1.as_str()));
+        let spot = super::legend_spot(
+            &chart,
+            legend_size(labels),
+            &[&points],
+            &super::LEGEND_SPOTS,
+        );
+        draw_line(&mut chart, super::line_colour(0), "p2p STE".into(), points)?;
+        if let Some(((mx, my), label)) = marker {
+            chart
+                .draw_series([Circle::new((mx, my), 7, RED.filled())])
+                .map_err(draw_err)?
+                .label(label)
+                .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+        }
+        draw_legend_at(&mut chart, spot)?;
+        Ok(Some(super::Drawn::of(&chart)))
+    }
+}
+
+/// (rows, longest label's characters) of a legend with these labels.
+fn legend_size<'a>(labels: impl Iterator<Item = &'a str>) -> (usize, usize) {
+    labels.fold((0, 0), |(n, w), l| (n + 1, w.max(l.chars().count())))
 }
 
 #[cfg(test)]
@@ -158,5 +187,36 @@ mod tests {
         );
         let (s, opt) = plot.sweep_line().unwrap();
         assert!(near(s[1], (10.0, 4.0)) && near(opt.unwrap().0, (20.0, 1.0)));
+    }
+
+    #[test]
+    fn the_legend_goes_where_it_hides_no_line() {
+        // Lines along the middle (where the STE legend goes first) and along the top: the spot
+        // chosen is a lower one, and its box covers no point of either.
+        let mut buf = vec![0u8; 800 * 500 * 3];
+        let root = BitMapBackend::with_buffer(&mut buf, (800, 500)).into_drawing_area();
+        let chart = ChartBuilder::on(&root)
+            .margin(16)
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+            .unwrap();
+        let at = |y: f64| -> Vec<(f64, f64)> { (0..=100).map(|k| (k as f64 / 100.0, y)).collect() };
+        let (middle, top) = (at(0.5), at(0.95));
+        let size = legend_size(["no relief", "optimum, 12.7821 um"].into_iter());
+        let mut spots = vec![SeriesLabelPosition::MiddleRight];
+        spots.extend(crate::plot::LEGEND_SPOTS);
+        let spot = crate::plot::legend_spot(&chart, size, &[&middle, &top], &spots);
+        assert!(matches!(spot, SeriesLabelPosition::LowerRight), "{spot:?}");
+        let b = crate::plot::legend_box(&chart, size, &spot);
+        for p in middle.iter().chain(&top) {
+            let (x, y) = chart.backend_coord(p);
+            assert!(
+                !((b.x.0..=b.x.1).contains(&x) && (b.y.0..=b.y.1).contains(&y)),
+                "{p:?} under the legend at {b:?}"
+            );
+        }
+        // A free middle right stays the STE legend's place.
+        let low: Vec<(f64, f64)> = (0..=100).map(|k| (k as f64 / 100.0, 0.05)).collect();
+        let spot = crate::plot::legend_spot(&chart, size, &[&low], &spots);
+        assert!(matches!(spot, SeriesLabelPosition::MiddleRight));
     }
 }
