@@ -442,3 +442,51 @@ fn lead_crowning_shifts_the_spur_ste_by_its_slice_mean() {
         "{m:?}"
     );
 }
+
+#[test]
+fn a_campaign_summary_carries_the_axial_forces() {
+    // Two torques on the helical pair: summary.parquet has the axial columns of its gears and
+    // mesh, each the same run's value to the bit, and twice the torque gives twice
+    // the static axial force (the mean of a periodic response about the static state, to 1e-3).
+    const LINEAR_REL: f64 = 1e-3;
+    let tmp = common::TempDir::new("helical-campaign");
+    let text = format!(
+        "[campaign]\nname = \"hc\"\nbase = {:?}\n[set]\n\"solver.discard_cycles\" = 5\n\"solver.record_cycles\" = 5\n\
+         [output]\nformats = []\n[[axis]]\nname = \"torque\"\nkeys = [\"operating.input_torque_Nm\"]\nvalues = [100.0, 200.0]\n",
+        example_path("helical_pair").display().to_string()
+    );
+    let file = tmp.join("hc.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = tmp.join("hc");
+    let args = ["campaign", "run", file.to_str().unwrap(), "--out"];
+    let mut args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+    args.extend([out.display().to_string(), "--quiet".into()]);
+    common::ok(&geardyn(&args));
+    let t = common::summary_rows(&out);
+    let direct: Vec<_> = ["100.0", "200.0"]
+        .iter()
+        .map(|torque| {
+            let sets = [
+                "solver.discard_cycles=5".to_string(),
+                "solver.record_cycles=5".to_string(),
+                format!("operating.input_torque_Nm={torque}"),
+            ];
+            common::simulate(&example_model("helical_pair", &sets)).axial_forces
+        })
+        .collect();
+    for owner in ["g1", "g2", "m1"] {
+        let mean = t.column(&format!("{owner}_axial_force_mean")).unwrap();
+        for (i, run) in direct.iter().enumerate() {
+            let a = run.iter().find(|a| a.id == owner).unwrap();
+            assert_eq!(mean.f64(i), Some(a.mean_n), "{owner} run {i}");
+        }
+        let (a, b) = (mean.f64(0).unwrap(), mean.f64(1).unwrap());
+        assert!(
+            (b - 2.0 * a).abs() < LINEAR_REL * b.abs(),
+            "{owner}: {a} {b}"
+        );
+        for stat in ["min", "max"] {
+            assert!(t.column(&format!("{owner}_axial_force_{stat}")).is_some());
+        }
+    }
+}

@@ -15,7 +15,7 @@ use crate::archive::{AxisValue, Column, RunState, RunStatus, StatusCounts, Table
 use crate::error::OutputError;
 use crate::metrics::{RunMetrics, RunValue};
 use crate::response::Section;
-use crate::vocab::{Column as Col, LscStat, MeshMetric, PeakStat, RUN_ID, STATUS};
+use crate::vocab::{AxialStat, Column as Col, LscStat, MeshMetric, PeakStat, RUN_ID, STATUS};
 use std::path::Path;
 
 /// Column type of an axis: booleans, integers, numbers (mixed int/float) or strings.
@@ -259,6 +259,7 @@ fn metric_columns(
             }
         }
     }
+    out.extend(axial_columns(metrics));
     let fields: Vec<Option<[_; 7]>> = metrics.iter().map(|r| r.map(RunMetrics::fields)).collect();
     for (j, (metric, kind)) in RunMetrics::default().fields().into_iter().enumerate() {
         let values = fields.iter().map(|f| f.map(|f| f[j].1));
@@ -281,6 +282,36 @@ fn metric_columns(
             ),
         };
         out.push((Col::Run(metric).name(), col, metric.unit()));
+    }
+    out
+}
+
+/// The axial forces of the runs' helical gears and meshes (`<owner>_axial_force_<stat>`), owners
+/// in the order they first appear (null where a run has none: a spur run of a campaign over
+/// the helix angle).
+fn axial_columns(metrics: &[Option<&RunMetrics>]) -> Vec<(String, Column, &'static str)> {
+    let mut owners: Vec<&str> = Vec::new();
+    for a in metrics.iter().flatten().flat_map(|r| &r.axial_forces) {
+        if !owners.contains(&a.id.as_str()) {
+            owners.push(&a.id);
+        }
+    }
+    let mut out = Vec::new();
+    for owner in owners {
+        for stat in AxialStat::ALL {
+            let col = metrics
+                .iter()
+                .map(|r| {
+                    let a = (*r)?.axial_forces.iter().find(|a| a.id == owner)?;
+                    Some(match stat {
+                        AxialStat::Mean => a.mean_n,
+                        AxialStat::Min => a.min_n,
+                        AxialStat::Max => a.max_n,
+                    })
+                })
+                .collect();
+            out.push((stat.column(owner).name(), Column::F64(col), "N"));
+        }
     }
     out
 }

@@ -214,6 +214,37 @@ fn lsc_stat_name(stat: LscStat) -> String {
     format!("lsc_{}", stat.name())
 }
 
+/// A statistic of an axial force over the record (a helical train's `axial_forces`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AxialStat {
+    Mean,
+    Min,
+    Max,
+}
+
+impl AxialStat {
+    pub const ALL: [AxialStat; 3] = [AxialStat::Mean, AxialStat::Min, AxialStat::Max];
+
+    /// What follows the owner in its column: `axial_force_<stat>`.
+    fn suffix(self) -> &'static str {
+        match self {
+            AxialStat::Mean => "axial_force_mean",
+            AxialStat::Min => "axial_force_min",
+            AxialStat::Max => "axial_force_max",
+        }
+    }
+
+    /// Its column of a gear (its axial support's force) or a mesh (its axial component on the
+    /// driven gear): `<owner>_axial_force_<stat>` [N].
+    pub fn column(self, owner: &str) -> Column {
+        Column::Axial {
+            owner: owner.to_string(),
+            stat: self,
+        }
+    }
+}
+
 /// 95th percentile of its per-cycle peaks (which settle when the response does not repeat).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -369,6 +400,11 @@ pub enum Column {
         stat: LscStat,
     },
     Run(RunMetric),
+    /// `<owner>_axial_force_<stat>`: an axial force of a gear or mesh of a helical train [N].
+    Axial {
+        owner: String,
+        stat: AxialStat,
+    },
     /// `best_<column>`: the smallest value of a group of runs.
     Best(Box<Column>),
 }
@@ -424,6 +460,7 @@ impl Column {
                 owned(&format!("{STAGE_PREFIX}{stage}"), &peak_stat_name(*stat))
             }
             Column::Run(m) => m.name().into(),
+            Column::Axial { owner, stat } => owned(owner, stat.suffix()),
             Column::Best(c) => format!("{BEST_PREFIX}{}", c.name()),
         }
     }
@@ -441,6 +478,17 @@ impl Column {
             && let Some(c) = Column::parse(rest, meshes)
         {
             return Some(Column::Best(Box::new(c)));
+        }
+        // The suffix names the statistic and the owner is what precedes it: a gear's or a
+        // mesh's id, which the meshes alone do not list.
+        for stat in AxialStat::ALL {
+            if let Some(owner) = name
+                .strip_suffix(stat.suffix())
+                .and_then(|o| o.strip_suffix('_'))
+                .filter(|o| !o.is_empty())
+            {
+                return Some(stat.column(owner));
+            }
         }
         for mesh in meshes {
             let Some(what) = owned_part(name, mesh) else {
@@ -501,6 +549,7 @@ impl Column {
             | Column::Lyapunov
             | Column::LyapunovFirstHalf
             | Column::LyapunovSecondHalf
+            | Column::Axial { .. }
             | Column::Run(_) => None,
         }
     }
@@ -514,6 +563,7 @@ pub fn reserved_names(meshes: &[&str], stages: &[u32]) -> Vec<String> {
         columns.extend(MeshMetric::ALL.map(|metric| Column::mesh(m, metric)));
         columns.extend(PeakStat::ALL.map(|stat| stat.mesh_column(m)));
         columns.extend(LscStat::ALL.map(|stat| stat.mesh_column(m)));
+        columns.extend(AxialStat::ALL.map(|stat| stat.column(m)));
     }
     for &stage in stages {
         columns.extend(
@@ -669,6 +719,9 @@ mod tests {
             all.extend(LscStat::ALL.map(|stat| stat.mesh_column(m)));
         }
         all.extend(LscStat::ALL.map(|stat| stat.stage_column(3)));
+        // Axial columns of gears too, whose ids the meshes do not list.
+        all.extend(AxialStat::ALL.map(|stat| stat.column("g1_pinion")));
+        assert_eq!(AxialStat::Min.column("m1").name(), "m1_axial_force_min");
         assert_eq!(LscStat::Max.stage_column(1).name(), "stage1_lsc_max");
         assert_eq!(
             LscStat::Mean.mesh_column("m1_ring").name(),
