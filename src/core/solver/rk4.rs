@@ -82,6 +82,18 @@ impl PhaseClock {
         self.since_anchor = 0;
     }
 
+    /// Every mesh's (e, e_dot) at t, evaluated: what `MeshModel::excitation` gives, bit for bit
+    /// (the same terms summed in the same order), from the terms the clock already holds
+    /// instead of rebuilding every mesh's harmonics (a step of its own off the grid: events).
+    /// Out of line, as the call it replaces was.
+    #[inline(never)]
+    fn evaluate(&self, t: f64, out: &mut [(f64, f64)]) {
+        out.fill((0.0, 0.0));
+        for (s, h) in &self.terms {
+            h.add_to(h.phase_at(t), &mut out[*s]);
+        }
+    }
+
     /// Every mesh's (e, e_dot) from the phases, in the order `MeshModel::excitation` sums.
     fn excitations(&self, out: &mut [(f64, f64)]) {
         out.fill((0.0, 0.0));
@@ -150,7 +162,7 @@ impl Rk4 {
             excitations(&model.meshes, tm, &mut self.exc_mid);
             excitations(&model.meshes, t1, exc1);
         } else {
-            step_excitations(&mut self.clock, model, (t0, t1), &mut self.exc_mid, exc1);
+            step_excitations(&mut self.clock, (t0, t1), &mut self.exc_mid, exc1);
         }
         let tmp = &mut self.tmp;
         axpy(tmp, y0, 0.5 * h, k1);
@@ -186,7 +198,6 @@ fn axpy(out: &mut [f64], y: &[f64], a: f64, x: &[f64]) {
 #[inline(always)]
 fn step_excitations(
     clock: &mut PhaseClock,
-    model: &Model,
     (t0, t1): (f64, f64),
     exc_mid: &mut [(f64, f64)],
     exc1: &mut [(f64, f64)],
@@ -208,7 +219,7 @@ fn step_excitations(
             clock.at_s = t1;
         }
     } else {
-        excitations(&model.meshes, t0 + 0.5 * h, exc_mid);
+        clock.evaluate(t0 + 0.5 * h, exc_mid);
         clock.anchor(t1);
     }
     clock.excitations(exc1);
