@@ -38,12 +38,12 @@ pub enum Lead {
 }
 
 /// The most slices a pair takes (the right-hand side costs a spring per slice): the relieved
-/// and crowned examples settle at 16 to 64.
+/// and crowned examples settle at 8 to 32.
 pub const MAX_SLICES: usize = 128;
 /// The first count the criterion tries.
 pub const MIN_SLICES: usize = 8;
-/// Relative STE peak-to-peak change between n and 2n slices that counts as converged: 2 %, well
-/// inside what a tooth-contact analysis of the same relief agrees with a measurement.
+/// Relative STE peak-to-peak change between n and 2n slices that counts as converged: 2 %, on
+/// an STE of a few um a change under 0.1 um.
 pub const SLICE_STE_REL: f64 = 0.02;
 /// Absolute part of the criterion [m]: 1 nm, below any transmission error one can measure (a
 /// relief that flattens the STE to nothing converges on it).
