@@ -1,7 +1,9 @@
 //! Helical and double-helical gears (issue 23): the spur model is beta = 0 bit for bit, the
 //! static axial force is F tan(beta_b), double-helical halves cancel and centre a floating
 //! pinion, an axial mode is the hand-derived two-DOF one, Kv falls as the overlap ratio rises,
-//! and every way a pair cannot mesh is refused naming its fields.
+//! every way a pair cannot mesh is refused naming its fields; relief and lead crowning act per
+//! slice (a zero relief on slices is the exact model, crowning shifts the STE by its slice
+//! mean), and campaign summaries carry the axial forces.
 
 use crate::common::{self, example_model, example_path, geardyn, model_from_str, refused, s};
 use geardyn::model::mesh::Flank;

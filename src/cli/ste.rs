@@ -20,7 +20,7 @@ pub struct Args {
     mesh: Option<String>,
     /// Sweep the relief amount FROM:TO:STEP in um [default: 0 to 2 F / k_mean by 0.1 um]. The
     /// family is the mesh's own reliefs scaled together, or equal linear long relief on both
-    /// tips if it has none.
+    /// tips if it has none; a helical pair is taken as slices across the face.
     #[arg(long, value_name = "FROM:TO:STEP")]
     relief_sweep: Option<String>,
     /// Make the mesh's transverse section helical with each overlap ratio eps_beta =
