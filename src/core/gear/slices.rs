@@ -110,7 +110,11 @@ impl PairMesh {
     pub fn springs_at(&self, tt: f64) -> Vec<(f64, f64, usize)> {
         let mut sigma = [0.0; MAX_PAIRS];
         let n = pairs_at(tt, self.eps, &mut sigma);
-        let mut out = Vec::with_capacity(n * MAX_SLICES.min(64));
+        let per_pair = match self.lead {
+            Lead::Whole => 1,
+            Lead::Slices { count, .. } => count,
+        };
+        let mut out = Vec::with_capacity(n * per_pair);
         for (j, &s) in sigma[..n].iter().enumerate() {
             self.for_each_spring(s, |k, d| out.push((k, d, j)));
         }

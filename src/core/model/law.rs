@@ -208,28 +208,15 @@ impl PerPairLaw {
         let n = seg.pairs.n;
         let mut kd = [(0.0, 0.0); MAX_PAIRS];
         self.pairs.springs(seg, t, c.period_s, &mut kd);
-        let b = c.half_backlash_m;
-        let damping = c.damping_ns_m * lambda_dot;
-        let drive_gap = kd[..n].iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
-        let (f, touching, k) = drive_force(lambda - b, &kd[..n]);
-        let g = kd[..n].iter().map(|(k, d)| k * d).sum::<f64>() / k;
-        let (force, contact, pairs) = if touching > 0 {
-            (f + damping, DRIVE_SIDE, touching)
-        } else if lambda < -b {
-            (k * (lambda + b) + damping, BACK_SIDE, n)
-        } else {
-            (0.0, SEPARATED, 0)
-        };
-        MeshState {
-            lambda_m: lambda,
-            lambda_dot_m_s: lambda_dot,
+        let (f, touching, k) = drive_force(lambda - c.half_backlash_m, &kd[..n]);
+        let springs = PairSprings {
+            drive_force_n: f,
+            touching: touching as u8,
             k_n_m: k,
-            g_m: g,
-            force_n: force,
-            contact,
-            pairs: pairs as u8,
-            drive_gap_m: drive_gap,
-        }
+            g_m: kd[..n].iter().map(|(k, d)| k * d).sum::<f64>() / k,
+            drive_gap_m: kd[..n].iter().map(|x| x.1).fold(f64::INFINITY, f64::min),
+        };
+        springs.state(c, n as u8, lambda, lambda_dot)
     }
 
     /// C3 over the slices of every pair (`gear::slices`): a pair touches when one of its

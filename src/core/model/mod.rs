@@ -329,8 +329,8 @@ impl Model {
     pub fn static_solution_for(&self, load: StaticLoad) -> Result<Vec<f64>, ModelError> {
         let (segs, exc) = self.static_inputs(load);
         // Which springs of each per-pair mesh touch (by spring: a pair, or a slice of one):
-        // all, to begin with (an empty set reads as all).
-        let mut active: Vec<Vec<bool>> = vec![Vec::new(); self.meshes.len()];
+        // all, to begin with (those an infinite deflection closes).
+        let mut active = self.touching_pairs_at(load.time_s(), &segs, |_, _| f64::INFINITY);
         let mut q = self.static_solve(load, &segs, &exc, &active)?;
         let any_per_pair = self.meshes.iter().any(|m| match m.law {
             ForceLaw::PerPair(_) | ForceLaw::PerSlice(_) => true,
@@ -439,7 +439,7 @@ impl Model {
         Ok(q.as_slice().to_vec())
     }
 
-    /// The pairs that touch at q (at instant t), per mesh (all, for a whole-mesh law).
+    /// The springs that touch at q (at instant t), per mesh (none listed for a whole-mesh law).
     fn touching_pairs(
         &self,
         t: f64,
@@ -448,13 +448,24 @@ impl Model {
         q: &[f64],
     ) -> Vec<Vec<bool>> {
         let zero = vec![0.0; q.len()];
+        self.touching_pairs_at(t, segs, |s, m| {
+            m.state(&segs[s], t, exc[s], q, &zero).lambda_m
+        })
+    }
+
+    /// The springs of each per-pair mesh s that touch at the deflection `lambda(s, mesh)`.
+    fn touching_pairs_at(
+        &self,
+        t: f64,
+        segs: &[Segment],
+        lambda: impl Fn(usize, &MeshModel) -> f64,
+    ) -> Vec<Vec<bool>> {
         self.meshes
             .iter()
             .enumerate()
             .map(|(s, m)| match &m.law {
                 ForceLaw::PerPair(l) | ForceLaw::PerSlice(l) => {
-                    let lambda = m.state(&segs[s], t, exc[s], q, &zero).lambda_m;
-                    l.touching_at(&m.common, &segs[s], t, lambda)
+                    l.touching_at(&m.common, &segs[s], t, lambda(s, m))
                 }
                 ForceLaw::Wave(_) | ForceLaw::WholeMeshTable(_) => Vec::new(),
             })
